@@ -1,0 +1,153 @@
+"""``videoloop find``: from a clip to its best seamless cycle."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from pathlib import Path
+
+import click
+
+from ..errors import EXIT_NO_LOOP, NoLoopFound
+from .options import Progress, default_output, force_option, json_option, length_type, quiet_option
+
+__all__ = ["find", "build_config"]
+
+EPILOG = """\b
+Examples:
+  videoloop find samples/walker_green.mp4
+  videoloop find clip.mp4 -o walk.loop --force --json
+  videoloop find frames/%04d.png --fps 24 --matte chroma --key blue
+  videoloop find take2.avi --matte difference --background plate.png
+  videoloop find run.mov --min-length 0.3s --max-length 2s --cycles 2
+"""
+
+
+def _frames(length, fps_hint=None):
+    return length
+
+
+def build_config(*, fps, start, end, matte, key, background, min_length, max_length, cycles, gait,
+                 max_seam, sigma, filter_m, feature_size, analysis_size, align, margin):
+    """Options -> :class:`~videoloop.pipeline.FindConfig` (lengths in seconds stay seconds)."""
+    from ..loop import LoopConfig
+    from ..matte import MatteConfig
+    from ..pipeline import FindConfig
+    from ..similarity import FeatureConfig
+    from ..source import load_plate
+
+    plate = load_plate(background) if background is not None else None
+    matte_cfg = MatteConfig(method=matte, key=key, background=plate,
+                            background_name=str(background) if background else "")
+    loop_kw = {"cycles": cycles, "gait": gait, "max_seam": max_seam}
+    for name, value in (("min", min_length), ("max", max_length)):
+        if value is None:
+            continue
+        unit, number = value
+        if unit == "s":
+            loop_kw[f"{name}_seconds"] = number
+            if name == "min" and max_length is None:
+                loop_kw["max_seconds"] = max(LoopConfig.max_seconds, number)
+            if name == "max" and min_length is None:
+                loop_kw["min_seconds"] = min(LoopConfig.min_seconds, number)
+        else:
+            loop_kw[f"{name}_length"] = number
+    return FindConfig(
+        matte=matte_cfg, features=FeatureConfig(size=feature_size), loop=LoopConfig(**loop_kw),
+        fps=fps, start=start, end=end, analysis_size=analysis_size, align=align,
+        margin_frac=margin, filter_m=filter_m, sigma=sigma,
+        background_path=str(Path(background).resolve()) if background else None,
+    )
+
+
+@click.command(epilog=EPILOG)
+@click.argument("source", type=click.Path(path_type=str))
+@click.option("-o", "--output", type=click.Path(path_type=Path), help="Folder to write (default ./NAME.loop).")
+@force_option
+@json_option
+@quiet_option
+@click.option("--fps", type=click.FloatRange(min=0, min_open=True), help="Frame rate (image sequences; overrides a video's).")
+@click.option("--start", type=click.IntRange(min=0), help="First frame to use (0-based).")
+@click.option("--end", type=click.IntRange(min=0), help="Last frame to use (0-based, inclusive).")
+@click.option("--matte", type=click.Choice(["auto", "chroma", "difference", "none"]), default="auto",
+              show_default=True, help="How to cut the subject out: chroma key, difference against a background, or none.")
+@click.option("--key", default="auto", show_default=True, help="Chroma key colour: auto, green, blue or #RRGGBB.")
+@click.option("--background", type=click.Path(exists=True, path_type=Path),
+              help="Clean plate (image or clip without the subject) for --matte difference.")
+@click.option("--min-length", type=length_type, help="Shortest loop: frames (12) or seconds (0.4s). Default 0.25s.")
+@click.option("--max-length", type=length_type, help="Longest loop: frames or seconds. Default 4s.")
+@click.option("--cycles", type=click.IntRange(min=1), default=1, show_default=True, help="Cycles in the loop.")
+@click.option("--gait", type=click.Choice(["biped", "any"]), default="biped", show_default=True,
+              help="biped: the cycle is a whole stride (two steps); any: the first repeat is the cycle.")
+@click.option("--max-seam", type=click.FloatRange(min=0, min_open=True), default=2.0, show_default=True,
+              help="Seam ratios above this are 'no good loop' (exit 3).")
+@click.option("--sigma", type=click.FloatRange(min=0, min_open=True), help="Transition-probability sigma (default: 0.05 x mean D').")
+@click.option("--filter-m", type=click.IntRange(0, 8), default=2, show_default=True,
+              help="Diagonal filter over 2m neighbouring frames (keeps dynamics); 0 = off.")
+@click.option("--feature-size", type=click.IntRange(16, 256), default=80, show_default=True,
+              help="Longer side of the per-frame feature image, px.")
+@click.option("--analysis-size", type=click.IntRange(64, 8192), default=640, show_default=True,
+              help="Longer side at which frames are matted and tracked, px.")
+@click.option("--align", type=click.Choice(["feet", "floor"]), default="feet", show_default=True,
+              help="Crop alignment: feet on the ground line (walks) or the floor fixed (hops, jumps).")
+@click.option("--margin", type=click.FloatRange(0, 1), default=0.08, show_default=True,
+              help="Crop margin around the largest box, fraction of its height.")
+def find(source, output, force, as_json, quiet, fps, start, end, matte, key, background, min_length,
+         max_length, cycles, gait, max_seam, sigma, filter_m, feature_size, analysis_size, align, margin):
+    """Find the best seamless cycle in SOURCE and write NAME.loop/.
+
+    SOURCE is a video (mp4, mov, avi, webm, ogg, gif...), a folder of images,
+    or a pattern such as frames/%04d.png. The folder gets report.json,
+    similarity.png (the distance matrix with the loop marked), loop.gif (a
+    looping preview of the cut-out subject) and frames/ (the loop's aligned
+    RGBA crops, loop.0001.png ...).
+
+    Exits 0 with a good loop, 3 when even the best seam is poor (the report is
+    still written, the loop marked not good).
+    """
+    from ..export.loop_folder import write_loop_folder
+    from ..pipeline import find_loop, thesis_line
+
+    dest = output or default_output(source, ".loop")
+    from ..fsutil import check_writable_target
+
+    check_writable_target(dest, force=force)
+    try:
+        config = build_config(fps=fps, start=start, end=end, matte=matte, key=key, background=background,
+                              min_length=min_length, max_length=max_length, cycles=cycles, gait=gait,
+                              max_seam=max_seam, sigma=sigma, filter_m=filter_m, feature_size=feature_size,
+                              analysis_size=analysis_size, align=align, margin=margin)
+    except ValueError as err:
+        raise click.BadParameter(str(err)) from err
+    progress = Progress(quiet=quiet or as_json)
+    try:
+        result = find_loop(source, config, progress=progress)
+        report = write_loop_folder(result, dest, force=force, progress=progress)
+    except ValueError as err:
+        raise click.UsageError(str(err)) from err
+    finally:
+        progress.done()
+    if as_json:
+        click.echo(json.dumps(report, indent=1))
+    elif not quiet:
+        info = result.info
+        runs = report["usable"]
+        tracked = f"subject tracked in frames {runs[0][0]}-{runs[-1][1]}" if runs else "subject never usable"
+        click.echo(f"{Path(source).name}: {info.n_frames} frames at {info.fps:.4g} fps, "
+                   f"{info.width}x{info.height}; {tracked}; matte: {result.matte.describe().get('method')}")
+        if result.period is not None:
+            click.echo(f"period: {result.period.choice}")
+        if result.loop is not None:
+            loop = result.loop
+            click.echo(f"{thesis_line(info.n_frames, loop)}  ({loop.seconds(info.fps):.2f} s, "
+                       f"{loop.length} frames {loop.start}..{loop.stop}, seam ratio {loop.seam_ratio:.2f})")
+        click.echo(f"wrote {dest}/")
+    if not result.good:
+        err = NoLoopFound(result.loop.seam_ratio if result.loop else None, result.selection.max_seam)
+        if not quiet:
+            click.echo(f"videoloop: {err}", err=True)
+        return EXIT_NO_LOOP
+    return 0
+
+
+_ = dataclasses

@@ -1,0 +1,86 @@
+"""The folder ``videoloop find`` writes: ``report.json``, ``similarity.png``, ``loop.gif``, ``frames/``.
+
+Everything is written into a temporary sibling and moved into place when
+complete (:func:`videoloop.fsutil.atomic_dir`).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from ..fsutil import atomic_dir
+from ..report import LoopReport, report_dict, write_report
+from ._image import capped_size, resize_rgba
+from .frames import write_frames
+from .gif import write_gif
+from .similarity_map import render_similarity_map
+
+__all__ = ["write_loop_folder", "PREVIEW_BACKGROUND", "PREVIEW_MAX_SIZE"]
+
+PREVIEW_BACKGROUND = "#d9d9d4"
+PREVIEW_MAX_SIZE = 360
+
+
+def _write_png(path: Path, rgb: np.ndarray) -> None:
+    ok, buf = cv2.imencode(".png", cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR))
+    if not ok:
+        raise OSError(f"could not encode {path.name}")
+    path.write_bytes(buf.tobytes())
+
+
+def write_loop_folder(result, dest, *, force: bool = False, progress=None, after=None) -> dict:
+    """Write the find folder for a :class:`~videoloop.pipeline.LoopResult`.
+
+    Parameters
+    ----------
+    result : LoopResult
+    dest : str or Path
+        The folder to create (e.g. ``clip.loop``).
+    force : bool
+        Replace an existing folder (only once the new one is complete).
+    progress : callable(stage, done, total), optional
+    after : callable(report, folder), optional
+        Runs inside the temporary folder before it is moved into place (for
+        further exports that must land atomically with the rest).
+
+    Returns
+    -------
+    dict
+        The report as written.
+    """
+    from ..pipeline import iter_loop_rgba
+
+    dest = Path(dest)
+    with atomic_dir(dest, force=force) as tmp:
+        files = {"report": "report.json", "similarity": "similarity.png"}
+        report = report_dict(result, files=files)
+        _write_png(tmp / "similarity.png", render_similarity_map(result))
+        if result.loop is not None and result.good:
+            files["gif"] = "loop.gif"
+            files["frames"] = "frames/"
+            write_report(report, tmp / "report.json")
+            loaded = LoopReport(path=tmp / "report.json", data=report)
+            previews = []
+            loop = result.loop
+            h, w = capped_size(result.crop.height, result.crop.width, PREVIEW_MAX_SIZE)
+
+            def frames_and_previews():
+                for _, rgba in iter_loop_rgba(loaded, model=result.matte, progress=progress):
+                    previews.append(resize_rgba(rgba, h, w))
+                    yield rgba
+
+            write_frames(
+                frames_and_previews(), tmp / "frames", name="loop", fps=result.info.fps,
+                ground_line=result.crop.ground_line, pivot_x=result.crop.width // 2,
+                source_frames=list(range(loop.start, loop.stop + 1)),
+            )
+            gif = write_gif(previews, tmp / "loop.gif", fps=result.info.fps, background=PREVIEW_BACKGROUND)
+            report["gif"] = {"size_bytes": gif.size_bytes, "width": gif.width, "height": gif.height,
+                             "duration_s": round(gif.duration_s, 4)}
+        write_report(report, tmp / "report.json")
+        if after is not None:
+            after(LoopReport(path=tmp / "report.json", data=report), tmp)
+    return report

@@ -1,0 +1,448 @@
+"""Photo plates: the loop's frames in a labelled grid, in the spirit of Muybridge.
+
+Two styles:
+
+- ``'muybridge'``: a dark plate; each cell shows the subject in front of a
+  ruled measuring grid (the grid is behind the subject, seen through its
+  alpha), one horizontal rule on the ground line and one vertical rule on the
+  subject's centre line; cells separated by thin light rules as on the
+  original plates; light lettering.
+- ``'clean'``: white, for printing: white cells with a faint ground line,
+  thin grey cell rules, black lettering.
+
+Under each cell a label gives its number in the loop (1-based) and the source
+frame it shows (0-based, as in the report). A caption gives the clip's name
+and the thesis' line ``Total frames: N, best frames: a-b, range: r`` (``a``
+is the frame that matches the loop's first frame ``b``, so the loop plays
+``b .. a-1`` and ``r = a - b`` is its length), the frame rate and the
+duration of one cycle.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from functools import lru_cache
+from pathlib import Path
+from typing import Iterable, Sequence
+
+import numpy as np
+
+from ..fsutil import atomic_file
+from ..track import Box
+from ._image import check_rgba, resize_rgba
+from .background import Background, fill_image, resolve_background
+
+__all__ = [
+    "PlateConfig",
+    "PlateLayout",
+    "PlateInfo",
+    "plate_caption",
+    "auto_cols",
+    "plate_layout",
+    "render_plate",
+    "write_plate",
+]
+
+_STYLES = {
+    "muybridge": dict(
+        paper=(26, 24, 21), cell=(10, 10, 10), grid=(58, 58, 56), rule=(120, 118, 112),
+        border=(196, 188, 168), text=(226, 218, 198), subtext=(160, 154, 140),
+    ),
+    "clean": dict(
+        paper=(255, 255, 255), cell=(255, 255, 255), grid=None, rule=(205, 205, 205),
+        border=(170, 170, 170), text=(20, 20, 20), subtext=(90, 90, 90),
+    ),
+}
+
+
+@dataclasses.dataclass(frozen=True)
+class PlateConfig:
+    """How a plate looks.
+
+    Attributes
+    ----------
+    style : {'muybridge', 'clean'}
+    cols : int or None
+        Cells per row; None chooses a landscape layout with few empty cells.
+    cell_height : int
+        Height in pixels of each frame on the plate (raise it for print).
+    labels : bool
+        Label each cell with its number in the loop and its source frame.
+    grid_rows : int
+        Measuring-grid squares over the cell height (``'muybridge'`` style).
+    dpi : int
+        Resolution recorded in the PDF (sets its printed size).
+    """
+
+    style: str = "muybridge"
+    cols: int | None = None
+    cell_height: int = 240
+    labels: bool = True
+    grid_rows: int = 12
+    dpi: int = 300
+
+    def __post_init__(self):
+        if self.style not in _STYLES:
+            raise ValueError(f"style: expected one of {sorted(_STYLES)}, got {self.style!r}")
+        if self.cols is not None and self.cols < 1:
+            raise ValueError(f"cols: must be >= 1, got {self.cols!r}")
+        if not 16 <= self.cell_height <= 4000:
+            raise ValueError(f"cell_height: must be in 16..4000 pixels, got {self.cell_height!r}")
+        if self.grid_rows < 1:
+            raise ValueError(f"grid_rows: must be >= 1, got {self.grid_rows!r}")
+        if self.dpi < 1:
+            raise ValueError(f"dpi: must be >= 1, got {self.dpi!r}")
+
+
+@dataclasses.dataclass(frozen=True)
+class PlateLayout:
+    """Where everything goes on a plate (pixels).
+
+    Attributes
+    ----------
+    width, height : int
+        Plate size.
+    cols, rows : int
+    cells : tuple of Box
+        The frame area of each cell, in loop order.
+    labels : tuple of Box
+        The label strip under each cell (empty boxes when labels are off).
+    caption : Box
+        The caption area.
+    """
+
+    width: int
+    height: int
+    cols: int
+    rows: int
+    cells: tuple
+    labels: tuple
+    caption: Box
+
+
+@dataclasses.dataclass(frozen=True)
+class PlateInfo:
+    """What :func:`write_plate` wrote."""
+
+    png: Path
+    pdf: Path | None
+    width: int
+    height: int
+    cols: int
+    rows: int
+    n_cells: int
+
+
+def plate_caption(
+    name: str,
+    *,
+    total_frames: int,
+    start: int,
+    length: int,
+    fps: float,
+    shown: int | None = None,
+    every: int = 1,
+) -> list[str]:
+    """The caption lines of a plate, with the thesis' frame line.
+
+    Parameters
+    ----------
+    name : str
+        Clip name (title line).
+    total_frames : int
+        Frames in the source.
+    start, length : int
+        The loop: source frames ``start .. start+length-1``.
+    fps : float
+        Source frame rate.
+    shown, every : int
+        Cells on the plate and the thinning step, when thinned.
+
+    Returns
+    -------
+    list of str
+
+    Examples
+    --------
+    >>> plate_caption('female walk', total_frames=131, start=55, length=33, fps=30)[1]
+    'Total frames: 131, best frames: 88-55, range: 33'
+    """
+    lines = [
+        str(name),
+        f"Total frames: {total_frames}, best frames: {start + length}-{start}, range: {length}",
+    ]
+    detail = f"{fps:g} fps, {length / fps:.2f} s per cycle"
+    if every > 1:
+        detail += f"; every {every} frames ({shown if shown is not None else math.ceil(length / every)} shown)"
+    lines.append(detail)
+    return lines
+
+
+def auto_cols(n_cells: int, cell_width: int, cell_height: int, *, aspect: float = 1.5) -> int:
+    """Cells per row giving a plate near ``aspect`` (width/height) with few empty cells.
+
+    Examples
+    --------
+    >>> auto_cols(24, 100, 230), auto_cols(40, 100, 230), auto_cols(3, 100, 230)
+    (8, 10, 3)
+    """
+    if n_cells < 1:
+        raise ValueError(f"n_cells: must be >= 1, got {n_cells!r}")
+    best, best_score = 1, math.inf
+    for cols in range(1, n_cells + 1):
+        rows = math.ceil(n_cells / cols)
+        empty = rows * cols - n_cells
+        ratio = (cols * cell_width) / (rows * cell_height)
+        score = abs(math.log(ratio / aspect)) + 0.5 * empty / cols
+        if score < best_score - 1e-9:
+            best, best_score = cols, score
+    return best
+
+
+@lru_cache(maxsize=16)
+def _font(size: int, bold: bool = False):
+    from PIL import ImageFont
+
+    names = ["DejaVuSans-Bold.ttf", "LiberationSans-Bold.ttf"] if bold else ["DejaVuSans.ttf", "LiberationSans-Regular.ttf"]
+    dirs = ["", "/usr/share/fonts/truetype/dejavu/", "/usr/share/fonts/truetype/liberation/"]
+    for name in names:
+        for folder in dirs:
+            try:
+                return ImageFont.truetype(folder + name, size)
+            except OSError:
+                continue
+    return ImageFont.load_default(size=size)
+
+
+def _metrics(config: PlateConfig) -> dict:
+    ch = config.cell_height
+    return dict(
+        margin=max(8, round(0.10 * ch)),
+        gap=max(3, round(0.035 * ch)),
+        label_h=max(12, round(0.12 * ch)) if config.labels else 0,
+        title_size=max(12, round(0.11 * ch)),
+        text_size=max(10, round(0.075 * ch)),
+        label_size=max(9, round(0.07 * ch)),
+        border=max(1, round(ch / 240)),
+    )
+
+
+def plate_layout(n_cells: int, frame_height: int, frame_width: int, *, config: PlateConfig = PlateConfig(),
+                 caption_lines: int = 3) -> PlateLayout:
+    """Lay out ``n_cells`` frames of ``frame_height`` x ``frame_width`` on a plate.
+
+    Returns
+    -------
+    PlateLayout
+    """
+    if n_cells < 1:
+        raise ValueError(f"n_cells: must be >= 1, got {n_cells!r}")
+    m = _metrics(config)
+    ch = config.cell_height
+    cw = max(1, round(frame_width * ch / frame_height))
+    step_h = ch + m["label_h"] + m["gap"]
+    cols = config.cols or auto_cols(n_cells, cw + m["gap"], step_h)
+    cols = min(cols, n_cells)
+    rows = math.ceil(n_cells / cols)
+    cells, labels = [], []
+    for k in range(n_cells):
+        r, c = divmod(k, cols)
+        top = m["margin"] + r * step_h
+        left = m["margin"] + c * (cw + m["gap"])
+        cells.append(Box(top, left, top + ch, left + cw))
+        labels.append(Box(top + ch, left, top + ch + m["label_h"], left + cw))
+    width = 2 * m["margin"] + cols * cw + (cols - 1) * m["gap"]
+    grid_bottom = m["margin"] + rows * step_h - m["gap"]
+    caption_h = 0
+    if caption_lines:
+        caption_h = round(m["title_size"] * 1.5 + (caption_lines - 1) * m["text_size"] * 1.45) + m["gap"]
+    caption = Box(grid_bottom + m["gap"], m["margin"], grid_bottom + m["gap"] + caption_h, width - m["margin"])
+    height = caption.bottom + m["margin"]
+    return PlateLayout(width, height, cols, rows, tuple(cells), tuple(labels), caption)
+
+
+def _cell_backdrop(ch: int, cw: int, *, style: dict, config: PlateConfig, ground_y: int, pivot_x: int,
+                   background) -> np.ndarray:
+    """The (ch, cw, 3) uint8 image behind the subject in every cell."""
+    if isinstance(background, tuple):
+        return np.broadcast_to(np.asarray(background, np.uint8), (ch, cw, 3)).copy()
+    if isinstance(background, np.ndarray):
+        return fill_image(background, ch, cw).copy()
+    cell = np.empty((ch, cw, 3), np.uint8)
+    cell[:] = style["cell"]
+    line = max(1, round(ch / 300))
+    if style["grid"] is not None:
+        step = ch / config.grid_rows
+        ys = np.arange(ground_y % step, ch, step).round().astype(int)
+        xs = np.concatenate([np.arange(pivot_x, -1, -step), np.arange(pivot_x + step, cw, step)]).round().astype(int)
+        for y in ys:
+            cell[max(0, y - line // 2): y - line // 2 + line, :] = style["grid"]
+        for x in xs:
+            cell[:, max(0, x - line // 2): x - line // 2 + line] = style["grid"]
+        cell[:, max(0, pivot_x - line // 2): pivot_x - line // 2 + line] = style["rule"]
+    y0 = min(max(0, ground_y - line // 2), ch - line)
+    cell[y0: y0 + line, :] = style["rule"]
+    return cell
+
+
+def render_plate(
+    frames_rgba: Iterable[np.ndarray],
+    *,
+    source_frames: Sequence[int] | None = None,
+    caption: Sequence[str] = (),
+    ground_line: int | None = None,
+    pivot_x: int | None = None,
+    background: Background | None = None,
+    config: PlateConfig = PlateConfig(),
+) -> np.ndarray:
+    """Render a photo plate of the loop's frames.
+
+    Parameters
+    ----------
+    frames_rgba : iterable of (h, w, 4) ndarray of uint8
+        The frames in plate order, all the same size (straight alpha). They
+        are scaled to ``config.cell_height`` as they arrive.
+    source_frames : sequence of int, optional
+        The source frame of each cell, for the labels (omitted when None).
+    caption : sequence of str
+        Caption lines; the first is the title (see :func:`plate_caption`).
+    ground_line, pivot_x : int, optional
+        Row of the feet and column of the centre line in the frames: the
+        grid's rules are drawn through them (default: bottom row, centre).
+    background : {'transparent'} or '#rrggbb' or (r, g, b) or image, optional
+        Replaces the style's cell backdrop (no grid); None or
+        ``'transparent'`` keeps the style's.
+    config : PlateConfig
+
+    Returns
+    -------
+    (H, W, 3) ndarray of uint8
+    """
+    return _render(frames_rgba, source_frames=source_frames, caption=caption, ground_line=ground_line,
+                   pivot_x=pivot_x, background=background, config=config)[0]
+
+
+def _render(frames_rgba, *, source_frames, caption, ground_line, pivot_x, background, config):
+    from PIL import Image, ImageDraw
+
+    style = _STYLES[config.style]
+    bg = None if background is None else resolve_background(background)
+    if isinstance(bg, str):
+        bg = None
+    ch = config.cell_height
+    cells = []
+    frame_size = None
+    for k, frame in enumerate(frames_rgba):
+        rgba = check_rgba(frame)
+        if frame_size is None:
+            frame_size = rgba.shape[:2]
+            cw = max(1, round(frame_size[1] * ch / frame_size[0]))
+        elif rgba.shape[:2] != frame_size:
+            raise ValueError(f"frames_rgba: frame {k} differs in size from the first; all must match")
+        cells.append(resize_rgba(rgba, ch, cw))
+    if not cells:
+        raise ValueError("frames_rgba: no frames given")
+    if source_frames is not None and len(source_frames) != len(cells):
+        raise ValueError(f"source_frames: {len(source_frames)} given for {len(cells)} frames")
+    fh, fw = frame_size
+    scale = ch / fh
+    ground_y = round((fh if ground_line is None else ground_line) * scale)
+    ground_y = min(max(ground_y, 0), ch - 1)
+    pivot = round((fw / 2 if pivot_x is None else pivot_x) * scale)
+    pivot = min(max(pivot, 0), cw - 1)
+    layout = plate_layout(len(cells), fh, fw, config=config, caption_lines=len(caption))
+    m = _metrics(config)
+
+    plate = np.empty((layout.height, layout.width, 3), np.uint8)
+    plate[:] = style["paper"]
+    backdrop = _cell_backdrop(ch, cw, style=style, config=config, ground_y=ground_y, pivot_x=pivot,
+                              background=bg).astype(np.float32)
+    for rgba, box in zip(cells, layout.cells):
+        a = rgba[..., 3:].astype(np.float32) * (1.0 / 255.0)
+        comp = rgba[..., :3].astype(np.float32) * a + backdrop * (1.0 - a)
+        plate[box.top: box.bottom, box.left: box.right] = np.clip(comp + 0.5, 0, 255).astype(np.uint8)
+
+    image = Image.fromarray(plate)
+    draw = ImageDraw.Draw(image)
+    b = m["border"]
+    for box in layout.cells:
+        draw.rectangle([box.left - b, box.top - b, box.right - 1 + b, box.bottom - 1 + b],
+                       outline=style["border"], width=b)
+    if config.labels:
+        _draw_labels(draw, layout, source_frames, style=style, size=m["label_size"])
+    if caption:
+        _draw_caption(draw, layout.caption, caption, style=style, m=m)
+    return np.asarray(image, dtype=np.uint8).copy(), layout
+
+
+def _draw_labels(draw, layout: PlateLayout, source_frames, *, style: dict, size: int) -> None:
+    bold, font = _font(size, True), _font(size)
+    for k, box in enumerate(layout.labels):
+        y = box.top + (box.height - size) // 2 + max(1, size // 8)
+        number = str(k + 1)
+        draw.text((box.left + 2, y), number, fill=style["text"], font=bold)
+        if source_frames is None:
+            continue
+        for text in (f"frame {source_frames[k]}", f"f{source_frames[k]}", f"{source_frames[k]}"):
+            room = box.width - 2 - draw.textlength(number, font=bold) - size * 0.6
+            if draw.textlength(text, font=font) <= room:
+                draw.text((box.right - 2 - draw.textlength(text, font=font), y), text,
+                          fill=style["subtext"], font=font)
+                break
+
+
+def _draw_caption(draw, box: Box, lines: Sequence[str], *, style: dict, m: dict) -> None:
+    y = box.top + m["gap"]
+    for k, line in enumerate(lines):
+        size = m["title_size"] if k == 0 else m["text_size"]
+        font = _font(size, k == 0)
+        while size > 8 and draw.textlength(line, font=font) > box.width:
+            size -= 1
+            font = _font(size, k == 0)
+        draw.text((box.left, y), line, fill=style["text"] if k == 0 else style["subtext"], font=font)
+        y += round(size * (1.5 if k == 0 else 1.45))
+
+
+def write_plate(
+    frames_rgba: Iterable[np.ndarray],
+    dest_png,
+    dest_pdf=None,
+    *,
+    source_frames: Sequence[int] | None = None,
+    caption: Sequence[str] = (),
+    ground_line: int | None = None,
+    pivot_x: int | None = None,
+    background: Background | None = None,
+    config: PlateConfig = PlateConfig(),
+    force: bool = False,
+) -> PlateInfo:
+    """Render a plate (:func:`render_plate`) and write it as PNG and, optionally, PDF.
+
+    Parameters
+    ----------
+    frames_rgba, source_frames, caption, ground_line, pivot_x, background, config
+        As for :func:`render_plate`.
+    dest_png : str or Path
+    dest_pdf : str or Path, optional
+        A one-page PDF of the plate at ``config.dpi``.
+    force : bool
+        Replace existing files.
+
+    Returns
+    -------
+    PlateInfo
+    """
+    from PIL import Image
+
+    dest_png = Path(dest_png)
+    dest_pdf = None if dest_pdf is None else Path(dest_pdf)
+    plate, layout = _render(frames_rgba, source_frames=source_frames, caption=caption,
+                            ground_line=ground_line, pivot_x=pivot_x, background=background, config=config)
+    image = Image.fromarray(plate)
+    with atomic_file(dest_png, force=force) as tmp:
+        image.save(tmp, format="PNG", dpi=(config.dpi, config.dpi), optimize=False)
+    if dest_pdf is not None:
+        with atomic_file(dest_pdf, force=force) as tmp:
+            image.save(tmp, format="PDF", resolution=float(config.dpi))
+    return PlateInfo(dest_png, dest_pdf, layout.width, layout.height, layout.cols, layout.rows, len(layout.cells))

@@ -1,0 +1,192 @@
+"""Chroma keying: the key colour from the frame borders, and unspilling.
+
+The key is estimated from the top, left and right border bands of the
+samples (the bottom is often floor). Border pixels are pooled over time; the
+saturated ones vote for a hue, and the key is the per-channel median of the
+pixels near the winning hue. A subject crossing a border is outvoted, since
+it covers a border only in a few samples and rarely has the screen's hue.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from .colour import KeyAxes, chroma, hue_deg, hue_name
+
+__all__ = [
+    "KeyEstimate",
+    "border_pixels",
+    "estimate_key",
+    "NOMINAL_KEYS",
+    "unspill",
+]
+
+#: Key used for ``key='green'`` / ``'blue'`` when the borders hold no such hue.
+NOMINAL_KEYS = {"green": (0, 255, 0), "blue": (0, 0, 255)}
+_NAMED_HUES = {"green": 120.0, "blue": 240.0}
+
+BORDER_FRAC = 0.03        # width of the border bands, fraction of the shorter side
+MIN_SATURATION = 0.2      # chroma length a border pixel needs to vote for a hue
+HUE_WINDOW_DEG = 15.0     # pixels this close to the winning hue make the key
+NAMED_WINDOW_DEG = 45.0   # 'green' / 'blue': search this close to 120 / 240 degrees
+MAX_BORDER_PIXELS = 200_000
+
+
+@dataclasses.dataclass(frozen=True)
+class KeyEstimate:
+    """A key colour found on the frame borders.
+
+    Attributes
+    ----------
+    rgb : (int, int, int)
+        The key colour.
+    hue_deg : float
+        Its hue, degrees (green 120, blue 240).
+    saturation : float
+        Its brightness-free chroma length (about the HSV saturation).
+    support : float
+        Fraction of the border pixels near the key's hue that made it.
+    found : bool
+        False when no border pixel had the requested hue and a nominal key
+        was used instead.
+    """
+
+    rgb: tuple[int, int, int]
+    hue_deg: float
+    saturation: float
+    support: float
+    found: bool = True
+
+    @property
+    def hex(self) -> str:
+        """The key as ``'#rrggbb'``."""
+        return "#" + "".join(f"{v:02x}" for v in self.rgb)
+
+    @property
+    def hue_name(self) -> str:
+        """'green', 'blue', ... (the nearest of six hue names)."""
+        return hue_name(self.hue_deg)
+
+
+def border_pixels(samples: np.ndarray, *, band_frac: float = BORDER_FRAC) -> np.ndarray:
+    """The pixels of the top, left and right border bands of every sample.
+
+    Parameters
+    ----------
+    samples : (K, H, W, 3) ndarray of uint8
+    band_frac : float, keyword-only
+        Band width as a fraction of the shorter side (at least 2 pixels).
+
+    Returns
+    -------
+    (N, 3) ndarray of uint8
+        Evenly thinned to at most ``MAX_BORDER_PIXELS`` pixels.
+    """
+    _, h, w, _ = samples.shape
+    band = max(2, int(round(band_frac * min(h, w))))
+    parts = [
+        samples[:, :band].reshape(-1, 3),
+        samples[:, band:, :band].reshape(-1, 3),
+        samples[:, band:, w - band :].reshape(-1, 3),
+    ]
+    pixels = np.concatenate(parts)
+    step = max(1, -(-len(pixels) // MAX_BORDER_PIXELS))
+    return pixels[::step]
+
+
+def _circular_mode(hues: np.ndarray) -> float:
+    bins = np.bincount((hues // 5.0).astype(np.int64) % 72, minlength=72).astype(np.float64)
+    smooth = sum(np.roll(bins, k) for k in (-2, -1, 0, 1, 2))
+    peak = int(np.argmax(smooth))
+    near = hues[np.abs((hues - (peak * 5.0 + 2.5) + 180.0) % 360.0 - 180.0) <= 12.5]
+    ang = np.radians(near)
+    return float(np.degrees(np.arctan2(np.sin(ang).mean(), np.cos(ang).mean())) % 360.0)
+
+
+def estimate_key(pixels: np.ndarray, *, hue=None) -> KeyEstimate:
+    """Estimate the screen's key colour from border pixels.
+
+    Parameters
+    ----------
+    pixels : (N, 3) ndarray of uint8
+        Border pixels pooled over time (see :func:`border_pixels`).
+    hue : {None, 'green', 'blue'}, keyword-only
+        Restrict the search to hues within 45 degrees of green or blue.
+
+    Returns
+    -------
+    KeyEstimate
+        With ``found=False`` and the nominal pure green / blue when `hue` is
+        given and no border pixel has it, or the saturation-0 grey median
+        when no border pixel is saturated at all (``hue=None``).
+
+    Examples
+    --------
+    >>> px = np.tile(np.array([[30, 180, 50]], np.uint8), (500, 1))
+    >>> px[:100] = (200, 40, 40)       # a red subject crossing the border
+    >>> estimate_key(px).hex, estimate_key(px).hue_name
+    ('#1eb432', 'green')
+    """
+    pixels = np.asarray(pixels).reshape(-1, 3)
+    c = chroma(pixels)
+    sat = np.hypot(c[:, 0], c[:, 1])
+    hues = hue_deg(c)
+    voters = sat >= MIN_SATURATION
+    if hue is not None:
+        centre = _NAMED_HUES[hue]
+        voters &= np.abs((hues - centre + 180.0) % 360.0 - 180.0) <= NAMED_WINDOW_DEG
+    if not voters.any():
+        if hue is not None:
+            rgb = NOMINAL_KEYS[hue]
+            axes = KeyAxes(rgb)
+            return KeyEstimate(rgb, axes.hue, axes.chroma_len, 0.0, found=False)
+        med = tuple(int(v) for v in np.median(pixels, axis=0))
+        return KeyEstimate(med, 0.0, 0.0, 0.0, found=False)
+    mode = _circular_mode(hues[voters])
+    near = voters & (np.abs((hues - mode + 180.0) % 360.0 - 180.0) <= HUE_WINDOW_DEG)
+    rgb = tuple(int(round(v)) for v in np.median(pixels[near], axis=0))
+    c_key = chroma(rgb)
+    return KeyEstimate(
+        rgb=rgb,
+        hue_deg=float(hue_deg(c_key)),
+        saturation=float(np.hypot(*c_key)),
+        support=float(near.sum() / len(pixels)),
+    )
+
+
+MIN_UNMIX_ALPHA = 0.2
+
+
+def unspill(frame: np.ndarray, alpha: np.ndarray, axes: KeyAxes) -> np.ndarray:
+    """Remove the key colour from the subject's pixels.
+
+    Two steps: spill is subtracted along the key's colour (for a green
+    key, ``G`` is lowered to ``max(R, B)``), then what remains of the
+    screen in a partly transparent edge pixel (the key's grey floor, its
+    lowest channel) is taken out by un-mixing with the pixel's alpha, so
+    that a dark subject's edge stays dark over a new background.
+
+    Parameters
+    ----------
+    frame : (H, W, 3) ndarray of uint8
+    alpha : (H, W) ndarray of float32
+        The frame's matte, in [0, 1].
+    axes : KeyAxes
+        The key.
+
+    Returns
+    -------
+    (H, W, 3) ndarray of uint8
+        New colours (the input is not modified).
+    """
+    f = frame.astype(np.float32)
+    spill = axes.spill(f)
+    f -= spill[..., None] * axes.spill_dir.astype(np.float32)
+    floor = np.float32(axes.rgb.min())
+    if floor > 0:
+        a = np.clip(alpha, MIN_UNMIX_ALPHA, 1.0).astype(np.float32)[..., None]
+        f = (f - (1.0 - a) * floor) / a
+    np.clip(f, 0.0, 255.0, out=f)
+    return (f + 0.5).astype(np.uint8)

@@ -1,0 +1,191 @@
+"""The chroma plane the keyer works in.
+
+Glossary
+--------
+raw chroma ``(a, b)``
+    The hexagonal opponent plane of HSV/HSL: ``a = R - (G + B) / 2``,
+    ``b = sqrt(3) / 2 * (G - B)``, in 0..255 units. Grey is the origin; the
+    angle is the hue in degrees (red 0, green 120, blue 240); the length is
+    about ``max(R, G, B) - min(R, G, B)``.
+chroma ``c``
+    Raw chroma divided by ``max(R, G, B) + EPS``: independent of brightness
+    (a shadow on the screen keeps the screen's chroma), about the HSV
+    saturation in length. ``EPS`` keeps very dark pixels, whose hue is only
+    noise, near grey.
+key axes ``(s, t)``
+    Chroma resolved along the key's hue (``s``) and across it (``t``).
+spill
+    ``max(0, s_raw - |t_raw| / sqrt(3))``: how far a colour's key component
+    exceeds what its other channels explain; for a pure green key it is
+    ``G - max(R, B)``, the classic colour-difference despill.
+"""
+
+from __future__ import annotations
+
+import math
+
+import cv2
+import numpy as np
+
+__all__ = [
+    "EPS",
+    "SQRT3",
+    "raw_chroma",
+    "chroma",
+    "hue_deg",
+    "KeyAxes",
+    "hue_name",
+]
+
+#: Brightness offset (0..255 units) in the chroma normalisation.
+EPS = 16.0
+SQRT3 = math.sqrt(3.0)
+
+# rows: a, b  (applied to RGB)
+_AB = np.array([[1.0, -0.5, -0.5], [0.0, SQRT3 / 2, -SQRT3 / 2]], dtype=np.float64)
+
+
+def raw_chroma(rgb) -> np.ndarray:
+    """Raw chroma ``(a, b)`` of colours.
+
+    Parameters
+    ----------
+    rgb : (..., 3) array_like
+        Colours in 0..255.
+
+    Returns
+    -------
+    (..., 2) ndarray of float64
+
+    Examples
+    --------
+    >>> np.round(raw_chroma([0, 255, 0]), 1)
+    array([-127.5,  220.8])
+    """
+    return np.asarray(rgb, dtype=np.float64) @ _AB.T
+
+
+def chroma(rgb) -> np.ndarray:
+    """Brightness-free chroma ``c`` of colours (see the module glossary).
+
+    Parameters
+    ----------
+    rgb : (..., 3) array_like
+        Colours in 0..255.
+
+    Returns
+    -------
+    (..., 2) ndarray of float64
+    """
+    rgb = np.asarray(rgb, dtype=np.float64)
+    return raw_chroma(rgb) / (rgb.max(axis=-1, keepdims=True) + EPS)
+
+
+def hue_deg(ab) -> np.ndarray:
+    """Hue in degrees [0, 360) of (raw or normalised) chroma ``(..., 2)``."""
+    ab = np.asarray(ab, dtype=np.float64)
+    return np.degrees(np.arctan2(ab[..., 1], ab[..., 0])) % 360.0
+
+
+def hue_name(hue: float) -> str:
+    """Nearest of the six primary/secondary hue names.
+
+    Examples
+    --------
+    >>> hue_name(131.0), hue_name(235.0), hue_name(350.0)
+    ('green', 'blue', 'red')
+    """
+    names = ("red", "yellow", "green", "cyan", "blue", "magenta")
+    return names[int(round((hue % 360.0) / 60.0)) % 6]
+
+
+class KeyAxes:
+    """A key colour and the per-frame quantities measured against it.
+
+    Parameters
+    ----------
+    key : (3,) array_like
+        The screen colour, RGB in 0..255. It must have a hue (not grey).
+
+    Attributes
+    ----------
+    rgb : (3,) ndarray of float64
+    chroma_len : float
+        Length of the key's chroma ``|c_k|`` (about its HSV saturation).
+    spill_key : float
+        The key's own spill, in 0..255 units.
+    spill_dir : (3,) ndarray of float64
+        RGB direction subtracted by despill: the key's excess over its
+        lowest channel, scaled so that one unit lowers spill by one.
+    """
+
+    def __init__(self, key) -> None:
+        self.rgb = np.asarray(key, dtype=np.float64).reshape(3)
+        ab = raw_chroma(self.rgb)
+        norm = float(np.hypot(*ab))
+        if norm < 1e-6:
+            raise ValueError(f"key: a grey colour {tuple(self.rgb)} cannot be keyed")
+        u = ab / norm
+        # rows: s, t (applied to RGB)
+        self._st = np.stack([u @ _AB, np.array([-u[1], u[0]]) @ _AB]).astype(np.float32)
+        self.hue = float(hue_deg(ab))
+        self.chroma_len = norm / (float(self.rgb.max()) + EPS)
+        self.spill_key = norm  # t = 0 for the key itself
+        excess = self.rgb - self.rgb.min()
+        self.spill_dir = excess / float((self._st[0] @ excess))
+
+    def st_raw(self, frame: np.ndarray) -> np.ndarray:
+        """Raw chroma of a frame along and across the key hue.
+
+        Parameters
+        ----------
+        frame : (H, W, 3) ndarray of uint8 or float32
+
+        Returns
+        -------
+        (H, W, 2) ndarray of float32
+            ``s_raw``, ``t_raw`` in 0..255 units.
+        """
+        if frame.dtype != np.float32:
+            frame = frame.astype(np.float32)
+        return cv2.transform(frame, self._st)
+
+    def measure(self, frame: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Chroma distance from the key, and the spill-based alpha.
+
+        Parameters
+        ----------
+        frame : (H, W, 3) ndarray of uint8
+
+        Returns
+        -------
+        distance : (H, W) ndarray of float32
+            Distance from the key in the chroma plane, divided by the key's
+            chroma length: 0 at the key and at any darker or brighter shade
+            of it (a shadow), 1 at grey. Colours more saturated than the key
+            along its hue count as the key.
+        mix_alpha : (H, W) ndarray of float32
+            ``1 - spill / spill_key`` clipped to [0, 1]: the fraction of a
+            pixel that is not screen, assuming the subject carries no key
+            colour. Linear in mixing, so right at soft edges, but it also
+            counts a shadow as half subject.
+        """
+        f = frame.astype(np.float32)
+        st = cv2.transform(f, self._st)
+        s_raw, t_raw = st[..., 0], st[..., 1]
+        vmax = cv2.max(cv2.max(f[..., 0], f[..., 1]), f[..., 2])
+        inv = 1.0 / (vmax + np.float32(EPS))
+        ck = np.float32(self.chroma_len)
+        along = np.maximum(ck - s_raw * inv, 0.0)
+        across = t_raw * inv
+        distance = cv2.magnitude(along, across) * np.float32(1.0 / self.chroma_len)
+        spill = s_raw - np.abs(t_raw) * np.float32(1.0 / SQRT3)
+        mix_alpha = 1.0 - spill * np.float32(1.0 / self.spill_key)
+        np.clip(mix_alpha, 0.0, 1.0, out=mix_alpha)
+        return distance, mix_alpha
+
+    def spill(self, frame: np.ndarray) -> np.ndarray:
+        """Spill of each pixel, ``(H, W)`` float32 >= 0 (0..255 units)."""
+        st = self.st_raw(frame)
+        spill = st[..., 0] - np.abs(st[..., 1]) * np.float32(1.0 / SQRT3)
+        return np.maximum(spill, 0.0)

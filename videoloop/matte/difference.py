@@ -1,0 +1,131 @@
+"""Difference matting against a background (the thesis' Appendix 1, made soft).
+
+The background is a clean plate or the per-pixel temporal median of the
+samples (the subject moves, so each pixel shows the background in most
+samples). A frame pixel ``I`` is compared with its background ``B`` after
+dividing both by the footage's noise level (a robust standard deviation per
+channel), following the brightness/chromaticity split of Horprasert et al.
+(1999):
+
+- brightness ratio ``beta = (I . B) / (B . B)``;
+- chromatic residual ``|I - beta B|``: a change of colour;
+- brightness excess ``|B| * dist(beta, [shadow_floor, 1])``: darker than a
+  shadow can make the background, or brighter than the background.
+
+A shadow (same chromaticity, darker by a ratio in ``[shadow_floor, 1]``)
+scores 0 on both and stays background. The plain colour difference
+``|I - B|`` serves as the mixing alpha for soft edges.
+"""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+
+__all__ = ["median_background", "noise_sigma", "DifferenceBackground", "MIN_SIGMA"]
+
+#: Floor of the noise estimate (0..255 units), so that a noise-free synthetic
+#: clip does not turn one grey level of difference into a subject.
+MIN_SIGMA = 1.5
+_BLUR = (3, 3)
+
+
+def median_background(samples: np.ndarray) -> np.ndarray:
+    """Per-pixel temporal median of the samples.
+
+    Parameters
+    ----------
+    samples : (K, H, W, 3) ndarray of uint8
+
+    Returns
+    -------
+    (H, W, 3) ndarray of uint8
+
+    Examples
+    --------
+    >>> s = np.zeros((3, 2, 2, 3), np.uint8); s[1] = 200
+    >>> int(median_background(s).max())
+    0
+    """
+    return np.median(samples, axis=0).round().astype(np.uint8)
+
+
+def _prepare(frame: np.ndarray) -> np.ndarray:
+    return cv2.GaussianBlur(frame.astype(np.float32), _BLUR, 0)
+
+
+def noise_sigma(samples: np.ndarray, background: np.ndarray) -> np.ndarray:
+    """Robust per-channel noise of the samples around the background.
+
+    The median absolute difference over all pixels and samples, times
+    1.4826 (a Gaussian's sigma), floored at :data:`MIN_SIGMA`. The subject
+    covers a minority of pixels, so it barely moves the median.
+
+    Parameters
+    ----------
+    samples : (K, H, W, 3) ndarray of uint8
+    background : (H, W, 3) ndarray of uint8 or float32
+
+    Returns
+    -------
+    (3,) ndarray of float32
+    """
+    bg = _prepare(background)
+    step = max(1, len(samples) // 12)
+    diffs = [np.abs(_prepare(s) - bg).reshape(-1, 3)[::3] for s in samples[::step]]
+    mad = np.median(np.concatenate(diffs), axis=0)
+    return np.maximum(1.4826 * mad, MIN_SIGMA).astype(np.float32)
+
+
+class DifferenceBackground:
+    """A background image with its noise level, ready to score frames.
+
+    Parameters
+    ----------
+    background : (H, W, 3) ndarray of uint8
+        At the working resolution.
+    sigma : (3,) array_like of float
+        Noise per channel (see :func:`noise_sigma`).
+    shadow_floor : float
+        Darkest brightness ratio a shadow reaches.
+    """
+
+    def __init__(self, background: np.ndarray, sigma, *, shadow_floor: float) -> None:
+        self.image = background
+        self.sigma = np.asarray(sigma, dtype=np.float32).reshape(3)
+        self.shadow_floor = float(shadow_floor)
+        self._inv_sigma = (1.0 / self.sigma).astype(np.float32)
+        self._bw = _prepare(background) * self._inv_sigma   # whitened background
+        self._bb = np.einsum("hwc,hwc->hw", self._bw, self._bw) + np.float32(1e-6)
+        self._bnorm = np.sqrt(self._bb)
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return self.image.shape[:2]
+
+    def scores(self, frame: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Difference scores of a frame at the background's resolution.
+
+        Parameters
+        ----------
+        frame : (H, W, 3) ndarray of uint8
+            Same size as the background.
+
+        Returns
+        -------
+        score : (H, W) ndarray of float32
+            Difference in noise units with shadows discounted.
+        mix_score : (H, W) ndarray of float32
+            Plain colour difference ``|I - B|`` in noise units.
+        """
+        iw = _prepare(frame) * self._inv_sigma
+        ib = np.einsum("hwc,hwc->hw", iw, self._bw)
+        beta = ib / self._bb
+        diff = iw - self._bw
+        mix2 = np.einsum("hwc,hwc->hw", diff, diff)
+        ii = mix2 + 2.0 * ib - self._bb   # |I|^2 from |I - B|^2
+        chroma2 = np.maximum(ii - beta * ib, 0.0)
+        out_of_range = np.maximum(np.float32(self.shadow_floor) - beta, 0.0) + np.maximum(beta - 1.0, 0.0)
+        bright = self._bnorm * out_of_range
+        score = np.sqrt(chroma2 + bright * bright)
+        return score.astype(np.float32, copy=False), np.sqrt(mix2).astype(np.float32, copy=False)

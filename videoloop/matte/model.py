@@ -1,0 +1,372 @@
+"""Fitting a matte to a clip's samples, and applying it to any frame."""
+
+from __future__ import annotations
+
+import warnings
+
+import cv2
+import numpy as np
+
+from ..errors import InputUnreadable
+from .chroma import KeyEstimate, border_pixels, estimate_key, unspill
+from .cleanup import clean_alpha, edge_radius, soft_ramp, static_garbage
+from .colour import KeyAxes
+from .config import MatteConfig
+from .difference import DifferenceBackground, median_background, noise_sigma
+
+__all__ = ["MatteModel", "fit_matte", "AUTO_MIN_SATURATION", "AUTO_MIN_MATCH", "MAX_ASPECT_MISMATCH"]
+
+#: ``method='auto'`` picks chroma when the border key is at least this saturated ...
+AUTO_MIN_SATURATION = 0.4
+#: ... and at least this fraction of the border pixels key out as background.
+AUTO_MIN_MATCH = 0.7
+#: A plate (or frame) whose aspect ratio differs by more than this is refused.
+MAX_ASPECT_MISMATCH = 0.02
+
+
+class MatteModel:
+    """A matte fitted to one clip: turns any of its frames into alpha.
+
+    Made by :func:`fit_matte`; not constructed directly.
+
+    Attributes
+    ----------
+    method : {'chroma', 'difference', 'none'}
+        The method in use (``'auto'`` resolved).
+    config : MatteConfig
+        The configuration it was fitted with.
+    key : KeyEstimate or None
+        The chroma key (chroma only).
+    picked : str
+        Why this method (and key) was chosen.
+    """
+
+    def __init__(self, *, method, config, picked, fit_shape, key=None, background=None,
+                 background_desc=None, garbage=None, border_match=None):
+        self.method = method
+        self.config = config
+        self.picked = picked
+        self.key = key
+        self._fit_shape = tuple(fit_shape)
+        self._axes = KeyAxes(key.rgb) if key is not None else None
+        self._background = background
+        self._background_desc = background_desc
+        self._garbage = garbage
+        self._border_match = border_match
+        self._tol = config.tolerances(method) if method != "none" else None
+        self._garbage_cache: dict[tuple[int, int], np.ndarray | None] = {}
+
+    # -- alpha ---------------------------------------------------------------
+
+    def alpha(self, frame: np.ndarray) -> np.ndarray:
+        """The subject's alpha in one frame.
+
+        Parameters
+        ----------
+        frame : (H, W, 3) ndarray of uint8
+            RGB, at any resolution with the clip's aspect ratio (the
+            analysis size or the full size).
+
+        Returns
+        -------
+        (H, W) ndarray of float32
+            In [0, 1]: 1 subject, 0 background (screen, shadow, fringe).
+
+        Raises
+        ------
+        ValueError
+            When `frame` is not an (H, W, 3) uint8 array, or its aspect ratio
+            is not the clip's.
+        """
+        frame = _check_frame(frame, "frame")
+        if self.method == "none":
+            return np.ones(frame.shape[:2], dtype=np.float32)
+        _check_aspect(frame.shape, self._fit_shape, what="frame")
+        if self.method == "chroma":
+            return self._chroma_alpha(frame)
+        return self._difference_alpha(frame)
+
+    def alpha_batch(self, frames: np.ndarray) -> np.ndarray:
+        """:meth:`alpha` of each frame of a ``(T, H, W, 3)`` uint8 stack.
+
+        Returns
+        -------
+        (T, H, W) ndarray of float32
+            Identical to calling :meth:`alpha` on each frame.
+        """
+        frames = np.asarray(frames)
+        if frames.ndim != 4 or frames.shape[-1] != 3:
+            raise ValueError(f"frames: expected a (T, H, W, 3) array, got shape {frames.shape}")
+        out = np.empty(frames.shape[:3], dtype=np.float32)
+        for i, frame in enumerate(frames):
+            out[i] = self.alpha(frame)
+        return out
+
+    def _chroma_alpha(self, frame: np.ndarray) -> np.ndarray:
+        distance, mix = self._axes.measure(frame)
+        raw = soft_ramp(distance, *self._tol)
+        return self._clean(raw, mix, frame.shape[:2])
+
+    def _difference_alpha(self, frame: np.ndarray) -> np.ndarray:
+        h, w = frame.shape[:2]
+        work_shape = self._background.shape
+        work = _resize(frame, work_shape)
+        score, mix_score = self._background.scores(work)
+        raw = soft_ramp(score, *self._tol)
+        mix = soft_ramp(mix_score, *self._tol)
+        alpha = self._clean(raw, mix, work_shape)
+        if (h, w) != work_shape:
+            alpha = cv2.resize(alpha, (w, h), interpolation=cv2.INTER_LINEAR)
+            np.clip(alpha, 0.0, 1.0, out=alpha)
+        return alpha
+
+    def _clean(self, raw, mix, shape) -> np.ndarray:
+        cfg = self.config
+        return clean_alpha(
+            raw,
+            mix_alpha=mix,
+            garbage=self._garbage_at(shape),
+            min_area_frac=cfg.min_area_frac,
+            max_hole_frac=cfg.max_hole_frac,
+            edge_px=edge_radius(shape, cfg.edge_frac),
+        )
+
+    def _garbage_at(self, shape) -> np.ndarray | None:
+        shape = tuple(shape)
+        if self._garbage is None or not self._garbage.any():
+            return None
+        if shape not in self._garbage_cache:
+            g = self._garbage.astype(np.uint8)
+            if g.shape != shape:
+                g = cv2.resize(g, (shape[1], shape[0]), interpolation=cv2.INTER_NEAREST)
+            self._garbage_cache[shape] = g.astype(bool)
+        return self._garbage_cache[shape]
+
+    # -- colours -------------------------------------------------------------
+
+    def unspill(self, frame: np.ndarray, alpha: np.ndarray) -> np.ndarray:
+        """The subject's colours with the key's spill removed.
+
+        Parameters
+        ----------
+        frame : (H, W, 3) ndarray of uint8
+        alpha : (H, W) ndarray of float32
+            This frame's :meth:`alpha`.
+
+        Returns
+        -------
+        (H, W, 3) ndarray of uint8
+            A new array: spill removed and partly transparent edge pixels
+            un-mixed from the screen (chroma with ``despill=True``); a copy of
+            `frame` otherwise.
+        """
+        frame = _check_frame(frame, "frame")
+        alpha = np.asarray(alpha, dtype=np.float32)
+        if alpha.shape != frame.shape[:2]:
+            raise ValueError(f"alpha: shape {alpha.shape} does not match the frame's {frame.shape[:2]}")
+        if self.method != "chroma" or not self.config.despill:
+            return frame.copy()
+        return unspill(frame, alpha, self._axes)
+
+    # -- report --------------------------------------------------------------
+
+    @property
+    def garbage_frac(self) -> float:
+        """Fraction of the frame discarded as the screen's fringe."""
+        return 0.0 if self._garbage is None else float(self._garbage.mean())
+
+    def describe(self) -> dict:
+        """What the matte is, for ``report.json`` (JSON-able).
+
+        Returns
+        -------
+        dict
+            ``method``, ``picked`` and, for chroma, ``key`` ('#rrggbb'),
+            ``key_hue``, ``key_saturation``, ``border_match``; for difference,
+            ``background`` ('plate' or 'median of K frames'), ``plate`` (its
+            name) and ``noise_sigma``; the tolerances and the fringe
+            discarded.
+        """
+        out: dict = {"method": self.method, "picked": self.picked}
+        if self.method == "none":
+            return out
+        inner, outer = self._tol
+        if self.method == "chroma":
+            out.update(
+                key=self.key.hex,
+                key_hue=self.key.hue_name,
+                key_saturation=round(self.key.saturation, 3),
+                despill=self.config.despill,
+            )
+            if self._border_match is not None:
+                out["border_match"] = round(self._border_match, 3)
+        else:
+            out.update(self._background_desc)
+            out["noise_sigma"] = [round(float(s), 2) for s in self._background.sigma]
+            out["shadow_floor"] = self.config.shadow_floor
+        out.update(
+            inner=inner,
+            outer=outer,
+            garbage_frac=round(self.garbage_frac, 4),
+            fit_size=[self._fit_shape[1], self._fit_shape[0]],
+        )
+        return out
+
+    def __repr__(self) -> str:
+        extra = f", key={self.key.hex!r}" if self.key is not None else ""
+        return f"MatteModel(method={self.method!r}{extra})"
+
+
+def fit_matte(samples: np.ndarray, config: MatteConfig) -> MatteModel:
+    """Fit a matte to frames sampled over a clip.
+
+    Parameters
+    ----------
+    samples : (K, H, W, 3) ndarray of uint8
+        Frames spread over the clip (K of about 20 to 60), at the analysis
+        resolution. More samples make the key, the median background and
+        the static fringe more reliable; the fringe needs at least 5.
+    config : MatteConfig
+
+    Returns
+    -------
+    MatteModel
+
+    Raises
+    ------
+    ValueError
+        When `samples` is not a non-empty (K, H, W, 3) uint8 stack.
+    InputUnreadable
+        When the background plate's aspect ratio differs from the samples'
+        by more than 2%.
+
+    Warns
+    -----
+    UserWarning
+        ``method='chroma'`` with ``key='auto'`` on borders with no saturated
+        colour (pure green is used).
+
+    Examples
+    --------
+    >>> frames = np.zeros((8, 60, 80, 3), np.uint8); frames[..., 1] = 200
+    >>> for k in range(8):
+    ...     frames[k, 20:50, 5 + 8 * k: 15 + 8 * k] = (200, 120, 90)
+    >>> model = fit_matte(frames, MatteConfig())
+    >>> model.method, model.describe()['key']
+    ('chroma', '#00c800')
+    >>> float(model.alpha(frames[3])[30, 30])
+    1.0
+    """
+    if not isinstance(config, MatteConfig):
+        raise ValueError(f"config: expected a MatteConfig, got {type(config).__name__}")
+    samples = np.asarray(samples)
+    if samples.ndim != 4 or samples.shape[-1] != 3 or samples.dtype != np.uint8 or len(samples) == 0:
+        raise ValueError(
+            f"samples: expected a non-empty (K, H, W, 3) uint8 array, got {samples.dtype} {samples.shape}"
+        )
+    fit_shape = samples.shape[1:3]
+    if config.method == "none":
+        return MatteModel(method="none", config=config, picked="requested: --matte none", fit_shape=fit_shape)
+    if config.method == "difference":
+        return _fit_difference(samples, config, "requested: --matte difference")
+    if config.method == "auto" and config.background is not None:
+        return _fit_difference(samples, config, "auto: a background plate was given")
+
+    key, match = _border_key(samples, config)
+    if config.method == "chroma":
+        if key.saturation == 0.0:
+            warnings.warn(
+                "chroma matte: the frame borders have no saturated colour to key; "
+                "using pure green (give --key, or use --matte difference)",
+                UserWarning,
+                stacklevel=2,
+            )
+            axes = KeyAxes((0, 255, 0))
+            key = KeyEstimate((0, 255, 0), axes.hue, axes.chroma_len, 0.0, found=False)
+        return _fit_chroma(samples, config, key, match, "requested: --matte chroma")
+
+    described = f"{key.hex}, saturation {key.saturation:.2f}, {match:.0%} of border pixels match"
+    if key.saturation >= AUTO_MIN_SATURATION and match >= AUTO_MIN_MATCH:
+        picked = f"auto: borders are a uniform saturated {key.hue_name} ({described})"
+        return _fit_chroma(samples, config, key, match, picked)
+    picked = f"auto: borders are not a uniform saturated key colour (best {described})"
+    return _fit_difference(samples, config, picked)
+
+
+def _border_key(samples, config) -> tuple[KeyEstimate, float]:
+    """The key (estimated or given) and the fraction of border pixels it keys out."""
+    pixels = border_pixels(samples)
+    if isinstance(config.key, tuple):
+        axes = KeyAxes(config.key)
+        key = KeyEstimate(config.key, axes.hue, axes.chroma_len, 1.0)
+    else:
+        key = estimate_key(pixels, hue=None if config.key == "auto" else config.key)
+        if key.saturation == 0.0:
+            return key, 0.0
+        axes = KeyAxes(key.rgb)
+    inner, outer = config.tolerances("chroma")
+    distance, _ = axes.measure(pixels.reshape(-1, 1, 3))
+    match = float(np.mean(distance <= 0.5 * (inner + outer)))
+    return key, match
+
+
+def _fit_chroma(samples, config, key, match, picked) -> MatteModel:
+    axes = KeyAxes(key.rgb)
+    inner, outer = config.tolerances("chroma")
+    raw = np.stack([soft_ramp(axes.measure(s)[0], inner, outer) for s in samples])
+    garbage = static_garbage(raw, margin_frac=config.margin_frac)
+    return MatteModel(
+        method="chroma", config=config, picked=picked, fit_shape=samples.shape[1:3],
+        key=key, garbage=garbage, border_match=match,
+    )
+
+
+def _fit_difference(samples, config, picked) -> MatteModel:
+    shape = samples.shape[1:3]
+    if config.background is not None:
+        _check_aspect(config.background.shape, shape, what="plate", name=config.background_name)
+        image = _resize(config.background, shape)
+        desc = {"background": "plate", "plate": config.background_name}
+    else:
+        image = median_background(samples)
+        desc = {"background": f"median of {len(samples)} frames"}
+    sigma = noise_sigma(samples, image)
+    background = DifferenceBackground(image, sigma, shadow_floor=config.shadow_floor)
+    inner, outer = config.tolerances("difference")
+    raw = np.stack([soft_ramp(background.scores(s)[0], inner, outer) for s in samples])
+    garbage = static_garbage(raw, margin_frac=config.margin_frac)
+    return MatteModel(
+        method="difference", config=config, picked=picked, fit_shape=shape,
+        background=background, background_desc=desc, garbage=garbage,
+    )
+
+
+def _check_frame(frame, name: str) -> np.ndarray:
+    frame = np.asarray(frame)
+    if frame.ndim != 3 or frame.shape[2] != 3 or frame.dtype != np.uint8:
+        raise ValueError(f"{name}: expected an (H, W, 3) uint8 RGB array, got {frame.dtype} {frame.shape}")
+    return frame
+
+
+def _check_aspect(shape, fit_shape, *, what: str, name: str = "") -> None:
+    aspect = shape[1] / shape[0]
+    fit_aspect = fit_shape[1] / fit_shape[0]
+    if abs(aspect / fit_aspect - 1.0) <= MAX_ASPECT_MISMATCH:
+        return
+    size = f"{shape[1]}x{shape[0]}"
+    fit = f"{fit_shape[1]}x{fit_shape[0]}"
+    if what == "plate":
+        raise InputUnreadable(
+            name,
+            f"the background plate is {size}, whose aspect ratio differs from the footage's "
+            f"({fit}) by more than {MAX_ASPECT_MISMATCH:.0%}; give a plate shot with the same camera",
+        )
+    raise ValueError(f"{what}: size {size} does not have the aspect ratio of the fitted frames ({fit})")
+
+
+def _resize(image: np.ndarray, shape) -> np.ndarray:
+    h, w = shape
+    if image.shape[:2] == (h, w):
+        return image
+    shrink = h * w < image.shape[0] * image.shape[1]
+    return cv2.resize(image, (w, h), interpolation=cv2.INTER_AREA if shrink else cv2.INTER_LINEAR)

@@ -1,0 +1,464 @@
+"""``find_loop``: source -> matte -> track -> features -> similarity -> loop.
+
+The clip is read twice at most, and never held at full resolution:
+
+1. a few *pilot* frames spread over the clip fit the matte (key colour or
+   background) and estimate the subject's size;
+2. one streaming pass at the analysis resolution (``analysis_size``, the
+   longer side) mattes each frame, finds the subject's box and keeps a small
+   premultiplied thumbnail of it (a few KB per frame);
+3. after the pass, one crop plan aligns every thumbnail (feet on the ground
+   line, centre line fixed) into feature vectors; distances, the diagonal
+   filter and loop selection run on those.
+
+Memory grows with the clip's length only through the thumbnails, the
+features and the banded distance matrix (``N * max_length`` floats).
+Exports re-read just the loop's frames at full resolution
+(:func:`iter_loop_rgba`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from pathlib import Path
+from typing import Callable, Iterator
+
+import cv2
+import numpy as np
+
+from .errors import InputUnreadable, NoSubjectFound
+from .loop import LoopCandidate, LoopConfig, PeriodEstimate, Selection, select_loop
+from .matte import MatteConfig, fit_matte
+from .similarity import (
+    FeatureConfig,
+    assemble_features,
+    banded_distances,
+    dense_to_lags,
+    distance_matrix,
+    filter_diagonals,
+    filter_lags,
+    thumbnail,
+    transition_probabilities,
+    default_sigma,
+)
+from .source import VideoInfo, open_source
+from .track import Box, CropPlan, Track, TrackConfig, box_from_alpha, crop_rgba, crop_window, make_track, plan_crop
+
+__all__ = ["FindConfig", "LoopResult", "find_loop", "iter_loop_rgba", "Progress"]
+
+Progress = Callable[[str, int, int], None]
+
+
+@dataclasses.dataclass(frozen=True)
+class FindConfig:
+    """Everything that shapes a ``find`` run (recorded in the report's ``params``).
+
+    Attributes
+    ----------
+    matte : MatteConfig
+    track : TrackConfig
+    features : FeatureConfig
+    loop : LoopConfig
+    fps : float, optional
+        Override the clip's frame rate (image sequences need it).
+    start, end : int, optional
+        First and last frame (inclusive, 0-based) to analyse.
+    analysis_size : int
+        Longer side, in pixels, at which frames are matted and tracked.
+    margin_frac : float
+        Crop margin around the largest box, as a fraction of its height.
+    align : {'feet', 'floor'}
+        Crop alignment: box bottom on the ground line (thesis), or the floor
+        fixed (for hops and jumps).
+    filter_m : int
+        Diagonal filter half-width m (2m taps); 0 disables it.
+    sigma : float, optional
+        Transition-probability sigma; default a small multiple of the mean D'.
+    dense_limit : int
+        Clips with more usable frames than this use the banded distances.
+    pilot_frames : int
+        Frames sampled to fit the matte.
+    background_path : str, optional
+        The clean plate's path, for the report (the plate itself is in
+        ``matte.background``).
+    """
+
+    matte: MatteConfig = MatteConfig()
+    track: TrackConfig = TrackConfig()
+    features: FeatureConfig = FeatureConfig()
+    loop: LoopConfig = LoopConfig()
+    fps: float | None = None
+    start: int | None = None
+    end: int | None = None
+    analysis_size: int = 640
+    margin_frac: float = 0.08
+    align: str = "feet"
+    filter_m: int = 2
+    sigma: float | None = None
+    dense_limit: int = 1500
+    pilot_frames: int = 40
+    background_path: str | None = None
+
+    def __post_init__(self):
+        if not 64 <= self.analysis_size <= 8192:
+            raise ValueError(f"analysis_size must be in 64..8192, got {self.analysis_size!r}")
+        if not 0 <= self.filter_m <= 8:
+            raise ValueError(f"filter_m must be in 0..8, got {self.filter_m!r}")
+        if self.align not in ("feet", "floor"):
+            raise ValueError(f"align must be 'feet' or 'floor', got {self.align!r}")
+        if self.sigma is not None and not self.sigma > 0:
+            raise ValueError(f"sigma must be positive, got {self.sigma!r}")
+        if self.pilot_frames < 3:
+            raise ValueError(f"pilot_frames must be >= 3, got {self.pilot_frames!r}")
+
+    def params(self) -> dict:
+        """JSON-able record of the settings (the plate by path only)."""
+        matte = {f.name: getattr(self.matte, f.name) for f in dataclasses.fields(self.matte)
+                 if f.name != "background"}
+        return {
+            "matte": _jsonable(matte),
+            "track": dataclasses.asdict(self.track),
+            "features": dataclasses.asdict(self.features),
+            "loop": dataclasses.asdict(self.loop),
+            "fps": self.fps, "start": self.start, "end": self.end,
+            "analysis_size": self.analysis_size, "margin_frac": self.margin_frac,
+            "align": self.align, "filter_m": self.filter_m, "sigma": self.sigma,
+            "dense_limit": self.dense_limit, "pilot_frames": self.pilot_frames,
+            "background_path": self.background_path,
+        }
+
+
+def _jsonable(obj):
+    if isinstance(obj, dict):
+        return {k: _jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_jsonable(v) for v in obj]
+    if isinstance(obj, np.generic):
+        return obj.item()
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    return obj
+
+
+@dataclasses.dataclass(frozen=True)
+class LoopResult:
+    """What ``find_loop`` found.
+
+    Attributes
+    ----------
+    info : VideoInfo
+    decoded_frames : int
+        Frames actually decoded in the analysed range.
+    loop : LoopCandidate or None
+        The best loop (None when no candidate fits the limits).
+    good : bool
+        Whether its seam ratio is within ``max_seam``.
+    selection : Selection
+    track : Track
+        Full-resolution boxes, usable frames, ground speed.
+    crop : CropPlan
+        Full-resolution crop.
+    matte : MatteModel
+    frames : (N,) ndarray of int
+        Source index of each analysed frame (row of the distance matrices).
+    dp : (N, N) ndarray of float32 or None
+        Filtered distances, dense (short clips only).
+    dp_lags : (N, L + 1) ndarray of float32
+        Filtered distances in lag form.
+    sigma : float
+    timings_s : dict
+    config : FindConfig
+    pilot_frames : tuple of int
+        The frames the matte was fitted on (exports refit it from them).
+    """
+
+    info: VideoInfo
+    decoded_frames: int
+    loop: LoopCandidate | None
+    good: bool
+    selection: Selection
+    track: Track
+    crop: CropPlan
+    matte: object
+    frames: np.ndarray
+    dp: np.ndarray | None
+    dp_lags: np.ndarray
+    sigma: float
+    timings_s: dict
+    config: FindConfig
+    pilot_frames: tuple[int, ...] = ()
+
+    @property
+    def period(self) -> PeriodEstimate | None:
+        return self.selection.period
+
+    def loop_frames(self) -> list[int]:
+        """Source indices of the loop, in play order."""
+        if self.loop is None:
+            return []
+        return list(range(self.loop.start, self.loop.stop + 1))
+
+    def probabilities(self) -> np.ndarray | None:
+        """Transition probabilities P from D' (dense clips only)."""
+        if self.dp is None:
+            return None
+        return transition_probabilities(self.dp, sigma=self.sigma)
+
+
+def _pilot_indices(src, k: int) -> list[int]:
+    idx = np.array(list(src.indices))
+    if idx.size <= k:
+        return idx.tolist()
+    pick = np.linspace(0, idx.size - 1, k).round().astype(int)
+    return sorted(set(idx[pick].tolist()))
+
+
+def _scale_box(box: Box | None, factor: float, size: tuple[int, int]) -> Box | None:
+    if box is None:
+        return None
+    b = box.scaled(factor)
+    w, h = size
+    return Box(max(0, b.top), max(0, b.left), min(h, b.bottom), min(w, b.right))
+
+
+def find_loop(source, config: FindConfig = FindConfig(), *, progress: Progress | None = None) -> LoopResult:
+    """Find the best seamless cycle in a clip.
+
+    Parameters
+    ----------
+    source : str or Path
+        A video, GIF, image folder or pattern (see :func:`videoloop.source.open_source`).
+    config : FindConfig
+    progress : callable(stage, done, total), optional
+        Called as frames are analysed.
+
+    Returns
+    -------
+    LoopResult
+        Also when the best loop is not good (``result.good`` is False).
+
+    Raises
+    ------
+    InputUnreadable
+        Not a video, corrupt, no frames.
+    NoSubjectFound
+        Nothing matted, or the subject never whole and in view.
+    """
+    timings: dict[str, float] = {}
+    t0 = time.perf_counter()
+    with open_source(source, fps=config.fps, start=config.start, end=config.end) as src:
+        info = src.info
+        a_w, a_h = src.size_for(config.analysis_size)
+        to_full = info.width / a_w
+        pilot_idx = _pilot_indices(src, config.pilot_frames)
+        pilot = src.read_frames(pilot_idx, max_side=config.analysis_size)
+        matte_cfg = config.matte
+        if matte_cfg.background is not None:
+            matte_cfg = dataclasses.replace(
+                matte_cfg, background=cv2.resize(matte_cfg.background, (a_w, a_h), interpolation=cv2.INTER_AREA))
+        model = fit_matte(pilot, matte_cfg)
+        timings["pilot_and_fit"] = time.perf_counter() - t0
+
+        # the feature scale, from the pilot's largest subject
+        pilot_boxes = [box_from_alpha(model.alpha(f), threshold=config.track.alpha_threshold)[0] for f in pilot]
+        sizes = [(b.width, b.height) for b in pilot_boxes if b is not None]
+        if sizes:
+            est_w = max(s[0] for s in sizes) * (1 + 2 * config.margin_frac)
+            est_h = max(s[1] for s in sizes) * (1 + 2 * config.margin_frac)
+        else:
+            est_w, est_h = a_w, a_h
+        scale = config.features.size / max(est_w, est_h, 1.0)
+
+        frames, boxes, areas, thumbs = [], [], [], []
+        total = len(src.indices)
+        t1 = time.perf_counter()
+        t_matte = 0.0
+        for index, frame in src.iter_frames(max_side=config.analysis_size):
+            tm = time.perf_counter()
+            alpha = model.alpha(frame)
+            box, area = box_from_alpha(alpha, threshold=config.track.alpha_threshold)
+            if box is not None:
+                colour = model.unspill(frame, alpha)
+                t = thumbnail(colour, alpha, box, scale=scale)
+                thumbs.append(np.clip(t * np.array([1, 1, 1, 255], np.float32) + 0.5, 0, 255).astype(np.uint8))
+            else:
+                thumbs.append(None)
+            t_matte += time.perf_counter() - tm
+            frames.append(index)
+            boxes.append(box)
+            areas.append(area)
+            if progress is not None and (len(frames) % 25 == 0 or len(frames) == total):
+                progress("analysing", len(frames), total)
+        decoded = len(frames)
+        timings["decode"] = time.perf_counter() - t1 - t_matte
+        timings["matte_track_thumbnails"] = t_matte
+    if decoded == 0:
+        raise InputUnreadable(info.path, "no frame could be decoded")
+
+    t2 = time.perf_counter()
+    track_a = make_track(frames, boxes, areas, frame_size=(a_w, a_h), config=config.track)
+    if not track_a.usable.any():
+        counts = {r: track_a.reasons.count(r) for r in set(track_a.reasons)}
+        if counts.get("missing", 0) + counts.get("small", 0) == decoded:
+            raise NoSubjectFound(decoded, "no subject found")
+        raise NoSubjectFound(decoded, "the subject is never whole and in view (it always touches the frame edge)")
+    plan_a = plan_crop(track_a, margin_frac=config.margin_frac, align=config.align)
+    track = Track(
+        frames=track_a.frames,
+        boxes=tuple(_scale_box(b, to_full, (info.width, info.height)) for b in track_a.boxes),
+        usable=track_a.usable, reasons=track_a.reasons,
+        ground_speed_px=track_a.ground_speed_px * to_full, frame_size=(info.width, info.height),
+    )
+    crop = plan_crop(track, margin_frac=config.margin_frac, align=config.align)
+
+    # features: every thumbnail on one aligned canvas
+    canvas = (max(1, int(round(plan_a.width * scale))), max(1, int(round(plan_a.height * scale))))
+    placements = []
+    for box in track_a.boxes:
+        if box is None:
+            placements.append((0, 0))
+            continue
+        win = crop_window(box, plan_a)
+        placements.append((int(round((box.top - win.top) * scale)), int(round((box.left - win.left) * scale))))
+    thumbs_f = [None if t is None else t.astype(np.float32) * np.array([1, 1, 1, 1 / 255.0], np.float32)
+                for t in thumbs]
+    features = assemble_features(thumbs_f, placements, canvas_size=canvas, config=config.features)
+    del thumbs_f, thumbs
+    timings["features"] = time.perf_counter() - t2
+
+    t3 = time.perf_counter()
+    usable = track.usable
+    lo, hi = config.loop.length_limits(info.fps, decoded)
+    max_lag = max(2, hi + 1)
+    dp = None
+    if decoded <= config.dense_limit:
+        d = distance_matrix(features, valid=usable)
+        dp = filter_diagonals(d, m=config.filter_m)
+        dp_lags = dense_to_lags(dp, max_lag=max_lag)
+        del d
+    else:
+        dp_lags = filter_lags(banded_distances(features, max_lag=max_lag, valid=usable), m=config.filter_m)
+    sigma = config.sigma if config.sigma is not None else (
+        default_sigma(dp) if dp is not None else default_sigma(dp_lags[:, 1:]))
+    timings["distances"] = time.perf_counter() - t3
+
+    t4 = time.perf_counter()
+    selection = select_loop(dp_lags, fps=info.fps, config=config.loop)
+    # candidates index rows; rows are consecutive source frames from frames[0]
+    first = frames[0]
+    sel = _offset_selection(selection, first)
+    timings["selection"] = time.perf_counter() - t4
+    timings["total"] = time.perf_counter() - t0
+    return LoopResult(
+        info=info, decoded_frames=decoded, loop=sel.best, good=sel.good, selection=sel,
+        track=track, crop=crop, matte=model, frames=np.asarray(frames), dp=dp, dp_lags=dp_lags,
+        sigma=float(sigma), timings_s={k: round(v, 4) for k, v in timings.items()}, config=config,
+        pilot_frames=tuple(int(i) for i in pilot_idx),
+    )
+
+
+def _offset_selection(sel: Selection, first: int) -> Selection:
+    if first == 0:
+        return sel
+
+    def move(c: LoopCandidate | None):
+        if c is None:
+            return None
+        return dataclasses.replace(c, start=c.start + first, stop=c.stop + first)
+
+    return dataclasses.replace(sel, best=move(sel.best), alternatives=tuple(move(c) for c in sel.alternatives))
+
+
+def iter_loop_rgba(report, *, frames=None, source=None, model=None, progress: Progress | None = None
+                   ) -> Iterator[tuple[int, np.ndarray]]:
+    """Re-read a loop's frames at full resolution as aligned RGBA crops.
+
+    Parameters
+    ----------
+    report : LoopReport
+        From :func:`videoloop.report.load_report` (or ``LoopReport.from_result``).
+    frames : sequence of int, optional
+        Source frames to yield, in order; default the loop's.
+    source : str or Path, optional
+        Read from here instead of the report's source path (a moved clip).
+    model : MatteModel, optional
+        The fitted matte; by default it is fitted again, exactly as ``find``
+        did, on the report's pilot frames.
+
+    Yields
+    ------
+    index : int
+    rgba : (crop.height, crop.width, 4) ndarray of uint8
+        Subject colours (spill removed) and alpha; transparent elsewhere.
+
+    Raises
+    ------
+    InputUnreadable
+        The source is missing or differs from the one the report was made from.
+    """
+    from .report import check_source
+
+    path = check_source(report, source)
+    if model is None:
+        model = refit_matte(report, path)
+    plan = report.crop_plan()
+    wanted = list(report.loop_frames() if frames is None else frames)
+    boxes = report.boxes()
+    with open_source(path, fps=report.source.get("fps")) as src:
+        # read in runs so a long loop never sits in memory at full resolution
+        done = 0
+        for chunk_start in range(0, len(wanted), 16):
+            chunk = wanted[chunk_start:chunk_start + 16]
+            images = src.read_frames(chunk)
+            for index, frame in zip(chunk, images):
+                box = boxes.get(index)
+                if box is None:
+                    raise InputUnreadable(report.path, f"frame {index} has no subject box in the report")
+                alpha = model.alpha(frame)
+                colour = model.unspill(frame, alpha)
+                yield index, crop_rgba(colour, alpha, crop_window(box, plan))
+                done += 1
+                if progress is not None:
+                    progress("reading loop frames", done, len(wanted))
+
+
+def refit_matte(report, path):
+    """Fit the matte again as ``find`` did: same settings, same pilot frames, same resolution."""
+    from .source import load_plate
+
+    params = report.data["params"]
+    m = dict(params.get("matte", {}))
+    pilot = report.data["matte"].get("pilot_frames")
+    if not pilot:
+        raise InputUnreadable(report.path, "the report does not list the matte's pilot frames")
+    plate = None
+    if params.get("background_path"):
+        plate = load_plate(params["background_path"])
+    try:
+        if isinstance(m.get("key"), list):
+            m["key"] = tuple(m["key"])
+        cfg = MatteConfig(**{k: v for k, v in m.items() if k in {f.name for f in dataclasses.fields(MatteConfig)}},
+                          background=plate)
+        size = int(params["analysis_size"])
+    except (TypeError, ValueError, KeyError) as err:
+        raise InputUnreadable(report.path, f"the report's matte settings are damaged ({err})") from err
+    with open_source(path, fps=report.source.get("fps")) as src:
+        samples = src.read_frames([int(i) for i in pilot], max_side=size)
+        a_w, a_h = src.size_for(size)
+    if cfg.background is not None:
+        cfg = dataclasses.replace(cfg, background=cv2.resize(cfg.background, (a_w, a_h), interpolation=cv2.INTER_AREA))
+    return fit_matte(samples, cfg)
+
+
+def thesis_line(total_frames: int, loop: LoopCandidate) -> str:
+    """The thesis' summary: ``Total frames: 131, best frames: 88-55, range: 33``.
+
+    The thesis names a loop by its transition, from the last frame back to the
+    first, and its range as their difference.
+
+    >>> thesis_line(131, LoopCandidate(55, 88, 34, 1.0, 0.9))
+    'Total frames: 131, best frames: 88-55, range: 33'
+    """
+    return f"Total frames: {total_frames}, best frames: {loop.stop}-{loop.start}, range: {loop.stop - loop.start}"
+

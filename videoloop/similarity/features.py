@@ -1,0 +1,105 @@
+"""Per-frame feature vectors: each aligned, matted crop as a small float32 vector.
+
+The crop is composited on a neutral grey so that the background never
+counts, downscaled so its longer side is ``size`` pixels, and kept in colour:
+near and far limbs differ in shading, which is what tells a full walk cycle
+from half of one.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import cv2
+import numpy as np
+
+__all__ = ["FeatureConfig", "feature_scale", "thumbnail", "assemble_features", "NEUTRAL_GREY"]
+
+NEUTRAL_GREY = 128
+
+
+@dataclasses.dataclass(frozen=True)
+class FeatureConfig:
+    """How crops become vectors.
+
+    Attributes
+    ----------
+    size : int
+        Longer side of the feature image in pixels (64-96 is typical).
+    colour : bool
+        Keep RGB (True) or use luminance only.
+    """
+
+    size: int = 80
+    colour: bool = True
+
+    def __post_init__(self):
+        if not 8 <= self.size <= 512:
+            raise ValueError(f"size must be in 8..512, got {self.size!r}")
+
+
+def feature_scale(crop_width: int, crop_height: int, *, size: int) -> float:
+    """The factor that brings a crop's longer side to ``size``."""
+    return size / float(max(crop_width, crop_height))
+
+
+def thumbnail(frame: np.ndarray, alpha: np.ndarray, box, *, scale: float) -> np.ndarray:
+    """The box region of a frame as a small premultiplied RGBA float32 patch.
+
+    Parameters
+    ----------
+    frame : (H, W, 3) ndarray of uint8
+    alpha : (H, W) ndarray of float32
+    box : Box
+        In the frame's coordinates.
+    scale : float
+        Resize factor (the feature scale in these coordinates).
+
+    Returns
+    -------
+    (h, w, 4) ndarray of float32
+        Colour premultiplied by alpha (values 0..255) and alpha (0..1).
+    """
+    rgb = frame[box.top:box.bottom, box.left:box.right].astype(np.float32)
+    a = alpha[box.top:box.bottom, box.left:box.right].astype(np.float32)
+    patch = np.dstack([rgb * a[..., None], a])
+    w = max(1, int(round(box.width * scale)))
+    h = max(1, int(round(box.height * scale)))
+    return cv2.resize(patch, (w, h), interpolation=cv2.INTER_AREA)
+
+
+def assemble_features(thumbs, placements, *, canvas_size: tuple[int, int], config: FeatureConfig) -> np.ndarray:
+    """Place each thumbnail on one aligned canvas and flatten.
+
+    Parameters
+    ----------
+    thumbs : sequence of ((h, w, 4) ndarray or None)
+        From :func:`thumbnail`; None for frames with no subject.
+    placements : sequence of (int, int)
+        ``(top, left)`` of each thumbnail on the canvas.
+    canvas_size : (int, int)
+        ``(width, height)`` of the canvas, at feature scale.
+
+    Returns
+    -------
+    (N, d) ndarray of float32
+        Zero rows for missing thumbnails.
+    """
+    cw, ch = canvas_size
+    channels = 3 if config.colour else 1
+    out = np.zeros((len(thumbs), ch * cw * channels), np.float32)
+    canvas = np.empty((ch, cw, 4), np.float32)
+    for k, (t, (top, left)) in enumerate(zip(thumbs, placements)):
+        if t is None:
+            continue
+        canvas[...] = 0.0
+        th, tw = t.shape[:2]
+        y0, x0 = max(top, 0), max(left, 0)
+        y1, x1 = min(top + th, ch), min(left + tw, cw)
+        if y1 > y0 and x1 > x0:
+            canvas[y0:y1, x0:x1] = t[y0 - top:y1 - top, x0 - left:x1 - left]
+        rgb = canvas[..., :3] + NEUTRAL_GREY * (1.0 - canvas[..., 3:4])
+        if not config.colour:
+            rgb = rgb @ np.array([0.299, 0.587, 0.114], np.float32)
+        out[k] = rgb.reshape(-1) / 255.0
+    return out

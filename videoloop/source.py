@@ -1,0 +1,512 @@
+"""Reading footage: video files, GIFs and image sequences.
+
+:func:`open_source` opens anything ffmpeg reads (mp4, mov, avi, webm, ogg,
+gif, ... through PyAV), an image-sequence folder, or a printf pattern
+(``frames/%04d.png``). Frames are streamed as ``(H, W, 3)`` uint8 RGB, the
+only place where a decoder's layout is converted.
+
+Frame counts are counted, not trusted from container metadata: opening a
+video demuxes it once (no decoding) to count its packets and learn each
+frame's timestamp, so that chosen frames can be read again by index with a
+seek; :meth:`Source.iter_frames` counts the frames it actually decodes and
+:attr:`Source.decoded_frames` tells it afterwards.
+
+Trimming (``start``/``end``) restricts which frames are yielded; indices stay
+those of the whole clip, so a report always names source frames.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import glob
+import os
+import re
+from fractions import Fraction
+from pathlib import Path
+from typing import Iterable, Iterator
+
+import cv2
+import numpy as np
+
+from .errors import InputUnreadable
+
+__all__ = ["VideoInfo", "Source", "open_source", "load_plate", "IMAGE_SUFFIXES", "DEFAULT_IMAGE_FPS"]
+
+IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".tif", ".tiff", ".bmp", ".exr", ".webp")
+DEFAULT_IMAGE_FPS = 24.0
+
+
+@dataclasses.dataclass(frozen=True)
+class VideoInfo:
+    """Facts about a source.
+
+    Attributes
+    ----------
+    path : str
+        What was opened (a file, a folder or a printf pattern).
+    kind : {'video', 'gif', 'images'}
+    n_frames : int
+        Frames in the whole clip (counted packets or files, not metadata).
+    fps : float
+        Frame rate; for a GIF with varying delays, frames / total duration.
+    width, height : int
+        Frame size in pixels.
+    frame_delays_s : tuple of float or None
+        Per-frame display times, for GIFs whose delays vary.
+    fps_assumed : bool
+        True when the source has no rate of its own (image sequence without
+        ``fps``) and :data:`DEFAULT_IMAGE_FPS` was used.
+    """
+
+    path: str
+    kind: str
+    n_frames: int
+    fps: float
+    width: int
+    height: int
+    frame_delays_s: tuple[float, ...] | None = None
+    fps_assumed: bool = False
+
+    @property
+    def duration_s(self) -> float:
+        if self.frame_delays_s:
+            return float(sum(self.frame_delays_s))
+        return self.n_frames / self.fps
+
+
+def _scaled_size(width: int, height: int, max_side: int | None) -> tuple[int, int]:
+    if max_side is None or max(width, height) <= max_side:
+        return width, height
+    scale = max_side / max(width, height)
+    return max(1, round(width * scale)), max(1, round(height * scale))
+
+
+def _resize(frame: np.ndarray, size: tuple[int, int]) -> np.ndarray:
+    if (frame.shape[1], frame.shape[0]) == size:
+        return frame
+    return cv2.resize(frame, size, interpolation=cv2.INTER_AREA)
+
+
+class Source:
+    """An opened clip. Use :func:`open_source`; use it as a context manager."""
+
+    def __init__(self, info: VideoInfo, *, start: int, end: int):
+        self.info = info
+        self.start = start
+        self.end = end  # inclusive
+        self.decoded_frames: int | None = None
+
+    # -- subclasses provide _iter_all and _read_sorted ---------------------
+    def _iter_all(self, size: tuple[int, int]) -> Iterator[tuple[int, np.ndarray]]:
+        raise NotImplementedError
+
+    def _read_sorted(self, indices: list[int], size: tuple[int, int]) -> dict[int, np.ndarray]:
+        raise NotImplementedError
+
+    def close(self) -> None:
+        pass
+
+    def __enter__(self) -> "Source":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    @property
+    def indices(self) -> range:
+        """The frame indices inside the trim range."""
+        return range(self.start, self.end + 1)
+
+    def size_for(self, max_side: int | None) -> tuple[int, int]:
+        """``(width, height)`` of frames yielded with ``max_side``."""
+        return _scaled_size(self.info.width, self.info.height, max_side)
+
+    def iter_frames(self, *, max_side: int | None = None) -> Iterator[tuple[int, np.ndarray]]:
+        """Yield ``(index, frame)`` for every frame in the trim range.
+
+        Parameters
+        ----------
+        max_side : int, optional
+            Downscale (area interpolation) so the longer side is at most this.
+
+        Yields
+        ------
+        index : int
+            0-based index in the whole clip.
+        frame : (H, W, 3) ndarray of uint8
+            RGB.
+        """
+        size = self.size_for(max_side)
+        count = 0
+        for index, frame in self._iter_all(size):
+            count += 1
+            if index < self.start:
+                continue
+            if index > self.end:
+                break
+            yield index, frame
+        else:
+            self.decoded_frames = count
+
+    def read_frames(self, indices: Iterable[int], *, max_side: int | None = None) -> np.ndarray:
+        """Read chosen frames again, in the order given.
+
+        Returns
+        -------
+        (K, H, W, 3) ndarray of uint8
+        """
+        wanted = [int(i) for i in indices]
+        for i in wanted:
+            if not 0 <= i < self.info.n_frames:
+                raise ValueError(f"frame index {i!r} outside 0..{self.info.n_frames - 1}")
+        size = self.size_for(max_side)
+        got = self._read_sorted(sorted(set(wanted)), size)
+        missing = [i for i in wanted if i not in got]
+        if missing:
+            raise InputUnreadable(
+                self.info.path, f"frames {missing[:5]} could not be decoded again; is the file damaged?"
+            )
+        if not wanted:
+            return np.zeros((0, size[1], size[0], 3), np.uint8)
+        return np.stack([got[i] for i in wanted])
+
+
+# ---------------------------------------------------------------- video files
+class _VideoSource(Source):
+    def __init__(self, path: Path, *, fps: float | None, start: int | None, end: int | None):
+        import av
+
+        self._path = path
+        try:
+            container = av.open(str(path))
+        except Exception as err:  # PyAV raises many kinds; all mean "cannot read"
+            raise InputUnreadable(path, f"not a readable video ({_short(err)})") from err
+        try:
+            if not container.streams.video:
+                raise InputUnreadable(path, "contains no video stream")
+            stream = container.streams.video[0]
+            pts: list[int] = []
+            try:
+                for packet in container.demux(stream):
+                    if packet.size == 0:
+                        continue
+                    pts.append(packet.pts if packet.pts is not None else (packet.dts or 0))
+            except Exception as err:
+                if not pts:
+                    raise InputUnreadable(path, f"cannot be demuxed ({_short(err)})") from err
+            width, height = stream.codec_context.width, stream.codec_context.height
+            time_base = stream.time_base or Fraction(1, 1000)
+            rate = stream.average_rate or stream.guessed_rate
+            is_gif = stream.codec_context.name == "gif"
+        finally:
+            container.close()
+        if not pts or not width or not height:
+            raise InputUnreadable(path, "has no video frames")
+        self._pts = sorted(pts)
+        n = len(self._pts)
+        delays = None
+        if is_gif:
+            delays_arr = _gif_delays(path, n)
+            if not np.allclose(delays_arr, delays_arr[0], atol=1e-3):
+                delays = tuple(float(x) for x in delays_arr)
+            native_fps = n / float(delays_arr.sum())
+        else:
+            native_fps = float(rate) if rate else 0.0
+        if fps is None and native_fps <= 0:
+            raise InputUnreadable(path, "has no frame rate; give one with --fps")
+        info = VideoInfo(
+            path=str(path), kind="gif" if is_gif else "video", n_frames=n,
+            fps=float(fps) if fps else native_fps, width=int(width), height=int(height),
+            frame_delays_s=delays,
+        )
+        s, e = _trim(info, start, end)
+        super().__init__(info, start=s, end=e)
+        self._time_base = time_base
+
+    def _open_stream(self):
+        import av
+
+        container = av.open(str(self._path))
+        stream = container.streams.video[0]
+        stream.thread_type = "AUTO"
+        return container, stream
+
+    def _to_rgb(self, frame, size: tuple[int, int]) -> np.ndarray:
+        if (frame.width, frame.height) == size:
+            return frame.to_ndarray(format="rgb24")
+        return frame.to_ndarray(format="rgb24", width=size[0], height=size[1], interpolation="AREA")
+
+    def _iter_all(self, size):
+        container, stream = self._open_stream()
+        try:
+            seeking = self.start > 0
+            if seeking:
+                container.seek(self._pts[self.start], stream=stream, backward=True, any_frame=False)
+            counter = -1
+            for frame in self._decode(container, stream):
+                i = self._index_of(frame.pts)
+                if i is None:
+                    if seeking and counter < 0:
+                        # timestamps do not name frames: decode from the top and count
+                        container.close()
+                        container, stream = self._open_stream()
+                        seeking = False
+                        for j, f in enumerate(self._decode(container, stream)):
+                            yield j, self._to_rgb(f, size)
+                        return
+                    i = counter + 1
+                counter = i
+                if i >= self.start:
+                    yield i, self._to_rgb(frame, size)
+        finally:
+            container.close()
+
+    def _index_of(self, pts) -> int | None:
+        if pts is None:
+            return None
+        i = int(np.searchsorted(self._pts, pts))
+        if i < len(self._pts) and self._pts[i] == pts:
+            return i
+        return None
+
+    def _decode(self, container, stream):
+        try:
+            for frame in container.decode(stream):
+                yield frame
+        except Exception as err:  # a damaged tail: stop where decoding stops
+            self._decode_error = _short(err)
+            return
+
+    def _read_sorted(self, indices, size):
+        got: dict[int, np.ndarray] = {}
+        if not indices:
+            return got
+        container, stream = self._open_stream()
+        try:
+            # group runs so a contiguous loop costs one seek
+            pos = 0
+            while pos < len(indices):
+                first = indices[pos]
+                container.seek(self._pts[first], stream=stream, backward=True, any_frame=False)
+                last_wanted = indices[-1]
+                sequential = None
+                for frame in self._decode(container, stream):
+                    i = self._index_of(frame.pts)
+                    if i is None:
+                        # no usable timestamps: count from the seek point
+                        sequential = (sequential + 1) if sequential is not None else 0
+                        i = sequential
+                    if i in indices[pos:] and i not in got:
+                        got[i] = self._to_rgb(frame, size)
+                    if i >= last_wanted:
+                        break
+                    # a gap larger than a few hundred frames: seek again
+                    nxt = next((j for j in indices[pos:] if j not in got), None)
+                    if nxt is not None and nxt - i > 300:
+                        break
+                remaining = [j for j in indices[pos:] if j not in got]
+                if not remaining:
+                    break
+                if remaining[0] == first:  # seeking did not reach it
+                    break
+                pos = indices.index(remaining[0])
+        finally:
+            container.close()
+        return got
+
+
+# ------------------------------------------------------------ image sequences
+_NUM = re.compile(r"(\d+)(?!.*\d)")
+
+
+class _ImageSource(Source):
+    def __init__(self, files: list[Path], label: str, *, fps, start, end):
+        if not files:
+            raise InputUnreadable(label, "no images found (looked for " + ", ".join(IMAGE_SUFFIXES) + ")")
+        self._files = files
+        first = self._load(files[0])
+        height, width = first.shape[:2]
+        info = VideoInfo(
+            path=label, kind="images", n_frames=len(files),
+            fps=float(fps) if fps else DEFAULT_IMAGE_FPS, width=width, height=height,
+            fps_assumed=fps is None,
+        )
+        s, e = _trim(info, start, end)
+        super().__init__(info, start=s, end=e)
+
+    def _load(self, path: Path) -> np.ndarray:
+        data = np.fromfile(str(path), dtype=np.uint8)
+        img = cv2.imdecode(data, cv2.IMREAD_UNCHANGED) if data.size else None
+        if img is None:
+            raise InputUnreadable(path, "not a readable image")
+        if img.dtype != np.uint8:
+            img = (img.astype(np.float32) * (255.0 / np.iinfo(img.dtype).max if img.dtype.kind == "u" else 255.0))
+            img = np.clip(img, 0, 255).astype(np.uint8)
+        if img.ndim == 2:
+            return cv2.cvtColor(img, cv2.COLOR_GRAY2RGB)
+        if img.shape[2] == 4:
+            return cv2.cvtColor(img, cv2.COLOR_BGRA2RGB)
+        return cv2.cvtColor(img, cv2.COLOR_BGR2RGB)
+
+    def _frame(self, i: int, size) -> np.ndarray:
+        img = self._load(self._files[i])
+        if img.shape[:2] != (self.info.height, self.info.width):
+            raise InputUnreadable(
+                self._files[i],
+                f"is {img.shape[1]}x{img.shape[0]} but the sequence is "
+                f"{self.info.width}x{self.info.height}; all images must have one size",
+            )
+        return _resize(img, size)
+
+    def _iter_all(self, size):
+        for i in range(len(self._files)):
+            if i < self.start:
+                continue
+            yield i, self._frame(i, size)
+
+    def _read_sorted(self, indices, size):
+        return {i: self._frame(i, size) for i in indices}
+
+
+def _natural_key(path: Path):
+    m = _NUM.search(path.stem)
+    return (int(m.group(1)) if m else -1, path.name)
+
+
+def _check_numbering(files: list[Path], label: str) -> None:
+    numbers = [_NUM.search(f.stem) for f in files]
+    if all(numbers):
+        values = [int(m.group(1)) for m in numbers]
+        gaps = [b for a, b in zip(values, values[1:]) if b != a + 1]
+        if gaps:
+            missing = values[values.index(gaps[0]) - 1] + 1
+            raise InputUnreadable(label, f"image number {missing} is missing from the sequence")
+
+
+def _images_from_folder(folder: Path) -> list[Path]:
+    files = [p for p in folder.iterdir() if p.is_file() and p.suffix.lower() in IMAGE_SUFFIXES]
+    files.sort(key=_natural_key)
+    return files
+
+
+def _images_from_pattern(pattern: str) -> list[Path]:
+    m = re.search(r"%0?(\d*)d", pattern)
+    if not m:
+        return sorted(Path(p) for p in glob.glob(pattern))
+    regex = re.escape(pattern[: m.start()]) + r"(\d+)" + re.escape(pattern[m.end():])
+    folder = Path(pattern).parent
+    if not folder.is_dir():
+        return []
+    found = []
+    for p in folder.iterdir():
+        mm = re.fullmatch(regex, str(p))
+        if mm:
+            found.append((int(mm.group(1)), p))
+    found.sort()
+    return [p for _, p in found]
+
+
+def _trim(info: VideoInfo, start: int | None, end: int | None) -> tuple[int, int]:
+    n = info.n_frames
+    s = 0 if start is None else int(start)
+    e = n - 1 if end is None else int(end)
+    if not 0 <= s < n:
+        raise ValueError(f"start={start!r} is outside the clip's frames 0..{n - 1}")
+    if not s <= e:
+        raise ValueError(f"end={end!r} is before start={s!r}")
+    return s, min(e, n - 1)
+
+
+def _gif_delays(path: Path, n: int) -> np.ndarray:
+    """Per-frame delays of a GIF in seconds (Pillow reads the real ones, the last included)."""
+    from PIL import Image
+
+    delays = []
+    with Image.open(path) as im:
+        for k in range(getattr(im, "n_frames", 1)):
+            im.seek(k)
+            delays.append(im.info.get("duration", 100) or 100)
+    arr = np.asarray(delays[:n], dtype=np.float64) / 1000.0
+    if arr.size < n:
+        arr = np.append(arr, np.full(n - arr.size, np.median(arr) if arr.size else 0.1))
+    # browsers show delays under 20 ms as 100 ms; keep the file's own numbers
+    arr[arr <= 0] = 0.1
+    return arr
+
+
+def _short(err: BaseException) -> str:
+    text = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
+    return text[:160]
+
+
+def open_source(path, *, fps: float | None = None, start: int | None = None,
+                end: int | None = None) -> Source:
+    """Open a clip for streaming.
+
+    Parameters
+    ----------
+    path : str or Path
+        A video file, a GIF, a folder of images, or a printf pattern such as
+        ``frames/%04d.png`` (a glob such as ``frames/*.png`` works too).
+    fps : float, optional
+        Frame rate; required in spirit for image sequences (default
+        :data:`DEFAULT_IMAGE_FPS`), overrides a video's own rate.
+    start, end : int, optional
+        First and last (inclusive) 0-based frame to use.
+
+    Raises
+    ------
+    InputUnreadable
+        The path does not exist, is empty, is not a video, has no frames, or
+        an image sequence has mixed sizes or a missing number.
+    ValueError
+        ``fps``, ``start`` or ``end`` out of range.
+    """
+    if fps is not None and not (np.isfinite(fps) and fps > 0):
+        raise ValueError(f"fps must be a positive number, got {fps!r}")
+    text = str(path)
+    p = Path(text)
+    if "%" in text or any(c in text for c in "*?["):
+        files = _images_from_pattern(text)
+        if not files:
+            raise InputUnreadable(text, "no images match this pattern")
+        _check_numbering(files, text)
+        return _ImageSource(files, text, fps=fps, start=start, end=end)
+    if not p.exists():
+        raise InputUnreadable(p, "no such file or folder")
+    if p.is_dir():
+        files = _images_from_folder(p)
+        if files:
+            _check_numbering(files, text)
+        return _ImageSource(files, text, fps=fps, start=start, end=end)
+    if p.suffix.lower() in IMAGE_SUFFIXES:
+        raise InputUnreadable(p, "is a single image; give the folder or a pattern such as frames/%04d.png")
+    if p.stat().st_size == 0:
+        raise InputUnreadable(p, "is an empty file")
+    if not os.access(p, os.R_OK):
+        raise InputUnreadable(p, "is not readable (permissions)")
+    return _VideoSource(p, fps=fps, start=start, end=end)
+
+
+def load_plate(path, *, max_frames: int = 50) -> np.ndarray:
+    """A clean plate (the scene with nobody in it) from an image or a clip.
+
+    A clip gives the per-pixel median of up to ``max_frames`` of its frames.
+
+    Returns
+    -------
+    (H, W, 3) ndarray of uint8
+    """
+    p = Path(path)
+    if not p.exists():
+        raise InputUnreadable(p, "no such background plate")
+    if p.is_file() and p.suffix.lower() in IMAGE_SUFFIXES:
+        data = np.fromfile(str(p), np.uint8)
+        img = cv2.imdecode(data, cv2.IMREAD_COLOR) if data.size else None
+        if img is None:
+            raise InputUnreadable(p, "not a readable image")
+        return cv2.cvtColor(img, cv2.COLOR_BGR2RGB)
+    with open_source(p) as src:
+        idx = np.linspace(0, src.info.n_frames - 1, min(max_frames, src.info.n_frames)).round().astype(int)
+        frames = src.read_frames(sorted(set(idx.tolist())))
+    return np.median(frames, axis=0).astype(np.uint8)
