@@ -34,7 +34,7 @@ SAMPLES_DIR = Path(__file__).resolve().parent
 
 _CROSSING = WalkerSpec(
     width=320, height=240, n_frames=100, period_frames=24, mode="cross", direction=-1,
-    background="green", figure_height_frac=0.45, stride_frac=0.72, seed=1,
+    background="green", figure_height_frac=0.45, stride_frac=0.72, start_x_frac=1.0, seed=1,
 )
 
 

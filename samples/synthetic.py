@@ -797,12 +797,14 @@ def render_nonperiodic(
     plate = render_background(big).astype(np.float32)
     if background == "green":
         plate = _tracking_marks(plate, rng, margin)
-    shake = _smooth_walk(rng, n_frames, 2, step=0.25 * margin, pull=0.15, limit=0.9 * margin)
+    # smooth random walks with long-memory velocities: nothing comes back
+    shake = _smooth_walk(rng, n_frames, 2, step=0.03 * margin, memory=0.9, pull=0.01, limit=0.9 * margin)
     n_blobs = 5
-    centre = _smooth_walk(rng, n_frames, 2, step=0.012 * width, pull=0.01, limit=0.3 * width)
-    offsets = _smooth_walk(rng, n_frames, 2 * n_blobs, step=0.01 * height, pull=0.02, limit=0.18 * height)
-    sizes = np.exp(_smooth_walk(rng, n_frames, 2 * n_blobs, step=0.03, pull=0.02, limit=0.5))
-    angles = np.cumsum(rng.normal(0.0, 0.08, (n_frames, n_blobs)), axis=0)
+    centre = _smooth_walk(rng, n_frames, 2, step=0.004 * width, pull=0.002, limit=0.3 * width)
+    offsets = _smooth_walk(rng, n_frames, 2 * n_blobs, step=0.004 * height, pull=0.004, limit=0.2 * height,
+                           spread=0.07 * height)
+    sizes = np.exp(_smooth_walk(rng, n_frames, 2 * n_blobs, step=0.012, pull=0.004, limit=0.6, spread=0.2))
+    angles = _smooth_walk(rng, n_frames, n_blobs, step=0.012, pull=0.0, limit=np.inf, spread=1.5)
     colours = np.array([[210, 90, 70], [230, 190, 120], [120, 70, 50], [200, 120, 160], [240, 230, 210]],
                        np.float32)
     ys, xs = np.mgrid[0:height, 0:width].astype(np.float32) + 0.5
@@ -823,13 +825,17 @@ def render_nonperiodic(
     return frames
 
 
-def _smooth_walk(rng, n: int, dims: int, *, step: float, pull: float, limit: float) -> np.ndarray:
-    """Integrated random walk (random velocity) pulled back toward 0 and bounded."""
+def _smooth_walk(rng, n: int, dims: int, *, step: float, pull: float, limit: float,
+                 memory: float = 0.95, spread: float = 0.0) -> np.ndarray:
+    """Integrated random walk (random velocity) pulled weakly toward 0 and bounded.
+
+    Starts at a random position (standard deviation ``spread``), already moving.
+    """
     out = np.zeros((n, dims))
-    pos = np.zeros(dims)
-    vel = np.zeros(dims)
+    pos = np.clip(rng.normal(0.0, spread, dims), -limit, limit) if spread > 0 else np.zeros(dims)
+    vel = rng.normal(0.0, step / math.sqrt(1.0 - memory**2), dims)  # already moving
     for t in range(n):
-        vel = 0.85 * vel + rng.normal(0.0, step, dims) - pull * pos
+        vel = memory * vel + rng.normal(0.0, step, dims) - pull * pos
         pos = np.clip(pos + vel, -limit, limit)
         out[t] = pos
     return out

@@ -54,7 +54,8 @@ class LoopConfig:
     gait : {'biped', 'any'}
         ``'biped'``: the cycle is a whole stride (two steps).
     max_seam : float
-        A loop whose seam ratio exceeds this is not good.
+        A loop whose seam ratio exceeds this is not good; nor is any loop
+        when the lag profile has no minimum at all (nothing repeats).
     alternatives : int
         How many distinct alternatives to report.
     period_tolerance : float
@@ -70,7 +71,7 @@ class LoopConfig:
     max_seconds: float = 4.0
     cycles: int = 1
     gait: str = "biped"
-    max_seam: float = 2.0
+    max_seam: float = 1.5
     alternatives: int = 4
     period_tolerance: float = 0.12
     two_cycle_gain: float = 0.7
@@ -213,6 +214,25 @@ def _minima(prof: np.ndarray, lo: int, hi: int) -> list[int]:
     return [int(p + lo) for p in peaks if p < seg.size]
 
 
+def _dip_near_half(prof: np.ndarray, lag: int) -> int | None:
+    """A real dip of the profile near ``lag / 2``: interior, with a rise on both sides."""
+    q = max(1, lag // 4)
+    lo, hi = max(2, int(round(lag * 0.4))), int(round(lag * 0.6))
+    finite = prof[np.isfinite(prof)]
+    if finite.size == 0 or hi - lo < 0:
+        return None
+    span = float(finite.max() - finite.min())
+    best = None
+    for h in range(lo, hi + 1):
+        if h - q < 0 or h + q >= prof.size or not np.isfinite(prof[h - q:h + q + 1]).all():
+            continue
+        left, right = prof[h - q:h].max(), prof[h + 1:h + q + 1].max()
+        if prof[h] <= prof[h - 1] and prof[h] <= prof[h + 1] and min(left, right) - prof[h] > 0.08 * span:
+            if best is None or prof[h] < prof[best]:
+                best = h
+    return best
+
+
 def _near(minima: list[int], target: float, tol: float) -> int | None:
     best = None
     for m in minima:
@@ -251,7 +271,7 @@ def estimate_period(dp_lags: np.ndarray, *, min_length: int, max_length: int,
             choice += f" (shorter than the minimum length {lo}, so two: {twice})"
         return PeriodEstimate(period, None, tuple(minima), shown, choice)
     # biped: is the first minimum a step or already a stride?
-    half = _near(_minima(prof, max(2, int(first * 0.35)), max(3, int(first * 0.65))), first / 2.0, 0.15)
+    half = _dip_near_half(prof, first)
     if half is not None and half >= 2:
         step, stride = half, first
         choice = (f"lag profile minima at {minima} and a dip at {half}: steps of {half} frames, "
@@ -363,7 +383,8 @@ def select_loop(dp_lags: np.ndarray, *, fps: float, config: LoopConfig = LoopCon
         if not any(abs(c.start - o.start) < max(3, o.length // 3) and abs(c.length - o.length) <= 2
                    for o in [best, *alts]):
             alts.append(c)
-    good = bool(best.seam_ratio <= config.max_seam)
+    # a loop made up of the shortest lag of footage with no repeat in it is not a loop
+    good = bool(best.seam_ratio <= config.max_seam and period.minima)
     return Selection(best, good, tuple(alts), period, (lo, hi), config.max_seam)
 
 

@@ -35,6 +35,7 @@ def _register() -> None:
     from . import find as _find
 
     cli.add_command(_find.find)
+    from . import export as _export; cli.add_command(_export.export)
 
 
 _register()

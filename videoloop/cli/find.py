@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 import json
 from pathlib import Path
 
@@ -21,10 +20,6 @@ Examples:
   videoloop find take2.avi --matte difference --background plate.png
   videoloop find run.mov --min-length 0.3s --max-length 2s --cycles 2
 """
-
-
-def _frames(length, fps_hint=None):
-    return length
 
 
 def build_config(*, fps, start, end, matte, key, background, min_length, max_length, cycles, gait,
@@ -79,8 +74,8 @@ def build_config(*, fps, start, end, matte, key, background, min_length, max_len
 @click.option("--cycles", type=click.IntRange(min=1), default=1, show_default=True, help="Cycles in the loop.")
 @click.option("--gait", type=click.Choice(["biped", "any"]), default="biped", show_default=True,
               help="biped: the cycle is a whole stride (two steps); any: the first repeat is the cycle.")
-@click.option("--max-seam", type=click.FloatRange(min=0, min_open=True), default=2.0, show_default=True,
-              help="Seam ratios above this are 'no good loop' (exit 3).")
+@click.option("--max-seam", type=click.FloatRange(min=0, min_open=True), default=1.5, show_default=True,
+              help="Seam ratios above this are 'no good loop' (exit 3); so is footage with no repeat at all.")
 @click.option("--sigma", type=click.FloatRange(min=0, min_open=True), help="Transition-probability sigma (default: 0.05 x mean D').")
 @click.option("--filter-m", type=click.IntRange(0, 8), default=2, show_default=True,
               help="Diagonal filter over 2m neighbouring frames (keeps dynamics); 0 = off.")
@@ -149,5 +144,3 @@ def find(source, output, force, as_json, quiet, fps, start, end, matte, key, bac
         return EXIT_NO_LOOP
     return 0
 
-
-_ = dataclasses

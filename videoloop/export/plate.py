@@ -12,10 +12,10 @@ Two styles:
 
 Under each cell a label gives its number in the loop (1-based) and the source
 frame it shows (0-based, as in the report). A caption gives the clip's name
-and the thesis' line ``Total frames: N, best frames: a-b, range: r`` (``a``
-is the frame that matches the loop's first frame ``b``, so the loop plays
-``b .. a-1`` and ``r = a - b`` is its length), the frame rate and the
-duration of one cycle.
+and the thesis' line ``Total frames: N, best frames: a-b, range: r`` (the
+loop's transition from its last frame ``a`` back to its first ``b``, and
+``r = a - b``, as :func:`videoloop.pipeline.thesis_line` writes it), the
+frame rate and the duration of one cycle.
 """
 
 from __future__ import annotations
@@ -153,7 +153,8 @@ def plate_caption(
     total_frames : int
         Frames in the source.
     start, length : int
-        The loop: source frames ``start .. start+length-1``.
+        The loop: source frames ``start .. start+length-1`` (so it ends at
+        ``stop = start + length - 1``).
     fps : float
         Source frame rate.
     shown, every : int
@@ -165,14 +166,14 @@ def plate_caption(
 
     Examples
     --------
-    >>> plate_caption('female walk', total_frames=131, start=55, length=33, fps=30)[1]
+    >>> plate_caption('female walk', total_frames=131, start=55, length=34, fps=30)[1]
     'Total frames: 131, best frames: 88-55, range: 33'
     """
     lines = [
         str(name),
-        f"Total frames: {total_frames}, best frames: {start + length}-{start}, range: {length}",
+        f"Total frames: {total_frames}, best frames: {start + length - 1}-{start}, range: {length - 1}",
     ]
-    detail = f"{fps:g} fps, {length / fps:.2f} s per cycle"
+    detail = f"{length} frames at {fps:g} fps, {length / fps:.2f} s per cycle"
     if every > 1:
         detail += f"; every {every} frames ({shown if shown is not None else math.ceil(length / every)} shown)"
     lines.append(detail)

@@ -1,12 +1,14 @@
-"""From raw per-pixel alpha to the subject's matte: ramps, specks, holes, fringe.
+"""From raw per-pixel alpha to the subject's matte: ramps, specks, holes, edges.
 
 The raw alpha of a keyer is noisy: compression specks, a flicker on the
-screen, a hole where the subject shares the screen's hue. :func:`clean_alpha`
-keeps the large connected pieces of the subject, fills its small holes,
-drops the *garbage* (the fringe where the screen ends, found once per clip by
-:func:`static_garbage`), and lets brightness mixing shape the soft edge only
-in a thin band around what was kept, so that a dark subject's edges are soft
-while a shadow further away stays background.
+screen, a hole where the subject shares the screen's hue. :func:`subject_mask`
+keeps the large connected pieces of the subject and fills its small holes,
+leaving out the *garbage* (the fringe where the screen ends, found once per
+clip by :func:`static_garbage`). :func:`refine_edges` then sets alpha to 1
+inside, 0 away from the subject, and to the local mixing ratio of subject
+and background colour on a thin band along the outline: a dark subject's
+edge blends into the screen by brightness, which the brightness-free raw
+alpha cannot see, while a shadow further away stays background.
 """
 
 from __future__ import annotations
@@ -14,7 +16,7 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-__all__ = ["soft_ramp", "clean_alpha", "static_garbage", "fringe_mask", "edge_radius"]
+__all__ = ["soft_ramp", "subject_mask", "refine_edges", "static_garbage", "fringe_mask", "edge_radius"]
 
 #: A pixel not background in at least this fraction of the samples is static.
 STATIC_FRAC = 0.9
@@ -111,46 +113,40 @@ def _disk(radius: int) -> np.ndarray:
     return cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1, 2 * radius + 1))
 
 
-def clean_alpha(
+def subject_mask(
     alpha: np.ndarray,
     *,
-    mix_alpha: np.ndarray | None = None,
     garbage: np.ndarray | None = None,
     min_area_frac: float,
     max_hole_frac: float,
-    edge_px: int,
 ) -> np.ndarray:
-    """Keep the subject's large pieces, fill small holes, soften the edge.
+    """The subject's large pieces, with their small holes filled.
 
     Parameters
     ----------
     alpha : (H, W) ndarray of float32
-        Raw soft alpha that treats shadows as background.
-    mix_alpha : (H, W) ndarray of float32, keyword-only, optional
-        Alpha that follows brightness mixing (right at soft edges, wrong on
-        shadows); used only within `edge_px` of the kept subject.
+        Raw soft alpha.
     garbage : (H, W) ndarray of bool, keyword-only, optional
         Pixels that are never subject.
     min_area_frac : float, keyword-only
         Pieces (8-connected, alpha >= 0.5) smaller than this fraction of the
-        frame are dropped.
+        frame are dropped as specks.
     max_hole_frac : float, keyword-only
-        Enclosed holes smaller than this fraction of the frame are filled.
-    edge_px : int, keyword-only
-        Width of the soft-edge band kept around the subject.
+        Enclosed holes (4-connected) smaller than this fraction of the frame
+        are filled.
 
     Returns
     -------
-    (H, W) ndarray of float32
-        A new array in [0, 1]; 0 away from the kept pieces.
+    (H, W) ndarray of uint8
+        1 on the subject, 0 elsewhere.
 
     Examples
     --------
     >>> a = np.zeros((40, 40), np.float32); a[10:30, 10:30] = 1; a[2, 2] = 1
     >>> a[20, 20] = 0                              # a one-pixel hole
-    >>> out = clean_alpha(a, min_area_frac=0.01, max_hole_frac=0.01, edge_px=1)
-    >>> float(out[2, 2]), float(out[20, 20]), float(out.sum())
-    (0.0, 1.0, 400.0)
+    >>> m = subject_mask(a, min_area_frac=0.01, max_hole_frac=0.01)
+    >>> int(m[2, 2]), int(m[20, 20]), int(m.sum())
+    (0, 1, 400)
     """
     h, w = alpha.shape
     core = (alpha >= 0.5).astype(np.uint8)
@@ -160,18 +156,9 @@ def clean_alpha(
     lut = np.zeros(n, dtype=np.uint8)
     lut[1:] = stats[1:, cv2.CC_STAT_AREA] >= max(1.0, min_area_frac * h * w)
     kept = lut[labels]
-    if not kept.any():
-        return np.zeros((h, w), dtype=np.float32)
-    holes = _small_holes(kept, max_hole_frac * h * w)
-    region = kept | holes
-    if edge_px > 0:
-        region = cv2.dilate(region, _disk(edge_px))
-    out = alpha if mix_alpha is None else np.maximum(alpha, mix_alpha)
-    out = out * region.astype(np.float32)
-    out[holes > 0] = 1.0
-    if garbage is not None:
-        out[garbage] = 0.0
-    return out.astype(np.float32, copy=False)
+    if kept.any():
+        kept |= _small_holes(kept, max_hole_frac * h * w)
+    return kept
 
 
 def _small_holes(kept: np.ndarray, max_area: float) -> np.ndarray:
@@ -187,3 +174,98 @@ def _small_holes(kept: np.ndarray, max_area: float) -> np.ndarray:
     lut = (inside & small).astype(np.uint8)
     lut[0] = 0
     return lut[labels]
+
+
+#: Foreground and background colours closer than this (0..255 units) give
+#: no usable mixing ratio; the raw alpha is kept there.
+MIN_CONTRAST = 24.0
+
+
+def refine_edges(
+    frame: np.ndarray,
+    alpha: np.ndarray,
+    mask: np.ndarray,
+    *,
+    edge_px: int,
+    background: np.ndarray | None = None,
+    garbage: np.ndarray | None = None,
+) -> np.ndarray:
+    """Final alpha: 1 inside the subject, 0 away from it, mixing ratios at its edge.
+
+    At the edge (within `edge_px` of the subject's outline) each pixel is
+    taken as a mix of the subject's colour ``F`` and the background's ``B``
+    there, and alpha is the projection ``(I - B) . (F - B) / |F - B|^2``.
+    ``F`` is the mean colour of the nearby subject interior. ``B`` is the
+    mean of the nearby definite background (for a screen: the local screen,
+    shadowed or not), or, when a background image is given, that image
+    scaled per channel by the nearby ratio of frame to background (which
+    carries a shadow; 1 with no definite background nearby). Where ``F`` and ``B`` are too alike, or either is
+    missing, the raw alpha is kept.
+
+    Parameters
+    ----------
+    frame : (H, W, 3) ndarray of uint8
+    alpha : (H, W) ndarray of float32
+        Raw soft alpha.
+    mask : (H, W) ndarray of uint8
+        The subject (see :func:`subject_mask`).
+    edge_px : int, keyword-only
+        Width of the edge band on each side of the outline.
+    background : (H, W, 3) ndarray, keyword-only, optional
+        The background image (difference matte).
+    garbage : (H, W) ndarray of bool, keyword-only, optional
+        Set to 0 at the end.
+
+    Returns
+    -------
+    (H, W) ndarray of float32
+        A new array in [0, 1].
+    """
+    h, w = alpha.shape
+    out = np.zeros((h, w), dtype=np.float32)
+    rows = np.flatnonzero(mask.any(axis=1))
+    if rows.size == 0:
+        return out
+    cols = np.flatnonzero(mask.any(axis=0))
+    radius = edge_px + 2
+    pad = edge_px + radius + 1
+    y0, y1 = max(rows[0] - pad, 0), min(rows[-1] + 1 + pad, h)
+    x0, x1 = max(cols[0] - pad, 0), min(cols[-1] + 1 + pad, w)
+    roi = (slice(y0, y1), slice(x0, x1))
+    m, a = mask[roi], alpha[roi]
+    if edge_px <= 0:
+        out[roi] = np.where(m > 0, np.maximum(a, 0.0), 0.0)
+        return _drop(out, garbage)
+    fg = cv2.erode(m, _disk(1))
+    near = cv2.dilate(m, _disk(edge_px))
+    band = (near > 0) & (fg == 0)
+    bg = ((near == 0) & (a <= 0.02)).astype(np.float32)
+    img = frame[roi].astype(np.float32)
+    k = (2 * radius + 1, 2 * radius + 1)
+    f_w = cv2.boxFilter(fg.astype(np.float32), -1, k, normalize=False)
+    f_col = cv2.boxFilter(img * fg[..., None], -1, k, normalize=False) / np.maximum(f_w, 1.0)[..., None]
+    b_w = cv2.boxFilter(bg, -1, k, normalize=False)
+    if background is None:
+        b_col = cv2.boxFilter(img * bg[..., None], -1, k, normalize=False) / np.maximum(b_w, 1.0)[..., None]
+    else:
+        plate = background[roi].astype(np.float32)
+        num = cv2.boxFilter(img * bg[..., None], -1, k, normalize=False)
+        den = cv2.boxFilter(plate * bg[..., None], -1, k, normalize=False)
+        gain = np.where(den > 1.0, num / np.maximum(den, 1.0), 1.0)
+        b_col = plate * np.clip(gain, 0.0, 1.5)
+    d = f_col - b_col
+    dd = np.einsum("hwc,hwc->hw", d, d)
+    mixed = np.einsum("hwc,hwc->hw", img - b_col, d) / np.maximum(dd, 1.0)
+    usable = (f_w > 0) & (dd >= MIN_CONTRAST**2)
+    if background is None:
+        usable &= b_w > 0
+    edge = np.where(usable, np.clip(mixed, 0.0, 1.0), a)
+    res = np.where(fg > 0, 1.0, np.where(band, edge, 0.0)).astype(np.float32)
+    out[roi] = res
+    return _drop(out, garbage)
+
+
+def _drop(alpha: np.ndarray, garbage: np.ndarray | None) -> np.ndarray:
+    if garbage is not None:
+        alpha[garbage] = 0.0
+    return alpha

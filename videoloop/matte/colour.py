@@ -42,6 +42,7 @@ EPS = 16.0
 SQRT3 = math.sqrt(3.0)
 
 # rows: a, b  (applied to RGB)
+_INV_BRIGHTNESS = (1.0 / (np.arange(256) + EPS)).astype(np.float32)
 _AB = np.array([[1.0, -0.5, -0.5], [0.0, SQRT3 / 2, -SQRT3 / 2]], dtype=np.float64)
 
 
@@ -126,8 +127,10 @@ class KeyAxes:
         if norm < 1e-6:
             raise ValueError(f"key: a grey colour {tuple(self.rgb)} cannot be keyed")
         u = ab / norm
-        # rows: s, t (applied to RGB)
-        self._st = np.stack([u @ _AB, np.array([-u[1], u[0]]) @ _AB]).astype(np.float32)
+        # rows: s, t, unused (applied to RGB; cv2.transform is fastest 3 -> 3)
+        st = np.stack([u @ _AB, np.array([-u[1], u[0]]) @ _AB])
+        self._st = st.astype(np.float32)
+        self._st3 = np.vstack([st, np.zeros((1, 3))]).astype(np.float32)
         self.hue = float(hue_deg(ab))
         self.chroma_len = norm / (float(self.rgb.max()) + EPS)
         self.spill_key = norm  # t = 0 for the key itself
@@ -150,39 +153,29 @@ class KeyAxes:
             frame = frame.astype(np.float32)
         return cv2.transform(frame, self._st)
 
-    def measure(self, frame: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Chroma distance from the key, and the spill-based alpha.
+    def distance(self, frame: np.ndarray) -> np.ndarray:
+        """Chroma distance of each pixel from the key.
 
         Parameters
         ----------
         frame : (H, W, 3) ndarray of uint8
+            Or ``(N, 1, 3)`` for a list of colours.
 
         Returns
         -------
-        distance : (H, W) ndarray of float32
+        (H, W) ndarray of float32
             Distance from the key in the chroma plane, divided by the key's
             chroma length: 0 at the key and at any darker or brighter shade
             of it (a shadow), 1 at grey. Colours more saturated than the key
             along its hue count as the key.
-        mix_alpha : (H, W) ndarray of float32
-            ``1 - spill / spill_key`` clipped to [0, 1]: the fraction of a
-            pixel that is not screen, assuming the subject carries no key
-            colour. Linear in mixing, so right at soft edges, but it also
-            counts a shadow as half subject.
         """
-        f = frame.astype(np.float32)
-        st = cv2.transform(f, self._st)
-        s_raw, t_raw = st[..., 0], st[..., 1]
-        vmax = cv2.max(cv2.max(f[..., 0], f[..., 1]), f[..., 2])
-        inv = 1.0 / (vmax + np.float32(EPS))
-        ck = np.float32(self.chroma_len)
-        along = np.maximum(ck - s_raw * inv, 0.0)
+        s_raw, t_raw, _ = cv2.split(cv2.transform(frame.astype(np.float32), self._st3))
+        r, g, b = cv2.split(frame)
+        inv = cv2.LUT(cv2.max(cv2.max(r, g), b), _INV_BRIGHTNESS)
+        along = np.float32(self.chroma_len) - s_raw * inv
+        np.maximum(along, 0.0, out=along)
         across = t_raw * inv
-        distance = cv2.magnitude(along, across) * np.float32(1.0 / self.chroma_len)
-        spill = s_raw - np.abs(t_raw) * np.float32(1.0 / SQRT3)
-        mix_alpha = 1.0 - spill * np.float32(1.0 / self.spill_key)
-        np.clip(mix_alpha, 0.0, 1.0, out=mix_alpha)
-        return distance, mix_alpha
+        return cv2.magnitude(along, across) * np.float32(1.0 / self.chroma_len)
 
     def spill(self, frame: np.ndarray) -> np.ndarray:
         """Spill of each pixel, ``(H, W)`` float32 >= 0 (0..255 units)."""

@@ -168,10 +168,10 @@ class MatteConfig:
     outer: float | None = None
     despill: bool = True
     min_area_frac: float = 0.0003
-    max_hole_frac: float = 0.002
+    max_hole_frac: float = 0.0002
     margin_frac: float = 0.02
     edge_frac: float = 0.006
-    shadow_floor: float = 0.4
+    shadow_floor: float = 0.5
 
     def __post_init__(self) -> None:
         if self.method not in METHODS:

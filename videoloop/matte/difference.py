@@ -13,8 +13,7 @@ channel), following the brightness/chromaticity split of Horprasert et al.
   shadow can make the background, or brighter than the background.
 
 A shadow (same chromaticity, darker by a ratio in ``[shadow_floor, 1]``)
-scores 0 on both and stays background. The plain colour difference
-``|I - B|`` serves as the mixing alpha for soft edges.
+scores 0 on both and stays background.
 """
 
 from __future__ import annotations
@@ -27,7 +26,7 @@ __all__ = ["median_background", "noise_sigma", "DifferenceBackground", "MIN_SIGM
 #: Floor of the noise estimate (0..255 units), so that a noise-free synthetic
 #: clip does not turn one grey level of difference into a subject.
 MIN_SIGMA = 1.5
-_BLUR = (3, 3)
+_BLUR = None
 
 
 def median_background(samples: np.ndarray) -> np.ndarray:
@@ -51,7 +50,8 @@ def median_background(samples: np.ndarray) -> np.ndarray:
 
 
 def _prepare(frame: np.ndarray) -> np.ndarray:
-    return cv2.GaussianBlur(frame.astype(np.float32), _BLUR, 0)
+    f = frame.astype(np.float32)
+    return f if _BLUR is None else cv2.GaussianBlur(f, _BLUR, 0)
 
 
 def noise_sigma(samples: np.ndarray, background: np.ndarray) -> np.ndarray:
@@ -103,8 +103,8 @@ class DifferenceBackground:
     def shape(self) -> tuple[int, int]:
         return self.image.shape[:2]
 
-    def scores(self, frame: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Difference scores of a frame at the background's resolution.
+    def score(self, frame: np.ndarray) -> np.ndarray:
+        """Difference of a frame from the background, shadows discounted.
 
         Parameters
         ----------
@@ -113,19 +113,15 @@ class DifferenceBackground:
 
         Returns
         -------
-        score : (H, W) ndarray of float32
-            Difference in noise units with shadows discounted.
-        mix_score : (H, W) ndarray of float32
-            Plain colour difference ``|I - B|`` in noise units.
+        (H, W) ndarray of float32
+            In noise units: 0 where the frame is the background or a shadow
+            on it.
         """
         iw = _prepare(frame) * self._inv_sigma
         ib = np.einsum("hwc,hwc->hw", iw, self._bw)
+        ii = np.einsum("hwc,hwc->hw", iw, iw)
         beta = ib / self._bb
-        diff = iw - self._bw
-        mix2 = np.einsum("hwc,hwc->hw", diff, diff)
-        ii = mix2 + 2.0 * ib - self._bb   # |I|^2 from |I - B|^2
         chroma2 = np.maximum(ii - beta * ib, 0.0)
         out_of_range = np.maximum(np.float32(self.shadow_floor) - beta, 0.0) + np.maximum(beta - 1.0, 0.0)
         bright = self._bnorm * out_of_range
-        score = np.sqrt(chroma2 + bright * bright)
-        return score.astype(np.float32, copy=False), np.sqrt(mix2).astype(np.float32, copy=False)
+        return np.sqrt(chroma2 + bright * bright).astype(np.float32, copy=False)

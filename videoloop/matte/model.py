@@ -9,7 +9,7 @@ import numpy as np
 
 from ..errors import InputUnreadable
 from .chroma import KeyEstimate, border_pixels, estimate_key, unspill
-from .cleanup import clean_alpha, edge_radius, soft_ramp, static_garbage
+from .cleanup import edge_radius, refine_edges, soft_ramp, static_garbage, subject_mask
 from .colour import KeyAxes
 from .config import MatteConfig
 from .difference import DifferenceBackground, median_background, noise_sigma
@@ -103,32 +103,30 @@ class MatteModel:
         return out
 
     def _chroma_alpha(self, frame: np.ndarray) -> np.ndarray:
-        distance, mix = self._axes.measure(frame)
-        raw = soft_ramp(distance, *self._tol)
-        return self._clean(raw, mix, frame.shape[:2])
+        raw = soft_ramp(self._axes.distance(frame), *self._tol)
+        return self._clean(frame, raw)
 
     def _difference_alpha(self, frame: np.ndarray) -> np.ndarray:
         h, w = frame.shape[:2]
         work_shape = self._background.shape
         work = _resize(frame, work_shape)
-        score, mix_score = self._background.scores(work)
-        raw = soft_ramp(score, *self._tol)
-        mix = soft_ramp(mix_score, *self._tol)
-        alpha = self._clean(raw, mix, work_shape)
+        raw = soft_ramp(self._background.score(work), *self._tol)
+        alpha = self._clean(work, raw, background=self._background.image)
         if (h, w) != work_shape:
             alpha = cv2.resize(alpha, (w, h), interpolation=cv2.INTER_LINEAR)
             np.clip(alpha, 0.0, 1.0, out=alpha)
         return alpha
 
-    def _clean(self, raw, mix, shape) -> np.ndarray:
+    def _clean(self, frame, raw, *, background=None) -> np.ndarray:
         cfg = self.config
-        return clean_alpha(
-            raw,
-            mix_alpha=mix,
-            garbage=self._garbage_at(shape),
-            min_area_frac=cfg.min_area_frac,
-            max_hole_frac=cfg.max_hole_frac,
-            edge_px=edge_radius(shape, cfg.edge_frac),
+        shape = raw.shape
+        garbage = self._garbage_at(shape)
+        mask = subject_mask(
+            raw, garbage=garbage, min_area_frac=cfg.min_area_frac, max_hole_frac=cfg.max_hole_frac
+        )
+        return refine_edges(
+            frame, raw, mask, edge_px=edge_radius(shape, cfg.edge_frac),
+            background=background, garbage=garbage,
         )
 
     def _garbage_at(self, shape) -> np.ndarray | None:
@@ -305,7 +303,7 @@ def _border_key(samples, config) -> tuple[KeyEstimate, float]:
             return key, 0.0
         axes = KeyAxes(key.rgb)
     inner, outer = config.tolerances("chroma")
-    distance, _ = axes.measure(pixels.reshape(-1, 1, 3))
+    distance = axes.distance(pixels.reshape(-1, 1, 3))
     match = float(np.mean(distance <= 0.5 * (inner + outer)))
     return key, match
 
@@ -313,7 +311,7 @@ def _border_key(samples, config) -> tuple[KeyEstimate, float]:
 def _fit_chroma(samples, config, key, match, picked) -> MatteModel:
     axes = KeyAxes(key.rgb)
     inner, outer = config.tolerances("chroma")
-    raw = np.stack([soft_ramp(axes.measure(s)[0], inner, outer) for s in samples])
+    raw = np.stack([soft_ramp(axes.distance(s), inner, outer) for s in samples])
     garbage = static_garbage(raw, margin_frac=config.margin_frac)
     return MatteModel(
         method="chroma", config=config, picked=picked, fit_shape=samples.shape[1:3],
@@ -333,7 +331,7 @@ def _fit_difference(samples, config, picked) -> MatteModel:
     sigma = noise_sigma(samples, image)
     background = DifferenceBackground(image, sigma, shadow_floor=config.shadow_floor)
     inner, outer = config.tolerances("difference")
-    raw = np.stack([soft_ramp(background.scores(s)[0], inner, outer) for s in samples])
+    raw = np.stack([soft_ramp(background.score(s), inner, outer) for s in samples])
     garbage = static_garbage(raw, margin_frac=config.margin_frac)
     return MatteModel(
         method="difference", config=config, picked=picked, fit_shape=shape,

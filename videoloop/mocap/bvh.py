@@ -212,6 +212,8 @@ def _parse_motion(lines: list[str], first_line: int, n_channels: int):
 
     data = lines[idx:]
     start = first_line + idx
+    if n_channels == 0:  # no channel anywhere: the frame lines are empty
+        return np.zeros((n_frames, 0)), frame_time, 0
     rows = [(k, ln) for k, ln in enumerate(data) if ln.strip()]
     if len(rows) < n_frames:
         where = start + (rows[-1][0] if rows else 0)

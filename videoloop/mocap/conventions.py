@@ -13,7 +13,8 @@ Time
     Frame indices are 0-based. A motion keeps the file's exact frame time
     (``frame_time_s``, seconds per frame); :func:`fps_from_frame_time`
     reports it as a rate, snapping a frame time written with 6-7 digits to
-    the nominal rate it stands for (0.0333333 -> 30, 0.0333667 -> 29.97).
+    the nominal rate it stands for (0.0333333 -> 30, 0.0333667 -> 29.97; NTSC
+    rates are reported by their usual names 23.976, 29.97, 59.94, 119.88).
 Rotations
     Euler angles in BVH channels are in **degrees**; everything computed is in
     radians or rotation objects. A joint's rotation channels, in the order they
@@ -65,8 +66,7 @@ KNOWN_CHANNELS: tuple[str, ...] = POSITION_CHANNELS + ROTATION_CHANNELS
 
 #: Frame rates a frame time is snapped to when it matches within 2e-5 relative.
 NOMINAL_RATES: tuple[float, ...] = (
-    24000 / 1001, 24.0, 25.0, 30000 / 1001, 30.0, 48.0, 50.0, 60000 / 1001,
-    60.0, 72.0, 90.0, 100.0, 119.88, 120.0, 144.0, 150.0, 180.0, 200.0,
+    23.976, 24.0, 25.0, 29.97, 30.0, 48.0, 50.0, 59.94, 60.0, 72.0, 90.0, 100.0, 119.88, 120.0, 144.0, 150.0, 180.0, 200.0,
     240.0, 250.0, 300.0, 360.0, 480.0, 500.0, 960.0, 1000.0,
     10.0, 12.0, 15.0, 20.0,
 )
@@ -120,8 +120,8 @@ def fps_from_frame_time(frame_time_s: float) -> float:
     --------
     >>> fps_from_frame_time(0.0333333)
     30.0
-    >>> round(fps_from_frame_time(0.0333667), 4)
-    29.97
+    >>> fps_from_frame_time(0.0333667), fps_from_frame_time(1001 / 30000)
+    (29.97, 29.97)
     >>> fps_from_frame_time(0.0125)
     80.0
     """

@@ -244,7 +244,9 @@ def walk_cycle(motion: Motion, *, min_length: int | None = None, max_length: int
 
     Returns
     -------
-    videoloop.loop.LoopCandidate
+    videoloop.loop.Selection
+        ``.best`` is the cycle (a ``LoopCandidate``: start..stop inclusive,
+        length, seam ratio), ``.good`` whether its seam is good enough.
 
     Raises
     ------

@@ -94,9 +94,16 @@ class Skeleton:
             raise ValueError("names, parents, offsets, channels and end_sites must have one entry per joint")
         if len(set(self.names)) != n:
             raise ValueError(f"names must be unique, got {self.names!r}")
+        open_chain: list[int] = []  # the ancestors of the previous joint, root first
         for j, p in enumerate(self.parents):
-            if not -1 <= p < j:
-                raise ValueError(f"parents[{j}] must be -1 or an earlier joint, got {p!r}")
+            while open_chain and open_chain[-1] != p:
+                open_chain.pop()
+            if p != -1 and not open_chain:
+                raise ValueError(
+                    f"parents[{j}] = {p!r}: joints must be in depth-first (file) order, each joint's "
+                    "parent being the previous joint or one of its ancestors"
+                )
+            open_chain.append(j)
 
     @property
     def n_joints(self) -> int:

@@ -49,49 +49,45 @@ def transition_probabilities(dp: np.ndarray, *, sigma: float | None = None) -> n
     return p.astype(np.float32)
 
 
-def future_cost(dp: np.ndarray, *, p: float = 2.0, alpha: float = 0.995, sigma: float | None = None,
+def future_cost(dp: np.ndarray, *, p: float = 2.0, alpha: float = 0.995,
                 tol: float = 1e-6, max_iter: int = 10_000) -> tuple[np.ndarray, int]:
-    """Anticipated future cost ``D''`` by value iteration (Video Textures eq. 5-6).
+    """Anticipated future cost of each transition, by value iteration (Video Textures 3.2).
 
-    ``D''[i, j] = D'[i, j]^p + alpha * sum_k P''[j, k] D''[j, k]`` where
-    ``P''`` comes from ``D''`` as ``P`` from ``D'``. Iterated until the
-    largest relative change is below ``tol``; raises if it does not converge.
+    With ``C[i, j] = D'[i + 1, j] ** p`` the cost of jumping from i to j
+    (playing on, j = i + 1, costs nothing), the future cost solves
+    ``F[i, j] = C[i, j] + alpha * sum_k P''[j, k] F[j, k]`` where
+    ``P''[j, k]`` is proportional to ``exp(-F[j, k] / sigma)``: a transition
+    into a stretch of the clip with no cheap way out (a dead end, such as the
+    clip's last frames) costs more than its ``D'`` alone says. A frame with no
+    way on at all (the last one, or one next to garbage) costs the worst step
+    for ever. Iterated until the largest relative change is below ``tol``.
 
     Returns
     -------
-    dpp : (N, N) ndarray of float64
+    future : (N, N) ndarray of float64
+        ``F``; inf where the transition itself is invalid.
     iterations : int
     """
     if not 1.0 <= p <= 2.0:
         raise ValueError(f"p must be in [1, 2], got {p!r}")
     if not 0.0 < alpha < 1.0:
         raise ValueError(f"alpha must be in (0, 1), got {alpha!r}")
-    base = np.where(np.isfinite(dp), dp.astype(np.float64), np.inf) ** p
-    if sigma is None:
-        sigma = default_sigma(np.where(np.isfinite(base), base, np.nan).astype(np.float32))
-    valid = np.isfinite(base)
-    dpp = np.where(valid, base, 0.0)
     n = dp.shape[0]
-    # a frame with no way on (the clip's end, garbage) costs the worst step forever
-    dead_end = float(base[valid].max()) / (1.0 - alpha) if valid.any() else 0.0
+    cost = np.full((n, n), np.inf)
+    cost[:-1] = np.where(np.isfinite(dp[1:]), dp[1:].astype(np.float64), np.inf) ** p
+    valid = np.isfinite(cost)
+    if not valid.any():
+        raise ValueError("dp has no valid transition")
+    dead_end = float(cost[valid].max()) / (1.0 - alpha)
+    has_way = valid.any(axis=1)
+    f = np.where(valid, cost, 0.0)
     for it in range(1, max_iter + 1):
-        # P''[j, k] from D''[j + 1, k]; the last frame is a dead end (no j + 1)
-        nxt = np.full_like(dpp, np.inf)
-        nxt[:-1] = np.where(valid[1:], dpp[1:], np.inf)
-        rmin = nxt.min(axis=1, keepdims=True)
-        ok_row = np.isfinite(rmin[:, 0])
-        w = np.exp(-(nxt - np.where(np.isfinite(rmin), rmin, 0.0)) / sigma)
-        w[~np.isfinite(nxt)] = 0.0
-        s = w.sum(axis=1)
-        vals = np.where(valid, dpp, 0.0)
-        expect = np.full(n, dead_end)
-        expect[ok_row] = (w[ok_row] * vals[ok_row]).sum(axis=1) / s[ok_row]
-        new = np.where(valid, base + alpha * expect[None, :], 0.0)
-        fin = valid & np.isfinite(new)
-        change = np.max(np.abs(new[fin] - dpp[fin]) / np.maximum(np.abs(new[fin]), 1e-12)) if fin.any() else 0.0
-        dpp = new
+        best_next = np.where(has_way, np.where(valid, f, np.inf).min(axis=1), dead_end)
+        new = np.where(valid, cost + alpha * best_next[None, :], 0.0)
+        change = np.max(np.abs(new - f)[valid]) / max(float(np.max(np.abs(new[valid]))), 1e-12)
+        f = new
         if change < tol:
-            return np.where(valid, dpp, np.inf), it
+            return np.where(valid, f, np.inf), it
     raise RuntimeError(f"future cost did not converge in {max_iter} iterations")
 
 

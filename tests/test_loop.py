@@ -1,0 +1,99 @@
+"""Loop selection on synthetic walkers whose period is known exactly."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from samples.synthetic import WalkerSpec, render_walker
+from tests.conftest import write_sequence
+from videoloop.loop import LoopConfig, best_loop_from_features, estimate_period
+from videoloop.pipeline import FindConfig, find_loop
+
+
+def _clip(tmp_path, name, **spec):
+    clip = render_walker(WalkerSpec(**spec))
+    return write_sequence(tmp_path / name, clip.frames), clip
+
+
+@pytest.mark.parametrize(
+    "spec",
+    [
+        dict(period_frames=24, n_frames=100, mode="cross", clothes="light"),
+        dict(period_frames=20, n_frames=90, mode="cross", clothes="dark", direction=1),
+        dict(period_frames=30, n_frames=96, mode="in_place", clothes="light"),
+        dict(period_frames=26, n_frames=96, mode="in_place", clothes="dark", background="blue"),
+    ],
+    ids=["cross-light", "cross-dark", "inplace-light", "inplace-dark-blue"],
+)
+def test_loop_is_one_whole_stride(tmp_path, spec):
+    folder, clip = _clip(tmp_path, "walk", **spec)
+    result = find_loop(folder, FindConfig(fps=25))
+    assert result.good
+    assert result.loop.length == spec["period_frames"]
+    assert result.loop.seam_ratio <= 1.2
+    assert result.period.step_frames == spec["period_frames"] // 2
+    # the half cycle (legs swapped) is considered and reported, never chosen
+    assert result.loop.kind == "cycle"
+    assert all(a.length != spec["period_frames"] // 2 or a.kind.startswith("half") for a in result.selection.alternatives)
+
+
+def test_banded_and_dense_give_the_same_loop(tmp_path):
+    folder, _ = _clip(tmp_path, "walk", period_frames=24, n_frames=100)
+    dense = find_loop(folder, FindConfig(fps=25))
+    banded = find_loop(folder, FindConfig(fps=25, dense_limit=0))
+    assert dense.dp is not None and banded.dp is None
+    assert (banded.loop.start, banded.loop.stop) == (dense.loop.start, dense.loop.stop)
+    assert banded.loop.cost == pytest.approx(dense.loop.cost, rel=1e-4)
+    np.testing.assert_allclose(banded.dp_lags, dense.dp_lags, rtol=1e-3, atol=1e-3, equal_nan=True)
+
+
+def test_two_cycles_on_request_and_garbage_frames_excluded(tmp_path):
+    folder, clip = _clip(tmp_path, "walk", period_frames=20, n_frames=110)
+    result = find_loop(folder, FindConfig(fps=25, loop=LoopConfig(cycles=2)))
+    assert result.loop.length == 40
+    usable = dict(zip(result.track.frames, result.track.usable))
+    # the walker enters and leaves cut off by the frame edge: those frames are
+    # not usable and the loop (with its seam frame) lies among usable ones
+    assert not usable[0] and not usable[109]
+    assert all(usable[i] for i in range(result.loop.start, result.loop.stop + 2))
+
+
+def test_difference_matte_with_plate_and_median(tmp_path):
+    folder, clip = _clip(tmp_path, "walk", period_frames=24, n_frames=100, background="textured")
+    from videoloop.matte import MatteConfig
+
+    for cfg in (MatteConfig(method="difference"), MatteConfig(method="difference", background=clip.background_plate)):
+        result = find_loop(folder, FindConfig(fps=25, matte=cfg))
+        assert result.matte.method == "difference"
+        assert result.loop.length == 24 and result.loop.seam_ratio <= 1.2
+
+
+def test_gait_any_takes_the_first_repeat():
+    # a swinging pendulum (no left/right legs): the cycle is the first repeat
+    t = np.arange(200)
+    f = np.stack([np.cos(2 * np.pi * t / 16), np.sin(2 * np.pi * t / 16)], 1).astype(np.float32)
+    sel = best_loop_from_features(f, fps=25, config=LoopConfig(gait="any"))
+    assert sel.best.length == 16 and sel.good
+    sel = best_loop_from_features(f, fps=25, config=LoopConfig(gait="biped"))
+    assert sel.period.period_frames in (16, 32)
+
+
+def test_nothing_periodic_is_not_good():
+    f = np.random.default_rng(3).normal(size=(150, 40)).astype(np.float32)
+    sel = best_loop_from_features(np.cumsum(f, axis=0), fps=25)
+    assert sel.best is not None and not sel.good
+
+
+def test_config_validation():
+    with pytest.raises(ValueError, match="gait"):
+        LoopConfig(gait="quadruped")
+    with pytest.raises(ValueError, match="min_length"):
+        LoopConfig(min_length=1)
+    with pytest.raises(ValueError, match="analysis_size"):
+        dataclasses.replace(FindConfig(), analysis_size=10)
+
+
+def test_estimate_period_none_when_clip_too_short():
+    lags = np.full((10, 4), np.nan, np.float32)
+    assert estimate_period(lags, min_length=5, max_length=3) is None
