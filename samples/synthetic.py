@@ -52,6 +52,7 @@ __all__ = [
     "iter_walker",
     "render_walker",
     "render_background",
+    "WalkerGeometry",
     "walker_geometry",
     "render_nonperiodic",
     "SCREEN_RGB",
@@ -250,7 +251,33 @@ class _Geometry:
     hip_coeffs: np.ndarray  # Fourier coefficients of hip height over the phase
 
 
-def walker_geometry(spec: WalkerSpec) -> dict:
+@dataclass(frozen=True)
+class WalkerGeometry:
+    """Pixel measures of the walker a spec produces.
+
+    Attributes
+    ----------
+    figure_px : float
+        Standing height of the figure (head top to soles).
+    stride_px : int
+        Pixels travelled per cycle in ``'cross'`` mode (a whole number, so
+        frames a period apart are exact shifts); 0 in ``'in_place'`` mode.
+    speed_px_per_frame : float
+        Signed horizontal speed (negative: toward the left).
+    floor_y : float
+        Image row of the floor contact line.
+    start_x : float
+        Pelvis column at frame 0.
+    """
+
+    figure_px: float
+    stride_px: int
+    speed_px_per_frame: float
+    floor_y: float
+    start_x: float
+
+
+def walker_geometry(spec: WalkerSpec) -> WalkerGeometry:
     """Pixel measures of the walker a spec produces.
 
     Parameters
@@ -259,28 +286,23 @@ def walker_geometry(spec: WalkerSpec) -> dict:
 
     Returns
     -------
-    dict
-        ``figure_px`` (standing height, float), ``stride_px`` (int, pixels
-        travelled per cycle in ``'cross'`` mode, 0 in ``'in_place'`` mode),
-        ``speed_px_per_frame`` (signed, float), ``floor_y`` (float, image row
-        of the floor contact line) and ``start_x`` (float, pelvis column at
-        frame 0).
+    WalkerGeometry
 
     Examples
     --------
     >>> g = walker_geometry(WalkerSpec(height=240, figure_height_frac=0.5))
-    >>> g["figure_px"], g["stride_px"]
-    (120.0, 90)
+    >>> g.figure_px, g.stride_px, g.speed_px_per_frame
+    (120.0, 90, -3.75)
     """
     geom = _geometry(spec)
     travel = geom.stride_px if spec.mode == "cross" else 0
-    return {
-        "figure_px": geom.figure_px,
-        "stride_px": travel,
-        "speed_px_per_frame": spec.direction * travel / spec.period_frames,
-        "floor_y": geom.floor_y,
-        "start_x": geom.start_x,
-    }
+    return WalkerGeometry(
+        figure_px=geom.figure_px,
+        stride_px=travel,
+        speed_px_per_frame=spec.direction * travel / spec.period_frames,
+        floor_y=geom.floor_y,
+        start_x=geom.start_x,
+    )
 
 
 def _geometry(spec: WalkerSpec) -> _Geometry:

@@ -95,8 +95,8 @@ def test_in_place_is_exactly_periodic(small):
 
 def test_cross_is_periodic_up_to_a_whole_pixel_shift(cross):
     geom = walker_geometry(CROSS)
-    shift = int(round(geom["speed_px_per_frame"] * CROSS.period_frames))
-    assert shift == -geom["stride_px"] and shift != 0
+    shift = int(round(geom.speed_px_per_frame * CROSS.period_frames))
+    assert shift == -geom.stride_px and shift != 0
     for t in range(0, CROSS.n_frames - 16):
         np.testing.assert_array_equal(cross.alpha[t + 16], _shift_x(cross.alpha[t], shift))
         b0, b1 = cross.boxes[t], cross.boxes[t + 16]
@@ -106,7 +106,7 @@ def test_cross_is_periodic_up_to_a_whole_pixel_shift(cross):
 def test_cross_feet_do_not_slide(cross):
     """While the near foot is flat (phase 0.2-0.4, the other foot in the air),
     the floor contact pixels stay put although the body advances."""
-    floor = int(walker_geometry(CROSS)["floor_y"])
+    floor = int(walker_geometry(CROSS).floor_y)
     contact = [cross.alpha[t, floor - 2:floor].max(axis=0) > 0.5 for t in (4, 5, 6)]  # phases 0.25-0.375
     for band in contact[1:]:
         np.testing.assert_array_equal(band, contact[0])
@@ -231,7 +231,7 @@ def _best_seam_ratio(frames: np.ndarray, *, min_lag: int = 8) -> float:
     return float(best / step)
 
 
-def test_nonperiodic_has_no_good_loop(small):
+def test_nonperiodic_has_no_good_loop():
     frames = render_nonperiodic(width=160, height=120, n_frames=60, seed=0)
     assert frames.shape == (60, 120, 160, 3) and frames.dtype == np.uint8
     assert np.array_equal(frames, render_nonperiodic(width=160, height=120, n_frames=60, seed=0))

@@ -384,7 +384,9 @@ def select_loop(dp_lags: np.ndarray, *, fps: float, config: LoopConfig = LoopCon
                    for o in [best, *alts]):
             alts.append(c)
     # a loop made up of the shortest lag of footage with no repeat in it is not a loop
-    good = bool(best.seam_ratio <= config.max_seam and period.minima)
+    # nor is the best of any length when nothing near the motion's cycle fits
+    good = bool(best.seam_ratio <= config.max_seam and period.minima
+                and best.kind != "best of any length")
     return Selection(best, good, tuple(alts), period, (lo, hi), config.max_seam)
 
 

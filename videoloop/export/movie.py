@@ -111,6 +111,15 @@ def _even_pad(image: np.ndarray) -> np.ndarray:
     return cv2.copyMakeBorder(image, 0, h % 2, 0, w % 2, cv2.BORDER_REPLICATE)
 
 
+def _codec_options(codec: str, *, crf: int | None, transparent: bool) -> dict:
+    if codec == "libx264":
+        return {"crf": str(18 if crf is None else crf), "preset": "medium"}
+    if codec == "libvpx-vp9":
+        return {"crf": str(30 if crf is None else crf), "b": "0", "row-mt": "1", "deadline": "good",
+                "cpu-used": "4"}
+    return {"profile": "4" if transparent else "3", "vendor": "apl0"}
+
+
 def write_movie(
     frames_rgba: Iterable[np.ndarray],
     dest,
@@ -128,7 +137,8 @@ def write_movie(
     Parameters
     ----------
     frames_rgba : iterable of (h, w, 4) ndarray of uint8
-        One cycle of the loop, all the same size (held in memory to repeat it).
+        One cycle of the loop, all the same size; streamed (and kept in memory
+        only when it is to be repeated).
     dest : str or Path
         ``.mp4``, ``.webm`` or ``.mov`` (see the module table).
     fps : float
@@ -172,42 +182,60 @@ def write_movie(
         raise ValueError(f"max_size: must be >= 2 pixels, got {max_size!r}")
     rate = fps_fraction(fps)
 
-    cycle = []
-    size = None
-    for k, frame in enumerate(frames_rgba):
-        rgba = check_rgba(frame)
-        if size is None:
-            size = rgba.shape[:2]
-            out_h, out_w = capped_size(*size, max_size)
-        elif rgba.shape[:2] != size:
-            raise ValueError(f"frames_rgba: frame {k} differs in size from the first; all must match")
-        rgba = resize_rgba(rgba, out_h, out_w)
-        img = rgba if transparent else compose_background(rgba, bg)
-        cycle.append(_even_pad(img))
-    if not cycle:
-        raise ValueError("frames_rgba: no frames given")
-    n_out = movie_frame_count(len(cycle), repeat=repeat, duration_s=duration_s, fps=float(rate))
-    height, width = cycle[0].shape[:2]
     pix_fmt = alpha_fmt if transparent else plain_fmt
     src_fmt = "rgba" if transparent else "rgb24"
+    if duration_s is not None:
+        movie_frame_count(1, duration_s=duration_s, fps=float(rate))  # validate early
+    elif repeat is not None and repeat < 1:
+        raise ValueError(f"repeat: must be >= 1, got {repeat!r}")
+    one_pass = duration_s is None and (repeat or 1) == 1
+
+    def prepared():
+        size = None
+        for k, frame in enumerate(frames_rgba):
+            rgba = check_rgba(frame)
+            if size is None:
+                size = rgba.shape[:2]
+                out_h, out_w = capped_size(*size, max_size)
+            elif rgba.shape[:2] != size:
+                raise ValueError(f"frames_rgba: frame {k} differs in size from the first; all must match")
+            rgba = resize_rgba(rgba, out_h, out_w)
+            yield _even_pad(rgba if transparent else compose_background(rgba, bg))
 
     with atomic_file(dest, force=force) as tmp:
         container_options = {} if suffix == ".webm" else {"movflags": "+faststart"}
         with av.open(str(tmp), mode="w", format=suffix[1:], options=container_options) as out:
-            stream = out.add_stream(codec, rate=rate)
-            stream.width, stream.height, stream.pix_fmt = width, height, pix_fmt
-            if codec == "libx264":
-                stream.options = {"crf": str(18 if crf is None else crf), "preset": "medium"}
-            elif codec == "libvpx-vp9":
-                stream.options = {"crf": str(30 if crf is None else crf), "b": "0", "row-mt": "1",
-                                  "deadline": "good", "cpu-used": "4"}
-            else:
-                stream.options = {"profile": "4" if transparent else "3", "vendor": "apl0"}
-            for k in range(n_out):
-                frame = av.VideoFrame.from_ndarray(cycle[k % len(cycle)], format=src_fmt)
-                for packet in stream.encode(frame):
+            stream = None
+            cycle: list[np.ndarray] = []
+            n_out = 0
+
+            def encode(image):
+                nonlocal stream
+                if stream is None:
+                    stream = out.add_stream(codec, rate=rate)
+                    stream.height, stream.width = image.shape[:2]
+                    stream.pix_fmt = pix_fmt
+                    stream.options = _codec_options(codec, crf=crf, transparent=transparent)
+                for packet in stream.encode(av.VideoFrame.from_ndarray(image, format=src_fmt)):
                     out.mux(packet)
+
+            limit = None if duration_s is None else movie_frame_count(1, duration_s=duration_s, fps=float(rate))
+            for image in prepared():  # the first pass streams
+                if limit is not None and n_out >= limit:
+                    break
+                encode(image)
+                n_out += 1
+                if not one_pass:
+                    cycle.append(image)
+            if n_out == 0:
+                raise ValueError("frames_rgba: no frames given")
+            total = n_out if one_pass else movie_frame_count(len(cycle), repeat=repeat, duration_s=duration_s,
+                                                             fps=float(rate))
+            while n_out < total:  # further passes repeat the cycle
+                encode(cycle[n_out % len(cycle)])
+                n_out += 1
             for packet in stream.encode():
                 out.mux(packet)
+            height, width = stream.height, stream.width
     return MovieInfo(dest, codec, pix_fmt, n_out, width, height, float(rate), transparent,
                      dest.stat().st_size)

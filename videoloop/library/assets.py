@@ -243,7 +243,7 @@ def _side_view(positions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return along, up
 
 
-def write_mocap_preview(motion, dest, *, size: int = 200, max_frames: int = 240) -> dict:
+def write_mocap_preview(motion, dest, *, size: int = 160, max_frames: int = 120) -> dict:
     """Draw a looping side-view stick-figure GIF of a motion (root followed).
 
     Parameters
@@ -289,14 +289,14 @@ def write_mocap_preview(motion, dest, *, size: int = 200, max_frames: int = 240)
     frames = []
     for t in range(len(joints)):
         img = np.zeros((size, size, 4), np.uint8)
-        cv2.line(img, (0, int(floor)), (size - 1, int(floor)), (120, 120, 110, 255), 1, cv2.LINE_AA)
+        cv2.line(img, (0, int(floor)), (size - 1, int(floor)), (120, 120, 110, 255), 1, cv2.LINE_8)
         for j, p in enumerate(parents):
             if p >= 0:
                 cv2.line(img, tuple(map(int, joints[t, p])), tuple(map(int, joints[t, j])),
-                         (30, 30, 40, 255), 2, cv2.LINE_AA)
+                         (30, 30, 40, 255), 2, cv2.LINE_8)
             if has_end[j]:
                 cv2.line(img, tuple(map(int, joints[t, j])), tuple(map(int, tips[t, j])),
-                         (30, 30, 40, 255), 2, cv2.LINE_AA)
+                         (30, 30, 40, 255), 2, cv2.LINE_8)
         frames.append(img)
     fps = motion.fps / step
     info = write_gif(frames, dest, fps=fps, background=LIBRARY_BACKGROUND)

@@ -209,8 +209,12 @@ def _safe_rel(rel) -> bool:
     return not p.is_absolute() and ".." not in p.parts and not rel.startswith(".")
 
 
-def entry_from_dict(data, folder: Path) -> Entry:
+def entry_from_dict(data, folder: Path, *, expected_id: str | None = None) -> Entry:
     """Validate a parsed ``entry.json`` against its folder.
+
+    ``expected_id`` is the id the folder's name must give (default: the
+    folder's name; given when validating a temporary folder before it is
+    renamed into place).
 
     Raises
     ------
@@ -230,8 +234,9 @@ def entry_from_dict(data, folder: Path) -> Entry:
     if data["version"] > ENTRY_VERSION:
         raise ValueError(f"entry.json version {data['version']} is newer than this videoloop "
                          f"reads ({ENTRY_VERSION}); upgrade videoloop")
-    if data["id"] != folder.name:
-        raise ValueError(f"entry.json id {data['id']!r} is not its folder's name {folder.name!r}")
+    name = folder.name if expected_id is None else expected_id
+    if data["id"] != name:
+        raise ValueError(f"entry.json id {data['id']!r} is not its folder's name {name!r}")
     try:
         check_id(data["id"])
     except ValueError as err:

@@ -182,11 +182,11 @@ def unspill(frame: np.ndarray, alpha: np.ndarray, axes: KeyAxes) -> np.ndarray:
         New colours (the input is not modified).
     """
     f = frame.astype(np.float32)
-    spill = axes.spill(f)
-    f -= spill[..., None] * axes.spill_dir.astype(np.float32)
+    f -= axes.spill(f)[..., None] * axes.spill_dir.astype(np.float32)
     floor = np.float32(axes.rgb.min())
-    if floor > 0:
-        a = np.clip(alpha, MIN_UNMIX_ALPHA, 1.0).astype(np.float32)[..., None]
-        f = (f - (1.0 - a) * floor) / a
+    edge = np.nonzero((alpha > 0.0) & (alpha < 1.0))
+    if floor > 0 and edge[0].size:
+        a = np.maximum(alpha[edge], MIN_UNMIX_ALPHA).astype(np.float32)[:, None]
+        f[edge] = (f[edge] - (1.0 - a) * floor) / a
     np.clip(f, 0.0, 255.0, out=f)
     return (f + 0.5).astype(np.uint8)

@@ -113,6 +113,13 @@ def _disk(radius: int) -> np.ndarray:
     return cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1, 2 * radius + 1))
 
 
+#: Pieces are labelled on a copy of the mask pooled down to about this many
+#: pixels on its longer side (any subject pixel marks its block), which makes
+#: labelling several times cheaper at full resolution and the result nearly
+#: independent of the resolution.
+LABEL_SIDE = 400
+
+
 def subject_mask(
     alpha: np.ndarray,
     *,
@@ -130,10 +137,12 @@ def subject_mask(
         Pixels that are never subject.
     min_area_frac : float, keyword-only
         Pieces (8-connected, alpha >= 0.5) smaller than this fraction of the
-        frame are dropped as specks.
+        frame are dropped as specks. Pieces are found on a copy pooled to
+        about ``LABEL_SIDE`` pixels, so specks within a block of a large
+        piece stay with it.
     max_hole_frac : float, keyword-only
-        Enclosed holes (4-connected) smaller than this fraction of the frame
-        are filled.
+        Enclosed holes (4-connected, at full resolution) smaller than this
+        fraction of the frame are filled.
 
     Returns
     -------
@@ -152,13 +161,41 @@ def subject_mask(
     core = (alpha >= 0.5).astype(np.uint8)
     if garbage is not None:
         core[garbage] = 0
-    n, labels, stats, _ = cv2.connectedComponentsWithStats(core, connectivity=8)
-    lut = np.zeros(n, dtype=np.uint8)
-    lut[1:] = stats[1:, cv2.CC_STAT_AREA] >= max(1.0, min_area_frac * h * w)
-    kept = lut[labels]
-    if kept.any():
-        kept |= _small_holes(kept, max_hole_frac * h * w)
+    kept = _large_pieces(core, min_area_frac)
+    rows = np.flatnonzero(kept.any(axis=1))
+    if rows.size == 0:
+        return kept
+    cols = np.flatnonzero(kept.any(axis=0))
+    roi = (slice(rows[0], rows[-1] + 1), slice(cols[0], cols[-1] + 1))
+    kept[roi] |= _small_holes(kept[roi], max_hole_frac * h * w)
     return kept
+
+
+def _large_pieces(core: np.ndarray, min_area_frac: float) -> np.ndarray:
+    h, w = core.shape
+    factor = max(1, int(round(max(h, w) / LABEL_SIDE)))
+    small = core
+    if factor > 1:
+        size = (-(-w // factor), -(-h // factor))
+        small = (cv2.resize(core, size, interpolation=cv2.INTER_AREA) > 0).astype(np.uint8)
+    n, labels, stats, _ = cv2.connectedComponentsWithStats(small, connectivity=8)
+    min_area = max(1.0, min_area_frac * small.shape[0] * small.shape[1])
+    big = np.flatnonzero(stats[1:, cv2.CC_STAT_AREA] >= min_area) + 1
+    if big.size == n - 1:
+        keep = small
+    elif big.size == 0:
+        return np.zeros_like(core)
+    elif big.size <= 4:
+        keep = (labels == big[0]).astype(np.uint8)
+        for label in big[1:]:
+            keep |= (labels == label).astype(np.uint8)
+    else:
+        lut = np.zeros(n, dtype=np.uint8)
+        lut[big] = 1
+        keep = lut[labels]
+    if factor > 1:
+        keep = cv2.resize(keep, (w, h), interpolation=cv2.INTER_NEAREST)
+    return keep & core
 
 
 def _small_holes(kept: np.ndarray, max_area: float) -> np.ndarray:
@@ -166,14 +203,13 @@ def _small_holes(kept: np.ndarray, max_area: float) -> np.ndarray:
     h, w = kept.shape
     if max_area < 1:
         return np.zeros_like(kept)
-    n, labels, stats, _ = cv2.connectedComponentsWithStats(1 - kept, connectivity=4)
-    x, y = stats[:, cv2.CC_STAT_LEFT], stats[:, cv2.CC_STAT_TOP]
-    bw, bh = stats[:, cv2.CC_STAT_WIDTH], stats[:, cv2.CC_STAT_HEIGHT]
-    inside = (x > 0) & (y > 0) & (x + bw < w) & (y + bh < h)
-    small = stats[:, cv2.CC_STAT_AREA] < max_area
-    lut = (inside & small).astype(np.uint8)
+    padded = cv2.copyMakeBorder(1 - kept, 1, 1, 1, 1, cv2.BORDER_CONSTANT, value=1)
+    n, labels, stats, _ = cv2.connectedComponentsWithStats(padded, connectivity=4)
+    # the piece touching the padding (label of the corner) is the outside
+    lut = (stats[:, cv2.CC_STAT_AREA] < max_area).astype(np.uint8)
     lut[0] = 0
-    return lut[labels]
+    lut[labels[0, 0]] = 0
+    return lut[labels[1:-1, 1:-1]]
 
 
 #: Foreground and background colours closer than this (0..255 units) give
@@ -234,35 +270,48 @@ def refine_edges(
     roi = (slice(y0, y1), slice(x0, x1))
     m, a = mask[roi], alpha[roi]
     if edge_px <= 0:
-        out[roi] = np.where(m > 0, np.maximum(a, 0.0), 0.0)
+        out[roi] = np.where(m > 0, a, 0.0)
         return _drop(out, garbage)
     fg = cv2.erode(m, _disk(1))
     near = cv2.dilate(m, _disk(edge_px))
-    band = (near > 0) & (fg == 0)
-    bg = ((near == 0) & (a <= 0.02)).astype(np.float32)
-    img = frame[roi].astype(np.float32)
-    k = (2 * radius + 1, 2 * radius + 1)
-    f_w = cv2.boxFilter(fg.astype(np.float32), -1, k, normalize=False)
-    f_col = cv2.boxFilter(img * fg[..., None], -1, k, normalize=False) / np.maximum(f_w, 1.0)[..., None]
-    b_w = cv2.boxFilter(bg, -1, k, normalize=False)
-    if background is None:
-        b_col = cv2.boxFilter(img * bg[..., None], -1, k, normalize=False) / np.maximum(b_w, 1.0)[..., None]
-    else:
-        plate = background[roi].astype(np.float32)
-        num = cv2.boxFilter(img * bg[..., None], -1, k, normalize=False)
-        den = cv2.boxFilter(plate * bg[..., None], -1, k, normalize=False)
-        gain = np.where(den > 1.0, num / np.maximum(den, 1.0), 1.0)
-        b_col = plate * np.clip(gain, 0.0, 1.5)
-    d = f_col - b_col
-    dd = np.einsum("hwc,hwc->hw", d, d)
-    mixed = np.einsum("hwc,hwc->hw", img - b_col, d) / np.maximum(dd, 1.0)
-    usable = (f_w > 0) & (dd >= MIN_CONTRAST**2)
-    if background is None:
-        usable &= b_w > 0
-    edge = np.where(usable, np.clip(mixed, 0.0, 1.0), a)
-    res = np.where(fg > 0, 1.0, np.where(band, edge, 0.0)).astype(np.float32)
+    band = np.nonzero((near > 0) & (fg == 0))
+    res = fg.astype(np.float32)
+    if band[0].size:
+        res[band] = _mixing_alpha(frame[roi], a, fg, near, band, radius,
+                                  None if background is None else background[roi])
     out[roi] = res
     return _drop(out, garbage)
+
+
+def _mixing_alpha(frame, alpha, fg, near, band, radius, background) -> np.ndarray:
+    """Alpha of the `band` pixels from the local subject and background colours."""
+    img = frame.astype(np.float32)
+    k = (2 * radius + 1, 2 * radius + 1)
+
+    def local_sum(x):
+        return cv2.boxFilter(x, -1, k, normalize=False, borderType=cv2.BORDER_CONSTANT)
+
+    fg_f = fg.astype(np.float32)
+    bg_f = ((near == 0) & (alpha <= 0.02)).astype(np.float32)
+    f_w = local_sum(fg_f)[band]
+    fg_col = local_sum(img * fg_f[..., None])[band] / np.maximum(f_w, 1.0)[:, None]
+    colour = img[band]
+    if background is None:
+        b_w = local_sum(bg_f)[band]
+        bg_col = local_sum(img * bg_f[..., None])[band] / np.maximum(b_w, 1.0)[:, None]
+        usable = (f_w > 0) & (b_w > 0)
+    else:
+        plate = background.astype(np.float32)
+        num = local_sum(img * bg_f[..., None])[band]
+        den = local_sum(plate * bg_f[..., None])[band]
+        gain = np.where(den > 1.0, num / np.maximum(den, 1.0), 1.0)
+        bg_col = plate[band] * np.clip(gain, 0.0, 1.5)
+        usable = f_w > 0
+    d = fg_col - bg_col
+    dd = np.einsum("nc,nc->n", d, d)
+    mixed = np.einsum("nc,nc->n", colour - bg_col, d) / np.maximum(dd, 1.0)
+    usable &= dd >= MIN_CONTRAST**2
+    return np.where(usable, np.clip(mixed, 0.0, 1.0), alpha[band]).astype(np.float32)
 
 
 def _drop(alpha: np.ndarray, garbage: np.ndarray | None) -> np.ndarray:

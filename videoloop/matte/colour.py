@@ -137,8 +137,8 @@ class KeyAxes:
         excess = self.rgb - self.rgb.min()
         self.spill_dir = excess / float((self._st[0] @ excess))
 
-    def st_raw(self, frame: np.ndarray) -> np.ndarray:
-        """Raw chroma of a frame along and across the key hue.
+    def st_raw(self, frame: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Raw chroma of a frame along (``s``) and across (``t``) the key hue.
 
         Parameters
         ----------
@@ -146,12 +146,13 @@ class KeyAxes:
 
         Returns
         -------
-        (H, W, 2) ndarray of float32
-            ``s_raw``, ``t_raw`` in 0..255 units.
+        s_raw, t_raw : (H, W) ndarray of float32
+            In 0..255 units.
         """
         if frame.dtype != np.float32:
             frame = frame.astype(np.float32)
-        return cv2.transform(frame, self._st)
+        s_raw, t_raw, _ = cv2.split(cv2.transform(frame, self._st3))
+        return s_raw, t_raw
 
     def distance(self, frame: np.ndarray) -> np.ndarray:
         """Chroma distance of each pixel from the key.
@@ -179,6 +180,6 @@ class KeyAxes:
 
     def spill(self, frame: np.ndarray) -> np.ndarray:
         """Spill of each pixel, ``(H, W)`` float32 >= 0 (0..255 units)."""
-        st = self.st_raw(frame)
-        spill = st[..., 0] - np.abs(st[..., 1]) * np.float32(1.0 / SQRT3)
-        return np.maximum(spill, 0.0)
+        s_raw, t_raw = self.st_raw(frame)
+        spill = s_raw - np.abs(t_raw) * np.float32(1.0 / SQRT3)
+        return np.maximum(spill, 0.0, out=spill)

@@ -27,6 +27,7 @@ __all__ = ["median_background", "noise_sigma", "DifferenceBackground", "MIN_SIGM
 #: clip does not turn one grey level of difference into a subject.
 MIN_SIGMA = 1.5
 _BLUR = None
+_SUM = np.ones((1, 3), dtype=np.float32)
 
 
 def median_background(samples: np.ndarray) -> np.ndarray:
@@ -95,8 +96,9 @@ class DifferenceBackground:
         self.sigma = np.asarray(sigma, dtype=np.float32).reshape(3)
         self.shadow_floor = float(shadow_floor)
         self._inv_sigma = (1.0 / self.sigma).astype(np.float32)
-        self._bw = _prepare(background) * self._inv_sigma   # whitened background
-        self._bb = np.einsum("hwc,hwc->hw", self._bw, self._bw) + np.float32(1e-6)
+        self._inv_sigma_img = np.broadcast_to(self._inv_sigma, background.shape).copy()
+        self._bw = cv2.multiply(_prepare(background), self._inv_sigma_img)   # whitened background
+        self._bb = cv2.transform(cv2.multiply(self._bw, self._bw), _SUM) + np.float32(1e-6)
         self._bnorm = np.sqrt(self._bb)
 
     @property
@@ -117,9 +119,9 @@ class DifferenceBackground:
             In noise units: 0 where the frame is the background or a shadow
             on it.
         """
-        iw = _prepare(frame) * self._inv_sigma
-        ib = np.einsum("hwc,hwc->hw", iw, self._bw)
-        ii = np.einsum("hwc,hwc->hw", iw, iw)
+        iw = cv2.multiply(_prepare(frame), self._inv_sigma_img)
+        ib = cv2.transform(cv2.multiply(iw, self._bw), _SUM)
+        ii = cv2.transform(cv2.multiply(iw, iw), _SUM)
         beta = ib / self._bb
         chroma2 = np.maximum(ii - beta * ib, 0.0)
         out_of_range = np.maximum(np.float32(self.shadow_floor) - beta, 0.0) + np.maximum(beta - 1.0, 0.0)

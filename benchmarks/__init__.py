@@ -1,0 +1,1 @@
+"""On-demand benchmarks for videoloop: ``python -m benchmarks.run [--quick]`` (see README.md)."""

@@ -1,0 +1,384 @@
+"""Run every benchmark case: ``python -m benchmarks.run [--quick] [--out results.json]``.
+
+Each figure is a ratio against a baseline measured in the same run (absolute
+times on shared machines are noisy); each is summarised as min/median/max
+over repeats. See ``benchmarks/README.md``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from .clips import FPS, PERIOD_FRAMES, ClipSpec, ensure_clip
+from .machine import machine_facts
+
+__all__ = ["main", "all_clip_specs", "is_true_cycle"]
+
+GIB = 1024 ** 3
+MIB = 1024 ** 2
+
+
+# ------------------------------------------------------------------ helpers
+def _log(msg: str) -> None:
+    print(msg, file=sys.stderr, flush=True)
+
+
+def stats(xs) -> dict:
+    """``{min, median, max, n}`` of a list of numbers."""
+    xs = [float(x) for x in xs]
+    return {"min": min(xs), "median": statistics.median(xs), "max": max(xs), "n": len(xs)}
+
+
+def _timed(fn) -> float:
+    t0 = time.perf_counter()
+    fn()
+    return time.perf_counter() - t0
+
+
+def is_true_cycle(length: int | None, period: float = PERIOD_FRAMES, tol: float = 1.0) -> bool:
+    """Whether a loop of ``length`` frames is a whole number of gait periods (+- ``tol``).
+
+    >>> is_true_cycle(63), is_true_cycle(32), is_true_cycle(16), is_true_cycle(None)
+    (True, True, False, False)
+    """
+    if not length:
+        return False
+    k = round(length / period)
+    return k >= 1 and abs(length - k * period) <= tol
+
+
+def _run_child(args: list[str]) -> tuple[dict | None, int, int, float]:
+    """Run ``python -m benchmarks._child ARGS``; return (json, exit status, peak RSS bytes, wall s)."""
+    return _run_measured([sys.executable, "-m", "benchmarks._child", *args], parse_json=True)
+
+
+def _run_measured(cmd: list[str], *, parse_json: bool = False):
+    """Run a command; peak RSS of exactly that child from ``os.wait4``."""
+    t0 = time.perf_counter()
+    with tempfile.TemporaryFile() as out, tempfile.TemporaryFile() as err:
+        p = subprocess.Popen(cmd, stdout=out, stderr=err, cwd=str(Path(__file__).resolve().parents[1]))
+        _, status, usage = os.wait4(p.pid, 0)
+        p.returncode = os.waitstatus_to_exitcode(status)
+        wall = time.perf_counter() - t0
+        out.seek(0)
+        err.seek(0)
+        text, etext = out.read().decode(), err.read().decode()
+    data = None
+    if parse_json:
+        lines = [ln for ln in text.splitlines() if ln.startswith("{")]
+        if lines:
+            data = json.loads(lines[-1])
+    if p.returncode not in (0, 3) or (parse_json and data is None):
+        _log(f"  ! {' '.join(cmd[:6])} ... exited {p.returncode}: {etext.strip()[-400:]}")
+    return data, p.returncode, usage.ru_maxrss * 1024, wall
+
+
+# ----------------------------------------------------- case 1: distances
+def _broadcast(f: np.ndarray, *, block_bytes: int = GIB) -> np.ndarray:
+    """Plain numpy broadcast ``sqrt(((a[:,None]-b[None])**2).sum(-1))``, in row blocks."""
+    n, d = f.shape
+    rows = max(1, block_bytes // (n * d * 4))
+    out = np.empty((n, n), np.float32)
+    for i in range(0, n, rows):
+        out[i:i + rows] = np.sqrt(((f[i:i + rows, None, :] - f[None, :, :]) ** 2).sum(-1))
+    return out
+
+
+def case_distance(*, quick: bool, d: int = 80 * 50 * 3, max_lag: int = 120) -> list[dict]:
+    from videoloop.similarity import banded_distances, distance_matrix
+    from videoloop.similarity import distance as dist_mod
+
+    sizes = (500, 2000) if quick else (500, 2000, 10000)
+    rows = []
+    for n in sizes:
+        repeats = {500: 5, 2000: 3, 10000: 2}[n]
+        rng = np.random.default_rng(n)
+        f = rng.random((n, d), dtype=np.float32)
+        subjects = {
+            "dense distance_matrix": lambda: distance_matrix(f),
+            f"banded_distances L={max_lag}": lambda: banded_distances(f, max_lag=max_lag),
+        }
+
+        def banded_small_block():
+            old = dist_mod._BLOCK
+            dist_mod._BLOCK = 2 * (max_lag + 1)
+            try:
+                return banded_distances(f, max_lag=max_lag)
+            finally:
+                dist_mod._BLOCK = old
+
+        subjects[f"banded, block {2 * (max_lag + 1)} (proposal)"] = banded_small_block
+        # the broadcast's work is n*n*d; beyond ~5e9 elements it takes minutes
+        if n * n * d <= 5e9:
+            subjects["numpy broadcast"] = lambda: _broadcast(f)
+        floor_fn = lambda: f @ f.T  # noqa: E731
+        floor_fn()  # warm up BLAS threads
+        floor_t, sub_t = [], {k: [] for k in subjects}
+        for r in range(repeats):
+            floor_t.append(_timed(floor_fn))
+            for k, fn in subjects.items():
+                sub_t[k].append(_timed(fn))
+        _log(f"  distance N={n}: floor {statistics.median(floor_t) * 1e3:.0f} ms")
+        for k in subjects:
+            rows.append({"n": n, "d": d, "subject": k, "floor_s": stats(floor_t), "subject_s": stats(sub_t[k]),
+                         "ratio_to_floor": stats([s / b for s, b in zip(sub_t[k], floor_t)])})
+        if "numpy broadcast" not in subjects:
+            rows.append({"n": n, "d": d, "subject": "numpy broadcast", "skipped":
+                         f"n*n*d = {n * n * d:.1e} elements (> 5e9; minutes, >> 4 GB unblocked)"})
+        # correctness spot check: the band equals the dense matrix on the band
+        if n <= 2000:
+            dense = distance_matrix(f)
+            band = banded_distances(f, max_lag=max_lag)
+            i = np.arange(n - max_lag)
+            err = float(np.nanmax(np.abs(band[i, max_lag] - dense[i, i + max_lag])))
+            rows[-1 if "numpy broadcast" in subjects else -2]["band_vs_dense_max_abs_err"] = err
+        del f
+    return rows
+
+
+# ----------------------------------------------------- case 2: end to end
+def _decode(path: Path, size: tuple[int, int] | None) -> int:
+    """Decode every frame to rgb24 as ``videoloop.source`` does (PyAV, thread_type AUTO)."""
+    import av
+
+    n = 0
+    with av.open(str(path)) as c:
+        s = c.streams.video[0]
+        s.thread_type = "AUTO"
+        for frame in c.decode(s):
+            if size is None:
+                frame.to_ndarray(format="rgb24")
+            else:
+                frame.to_ndarray(format="rgb24", width=size[0], height=size[1], interpolation="AREA")
+            n += 1
+    return n
+
+
+def case_end_to_end(*, quick: bool) -> list[dict]:
+    from videoloop.pipeline import FindConfig, find_loop
+    from videoloop.source import _scaled_size
+
+    cfg = FindConfig()
+    lengths = (10,) if quick else (10, 60, 180)
+    rows = []
+    for height in (720, 1080):
+        for secs in lengths:
+            spec = ClipSpec(height, secs)
+            path = ensure_clip(spec, log=_log)
+            repeats = {10: 3, 60: 2, 180: 1}[secs]
+            a_size = _scaled_size(spec.width, spec.height, cfg.analysis_size)
+            dec_full, dec_small, find_t, results = [], [], [], []
+            for r in range(repeats):
+                dec_full.append(_timed(lambda: _decode(path, None)))
+                dec_small.append(_timed(lambda: _decode(path, a_size)))
+                t0 = time.perf_counter()
+                res = find_loop(str(path), cfg)
+                find_t.append(time.perf_counter() - t0)
+                results.append(res)
+            med = sorted(range(repeats), key=lambda k: find_t[k])[repeats // 2]
+            timings = dict(results[med].timings_s)
+            total = timings.get("total", find_t[med])
+            loop = results[med].loop
+            row = {
+                "clip": spec.label, "frames": spec.n_frames, "size": [spec.width, spec.height],
+                "decode_rgb24_s": stats(dec_full), "decode_at_analysis_size_s": stats(dec_small),
+                "find_s": stats(find_t),
+                "ratio_to_decode": stats([a / b for a, b in zip(find_t, dec_full)]),
+                "ratio_to_decode_at_analysis_size": stats([a / b for a, b in zip(find_t, dec_small)]),
+                "timings_s": timings,
+                "share": {k: v / total for k, v in timings.items() if k != "total"},
+                "loop_length": None if loop is None else loop.length,
+                "true_cycle": is_true_cycle(None if loop is None else loop.length),
+            }
+            _log(f"  e2e {spec.label}: find {row['find_s']['median']:.1f} s, decode {row['decode_rgb24_s']['median']:.1f} s"
+                 f" -> x{row['ratio_to_decode']['median']:.2f}")
+            rows.append(row)
+            del results
+    return rows
+
+
+# ----------------------------------------------------------- case 3: memory
+def case_memory(*, quick: bool) -> dict:
+    height, base = (720, 3.75) if quick else (1080, 11.25)
+    with tempfile.TemporaryDirectory() as tmp:
+        _, _, rss_import, _ = _run_measured(
+            [sys.executable, "-c", "import videoloop.cli, videoloop.pipeline, videoloop.export"])
+        points = []
+        for mult in (1, 4, 16):
+            spec = ClipSpec(height, base * mult)
+            path = ensure_clip(spec, log=_log)
+            cmd = [sys.executable, "-c", "from videoloop.cli import main; main()", "find", str(path),
+                   "-o", os.path.join(tmp, f"out{mult}.loop"), "--force", "-q"]
+            _, code, rss, wall = _run_measured(cmd)
+            points.append({"clip": spec.label, "multiple": mult, "frames": spec.n_frames, "exit": code,
+                           "peak_rss_bytes": rss, "ratio_to_import_rss": rss / rss_import, "wall_s": wall})
+            _log(f"  memory {spec.label}: peak {rss / MIB:.0f} MiB (exit {code})")
+    n = np.array([p["frames"] for p in points], float)
+    m = np.array([p["peak_rss_bytes"] for p in points], float)
+    slope, icpt = np.polyfit(n, m, 1)
+    w = ClipSpec(height, base).width
+    return {"points": points, "import_only_rss_bytes": rss_import,
+            "growth_bytes_per_frame": float(slope), "intercept_bytes": float(icpt),
+            "frame_bytes_full_res": w * height * 3,
+            "growth_in_full_frames_per_frame": float(slope / (w * height * 3))}
+
+
+# ------------------------------------------------------------- case 4: peer
+def case_peer(*, quick: bool) -> list[dict]:
+    from videoloop.loop import LoopConfig
+
+    lc = LoopConfig()
+    window = lc.max_seconds
+    rows = []
+    heights = (720,) if quick else (720, 1080)
+    for height in heights:
+        for mode in ("in_place", "cross"):
+            spec = ClipSpec(height, 10, mode)
+            path = ensure_clip(spec, log=_log)
+            ours, _, ours_rss, _ = _run_child(["find", str(path)])
+            _log(f"  peer {spec.label}: ours {ours and ours['seconds']:.1f} s; running moviepy ...")
+            theirs, _, their_rss, _ = _run_child(["moviepy", str(path), "--window", str(window),
+                                                  "--threshold", "10", "--min-span", str(lc.min_seconds)])
+            row = {"clip": spec.label, "mode": mode, "window_s": window, "distance_threshold": 10.0,
+                   "ours": ours, "ours_peak_rss_bytes": ours_rss,
+                   "moviepy": theirs, "moviepy_peak_rss_bytes": their_rss}
+            if ours and theirs:
+                row["speedup"] = stats([theirs["seconds"] / ours["seconds"]])
+                row["memory_ratio"] = their_rss / ours_rss
+                row["ours_true_cycle"] = is_true_cycle((ours.get("best") or {}).get("length"))
+                row["moviepy_true_cycle"] = is_true_cycle((theirs.get("best") or {}).get("length"))
+                _log(f"  peer {spec.label}: moviepy {theirs['seconds']:.1f} s -> x{row['speedup']['median']:.1f};"
+                     f" cycle ours={row['ours_true_cycle']} moviepy={row['moviepy_true_cycle']}")
+            rows.append(row)
+    return rows
+
+
+# ------------------------------------------------------------------ report
+def _fmt(s: dict | None, unit: str = "x") -> str:
+    if not s:
+        return "-"
+    return f"{s['median']:.2f}{unit} ({s['min']:.2f}-{s['max']:.2f}, n={s['n']})"
+
+
+def targets(res: dict) -> list[dict]:
+    out = []
+    for row in res.get("end_to_end", []):
+        if row["size"][1] == 1080:
+            r = row["ratio_to_decode"]["median"]
+            out.append({"target": f"1080p end to end <= 2x decode-only ({row['clip']})", "value": r, "pass": r <= 2.0})
+    mem = res.get("memory")
+    if mem:
+        big = [p for p in mem["points"] if p["clip"] == "1080p-180s"]
+        if big:
+            v = big[0]["peak_rss_bytes"] / GIB
+            out.append({"target": "peak memory, 3-minute 1080p < 1 GiB", "value": v, "pass": v < 1.0})
+        else:
+            out.append({"target": "peak memory, 3-minute 1080p < 1 GiB", "value": None, "pass": None,
+                        "note": "not measured (--quick)"})
+    for row in res.get("peer", []):
+        if "speedup" in row:
+            v = row["speedup"]["median"]
+            out.append({"target": f">= 20x faster than moviepy ({row['clip']})", "value": v, "pass": v >= 20})
+    for row in res.get("distance", []):
+        if row["subject"] == "dense distance_matrix":
+            v = row["ratio_to_floor"]["median"]
+            out.append({"target": f"distance matrix <= 1.5x matmul floor (N={row['n']})", "value": v, "pass": v <= 1.5})
+    return out
+
+
+def print_table(res: dict) -> None:
+    p = print
+    m = res["machine"]
+    p(f"machine: {m['cpu']}, {m['usable_cpus']} cpus, {m['memory_bytes'] / GIB:.1f} GiB; numpy {m['numpy']} "
+      f"({m['blas']}), opencv {m['opencv']}, av {m['av']}, moviepy {m['moviepy']}")
+    if res.get("distance"):
+        p("\n1. distance matrix (ratio to f @ f.T, float32, d=%d): median (min-max, n)" % res["distance"][0]["d"])
+        p(f"  {'N':>6}  {'floor ms':>9}  {'subject':<34} ratio")
+        for r in res["distance"]:
+            if "skipped" in r:
+                p(f"  {r['n']:>6}  {'':>9}  {r['subject']:<34} skipped: {r['skipped']}")
+            else:
+                p(f"  {r['n']:>6}  {r['floor_s']['median'] * 1e3:>9.0f}  {r['subject']:<34} {_fmt(r['ratio_to_floor'])}")
+    if res.get("end_to_end"):
+        p("\n2. end to end: find_loop vs decode-only (PyAV, thread_type AUTO, rgb24)")
+        p(f"  {'clip':<12} {'decode s':>9} {'find s':>8}  {'ratio':<28} {'vs decode@640':<14} stage shares")
+        for r in res["end_to_end"]:
+            shares = ", ".join(f"{k} {v:.0%}" for k, v in r["share"].items())
+            p(f"  {r['clip']:<12} {r['decode_rgb24_s']['median']:>9.2f} {r['find_s']['median']:>8.2f}  "
+              f"{_fmt(r['ratio_to_decode']):<28} {r['ratio_to_decode_at_analysis_size']['median']:>6.2f}x"
+              f"        {shares}; loop {r['loop_length']} ({'true cycle' if r['true_cycle'] else 'WRONG'})")
+    mem = res.get("memory")
+    if mem:
+        p(f"\n3. memory: peak RSS of `videoloop find` (child process; import-only {mem['import_only_rss_bytes'] / MIB:.0f} MiB)")
+        for pt in mem["points"]:
+            p(f"  {pt['clip']:<12} {pt['multiple']:>3}x {pt['frames']:>6} frames  {pt['peak_rss_bytes'] / MIB:>7.0f} MiB"
+              f"  ({pt['ratio_to_import_rss']:.1f}x import-only)  exit {pt['exit']}")
+        p(f"  growth {mem['growth_bytes_per_frame'] / 1024:.1f} KiB/frame "
+          f"(= {mem['growth_in_full_frames_per_frame']:.4f} full-resolution frames per frame)")
+    if res.get("peer"):
+        p("\n4. peer: moviepy FramesMatches.from_clip (window 4 s, threshold 10) vs ours (find_loop), 10 s clips")
+        for r in res["peer"]:
+            o, t = r.get("ours") or {}, r.get("moviepy") or {}
+            ob, tb = o.get("best") or {}, t.get("best") or {}
+            p(f"  {r['clip']:<18} ours {o.get('seconds', float('nan')):6.1f} s {r['ours_peak_rss_bytes'] / MIB:5.0f} MiB "
+              f"loop {ob.get('length')} ({'cycle' if r.get('ours_true_cycle') else 'not the cycle'}) | moviepy "
+              f"{t.get('seconds', float('nan')):6.1f} s {r['moviepy_peak_rss_bytes'] / MIB:5.0f} MiB "
+              f"best {tb.get('length')} ({'cycle' if r.get('moviepy_true_cycle') else 'not the cycle'}) "
+              f"| speedup x{r.get('speedup', {}).get('median', float('nan')):.1f}")
+    p("\ntargets:")
+    for t in res["targets"]:
+        verdict = "n/a " if t["pass"] is None else ("PASS" if t["pass"] else "FAIL")
+        val = "-" if t["value"] is None else f"{t['value']:.2f}"
+        p(f"  [{verdict}] {t['target']}: {val}{'  ' + t['note'] if t.get('note') else ''}")
+
+
+def all_clip_specs(*, quick: bool) -> list[ClipSpec]:
+    """Every clip a run needs (for pre-generation)."""
+    lengths = (10,) if quick else (10, 60, 180)
+    specs = [ClipSpec(h, s) for h in (720, 1080) for s in lengths]
+    height, base = (720, 3.75) if quick else (1080, 11.25)
+    specs += [ClipSpec(height, base * m) for m in (1, 4, 16)]
+    specs += [ClipSpec(h, 10, mode) for h in ((720,) if quick else (720, 1080)) for mode in ("in_place", "cross")]
+    return list(dict.fromkeys(specs))
+
+
+CASES = {"distance": case_distance, "end_to_end": case_end_to_end, "memory": case_memory, "peer": case_peer}
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m benchmarks.run", description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="small sizes and 10 s clips only (minutes, not an hour)")
+    ap.add_argument("--out", default="benchmark-results.json", help="JSON file to write")
+    ap.add_argument("--cases", default=",".join(CASES), help=f"comma-separated subset of {','.join(CASES)}")
+    a = ap.parse_args(argv)
+    chosen = [c.strip() for c in a.cases.split(",") if c.strip()]
+    for c in chosen:
+        if c not in CASES:
+            ap.error(f"--cases: unknown case {c!r}")
+    res = {"command": " ".join(["python -m benchmarks.run", *(argv if argv is not None else sys.argv[1:])]),
+           "quick": a.quick, "started": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+           "machine": machine_facts(), "clip": {"fps": FPS, "period_frames": PERIOD_FRAMES}}
+    for c in chosen:
+        _log(f"case {c} ...")
+        t0 = time.perf_counter()
+        res[c] = CASES[c](quick=a.quick)
+        _log(f"case {c} done in {time.perf_counter() - t0:.0f} s")
+    res["targets"] = targets(res)
+    Path(a.out).write_text(json.dumps(res, indent=1))
+    print_table(res)
+    print(f"\nwrote {a.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

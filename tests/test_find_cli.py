@@ -1,0 +1,156 @@
+"""`videoloop find` end to end: outputs, report, exit codes, real clips."""
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from tests.conftest import SAMPLES, shared, write_sequence
+from videoloop.cli import main
+from videoloop.errors import EXIT_INPUT, EXIT_NO_LOOP, EXIT_NO_SUBJECT, EXIT_OUTPUT, EXIT_USAGE
+from videoloop.report import load_report
+
+
+def run(args, cwd):
+    """Run the CLI in a subprocess-free way and return (exit code, stdout, stderr)."""
+    proc = subprocess.run([sys.executable, "-m", "videoloop", *args], cwd=cwd, capture_output=True, text=True,
+                          timeout=300)
+    return proc.returncode, proc.stdout, proc.stderr
+
+
+@pytest.fixture(scope="module")
+def walker_loop(tmp_path_factory):
+    cwd = tmp_path_factory.mktemp("find")
+    code, out, err = run(["find", str(SAMPLES / "walker_green.mp4")], cwd)
+    return cwd, code, out, err
+
+
+def test_find_writes_the_loop_folder(walker_loop):
+    cwd, code, out, err = walker_loop
+    assert code == 0, err
+    folder = cwd / "walker_green.loop"
+    assert sorted(p.name for p in folder.iterdir()) == ["frames", "loop.gif", "report.json", "similarity.png"]
+    assert "Total frames: 100, best frames:" in out and "range: 23" in out and "wrote walker_green.loop/" in out
+    report = load_report(folder)
+    loop = report.loop
+    assert loop["length"] == 24 and loop["good"] and loop["seam_ratio"] <= 1.2
+    assert report.data["period"]["frames"] == 24 and report.data["period"]["step_frames"] == 12
+    assert "stride" in report.data["period"]["choice"]
+    assert len(list((folder / "frames").glob("loop.*.png"))) == 24
+    assert report.data["matte"]["method"] == "chroma"
+    assert report.data["source"]["total_frames"] == 100
+    for key in ("version", "source", "loop", "alternatives", "usable", "track", "crop", "matte", "params"):
+        assert key in report.data
+    assert len(report.data["track"]) == 100 and report.data["track"][0]["usable"] is False
+
+
+def test_json_output_and_refusal_without_force(walker_loop):
+    cwd, *_ = walker_loop
+    before = (cwd / "walker_green.loop" / "report.json").read_bytes()
+    code, out, err = run(["find", str(SAMPLES / "walker_green.mp4")], cwd)
+    assert code == EXIT_OUTPUT and "already exists" in err and "Traceback" not in err
+    assert (cwd / "walker_green.loop" / "report.json").read_bytes() == before
+    code, out, err = run(["find", str(SAMPLES / "walker_green.mp4"), "-o", "again.loop", "--json"], cwd)
+    assert code == 0
+    assert json.loads(out)["loop"]["length"] == 24
+
+
+@pytest.mark.parametrize("case", ["missing", "empty", "random", "text", "emptydir"])
+def test_unreadable_input_is_one_line_exit_4(tmp_path, case):
+    target = tmp_path / {"missing": "nope.mp4", "empty": "empty.mp4", "random": "random.mp4",
+                         "text": "notes.avi", "emptydir": "frames"}[case]
+    if case == "empty":
+        target.write_bytes(b"")
+    elif case == "random":
+        target.write_bytes(np.random.default_rng(0).integers(0, 256, 4096, dtype=np.uint8).tobytes())
+    elif case == "text":
+        target.write_text("this is not a video\n" * 20)
+    elif case == "emptydir":
+        target.mkdir()
+    code, out, err = run(["find", str(target)], tmp_path)
+    assert code == EXIT_INPUT
+    assert err.count("\n") == 1 and "Traceback" not in err
+    assert not any(p.name.endswith(".loop") or ".tmp-" in p.name for p in tmp_path.iterdir())
+
+
+def test_no_subject_exit_5(tmp_path):
+    frames = np.zeros((30, 120, 160, 3), np.uint8)
+    frames[..., 1] = 190
+    frames[..., 0] = 30
+    code, out, err = run(["find", str(write_sequence(tmp_path / "empty_screen", frames)), "--fps", "25"], tmp_path)
+    assert code == EXIT_NO_SUBJECT and "no subject" in err
+
+
+def test_nothing_periodic_exit_3_report_written(tmp_path):
+    code, out, err = run(["find", str(SAMPLES / "noise.mp4"), "-o", "n.loop"], tmp_path)
+    assert code == EXIT_NO_LOOP and "no good loop" in err
+    report = json.loads((tmp_path / "n.loop" / "report.json").read_text())
+    assert report["loop"] is None or report["loop"]["good"] is False
+    assert not (tmp_path / "n.loop" / "loop.gif").exists()
+
+
+def test_bad_usage_exit_2(tmp_path):
+    code, out, err = run(["find", str(SAMPLES / "walker_green.mp4"), "--min-length", "abc"], tmp_path)
+    assert code == EXIT_USAGE and "Traceback" not in err
+    code, out, err = run(["find", str(SAMPLES / "walker_green.mp4"), "--start", "500"], tmp_path)
+    assert code == EXIT_USAGE and "start" in err
+
+
+def test_trim_and_pattern(tmp_path):
+    from samples.synthetic import WalkerSpec, render_walker
+
+    clip = render_walker(WalkerSpec(period_frames=20, n_frames=90, mode="in_place"))
+    write_sequence(tmp_path / "seq", clip.frames)
+    code, out, err = run(["find", str(tmp_path / "seq" / "%04d.png"), "--fps", "24", "--start", "10",
+                          "--end", "80", "--json"], tmp_path)
+    assert code == 0, err
+    report = json.loads(out)
+    assert report["loop"]["length"] == 20
+    assert 10 <= report["loop"]["start"] and report["loop"]["stop"] <= 80
+    assert report["source"]["trim"] == {"start": 10, "end": 80}
+
+
+# --- real third-party clips (skipped when ../shared/data is absent) --------
+def _find(rel, *args, cwd):
+    code, out, err = run(["find", str(shared(rel)), "-o", "r.loop", "--force", *args], cwd)
+    report = json.loads((cwd / "r.loop" / "report.json").read_text())
+    return code, report
+
+
+def test_real_izzy90_cycle_and_shadow_outside_box(tmp_path):
+    code, report = _find("video/greenscreen/izzy90_INPUT.avi", cwd=tmp_path)
+    assert code == 0
+    assert 39 <= report["loop"]["length"] <= 42
+    # the floor shadow is background: box bottoms stay at the feet, far above
+    # the frame bottom, and boxes are no wider than a walking man
+    boxes = np.array([t["box"] for t in report["track"] if t["box"]])
+    heights = boxes[:, 2] - boxes[:, 0]
+    widths = boxes[:, 3] - boxes[:, 1]
+    assert np.median(widths / heights) < 0.7
+
+
+def test_real_frostofree_cycle(tmp_path):
+    code, report = _find("video/greenscreen/frostofree_greenscreen.mp4", cwd=tmp_path)
+    assert code == 0
+    n = report["loop"]["length"]
+    assert any(abs(n - k * 38.2) <= 1.5 for k in (1, 2, 3, 4, 5))
+
+
+@pytest.mark.parametrize("plate", [False, True], ids=["median", "plate"])
+def test_real_casia_cycle(tmp_path, plate):
+    args = ["--background", str(shared("video/casia_b/001-bkgrd-090.avi"))] if plate else []
+    code, report = _find("video/casia_b/001-nm-01-090.avi", *args, cwd=tmp_path)
+    assert code == 0
+    assert 22 <= report["loop"]["length"] <= 26
+    assert report["matte"]["method"] == "difference"
+
+
+def test_real_cockatoo_no_good_loop(tmp_path):
+    code, report = _find("video/classic/cockatoo.mp4", cwd=tmp_path)
+    assert code in (EXIT_NO_LOOP, EXIT_NO_SUBJECT)
+    if code == EXIT_NO_LOOP:
+        assert report["loop"] is None or not report["loop"]["good"]

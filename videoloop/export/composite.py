@@ -1,0 +1,186 @@
+"""Compositing loop sprites into a scene (thesis IV.3, "March of the Chicken-Man").
+
+Each sprite is a loop's aligned RGBA frames placed on a background: its
+feet (ground line) and centre line (pivot) at ``at = (x, y)`` in background
+pixels at time 0, scaled by ``scale``, started ``offset`` frames into its
+cycle, and moving ``travel`` background pixels per output frame. With the
+travel measured from the footage (:func:`measured_travel`: how far the
+subject's box moved per frame over whole cycles), a walker crosses the scene
+at its own ground speed, so its feet do not slide.
+
+Sprites are drawn back to front: the one whose feet are highest in the
+picture (furthest away) first.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from pathlib import Path
+from typing import Iterator, Sequence
+
+import numpy as np
+
+from ._image import resize_rgba
+from .background import resolve_background
+
+__all__ = ["Sprite", "measured_travel", "sprite_position", "render_composite", "write_composite"]
+
+
+@dataclasses.dataclass(frozen=True)
+class Sprite:
+    """One loop placed in a scene.
+
+    Attributes
+    ----------
+    frames : tuple of (h, w, 4) ndarray of uint8
+        The loop, aligned (feet on ``ground_line``, centre on ``pivot_x``).
+    fps : float
+        The loop's frame rate.
+    ground_line, pivot_x : int
+    at : (float, float)
+        Background pixel ``(x, y)`` of the sprite's feet at time 0.
+    scale : float
+    offset : int
+        Loop frames to skip at the start (desynchronises copies of one loop).
+    travel : float
+        Background pixels per output frame, + to the right.
+    """
+
+    frames: tuple
+    fps: float
+    ground_line: int
+    pivot_x: int
+    at: tuple
+    scale: float = 1.0
+    offset: int = 0
+    travel: float = 0.0
+
+    def __post_init__(self):
+        if not self.frames:
+            raise ValueError("frames: a sprite needs at least one frame")
+        if not self.scale > 0:
+            raise ValueError(f"scale: must be positive, got {self.scale!r}")
+        if not (self.fps > 0 and math.isfinite(self.fps)):
+            raise ValueError(f"fps: must be a positive number, got {self.fps!r}")
+        if len(self.at) != 2:
+            raise ValueError(f"at: expected (x, y), got {self.at!r}")
+
+
+def measured_travel(report, *, loop_frames: Sequence[int] | None = None) -> float:
+    """The subject's ground speed in source pixels per source frame (signed, + = to the right).
+
+    Measured over whole cycles: for each loop frame ``k`` whose same phase one
+    loop later (``k + L``) or earlier (``k - L``) is tracked too, the box
+    centre's displacement divided by ``L``; the median of these. Falls back
+    to the median of the track's smoothed ``ground_speed_px`` over the loop,
+    then to 0 (an in-place loop).
+    """
+    frames = list(report.loop_frames() if loop_frames is None else loop_frames)
+    length = len(frames)
+    boxes = report.boxes()
+    track = {int(t["frame"]): t for t in report.data["track"]}
+    rates = []
+    for k in frames:
+        for other in (k + length, k - length):
+            a, b = boxes.get(k), boxes.get(other)
+            if a is None or b is None or not track[k].get("usable") or not track[other].get("usable"):
+                continue
+            rates.append((b.center_x - a.center_x) / (other - k))
+    if rates:
+        return float(np.median(rates))
+    speeds = [s for k, s in report.ground_speed().items() if k in set(frames) and s is not None]
+    return float(np.median(speeds)) if speeds else 0.0
+
+
+def sprite_position(sprite: Sprite, t: int) -> tuple[float, float]:
+    """Background ``(x, y)`` of the sprite's feet at output frame ``t``."""
+    return (sprite.at[0] + sprite.travel * t, float(sprite.at[1]))
+
+
+def _scaled_frames(sprite: Sprite) -> list[np.ndarray]:
+    if sprite.scale == 1.0:
+        return list(sprite.frames)
+    h, w = sprite.frames[0].shape[:2]
+    return [resize_rgba(f, max(1, round(h * sprite.scale)), max(1, round(w * sprite.scale))) for f in sprite.frames]
+
+
+def _paste(canvas: np.ndarray, rgba: np.ndarray, top: int, left: int) -> None:
+    """Alpha-blend ``rgba`` onto ``canvas`` (float32 (H, W, 3)) at (top, left), clipped."""
+    H, W = canvas.shape[:2]
+    h, w = rgba.shape[:2]
+    y0, x0, y1, x1 = max(top, 0), max(left, 0), min(top + h, H), min(left + w, W)
+    if y1 <= y0 or x1 <= x0:
+        return
+    patch = rgba[y0 - top:y1 - top, x0 - left:x1 - left].astype(np.float32)
+    a = patch[..., 3:] * (1.0 / 255.0)
+    region = canvas[y0:y1, x0:x1]
+    region *= 1.0 - a
+    region += patch[..., :3] * a
+
+
+def render_composite(background, sprites: Sequence[Sprite], *, n_frames: int, fps: float) -> Iterator[np.ndarray]:
+    """Yield the scene's frames.
+
+    Parameters
+    ----------
+    background : (H, W, 3) ndarray of uint8 or '#rrggbb' or path
+        A colour needs a size: give an image.
+    sprites : sequence of Sprite
+    n_frames : int
+    fps : float
+        Output rate; each sprite's loop advances at its own fps.
+
+    Yields
+    ------
+    (H, W, 3) ndarray of uint8
+    """
+    bg = resolve_background(background)
+    if not isinstance(bg, np.ndarray):
+        raise ValueError("background: compositing needs a background image (it sets the scene's size)")
+    if n_frames < 1:
+        raise ValueError(f"n_frames: must be >= 1, got {n_frames!r}")
+    order = sorted(range(len(sprites)), key=lambda i: sprites[i].at[1])
+    scaled = {i: _scaled_frames(sprites[i]) for i in order}
+    base = bg.astype(np.float32)
+    for t in range(n_frames):
+        canvas = base.copy()
+        for i in order:
+            sp = sprites[i]
+            frames = scaled[i]
+            k = (int(math.floor(t * sp.fps / fps + 1e-9)) + sp.offset) % len(frames)
+            x, y = sprite_position(sp, t)
+            top = int(round(y - sp.ground_line * sp.scale))
+            left = int(round(x - sp.pivot_x * sp.scale))
+            _paste(canvas, frames[k], top, left)
+        yield np.clip(canvas + 0.5, 0, 255).astype(np.uint8)
+
+
+def write_composite(background, sprites: Sequence[Sprite], dest, *, fps: float, duration_s: float,
+                    max_size: int | None = None, force: bool = False) -> dict:
+    """Render the scene and write it as ``.mp4``/``.webm``/``.mov`` or ``.gif``.
+
+    Returns
+    -------
+    dict
+        ``path``, ``frames``, ``width``, ``height``, ``fps``, ``size_bytes``.
+    """
+    from .gif import write_gif
+    from .movie import write_movie
+
+    if not duration_s > 0:
+        raise ValueError(f"duration_s: must be positive, got {duration_s!r}")
+    n = max(1, round(duration_s * fps))
+    dest = Path(dest)
+
+    def rgba_frames():
+        for rgb in render_composite(background, sprites, n_frames=n, fps=fps):
+            yield np.dstack([rgb, np.full(rgb.shape[:2], 255, np.uint8)])
+
+    if dest.suffix.lower() == ".gif":
+        info = write_gif(rgba_frames(), dest, fps=fps, background="#000000", max_size=max_size, force=force)
+        return {"path": str(dest), "frames": info.n_frames, "width": info.width, "height": info.height,
+                "fps": fps, "size_bytes": info.size_bytes}
+    info = write_movie(rgba_frames(), dest, fps=fps, background="#000000", max_size=max_size, force=force)
+    return {"path": str(dest), "frames": info.n_frames, "width": info.width, "height": info.height,
+            "fps": info.fps, "size_bytes": info.size_bytes}

@@ -1,0 +1,275 @@
+"""Splicing two loops of the same motion into one longer loop (thesis fig. 24).
+
+Two takes of a walk each give a loop, A (``La`` frames) and B (``Lb``). The
+spliced loop plays a run of A, jumps into B, plays a run of B and jumps back
+to A::
+
+    A[s], A[s+1], ..., A[p],  B[q], B[q+1], ..., B[r],  (back to A[s])
+
+with indices cyclic within each loop. Its two seams are ``A[p] -> B[q]``
+(good when ``B[q]`` looks like ``A[p+1]``) and ``B[r] -> A[s]`` (good when
+``A[s]`` looks like ``B[r+1]``). Frames are compared as ``find`` compares
+them: the same per-frame features (:mod:`videoloop.similarity`: matted
+crop on neutral grey, downscaled), the same L2 distances, and the same
+diagonal filter over ``2m`` neighbouring frames (cyclic here, since both are
+loops), so a seam also matches the motion's direction and speed.
+
+B's frames are first brought onto A's crop: scaled so the subject is as
+tall, feet on A's ground line, centre line on A's. The two runs' lengths are
+bounded by ``min_fraction`` and ``max_fraction`` of each loop; with whole
+cycles allowed the best splice is often both loops in full, joined twice at
+their single best-matching pair of frames.
+
+The seam ratio of each seam is its filtered distance over the median
+filtered distance between consecutive frames within the two loops (1.0 is
+as smooth as an ordinary step of the footage).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import warnings
+
+import cv2
+import numpy as np
+
+from .run import LoopFrames
+
+__all__ = ["SpliceConfig", "Seam", "Splice", "subject_height", "fit_frames", "loop_features",
+           "cross_distances", "splice_loops"]
+
+
+@dataclasses.dataclass(frozen=True)
+class SpliceConfig:
+    """How two loops are spliced.
+
+    Attributes
+    ----------
+    min_fraction, max_fraction : float
+        Bounds on each run's length as a fraction of its loop (0 < min <= max <= 1).
+    filter_m : int
+        Diagonal filter half-width (``find``'s ``--filter-m``).
+    feature_size : int
+        Longer side of the feature image (``find``'s ``--feature-size``).
+    """
+
+    min_fraction: float = 0.5
+    max_fraction: float = 1.0
+    filter_m: int = 2
+    feature_size: int = 80
+
+    def __post_init__(self):
+        if not 0 < self.min_fraction <= self.max_fraction <= 1:
+            raise ValueError(
+                f"min_fraction/max_fraction: need 0 < min <= max <= 1, got "
+                f"{self.min_fraction!r}, {self.max_fraction!r}"
+            )
+        if not 0 <= self.filter_m <= 8:
+            raise ValueError(f"filter_m: must be in 0..8, got {self.filter_m!r}")
+        if not 8 <= self.feature_size <= 512:
+            raise ValueError(f"feature_size: must be in 8..512, got {self.feature_size!r}")
+
+
+@dataclasses.dataclass(frozen=True)
+class Seam:
+    """One jump of the spliced loop: after ``from_take`` frame ``from_frame`` comes ``to_take`` frame ``to_frame``.
+
+    Frames are source indices of each take; positions are 0-based in each loop.
+    """
+
+    from_take: str
+    from_frame: int
+    from_position: int
+    to_take: str
+    to_frame: int
+    to_position: int
+    distance: float
+    seam_ratio: float
+
+
+@dataclasses.dataclass(frozen=True)
+class Splice:
+    """A spliced loop.
+
+    Attributes
+    ----------
+    loop : LoopFrames
+        The frames in play order (on A's crop), ``source_frames`` from both takes.
+    takes : tuple of str
+        ``'a'`` or ``'b'`` for each frame.
+    a_positions, b_positions : tuple of int
+        Loop positions used from A and from B, in play order.
+    seams : tuple of Seam
+        ``A -> B`` then ``B -> A``.
+    b_scale : float
+        Scale applied to B's frames.
+    """
+
+    loop: LoopFrames
+    takes: tuple
+    a_positions: tuple
+    b_positions: tuple
+    seams: tuple
+    b_scale: float
+
+    def as_dict(self) -> dict:
+        return {
+            "length": len(self.takes),
+            "fps": self.loop.fps,
+            "a_positions": list(self.a_positions),
+            "b_positions": list(self.b_positions),
+            "a_frames": [f for f, t in zip(self.loop.source_frames, self.takes) if t == "a"],
+            "b_frames": [f for f, t in zip(self.loop.source_frames, self.takes) if t == "b"],
+            "b_scale": round(self.b_scale, 4),
+            "seams": [dataclasses.asdict(s) for s in self.seams],
+        }
+
+
+def subject_height(frames, *, ground_line: int) -> float:
+    """Median height (px) of the silhouette above the ground line over a loop's frames."""
+    heights = []
+    for f in frames:
+        rows = np.flatnonzero((f[..., 3] >= 128).any(axis=1))
+        if len(rows):
+            heights.append(ground_line - rows[0])
+    return float(np.median(heights)) if heights else 0.0
+
+
+def fit_frames(loop: LoopFrames, *, scale: float, height: int, width: int, ground_line: int,
+               pivot_x: int) -> list[np.ndarray]:
+    """A loop's RGBA frames scaled by ``scale`` and moved onto another crop (ground line and centre line kept).
+
+    Returns
+    -------
+    list of (height, width, 4) ndarray of uint8
+    """
+    m = np.float32([[scale, 0, pivot_x - scale * loop.pivot_x], [0, scale, ground_line - scale * loop.ground_line]])
+    out = []
+    for f in loop.frames:
+        pre = f.astype(np.float32)
+        pre[..., :3] *= pre[..., 3:] / 255.0
+        warped = cv2.warpAffine(pre, m, (width, height), flags=cv2.INTER_LINEAR,
+                                borderMode=cv2.BORDER_CONSTANT, borderValue=(0, 0, 0, 0))
+        a = warped[..., 3:]
+        warped[..., :3] = np.where(a > 1e-3, warped[..., :3] * 255.0 / np.maximum(a, 1e-3), 0)
+        out.append(np.clip(warped + 0.5, 0, 255).astype(np.uint8))
+    return out
+
+
+def loop_features(frames, *, feature_size: int = 80) -> np.ndarray:
+    """``find``'s per-frame features for aligned RGBA crops.
+
+    Returns
+    -------
+    (N, d) ndarray of float32
+    """
+    from ..similarity import FeatureConfig, assemble_features, feature_scale, thumbnail
+    from ..track import Box
+
+    h, w = frames[0].shape[:2]
+    config = FeatureConfig(size=feature_size)
+    scale = feature_scale(w, h, size=feature_size)
+    box = Box(0, 0, h, w)
+    thumbs = [thumbnail(f[..., :3], f[..., 3].astype(np.float32) / 255.0, box, scale=scale) for f in frames]
+    th, tw = thumbs[0].shape[:2]
+    return assemble_features(thumbs, [(0, 0)] * len(thumbs), canvas_size=(tw, th), config=config)
+
+
+def _cyclic_filter(d: np.ndarray, m: int) -> np.ndarray:
+    """``D'[i, j] = sum_k w_k D[i+k, j+k]`` with both indices cyclic."""
+    from ..similarity import binomial_weights
+
+    if m == 0:
+        return d.copy()
+    out = np.zeros_like(d)
+    for w, k in zip(binomial_weights(m), range(-m, m)):
+        out += np.float32(w) * np.roll(np.roll(d, -k, axis=0), -k, axis=1)
+    return out
+
+
+def cross_distances(fa: np.ndarray, fb: np.ndarray, *, m: int = 2) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Filtered distances between two loops' features, and within each.
+
+    Returns
+    -------
+    ab : (La, Lb) ndarray of float32
+        ``D'[A_i, B_j]``.
+    aa : (La, La) ndarray of float32
+    bb : (Lb, Lb) ndarray of float32
+    """
+    from ..similarity import distance_matrix
+
+    d = distance_matrix(np.concatenate([fa, fb]))
+    la = len(fa)
+    return (_cyclic_filter(d[:la, la:], m), _cyclic_filter(d[:la, :la], m), _cyclic_filter(d[la:, la:], m))
+
+
+def _bounds(length: int, config: SpliceConfig) -> range:
+    lo = max(1, math.ceil(config.min_fraction * length - 1e-9))
+    hi = max(lo, math.floor(config.max_fraction * length + 1e-9))
+    return range(lo, hi + 1)
+
+
+def splice_loops(a: LoopFrames, b: LoopFrames, *, config: SpliceConfig = SpliceConfig()) -> Splice:
+    """Splice loop B into loop A at their best-matching frames (two seams).
+
+    Parameters
+    ----------
+    a, b : LoopFrames
+        The two loops (aligned crops, loop order).
+    config : SpliceConfig
+
+    Returns
+    -------
+    Splice
+
+    Warns
+    -----
+    UserWarning
+        When the two loops' frame rates differ by more than 1% (A's is used).
+    """
+    if len(a.frames) < 2 or len(b.frames) < 2:
+        raise ValueError("a/b: each loop needs at least 2 frames")
+    if abs(a.fps - b.fps) > 0.01 * a.fps:
+        warnings.warn(f"the loops' frame rates differ ({a.fps:g} vs {b.fps:g} fps); playing both at {a.fps:g}",
+                      UserWarning, stacklevel=2)
+    h, w = a.frames[0].shape[:2]
+    ha, hb = subject_height(a.frames, ground_line=a.ground_line), subject_height(b.frames, ground_line=b.ground_line)
+    scale = ha / hb if ha > 0 and hb > 0 else 1.0
+    if abs(scale - 1) < 0.02:
+        scale = 1.0
+    b_frames = fit_frames(b, scale=scale, height=h, width=w, ground_line=a.ground_line, pivot_x=a.pivot_x)
+    fa = loop_features(list(a.frames), feature_size=config.feature_size)
+    fb = loop_features(b_frames, feature_size=config.feature_size)
+    ab, aa, bb = cross_distances(fa, fb, m=config.filter_m)
+    la, lb = len(fa), len(fb)
+    # seam 1 after A[p] comes B[q]: cost ab[p+1, q]; seam 2 after B[r] comes A[s]: cost ab[s, r+1]
+    seam1 = np.roll(ab, -1, axis=0)             # seam1[p, q] = ab[p+1, q]
+    seam2 = np.roll(ab, -1, axis=1)             # seam2[s, r] = ab[s, r+1]
+    runs_a, runs_b = np.array(_bounds(la, config)), np.array(_bounds(lb, config))
+    steps = np.concatenate([np.diagonal(np.roll(aa, -1, axis=1)), np.diagonal(np.roll(bb, -1, axis=1))])
+    step = float(np.median(steps)) or 1e-9
+    eps = 1e-6 * step  # among equal costs, prefer the longer loop
+    lengths = runs_a[:, None] + runs_b[None, :]
+    best = (math.inf, None)
+    for p in range(la):
+        s_idx = (p - runs_a + 1) % la
+        for q in range(lb):
+            r_idx = (q + runs_b - 1) % lb
+            score = seam1[p, q] + seam2[np.ix_(s_idx, r_idx)] - eps * lengths
+            k = int(np.argmin(score))
+            if score.flat[k] < best[0]:
+                best = (float(score.flat[k]), (p, q, int(s_idx[k // len(r_idx)]), int(r_idx[k % len(r_idx)])))
+    p, q, s, r = best[1]
+    a_pos = [(s + k) % la for k in range((p - s) % la + 1)]
+    b_pos = [(q + k) % lb for k in range((r - q) % lb + 1)]
+    d1, d2 = float(seam1[p, q]), float(seam2[s, r])
+    seams = (
+        Seam("a", a.source_frames[p], p, "b", b.source_frames[q], q, d1, d1 / step),
+        Seam("b", b.source_frames[r], r, "a", a.source_frames[s], s, d2, d2 / step),
+    )
+    frames = tuple([a.frames[i] for i in a_pos] + [b_frames[i] for i in b_pos])
+    sources = tuple([a.source_frames[i] for i in a_pos] + [b.source_frames[i] for i in b_pos])
+    loop = LoopFrames(frames, sources, a.fps, a.ground_line, a.pivot_x)
+    return Splice(loop, tuple(["a"] * len(a_pos) + ["b"] * len(b_pos)), tuple(a_pos), tuple(b_pos), seams, scale)

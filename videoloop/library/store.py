@@ -1,0 +1,411 @@
+"""A library on disk: entry folders (the truth), a derived index, a lock.
+
+Layout of a library folder::
+
+    entries/<id>/entry.json   one folder per entry, with its assets
+    styles/<name>.json        mocap style presets (written by the style tools)
+    index.json                derived from entries/ (``videoloop library reindex``)
+    .lock                     the file lock writers take (fcntl.flock)
+
+Writers (add, remove, reindex) hold an exclusive :func:`fcntl.flock` on
+``.lock`` only for their short final step: choosing a free id, renaming the
+finished entry into place, rewriting the index. The slow part of an add
+(find, exports) happens before, in a private staging folder
+``entries/.staging-*`` that its process keeps locked while it lives, so
+``reindex`` can tell a live add from one a killed process left behind, and
+removes only the latter. Every folder whose name starts with ``.`` is ignored
+by readers.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+import datetime as _dt
+import errno
+import fcntl
+import json
+import os
+import shutil
+import tempfile
+import time
+from pathlib import Path
+from typing import Iterator
+
+from ..errors import InputUnreadable, OutputRefused
+from ..fsutil import atomic_dir, atomic_file
+from .entry import (
+    ENTRY_FILE,
+    ENTRY_SCHEMA,
+    ENTRY_VERSION,
+    MAX_ID_LENGTH,
+    Entry,
+    EntryProblem,
+    check_id,
+    entry_from_dict,
+    load_entry,
+    slugify,
+)
+
+__all__ = [
+    "DEFAULT_LIBRARY",
+    "LIBRARY_ENV",
+    "INDEX_FILE",
+    "Library",
+    "Scan",
+    "StylePreset",
+    "ReindexResult",
+    "NoSuchEntry",
+    "resolve_library",
+]
+
+DEFAULT_LIBRARY = "library"
+LIBRARY_ENV = "VIDEOLOOP_LIBRARY"
+INDEX_FILE = "index.json"
+INDEX_SCHEMA = "videoloop.library.index"
+_STAGING_PREFIX = ".staging-"
+_OWNER = ".owner"
+#: A staging folder without an owner file older than this is abandoned.
+_ORPHAN_AGE_S = 300.0
+
+
+class NoSuchEntry(InputUnreadable):
+    """No entry with this id in the library (exit code 4)."""
+
+    def __init__(self, library: Path, entry_id: str):
+        self.entry_id = entry_id
+        super().__init__(library, f"no entry {entry_id!r}; see `videoloop library list`")
+
+
+def resolve_library(path=None) -> Path:
+    """The library folder: ``path``, else ``$VIDEOLOOP_LIBRARY``, else ``./library``."""
+    if path is not None and str(path) != "":
+        return Path(path)
+    return Path(os.environ.get(LIBRARY_ENV) or DEFAULT_LIBRARY)
+
+
+@dataclasses.dataclass(frozen=True)
+class Scan:
+    """What reading the entry folders found.
+
+    Attributes
+    ----------
+    entries : tuple of Entry
+        Valid entries, sorted by id.
+    problems : tuple of EntryProblem
+        Entry folders that could not be read (skipped).
+    """
+
+    entries: tuple
+    problems: tuple
+
+    def filter(self, *, kind=None, subject=None, motion=None, tags=(), style=None) -> tuple:
+        """Entries matching every given criterion (all ``tags`` must be present)."""
+        out = []
+        for e in self.entries:
+            if kind and e.kind != kind or subject and e.subject != subject or motion and e.motion != motion:
+                continue
+            if style and e.data.get("style") != style:
+                continue
+            if any(t not in e.tags for t in tags):
+                continue
+            out.append(e)
+        return tuple(out)
+
+
+@dataclasses.dataclass(frozen=True)
+class StylePreset:
+    """A style preset file ``styles/<name>.json`` (written by the mocap style tools).
+
+    Attributes
+    ----------
+    name : str
+    path : Path
+    data : dict or None
+        The parsed preset, None when damaged.
+    problem : str or None
+    """
+
+    name: str
+    path: Path
+    data: dict | None
+    problem: str | None = None
+
+    def describe(self) -> str:
+        if self.data is None:
+            return ""
+        for key in ("description", "title", "notes"):
+            if isinstance(self.data.get(key), str):
+                return self.data[key]
+        return ""
+
+    def as_dict(self) -> dict:
+        return {"name": self.name, "file": f"styles/{self.path.name}", "description": self.describe(),
+                "problem": self.problem}
+
+
+@dataclasses.dataclass(frozen=True)
+class ReindexResult:
+    """What :meth:`Library.reindex` did."""
+
+    scan: Scan
+    removed: tuple  # hidden temporary folders cleaned up (names)
+    index: Path
+
+
+def _now() -> str:
+    return _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
+
+
+class Library:
+    """A library folder (it need not exist until something is added).
+
+    Parameters
+    ----------
+    root : str or Path
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> lib = Library(tempfile.mkdtemp())
+    >>> lib.scan().entries
+    ()
+    """
+
+    def __init__(self, root):
+        self.root = Path(root)
+
+    def __repr__(self) -> str:
+        return f"Library({str(self.root)!r})"
+
+    @property
+    def entries_dir(self) -> Path:
+        return self.root / "entries"
+
+    @property
+    def styles_dir(self) -> Path:
+        return self.root / "styles"
+
+    @property
+    def index_path(self) -> Path:
+        return self.root / INDEX_FILE
+
+    # ------------------------------------------------------------ locking
+
+    @contextlib.contextmanager
+    def lock(self) -> Iterator[None]:
+        """Hold the library's exclusive write lock (blocks until free)."""
+        try:
+            self.entries_dir.mkdir(parents=True, exist_ok=True)
+            fd = os.open(self.root / ".lock", os.O_RDWR | os.O_CREAT, 0o644)
+        except OSError as err:
+            raise OutputRefused(self.root, f"cannot create the library here ({err.strerror or err})") from err
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX)
+            yield
+        finally:
+            fcntl.flock(fd, fcntl.LOCK_UN)
+            os.close(fd)
+
+    @contextlib.contextmanager
+    def staging(self) -> Iterator[Path]:
+        """A private folder on the library's disk to build an entry in; removed afterwards."""
+        try:
+            self.entries_dir.mkdir(parents=True, exist_ok=True)
+            folder = Path(tempfile.mkdtemp(prefix=_STAGING_PREFIX, dir=self.entries_dir))
+        except OSError as err:
+            raise OutputRefused(self.entries_dir, f"cannot write ({err.strerror or err})") from err
+        fd = os.open(folder / _OWNER, os.O_RDWR | os.O_CREAT, 0o600)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            yield folder
+        finally:
+            shutil.rmtree(folder, ignore_errors=True)
+            os.close(fd)
+
+    # ------------------------------------------------------------ reading
+
+    def scan(self) -> Scan:
+        """Read every entry folder; damaged ones become problems, never errors."""
+        entries, problems = [], []
+        try:
+            children = sorted(self.entries_dir.iterdir())
+        except FileNotFoundError:
+            return Scan((), ())
+        except OSError as err:
+            raise InputUnreadable(self.entries_dir, f"cannot read the library ({err.strerror or err})") from err
+        for child in children:
+            if child.name.startswith(".") or not child.is_dir():
+                continue
+            try:
+                entries.append(load_entry(child))
+            except ValueError as err:
+                problems.append(EntryProblem(child, str(err)))
+        return Scan(tuple(entries), tuple(problems))
+
+    def get(self, entry_id: str) -> Entry:
+        """The entry ``entry_id``.
+
+        Raises
+        ------
+        NoSuchEntry
+            No such entry (or an id that cannot be one).
+        InputUnreadable
+            The entry exists but its ``entry.json`` is damaged.
+        """
+        try:
+            check_id(entry_id)
+        except ValueError:
+            raise NoSuchEntry(self.root, entry_id) from None
+        folder = self.entries_dir / entry_id
+        if not folder.is_dir():
+            raise NoSuchEntry(self.root, entry_id)
+        try:
+            return load_entry(folder)
+        except ValueError as err:
+            raise InputUnreadable(folder / ENTRY_FILE, f"damaged entry: {err}") from None
+
+    def styles(self) -> tuple:
+        """The style presets in ``styles/*.json`` (damaged ones carry a problem)."""
+        out = []
+        for path in sorted(self.styles_dir.glob("*.json")) if self.styles_dir.is_dir() else ():
+            if path.name.startswith("."):
+                continue
+            try:
+                data = json.loads(path.read_text(encoding="utf-8"))
+                if not isinstance(data, dict):
+                    raise ValueError(f"holds {type(data).__name__}, not an object")
+                out.append(StylePreset(path.stem, path, data))
+            except (OSError, ValueError) as err:
+                out.append(StylePreset(path.stem, path, None, f"damaged preset ({err})"))
+        return tuple(out)
+
+    # ------------------------------------------------------------ writing
+
+    def _free_id(self, wanted: str) -> str:
+        base = slugify(wanted) or "entry"
+        base = base[: MAX_ID_LENGTH - 4].strip("-") or "entry"
+        taken = {p.name for p in self.entries_dir.iterdir()} if self.entries_dir.is_dir() else set()
+        candidate, k = base, 1
+        while candidate in taken:
+            k += 1
+            candidate = f"{base}-{k}"
+        return check_id(candidate)
+
+    def commit(self, staged, meta: dict, *, wanted_id: str) -> Entry:
+        """File a finished staged folder as a new entry (under the lock).
+
+        Parameters
+        ----------
+        staged : Path
+            A folder holding the entry's assets (its contents are moved).
+        meta : dict
+            The ``entry.json`` fields except ``schema``, ``version``, ``id``,
+            ``created`` and ``tool`` (filled in here).
+        wanted_id : str
+            Text to derive the id from (slugified; ``-2``, ``-3`` ... added
+            when taken).
+
+        Returns
+        -------
+        Entry
+        """
+        from .. import __version__
+
+        staged = Path(staged)
+        with self.lock():
+            entry_id = self._free_id(wanted_id)
+            data = {"schema": ENTRY_SCHEMA, "version": ENTRY_VERSION, "id": entry_id,
+                    "created": _now(), "tool": f"videoloop {__version__}", **meta}
+            dest = self.entries_dir / entry_id
+            with atomic_dir(dest) as tmp:
+                for child in staged.iterdir():
+                    if child.name != _OWNER:
+                        os.replace(child, tmp / child.name)
+                (tmp / ENTRY_FILE).write_text(json.dumps(data, indent=1, allow_nan=False) + "\n")
+                try:
+                    entry_from_dict(data, tmp, expected_id=entry_id)
+                except ValueError as err:
+                    raise ValueError(f"meta: the new entry would be invalid: {err}") from None
+            self._write_index(self.scan())
+        return load_entry(dest)
+
+    def remove(self, entry_id: str) -> Path:
+        """Delete an entry (damaged ones too). Returns the removed folder's path."""
+        try:
+            check_id(entry_id)
+        except ValueError:
+            raise NoSuchEntry(self.root, entry_id) from None
+        with self.lock():
+            folder = self.entries_dir / entry_id
+            if not folder.is_dir():
+                raise NoSuchEntry(self.root, entry_id)
+            trash = Path(tempfile.mkdtemp(prefix=f".{entry_id}.removed-", dir=self.entries_dir))
+            os.replace(folder, trash / entry_id)
+            shutil.rmtree(trash, ignore_errors=True)
+            self._write_index(self.scan())
+        return folder
+
+    def export(self, entry_id: str, dest, *, force: bool = False) -> Path:
+        """Copy an entry's folder (entry.json and every asset) to ``dest`` (created atomically)."""
+        entry = self.get(entry_id)
+        dest = Path(dest)
+        with atomic_dir(dest, force=force) as tmp:
+            shutil.copytree(entry.folder, tmp, dirs_exist_ok=True)
+        return dest
+
+    def reindex(self) -> ReindexResult:
+        """Remove abandoned temporary folders and rebuild ``index.json`` from the entries."""
+        with self.lock():
+            removed = self._clean_temporaries()
+            scan = self.scan()
+            self._write_index(scan)
+        return ReindexResult(scan=scan, removed=tuple(removed), index=self.index_path)
+
+    def _clean_temporaries(self) -> list[str]:
+        """Hidden folders in entries/: fsutil temporaries (only ever made under the lock,
+        which we hold) and staging folders whose process is gone."""
+        removed = []
+        if not self.entries_dir.is_dir():
+            return removed
+        for child in sorted(self.entries_dir.iterdir()):
+            if not child.name.startswith(".") or child.name == ".lock":
+                continue
+            if child.name.startswith(_STAGING_PREFIX) and child.is_dir() and _staging_alive(child):
+                continue
+            if child.is_dir():
+                shutil.rmtree(child, ignore_errors=True)
+            else:
+                child.unlink(missing_ok=True)
+            removed.append(child.name)
+        return removed
+
+    def _write_index(self, scan: Scan) -> None:
+        index = {
+            "schema": INDEX_SCHEMA, "version": 1, "generated": _now(),
+            "entries": [e.summary() for e in scan.entries],
+            "problems": [p.as_dict() for p in scan.problems],
+            "styles": [s.as_dict() for s in self.styles()],
+        }
+        with atomic_file(self.index_path, force=True) as tmp:
+            tmp.write_text(json.dumps(index, indent=1, allow_nan=False) + "\n")
+
+
+def _staging_alive(folder: Path) -> bool:
+    owner = folder / _OWNER
+    try:
+        fd = os.open(owner, os.O_RDWR)
+    except FileNotFoundError:
+        try:
+            return time.time() - folder.stat().st_mtime < _ORPHAN_AGE_S
+        except OSError:
+            return False
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError as err:
+        if err.errno in (errno.EAGAIN, errno.EACCES, errno.EWOULDBLOCK):
+            return True
+        raise
+    finally:
+        os.close(fd)
+    return False

@@ -1,0 +1,408 @@
+"""Embedding characteristics into a walk (Angare & De Martino, "Manipulation of
+Motion Capture Animation by Characteristics").
+
+:func:`learn` takes a neutral walk and the same walk performed with a
+characteristic (elderly, sad, ...), pairs the key frames at the four key poses
+(contact, down, passing, up) of the same steps in both, and builds one
+:class:`~videoloop.style.transfer.TransferFunction` per channel, plus the
+timing ratio (the paper's 44 -> 47 frames for elderly). :func:`embed` applies
+a :class:`StylePreset` (or a weighted mix of several, like mixing colours) to
+a range of frames of any walk on the same kind of skeleton, with a smooth
+hand-over at the range's edges, retiming the range by the ratio; it can be
+limited to body parts (torso, head_neck, arms, legs) and scaled by a strength.
+
+Channels are those of :mod:`videoloop.style.space`: each joint's rotation
+relative to the neutral's mean rotation (a rotation vector in degrees, so no
+channel wraps at +-180 degrees), and the hips' frame-to-frame displacement in
+the heading frame. The paper writes the map as ``v' = v . f(v)``; here
+``f`` is the map itself, ``v' = f(v)`` (for translations, on differences:
+``d' = f(d)``, then integrated).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from ..mocap.body import BODY_PARTS, BodyMap, find_body
+from ..mocap.gait import Gait, Step, analyse_gait
+from ..mocap.motion import Motion, resample_at
+from .space import TRANSLATION_AXES, compose, decompose, from_relative, relative_channels
+from .transfer import TransferFunction
+
+__all__ = ["ChannelMap", "StylePreset", "learn", "embed", "pair_steps", "mix_ratio", "FORMAT", "VERSION"]
+
+FORMAT = "videoloop-style-preset"
+VERSION = 1
+_AXES = ("x", "y", "z")
+
+
+@dataclass(frozen=True, eq=False)
+class ChannelMap:
+    """The transformation function of one channel.
+
+    Parameters
+    ----------
+    joint : str
+        Joint name.
+    kind : {'rotation', 'translation'}
+    axis : {'x', 'y', 'z'} for rotations, {'lateral', 'vertical', 'forward'} for translations
+    function : TransferFunction
+        Rotations in degrees (relative to the preset's reference), translations
+        in file units per (neutral) frame.
+    """
+
+    joint: str
+    kind: str
+    axis: str
+    function: TransferFunction
+
+    def __post_init__(self):
+        if self.kind == "rotation" and self.axis not in _AXES:
+            raise ValueError(f"axis of a rotation must be one of {_AXES}, got {self.axis!r}")
+        if self.kind == "translation" and self.axis not in TRANSLATION_AXES:
+            raise ValueError(f"axis of a translation must be one of {TRANSLATION_AXES}, got {self.axis!r}")
+        if self.kind not in ("rotation", "translation"):
+            raise ValueError(f"kind must be 'rotation' or 'translation', got {self.kind!r}")
+
+
+@dataclass(frozen=True, eq=False)
+class StylePreset:
+    """A learned characteristic: per-channel maps, the reference rotations, the timing ratio.
+
+    Parameters
+    ----------
+    name : str
+    channels : tuple of ChannelMap
+    reference : dict of str to (4,) ndarray
+        Each mapped joint's reference rotation (the neutral walk's mean),
+        quaternion ``(x, y, z, w)``; the hips' is in the heading frame.
+    timing_ratio : float
+        Styled step duration over neutral step duration (> 1: slower).
+    strength : float
+        The mean-filter strength the maps were built with.
+    source : dict
+        Provenance: the walks learned from, steps paired, licence.
+    """
+
+    name: str
+    channels: tuple
+    reference: dict
+    timing_ratio: float
+    strength: float = 0.0
+    source: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        if not self.name:
+            raise ValueError("name must not be empty")
+        if not (np.isfinite(self.timing_ratio) and self.timing_ratio > 0):
+            raise ValueError(f"timing_ratio must be positive, got {self.timing_ratio!r}")
+
+    def channel(self, joint: str, axis: str) -> ChannelMap:
+        """The map of ``joint``'s channel ``axis``."""
+        for c in self.channels:
+            if c.joint == joint and c.axis == axis:
+                return c
+        raise KeyError(f"{self.name}: no channel {joint}.{axis}")
+
+    @property
+    def joints(self) -> tuple[str, ...]:
+        """Names of the joints with rotation maps."""
+        return tuple(dict.fromkeys(c.joint for c in self.channels if c.kind == "rotation"))
+
+
+# ------------------------------------------------------------------ learning
+
+def _usable_steps(gait: Gait) -> list[Step]:
+    steps = list(gait.steps)
+    if len(steps) >= 4:  # the first and last step start / end the walk
+        steps = steps[1:-1]
+    if not steps:
+        return steps
+    med = float(np.median([s.frames for s in steps]))
+    return [s for s in steps if 0.6 * med <= s.frames <= 1.6 * med]
+
+
+def pair_steps(neutral: Gait, styled: Gait) -> list[tuple[Step, Step]]:
+    """Pair the steps of two walks: same foot, in order, centred on each walk's middle steps.
+
+    The first and last step of each walk (starting and stopping) and steps
+    far from the walk's median duration are left out.
+    """
+    a, b = _usable_steps(neutral), _usable_steps(styled)
+    if not a or not b:
+        return []
+    n = min(len(a), len(b))
+    ia, ib = (len(a) - n) // 2, (len(b) - n) // 2
+    if a[ia].foot != b[ib].foot:  # shift one walk by a step so the feet agree
+        if ib + n < len(b):
+            ib += 1
+        elif ia + n < len(a):
+            ia += 1
+        else:
+            n -= 1
+            ib += 1
+    return [(a[ia + k], b[ib + k]) for k in range(n) if a[ia + k].foot == b[ib + k].foot]
+
+
+def _source_of(m: Motion, path) -> dict:
+    return {"name": m.name, "path": str(path) if path else None, "frames": m.n_frames,
+            "fps": m.fps}
+
+
+def learn(neutral: Motion, styled: Motion, *, name: str, strength: float = 0.3,
+          neutral_path=None, styled_path=None, licence: str | None = None) -> StylePreset:
+    """Learn a characteristic from a neutral walk and the same walk performed with it.
+
+    Parameters
+    ----------
+    neutral, styled : Motion
+        Walks on skeletons with the same joint names.
+    name : str
+        The characteristic ("elderly", "sad", ...).
+    strength : float
+        Mean-filter strength in [0, 1] for every channel's map (0: none,
+        1: complete average, i.e. a constant shift).
+    neutral_path, styled_path : str or Path, optional
+        Recorded in the preset's provenance.
+    licence : str, optional
+        The licence of the source motions, recorded in the provenance.
+
+    Returns
+    -------
+    StylePreset
+
+    Raises
+    ------
+    ValueError
+        The walks have no pairable steps, or their skeletons differ.
+
+    Examples
+    --------
+    >>> from videoloop.mocap.synth import synthetic_walk
+    >>> n = synthetic_walk(n_strides=5).motion
+    >>> old = synthetic_walk(n_strides=5, stride_frames=40, lean_deg=20, step_length=24).motion
+    >>> p = learn(n, old, name="elderly")
+    >>> round(p.timing_ratio, 3), p.source["pairs"]
+    (1.111, 7)
+    """
+    if not 0.0 <= strength <= 1.0:
+        raise ValueError(f"strength must be in [0, 1], got {strength!r}")
+    body_n = find_body(neutral.skeleton)
+    body_s = find_body(styled.skeleton)
+    if neutral.skeleton.names[body_n.hips] != styled.skeleton.names[body_s.hips]:
+        raise ValueError("neutral and styled must have the same hips joint")
+    gn, gs = analyse_gait(neutral, body=body_n), analyse_gait(styled, body=body_s)
+    pairs = pair_steps(gn, gs)
+    if not pairs:
+        raise ValueError(
+            f"no steps to pair: {len(gn.steps)} in the neutral walk, {len(gs.steps)} in the styled one; "
+            "both must be walks of several steps"
+        )
+    ratio = float(np.mean([b.frames for _, b in pairs]) / np.mean([a.frames for a, _ in pairs]))
+    kn = np.array([f for a, _ in pairs for f in a.key_frames()])
+    ks = np.array([f for _, b in pairs for f in b.key_frames()])
+    dn, ds = decompose(neutral, body=body_n), decompose(styled, body=body_s)
+    lo, hi = pairs[0][0].contact, pairs[-1][0].end
+    channels, reference = [], {}
+    for j in dn.joints:
+        jname = neutral.skeleton.names[j]
+        if jname not in styled.skeleton.names:
+            continue
+        js = styled.skeleton.index(jname)
+        if js not in ds.joints:
+            continue
+        ref = Rotation.from_quat(dn.rotations[lo:hi + 1, j]).mean().as_quat()
+        reference[jname] = ref
+        cn = relative_channels(dn.rotations[kn, j], ref)
+        cs = relative_channels(ds.rotations[ks, js], ref)
+        for a, axis in enumerate(_AXES):
+            f = TransferFunction.from_pairs(cn[:, a], cs[:, a], strength=strength)
+            channels.append(ChannelMap(jname, "rotation", axis, f))
+    hips = neutral.skeleton.names[body_n.hips]
+    for a, axis in enumerate(TRANSLATION_AXES):
+        f = TransferFunction.from_pairs(dn.displacement[kn, a], ds.displacement[ks, a] * ratio, strength=strength)
+        channels.append(ChannelMap(hips, "translation", axis, f))
+    source = {
+        "neutral": _source_of(neutral, neutral_path),
+        "styled": _source_of(styled, styled_path),
+        "pairs": len(pairs),
+        "steps": [[a.contact, a.end, b.contact, b.end, a.foot] for a, b in pairs],
+        "key_poses": ["contact", "down", "passing", "up"],
+        "neutral_step_frames": float(np.mean([a.frames for a, _ in pairs])),
+        "styled_step_frames": float(np.mean([b.frames for _, b in pairs])),
+        "licence": licence,
+    }
+    return StylePreset(name=name, channels=tuple(channels), reference=reference, timing_ratio=ratio,
+                       strength=float(strength), source=source)
+
+
+# ------------------------------------------------------------------ embedding
+
+def _weighted(style) -> list[tuple[StylePreset, float]]:
+    if isinstance(style, StylePreset):
+        return [(style, 1.0)]
+    out = []
+    for item in style:
+        if isinstance(item, StylePreset):
+            out.append((item, 1.0))
+        else:
+            p, w = item
+            if not isinstance(p, StylePreset):
+                raise TypeError(f"style must hold StylePreset objects, got {type(p).__name__}")
+            if not np.isfinite(w):
+                raise ValueError(f"weight of {p.name!r} must be finite, got {w!r}")
+            out.append((p, float(w)))
+    if not out:
+        raise ValueError("style must name at least one preset")
+    return out
+
+
+def mix_ratio(style, *, strength: float = 1.0) -> float:
+    """The timing ratio of a weighted mix: ``prod(ratio_k ** (w_k * strength))``."""
+    return float(np.prod([p.timing_ratio ** (w * strength) for p, w in _weighted(style)]))
+
+
+def _hand_over(T: int, start: int, end: int, ramp: int) -> np.ndarray:
+    h = np.zeros(T)
+    h[start:end] = 1.0
+    n = end - start
+    r = min(ramp, n // 2)
+    if r >= 1:
+        up = 0.5 - 0.5 * np.cos(np.pi * (np.arange(r) + 0.5) / r)
+        if start > 0:
+            h[start:start + r] = up
+        if end < T:
+            h[end - r:end] = np.minimum(h[end - r:end], up[::-1])
+    return h
+
+
+def _part_joints(motion: Motion, body: BodyMap, parts) -> tuple[set[str], bool]:
+    if parts is None:
+        parts = BODY_PARTS
+    parts = tuple(parts)
+    bad = [p for p in parts if p not in BODY_PARTS]
+    if bad or not parts:
+        raise ValueError(f"parts must be a non-empty subset of {BODY_PARTS}, got {parts!r}")
+    names = {motion.skeleton.names[j] for p in parts for j in body.parts[p]}
+    return names, "legs" in parts
+
+
+def _retime(motion: Motion, start: int, end: int, ratio: float, ramp: int) -> Motion:
+    """Stretch frames start..end-1 to about ``ratio`` times as many, easing the rate at the edges."""
+    T = motion.n_frames
+    span = end - 1 - start
+    if span < 1 or abs(ratio - 1.0) < 1e-9:
+        return motion
+    n_out = max(2, int(round(span * ratio)) + 1)
+    u = np.arange(n_out - 1) + 0.5
+    h = np.ones(n_out - 1)
+    r = min(int(round(ramp * ratio)), (n_out - 1) // 2)
+    if r >= 1:
+        up = 0.5 - 0.5 * np.cos(np.pi * np.minimum(u, r) / r)
+        if start > 0:
+            h = np.minimum(h, up)
+        if end < T:
+            h = np.minimum(h, up[::-1])
+    c = (span - (n_out - 1)) / h.sum()
+    rate = 1.0 + c * h
+    t_in = start + np.concatenate([[0.0], np.cumsum(rate)])
+    t_in[-1] = end - 1
+    times = np.concatenate([np.arange(start, dtype=float), t_in, np.arange(end, T, dtype=float)])
+    return resample_at(motion, times)
+
+
+def embed(motion: Motion, style, start: int = 0, end: int | None = None, *, strength: float = 1.0,
+          parts=None, retime: bool = True, hand_over_s: float = 0.25) -> Motion:
+    """Embed a characteristic into frames ``start .. end - 1`` of a walk: the paper's ``embed(elderly, 0, 44)``.
+
+    Parameters
+    ----------
+    motion : Motion
+    style : StylePreset or sequence of (StylePreset, float)
+        One preset, or several with weights, mixed additively: each moves
+        the channels by ``weight * (f(v) - v)``, like mixing colours.
+    start, end : int
+        The frame range (end exclusive, default: to the last frame).
+    strength : float
+        Scales every preset's change and timing (0: none, 1: as learned; more
+        exaggerates).
+    parts : iterable of {'torso', 'head_neck', 'arms', 'legs'}, optional
+        Limit the change to these body parts (default: all). The hips'
+        travel belongs to the legs.
+    retime : bool
+        Stretch the range by the (mixed) timing ratio.
+    hand_over_s : float
+        Length of the cosine hand-over inside each edge of the range that
+        has frames beyond it, seconds.
+
+    Returns
+    -------
+    Motion
+        A new motion; the range now has about ``ratio * (end - start)`` frames.
+
+    Examples
+    --------
+    >>> from videoloop.mocap.synth import synthetic_walk
+    >>> n = synthetic_walk(n_strides=5).motion
+    >>> old = synthetic_walk(n_strides=5, stride_frames=40, lean_deg=20).motion
+    >>> out = embed(n, learn(n, old, name="elderly"), 0, 44)
+    >>> out.n_frames - n.n_frames
+    5
+    """
+    T = motion.n_frames
+    end = T if end is None else end
+    if not (0 <= start < end <= T):
+        raise ValueError(f"need 0 <= start < end <= {T}, got start={start!r}, end={end!r}")
+    if not (np.isfinite(strength) and strength >= 0):
+        raise ValueError(f"strength must be >= 0, got {strength!r}")
+    if hand_over_s < 0:
+        raise ValueError(f"hand_over_s must be >= 0, got {hand_over_s!r}")
+    weighted = _weighted(style)
+    body = find_body(motion.skeleton)
+    allowed, with_travel = _part_joints(motion, body, parts)
+    dec = decompose(motion, body=body)
+    ramp = int(round(hand_over_s * motion.fps))
+    h = _hand_over(T, start, end, ramp)
+    rows = np.flatnonzero(h > 0)
+    names = motion.skeleton.names
+    rot = np.array(dec.rotations, copy=True)
+    disp = np.array(dec.displacement, copy=True)
+    for j in dec.joints:
+        jname = names[j]
+        if jname not in allowed:
+            continue
+        q = Rotation.from_quat(dec.rotations[rows, j])
+        delta = np.zeros((rows.size, 3))
+        for preset, w in weighted:
+            ref = preset.reference.get(jname)
+            if ref is None:
+                continue
+            c = relative_channels(dec.rotations[rows, j], ref)
+            styled = np.stack([preset.channel(jname, a).function(c[:, k]) for k, a in enumerate(_AXES)], axis=1)
+            delta += w * (q.inv() * Rotation.from_quat(from_relative(styled, ref))).as_rotvec()
+        rot[rows, j] = (q * Rotation.from_rotvec(delta * (strength * h[rows])[:, None])).as_quat()
+    hips = names[body.hips]
+    if with_travel:
+        for k, axis in enumerate(TRANSLATION_AXES):
+            change = np.zeros(rows.size)
+            for preset, w in weighted:
+                try:
+                    f = preset.channel(hips, axis).function
+                except KeyError:
+                    continue
+                change += w * (f(dec.displacement[rows, k]) - dec.displacement[rows, k])
+            disp[rows, k] += strength * h[rows] * change
+    out = compose(dec, rot, disp)
+    if retime:
+        out = _retime(out, start, end, mix_ratio(weighted, strength=strength), ramp)
+    label = "+".join(p.name if w == 1 else f"{p.name}={w:g}" for p, w in weighted)
+    return out.replace(name=f"{motion.name}+{label}" if motion.name else label)
+
+
+def scaled(preset: StylePreset, **changes) -> StylePreset:
+    """A copy of ``preset`` with fields replaced (``name=``, ``source=``...)."""
+    return dataclasses.replace(preset, **changes)

@@ -1,0 +1,256 @@
+"""Style presets as JSON files, and the library folder that holds them.
+
+A preset file (``<library>/styles/<name>.json``) holds::
+
+    {"format": "videoloop-style-preset", "version": 1, "name": "elderly",
+     "method": "...", "timing": {"ratio": 1.07, ...}, "strength": 0.3,
+     "source": {"neutral": {...}, "styled": {...}, "licence": "...", ...},
+     "reference": {"Hips": [x, y, z, w], ...},
+     "channels": [{"joint": "Spine", "kind": "rotation", "axis": "x",
+                   "x": [...], "y": [...]}, ...]}
+
+Rotation maps are in degrees relative to the reference rotation, translation
+maps in file units per neutral frame. A damaged file raises
+:class:`~videoloop.errors.InputUnreadable` naming what is wrong.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import InputUnreadable
+from ..fsutil import atomic_file
+from .characteristics import FORMAT, VERSION, ChannelMap, StylePreset
+from .transfer import TransferFunction
+
+__all__ = [
+    "save_preset", "load_preset", "preset_to_dict", "preset_from_dict", "library_root", "styles_dir",
+    "PresetInfo", "list_presets", "resolve_style", "parse_style_spec",
+]
+
+METHOD = "characteristic mapping of key-pose pairs (Angare & De Martino), relative rotation vectors"
+
+
+def _num(v: float, digits: int) -> float:
+    return float(round(float(v), digits))
+
+
+def preset_to_dict(preset: StylePreset, *, digits: int = 4) -> dict:
+    """The JSON-ready dict of a preset, numbers rounded to ``digits`` decimals."""
+    return {
+        "format": FORMAT,
+        "version": VERSION,
+        "name": preset.name,
+        "method": METHOD,
+        "timing": {
+            "ratio": _num(preset.timing_ratio, 6),
+            "neutral_step_frames": preset.source.get("neutral_step_frames"),
+            "styled_step_frames": preset.source.get("styled_step_frames"),
+        },
+        "strength": preset.strength,
+        "source": preset.source,
+        "reference": {k: [_num(v, 8) for v in q] for k, q in preset.reference.items()},
+        "channels": [
+            {"joint": c.joint, "kind": c.kind, "axis": c.axis,
+             "x": [_num(v, digits) for v in c.function.x], "y": [_num(v, digits) for v in c.function.y]}
+            for c in preset.channels
+        ],
+    }
+
+
+class _Damaged(Exception):
+    pass
+
+
+def _need(d, key, kind, where):
+    if not isinstance(d, dict) or key not in d:
+        raise _Damaged(f"{where} has no {key!r}")
+    v = d[key]
+    if kind is float:
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            raise _Damaged(f"{where}.{key} must be a finite number, got {v!r}")
+        return float(v)
+    if not isinstance(v, kind):
+        raise _Damaged(f"{where}.{key} must be a {kind.__name__}, got {type(v).__name__}")
+    return v
+
+
+def _knots(ch, key, where):
+    v = _need(ch, key, list, where)
+    if not v or not all(isinstance(a, (int, float)) and not isinstance(a, bool) and math.isfinite(a) for a in v):
+        raise _Damaged(f"{where}.{key} must be a non-empty list of finite numbers")
+    return np.array(v, dtype=np.float64)
+
+
+def preset_from_dict(d: dict) -> StylePreset:
+    """Rebuild a preset from :func:`preset_to_dict`'s dict.
+
+    Raises
+    ------
+    ValueError
+        The dict is not a valid preset (message says what is wrong).
+    """
+    try:
+        if not isinstance(d, dict) or d.get("format") != FORMAT:
+            raise _Damaged(f"not a style preset (\"format\" is not {FORMAT!r})")
+        if d.get("version") != VERSION:
+            raise _Damaged(f"preset version {d.get('version')!r} is not supported (this videoloop reads {VERSION})")
+        name = _need(d, "name", str, "preset")
+        timing = _need(d, "timing", dict, "preset")
+        ratio = _need(timing, "ratio", float, "timing")
+        if ratio <= 0:
+            raise _Damaged(f"timing.ratio must be positive, got {ratio!r}")
+        strength = _need(d, "strength", float, "preset")
+        source = _need(d, "source", dict, "preset")
+        refs = _need(d, "reference", dict, "preset")
+        reference = {}
+        for joint, q in refs.items():
+            arr = np.array(q, dtype=np.float64) if isinstance(q, list) and len(q) == 4 else None
+            if arr is None or not np.isfinite(arr).all() or not 0.5 < np.linalg.norm(arr) < 1.5:
+                raise _Damaged(f"reference[{joint!r}] must be a unit quaternion [x, y, z, w]")
+            reference[joint] = arr / np.linalg.norm(arr)
+        channels = []
+        for i, ch in enumerate(_need(d, "channels", list, "preset")):
+            where = f"channels[{i}]"
+            joint = _need(ch, "joint", str, where)
+            kind = _need(ch, "kind", str, where)
+            axis = _need(ch, "axis", str, where)
+            x, y = _knots(ch, "x", where), _knots(ch, "y", where)
+            if kind == "rotation" and joint not in reference:
+                raise _Damaged(f"{where}: joint {joint!r} has no reference rotation")
+            try:
+                channels.append(ChannelMap(joint, kind, axis, TransferFunction(x, y)))
+            except ValueError as err:
+                raise _Damaged(f"{where} ({joint}.{axis}): {err}") from None
+        return StylePreset(name=name, channels=tuple(channels), reference=reference, timing_ratio=ratio,
+                           strength=strength, source=source)
+    except _Damaged as err:
+        raise ValueError(str(err)) from None
+
+
+def save_preset(preset: StylePreset, path, *, force: bool = False, digits: int = 4) -> Path:
+    """Write a preset as JSON, atomically.
+
+    Raises
+    ------
+    OutputRefused
+        The file exists without ``force``, or cannot be written.
+    """
+    text = json.dumps(preset_to_dict(preset, digits=digits), indent=1, separators=(",", ": "))
+    with atomic_file(path, force=force) as tmp:
+        Path(tmp).write_text(text + "\n", encoding="utf-8")
+    return Path(path)
+
+
+def load_preset(path) -> StylePreset:
+    """Read a JSON preset.
+
+    Raises
+    ------
+    InputUnreadable
+        Missing, not JSON, or not a valid preset (with what is wrong).
+    """
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise InputUnreadable(p, "no such preset file") from None
+    except (OSError, UnicodeDecodeError) as err:
+        raise InputUnreadable(p, f"cannot read the preset ({err})") from None
+    try:
+        d = json.loads(text)
+    except json.JSONDecodeError as err:
+        raise InputUnreadable(p, f"line {err.lineno}: not valid JSON ({err.msg}); the preset is damaged") from None
+    try:
+        return preset_from_dict(d)
+    except ValueError as err:
+        raise InputUnreadable(p, f"damaged style preset: {err}") from None
+
+
+def library_root(library=None) -> Path:
+    """The library folder: ``library``, else ``$VIDEOLOOP_LIBRARY``, else ``./library``."""
+    if library is not None:
+        return Path(library)
+    env = os.environ.get("VIDEOLOOP_LIBRARY")
+    return Path(env) if env else Path("library")
+
+
+def styles_dir(library=None) -> Path:
+    """``<library>/styles``."""
+    return library_root(library) / "styles"
+
+
+@dataclass(frozen=True)
+class PresetInfo:
+    """One preset in the library, as :func:`list_presets` reports it (``error`` set when damaged)."""
+
+    name: str
+    path: Path
+    timing_ratio: float | None
+    channels: int
+    learned_from: str
+    licence: str | None
+    error: str | None = None
+
+
+def list_presets(library=None) -> list[PresetInfo]:
+    """The presets under ``<library>/styles/``, sorted by name; damaged ones carry ``error``."""
+    folder = styles_dir(library)
+    out = []
+    for p in sorted(folder.glob("*.json")) if folder.is_dir() else []:
+        try:
+            pr = load_preset(p)
+        except InputUnreadable as err:
+            out.append(PresetInfo(p.stem, p, None, 0, "", None, error=err.reason))
+            continue
+        src = pr.source
+        frm = " -> ".join(str((src.get(k) or {}).get("name") or "?") for k in ("neutral", "styled"))
+        out.append(PresetInfo(pr.name, p, pr.timing_ratio, len(pr.channels), frm, src.get("licence")))
+    return out
+
+
+def resolve_style(spec: str, library=None) -> StylePreset:
+    """A preset from a name in the library or a path to a JSON file.
+
+    Raises
+    ------
+    InputUnreadable
+        Neither a preset file nor a preset name in the library.
+    """
+    p = Path(spec)
+    if p.suffix.lower() == ".json" or p.exists() or os.sep in spec:
+        return load_preset(p)
+    candidate = styles_dir(library) / f"{spec}.json"
+    if candidate.exists():
+        return load_preset(candidate)
+    have = ", ".join(i.name for i in list_presets(library)) or "none"
+    raise InputUnreadable(candidate, f"no style preset named {spec!r} in {styles_dir(library)} (have: {have}); "
+                                     "give a name from `videoloop style list` or a path to a .json preset")
+
+
+def parse_style_spec(spec: str) -> tuple[str, float]:
+    """Split ``"sad=0.4"`` into ``("sad", 0.4)``; a bare name has weight 1.
+
+    Examples
+    --------
+    >>> parse_style_spec("sad=0.4"), parse_style_spec("old")
+    (('sad', 0.4), ('old', 1.0))
+    """
+    name, sep, weight = spec.rpartition("=")
+    if not sep:
+        return spec, 1.0
+    try:
+        w = float(weight)
+    except ValueError:
+        raise ValueError(f"style weight in {spec!r} is not a number") from None
+    if not math.isfinite(w):
+        raise ValueError(f"style weight in {spec!r} must be finite")
+    if not name:
+        raise ValueError(f"style {spec!r} has a weight but no name")
+    return name, w
