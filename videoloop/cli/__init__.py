@@ -36,6 +36,8 @@ def _register() -> None:
 
     cli.add_command(_find.find)
     from . import export as _export; cli.add_command(_export.export)
+    cli.add_command(_export.splice)
+    cli.add_command(_export.composite)
 
 
 _register()

@@ -118,3 +118,193 @@ def export(loop_dir, plate, gif, movie, frames_, rotoscope, every, background, s
             extra = f", {out['size_bytes'] / 1024:.0f} KB" if "size_bytes" in out else ""
             size = f", {out['width']}x{out['height']}" if "width" in out else ""
             click.echo(f"wrote {name}: {where}{size}{extra}")
+
+
+SPLICE_EPILOG = """\b
+Examples:
+  videoloop splice walk1.loop walk2.loop -o walk12.loop
+  videoloop splice walk1.loop walk2.loop -o walk12.loop --max-fraction 0.7 --json
+"""
+
+
+@click.command(epilog=SPLICE_EPILOG)
+@click.argument("loop_a", type=click.Path(exists=True, file_okay=False, path_type=Path))
+@click.argument("loop_b", type=click.Path(exists=True, file_okay=False, path_type=Path))
+@click.option("-o", "--output", type=click.Path(file_okay=False, path_type=Path), required=True,
+              help="Folder to write (splice.json, frames/, loop.gif).")
+@click.option("--min-fraction", type=click.FloatRange(0, 1, min_open=True), default=0.5, show_default=True,
+              help="Shortest run taken from each loop, as a fraction of it.")
+@click.option("--max-fraction", type=click.FloatRange(0, 1, min_open=True), default=1.0, show_default=True,
+              help="Longest run taken from each loop (1 allows a whole cycle).")
+@click.option("--source-a", type=click.Path(path_type=Path), help="Where A's source clip is now, if it moved.")
+@click.option("--source-b", type=click.Path(path_type=Path), help="Where B's source clip is now, if it moved.")
+@force_option
+@json_option
+@quiet_option
+def splice(loop_a, loop_b, output, min_fraction, max_fraction, source_a, source_b, force, as_json, quiet):
+    """Join two loops of the same motion (two takes) into one longer loop with two seams.
+
+    Frames are compared with the distances `find` uses (same features, same
+    filter over neighbouring frames); the runs of A and B and the two seams
+    A->B and B->A are chosen to make both seams as smooth as possible. B is
+    scaled to A's subject height and set on A's ground line.
+    """
+    from ..export.run import read_loop_frames
+    from ..export.splice import SpliceConfig, splice_loops, write_splice
+    from ..fsutil import check_writable_target
+    from ..report import load_report
+
+    check_writable_target(output, force=force)
+    ra, rb = load_report(loop_a), load_report(loop_b)
+    params = ra.data.get("params", {})
+    try:
+        config = SpliceConfig(min_fraction=min_fraction, max_fraction=max_fraction,
+                              filter_m=int(params.get("filter_m", 2)),
+                              feature_size=int(params.get("features", {}).get("size", 80)))
+    except ValueError as err:
+        raise click.BadParameter(str(err)) from err
+    progress = Progress(quiet=quiet or as_json)
+    try:
+        a = read_loop_frames(ra, source=source_a, progress=progress)
+        b = read_loop_frames(rb, source=source_b, progress=progress)
+    finally:
+        progress.done()
+    result = splice_loops(a, b, config=config)
+    doc = write_splice(result, output, a_name=str(loop_a), b_name=str(loop_b), force=force)
+    if as_json:
+        click.echo(json.dumps(doc, indent=1))
+    elif not quiet:
+        ab, ba = result.seams
+        click.echo(f"A frames {doc['a_frames'][0]}..{doc['a_frames'][-1]} ({len(doc['a_frames'])}), then "
+                   f"B frames {doc['b_frames'][0]}..{doc['b_frames'][-1]} ({len(doc['b_frames'])}): "
+                   f"{doc['length']} frames")
+        click.echo(f"seam A {ab.from_frame} -> B {ab.to_frame}: ratio {ab.seam_ratio:.2f}; "
+                   f"seam B {ba.from_frame} -> A {ba.to_frame}: ratio {ba.seam_ratio:.2f}")
+        click.echo(f"wrote {output}/")
+
+
+COMPOSITE_EPILOG = """\b
+Examples:
+  videoloop composite --background street.png walk.loop --at 900,600 -o scene.mp4 --duration 6
+  videoloop composite --background field.png \\
+      walk.loop --at 1200,620 --travel auto \\
+      walk.loop --at 1500,560 --scale 0.8 --offset 7 --travel auto \\
+      run.loop --at 300,700 --travel 0 -o march.gif --duration 4 --max-size 480
+Per-loop options follow their LOOP_DIR:
+  --at X,Y        background pixel of the feet at the start (required)
+  --scale S       size factor (1)
+  --offset N      start N frames into the cycle (0)
+  --travel T      auto (the subject's own measured ground speed, so feet do not
+                  slide), 0 (in place), or pixels per output frame (+ = right)
+  --every K       every K-th frame of the loop (stylised)
+"""
+
+
+def _parse_sprites(args):
+    specs, current = [], None
+    it = iter(args)
+    for token in it:
+        if token.startswith("--"):
+            if current is None:
+                raise click.UsageError(f"{token} must follow a LOOP_DIR")
+            key = token[2:]
+            if key not in ("at", "scale", "offset", "travel", "every", "source"):
+                raise click.UsageError(f"no such per-loop option: {token}")
+            try:
+                current[key] = next(it)
+            except StopIteration:
+                raise click.UsageError(f"{token} needs a value") from None
+        else:
+            current = {"loop": Path(token)}
+            specs.append(current)
+    if not specs:
+        raise click.UsageError("give at least one LOOP_DIR --at X,Y")
+    for spec in specs:
+        if "at" not in spec:
+            raise click.UsageError(f"{spec['loop']}: --at X,Y is required")
+        try:
+            x, y = (float(v) for v in spec["at"].split(","))
+        except ValueError:
+            raise click.UsageError(f"{spec['loop']}: --at expects X,Y, got {spec['at']!r}") from None
+        spec["at"] = (x, y)
+        try:
+            spec["scale"] = float(spec.get("scale", 1.0))
+            spec["offset"] = int(spec.get("offset", 0))
+            spec["every"] = int(spec.get("every", 1))
+            travel = spec.get("travel", "auto")
+            spec["travel"] = travel if travel == "auto" else float(travel)
+        except ValueError as err:
+            raise click.UsageError(f"{spec['loop']}: bad per-loop option ({err})") from None
+        if spec["scale"] <= 0 or spec["every"] < 1:
+            raise click.UsageError(f"{spec['loop']}: --scale must be > 0 and --every >= 1")
+        if not spec["loop"].is_dir():
+            raise click.UsageError(f"{spec['loop']}: not a loop folder")
+    return specs
+
+
+@click.command(epilog=COMPOSITE_EPILOG,
+               context_settings={"ignore_unknown_options": True, "allow_interspersed_args": True})
+@click.option("--background", required=True, type=click.Path(exists=True, dir_okay=False, path_type=Path),
+              help="The scene's background image (sets the output size).")
+@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False, path_type=Path),
+              help="scene.mp4 (H.264), .webm, .mov or .gif.")
+@click.option("--duration", type=click.FloatRange(min=0, min_open=True), required=True, help="Seconds.")
+@click.option("--fps", type=click.FloatRange(min=0, min_open=True), help="Output rate (default: the first loop's).")
+@click.option("--max-size", type=click.IntRange(min=2), help="Longer side of the output at most this many pixels.")
+@force_option
+@json_option
+@quiet_option
+@click.argument("sprites", nargs=-1, type=click.UNPROCESSED)
+def composite(background, output, duration, fps, max_size, force, as_json, quiet, sprites):
+    """Composite loop sprites (LOOP_DIR --at X,Y [...] ...) over a background image.
+
+    Each loop is placed with its feet at X,Y; with --travel auto it crosses
+    the scene at the ground speed measured in its footage, scaled with it,
+    so that its feet do not slide. Nearer sprites (feet lower in the
+    picture) are drawn over farther ones.
+    """
+    from ..export.composite import Sprite, measured_travel, write_composite
+    from ..export.run import read_loop_frames, select_frames
+    from ..fsutil import check_writable_target
+    from ..report import load_report
+
+    specs = _parse_sprites(sprites)
+    check_writable_target(output, force=force)
+    progress = Progress(quiet=quiet or as_json)
+    placed, described = [], []
+    try:
+        for spec in specs:
+            report = load_report(spec["loop"])
+            loop = select_frames(read_loop_frames(report, source=spec.get("source"), progress=progress),
+                                 every=spec["every"])
+            placed.append((report, loop, spec))
+    finally:
+        progress.done()
+    out_fps = fps or placed[0][1].fps
+    sprites_ = []
+    for report, loop, spec in placed:
+        if spec["travel"] == "auto":
+            # source px per source frame -> background px per output frame
+            travel = measured_travel(report) * spec["scale"] * report.fps / out_fps
+        else:
+            travel = spec["travel"]
+        sprites_.append(Sprite(frames=loop.frames, fps=loop.fps, ground_line=loop.ground_line,
+                               pivot_x=loop.pivot_x, at=spec["at"], scale=spec["scale"],
+                               offset=spec["offset"], travel=travel))
+        described.append({"loop": str(spec["loop"]), "at": list(spec["at"]), "scale": spec["scale"],
+                          "offset": spec["offset"], "travel_px_per_frame": round(travel, 4),
+                          "frames": len(loop.frames)})
+    try:
+        info = write_composite(background, sprites_, output, fps=out_fps, duration_s=duration,
+                               max_size=max_size, force=force)
+    except ValueError as err:
+        raise click.UsageError(str(err)) from err
+    info["sprites"] = described
+    if as_json:
+        click.echo(json.dumps(info, indent=1))
+    elif not quiet:
+        for d in described:
+            click.echo(f"{d['loop']}: {d['frames']} frames at {tuple(d['at'])}, scale {d['scale']:g}, "
+                       f"travel {d['travel_px_per_frame']:+.2f} px/frame")
+        click.echo(f"wrote {output}: {info['frames']} frames, {info['width']}x{info['height']}, "
+                   f"{info['size_bytes'] / 1024:.0f} KB")

@@ -37,7 +37,7 @@ import numpy as np
 from .run import LoopFrames
 
 __all__ = ["SpliceConfig", "Seam", "Splice", "subject_height", "fit_frames", "loop_features",
-           "cross_distances", "splice_loops"]
+           "cross_distances", "splice_loops", "write_splice"]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -273,3 +273,32 @@ def splice_loops(a: LoopFrames, b: LoopFrames, *, config: SpliceConfig = SpliceC
     sources = tuple([a.source_frames[i] for i in a_pos] + [b.source_frames[i] for i in b_pos])
     loop = LoopFrames(frames, sources, a.fps, a.ground_line, a.pivot_x)
     return Splice(loop, tuple(["a"] * len(a_pos) + ["b"] * len(b_pos)), tuple(a_pos), tuple(b_pos), seams, scale)
+
+
+def write_splice(splice: Splice, dest, *, a_name: str, b_name: str, force: bool = False,
+                 gif_background: str = "#ffffff") -> dict:
+    """Write a spliced loop folder: ``splice.json``, ``frames/`` (RGBA + sidecar) and ``loop.gif``.
+
+    Returns
+    -------
+    dict
+        The ``splice.json`` content.
+    """
+    import json
+    from pathlib import Path
+
+    from ..fsutil import atomic_dir
+    from .frames import write_frames
+    from .gif import write_gif
+
+    dest = Path(dest)
+    loop = splice.loop
+    with atomic_dir(dest, force=force) as tmp:
+        write_frames(loop.frames, tmp / "frames", fps=loop.fps, ground_line=loop.ground_line,
+                     pivot_x=loop.pivot_x, source_frames=loop.source_frames,
+                     extra={"takes": list(splice.takes), "clips": {"a": a_name, "b": b_name}})
+        gif = write_gif(loop.frames, tmp / "loop.gif", fps=loop.fps, background=gif_background, max_size=360)
+        doc = {"version": 1, "kind": "splice", "a": a_name, "b": b_name, **splice.as_dict(),
+               "files": {"frames": "frames/", "gif": "loop.gif"}, "gif_size_bytes": gif.size_bytes}
+        (tmp / "splice.json").write_text(json.dumps(doc, indent=1) + "\n")
+    return doc

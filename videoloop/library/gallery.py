@@ -1,17 +1,314 @@
-"""The gallery (being written)."""
+"""The gallery: a static site to browse a library, working from ``file://``.
+
+Layout of the site folder::
+
+    index.html                 every entry with its looping preview; filters
+    assets/gallery.css, .js    plain CSS and JS (no framework, no network)
+    entries/<id>/index.html    the entry: plate, preview, movie, facts, downloads
+    entries/<id>/...           copies (hard links where possible) of the assets,
+                               <id>-frames.zip (the RGBA sequence, its sidecar
+                               and the rotoscope scripts)
+
+The filters (subject, motion, tag) are kept in the URL hash
+(``index.html#motion=walk&tag=slow``). Every page sets ``data-ok`` on its
+images once loaded (``"0"`` for a broken one, drawn outlined). Damaged
+entries are listed as skipped, never fatal. The site is written atomically
+(:func:`videoloop.fsutil.atomic_dir`).
+"""
 
 from __future__ import annotations
 
 import dataclasses
+import datetime as _dt
+import html
+import os
+import shutil
+import zipfile
+from importlib import resources
+from pathlib import Path
 
-__all__ = ["GalleryInfo", "build_gallery"]
+from ..fsutil import atomic_dir
+from .entry import Entry
+from .store import Library, publish_permissions
+
+__all__ = ["GalleryInfo", "build_gallery", "DOWNLOADS"]
+
+#: Download links of an entry page: (files role, label), in page order.
+DOWNLOADS = (
+    ("gif", "Looping GIF"),
+    ("movie", "Movie (MP4)"),
+    ("frames_zip", "PNG sequence, RGBA (zip, with sidecar and rotoscope scripts)"),
+    ("blender_script", "Blender import script"),
+    ("maya_script", "Maya import script"),
+    ("plate", "Photo plate (PNG)"),
+    ("report", "report.json (the find report)"),
+    ("similarity", "Similarity map (PNG)"),
+    ("bvh", "BVH motion capture"),
+    ("entry", "entry.json (catalogue record)"),
+)
 
 
 @dataclasses.dataclass(frozen=True)
 class GalleryInfo:
-    """What :func:`build_gallery` wrote."""
+    """What :func:`build_gallery` wrote.
+
+    Attributes
+    ----------
+    folder : Path
+        The site folder.
+    index : Path
+        Its ``index.html``.
+    entries : tuple of str
+        Ids of the entries shown.
+    skipped : tuple of EntryProblem
+        Damaged entries left out.
+    styles : tuple of str
+        Style presets listed.
+    """
+
+    folder: Path
+    index: Path
+    entries: tuple
+    skipped: tuple
+    styles: tuple
 
 
-def build_gallery(library, dest, *, force=False):
-    """Write the gallery site."""
-    raise NotImplementedError("the gallery is being written")
+def _e(text) -> str:
+    return html.escape("" if text is None else str(text), quote=True)
+
+
+def _link_or_copy(src: Path, dst: Path) -> None:
+    dst.parent.mkdir(parents=True, exist_ok=True)
+    try:
+        os.link(src, dst)
+    except OSError:
+        shutil.copyfile(src, dst)
+
+
+def _size(n: int) -> str:
+    for unit in ("B", "KB", "MB", "GB"):
+        if n < 1024 or unit == "GB":
+            return f"{n:.0f} {unit}" if unit == "B" else f"{n:.1f} {unit}"
+        n /= 1024
+    return f"{n} B"  # pragma: no cover
+
+
+def _zip_folder(folder: Path, dest: Path, arcroot: str) -> None:
+    with zipfile.ZipFile(dest, "w") as zf:
+        for path in sorted(folder.rglob("*")):
+            if path.is_file() and not path.name.startswith("."):
+                method = zipfile.ZIP_STORED if path.suffix.lower() == ".png" else zipfile.ZIP_DEFLATED
+                zf.write(path, f"{arcroot}/{path.relative_to(folder).as_posix()}", compress_type=method)
+
+
+def _copy_assets(entry: Entry, out: Path) -> dict:
+    """Copy what the pages link to; returns role -> file name in ``out``."""
+    out.mkdir(parents=True, exist_ok=True)
+    got = {}
+    for role, rel in entry.files.items():
+        src = entry.folder / rel
+        if src.is_file():
+            name = Path(rel).name
+            if (out / name).exists():
+                name = f"{role}-{name}"
+            _link_or_copy(src, out / name)
+            got[role] = name
+    frames = entry.file("frames")
+    if frames is not None and frames.is_dir():
+        name = f"{entry.id}-frames.zip"
+        _zip_folder(frames, out / name, f"{entry.id}-frames")
+        got["frames_zip"] = name
+    _link_or_copy(entry.folder / "entry.json", out / "entry.json")
+    got["entry"] = "entry.json"
+    return got
+
+
+def _fmt(v, digits=2) -> str:
+    if v is None:
+        return "–"
+    if isinstance(v, float):
+        return f"{v:.{digits}f}"
+    return str(v)
+
+
+def facts_rows(entry: Entry) -> list[tuple[str, str]]:
+    """The (label, value) facts shown for an entry."""
+    d = entry.data
+    src = d.get("source") or {}
+    rows = [("Subject", d["subject"]), ("Motion", d["motion"])]
+    if d.get("style"):
+        rows.append(("Style", d["style"]))
+    if d.get("actor"):
+        rows.append(("Actor", d["actor"]))
+    if entry.kind == "loop":
+        loop = d.get("loop") or {}
+        fps = src.get("fps")
+        rows += [
+            ("Total frames", _fmt(src.get("total_frames"))),
+            ("Best frames", _fmt(loop.get("best_frames"))),
+            ("Range", _fmt(loop.get("range"))),
+            ("Loop length", f"{_fmt(loop.get('length'))} frames ({_fmt(loop.get('start'))}..{_fmt(loop.get('stop'))})"),
+            ("Frame rate", f"{fps:g} fps" if isinstance(fps, (int, float)) else "–"),
+            ("Seconds", f"{_fmt(loop.get('seconds'))} s per cycle"),
+            ("Seam ratio", _fmt(loop.get("seam_ratio"))),
+            ("Source", f"{_fmt(src.get('name'))}, {_fmt(src.get('width'))}×{_fmt(src.get('height'))}"),
+        ]
+    else:
+        fps = src.get("fps")
+        rows += [
+            ("Total frames", _fmt(src.get("total_frames"))),
+            ("Frame rate", f"{fps:g} fps" if isinstance(fps, (int, float)) else "–"),
+            ("Seconds", f"{_fmt(src.get('duration_s'))} s"),
+            ("Joints", _fmt(src.get("joints"))),
+            ("Channels", _fmt(src.get("channels"))),
+            ("Source", _fmt(src.get("name"))),
+        ]
+    rows.append(("Added", _fmt(d.get("created"))))
+    return rows
+
+
+def _page(title: str, body: str, *, root: str) -> str:
+    return (
+        "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n"
+        "<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n"
+        "<meta http-equiv=\"Content-Security-Policy\" content=\"default-src 'self' 'unsafe-inline' data:; "
+        "connect-src 'none'\">\n"
+        f"<title>{_e(title)}</title>\n<link rel=\"stylesheet\" href=\"{root}assets/gallery.css\">\n"
+        f"</head>\n<body>\n{body}\n<script src=\"{root}assets/gallery.js\"></script>\n</body>\n</html>\n"
+    )
+
+
+def _chips(entry: Entry) -> str:
+    items = [f'<li class="kind-{_e(entry.kind)}">{"mocap" if entry.kind == "mocap" else "video loop"}</li>']
+    items += [f"<li>{_e(t)}</li>" for t in entry.tags]
+    return f'<ul class="chips">{"".join(items)}</ul>'
+
+
+def _card(entry: Entry, assets: dict) -> str:
+    d = entry.data
+    preview = assets.get("gif")
+    img = (f'<img src="entries/{entry.id}/{_e(preview)}" alt="{_e(entry.title)}: looping preview" loading="lazy">'
+           if preview else "<span>no preview</span>")
+    if entry.kind == "loop":
+        loop = d.get("loop") or {}
+        meta = f"{_e(d['motion'])} · {_e(d['subject'])} · {_fmt(loop.get('length'))} frames · {_fmt(loop.get('seconds'))} s"
+    else:
+        src = d.get("source") or {}
+        meta = f"{_e(d['motion'])} · {_e(d['subject'])} · BVH {_fmt(src.get('total_frames'))} frames"
+        if d.get("style"):
+            meta += f" · {_e(d['style'])}"
+    return (
+        f'<li data-id="{_e(entry.id)}" data-kind="{_e(entry.kind)}" data-subject="{_e(d["subject"])}" '
+        f'data-motion="{_e(d["motion"])}" data-tags="{_e(" ".join(entry.tags))}">'
+        f'<a class="card" href="entries/{entry.id}/index.html">'
+        f'<div class="thumb">{img}</div><div class="text"><h2>{_e(entry.title)}</h2>'
+        f'<p class="meta">{meta}</p>{_chips(entry)}</div></a></li>'
+    )
+
+
+def _select(key: str, label: str, values) -> str:
+    opts = "".join(f'<option value="{_e(v)}">{_e(v)}</option>' for v in sorted(set(values)))
+    return (f'<label for="f-{key}">{label}<select id="f-{key}" name="{key}">'
+            f'<option value="">all</option>{opts}</select></label>')
+
+
+def _index_html(library: Library, shown: list, assets: dict, problems, styles) -> str:
+    subjects = [e.subject for e in shown]
+    motions = [e.motion for e in shown]
+    tags = [t for e in shown for t in e.tags]
+    when = _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+    parts = [
+        '<header class="site"><h1>Motion library</h1>'
+        f'<p>{len(shown)} entries · cycles of walks, runs, hops and jumps, and motion-capture clips · '
+        f'built {when} by videoloop</p></header><main>',
+        '<form class="filters" aria-label="Filter entries">',
+        _select("subject", "Subject", subjects), _select("motion", "Motion", motions),
+        _select("tag", "Tag", tags), '<button type="reset">Show all</button></form>',
+        f'<p id="status" role="status">{len(shown)} of {len(shown)} entries shown</p>',
+        '<ul class="cards">', *(_card(e, assets[e.id]) for e in shown), "</ul>",
+    ]
+    if styles:
+        rows = "".join(
+            f"<li><strong>{_e(s.name)}</strong>"
+            f"{' – ' + _e(s.describe()) if s.describe() else ''}"
+            f"{' <em>(damaged: ' + _e(s.problem) + ')</em>' if s.problem else ''}</li>"
+            for s in styles
+        )
+        parts.append(f'<section class="styles"><h2>Style presets</h2><ul>{rows}</ul></section>')
+    if problems:
+        rows = "".join(f"<li><code>{_e(p.folder.name)}</code>: {_e(p.reason)}</li>" for p in problems)
+        parts.append(f'<section class="problems"><h2>Skipped (damaged) entries</h2><ul>{rows}</ul></section>')
+    parts.append("</main>")
+    return _page("Motion library", "\n".join(parts), root="")
+
+
+def _entry_html(entry: Entry, assets: dict, out: Path) -> str:
+    d = entry.data
+    figs = []
+    if "gif" in assets:
+        figs.append(f'<figure><div class="preview-box"><img src="{_e(assets["gif"])}" '
+                    f'alt="{_e(entry.title)}: looping preview"></div><figcaption>Looping preview</figcaption></figure>')
+    if "movie" in assets:
+        figs.append(f'<figure><video src="{_e(assets["movie"])}" controls loop muted playsinline '
+                    f'preload="metadata"></video><figcaption>Movie: the loop repeated</figcaption></figure>')
+    facts = "".join(f"<tr><th scope=\"row\">{_e(k)}</th><td>{_e(v)}</td></tr>" for k, v in facts_rows(entry))
+    downloads = []
+    for role, label in DOWNLOADS:
+        if role in assets:
+            size = (out / assets[role]).stat().st_size
+            downloads.append(f'<li><a href="{_e(assets[role])}" download>{_e(label)}</a> '
+                             f'<span class="size">{_e(assets[role])}, {_size(size)}</span></li>')
+    plate = ""
+    if "plate" in assets:
+        plate = (f'<figure class="plate"><img src="{_e(assets["plate"])}" alt="{_e(entry.title)}: photo plate">'
+                 f'<figcaption>{_e((d.get("loop") or {}).get("summary") or "Photo plate")}</figcaption></figure>')
+    notes = f'<h2>Notes</h2><p class="notes">{_e(d["notes"])}</p>' if d.get("notes") else ""
+    body = (
+        '<main><nav class="back"><a href="../../index.html">← All entries</a></nav>'
+        f'<div class="entry-head"><h1>{_e(entry.title)}</h1>{_chips(entry)}</div>'
+        f'<div class="entry-grid"><div>{"".join(figs)}</div>'
+        f'<div><h2>Facts</h2><table class="facts">{facts}</table>'
+        f'<h2>Downloads</h2><ul class="downloads">{"".join(downloads)}</ul>{notes}</div></div>'
+        f"{plate}</main>"
+    )
+    return _page(f"{entry.title} – motion library", body, root="../../")
+
+
+def build_gallery(library: Library, dest, *, force: bool = False, progress=None) -> GalleryInfo:
+    """Write the gallery site of a library.
+
+    Parameters
+    ----------
+    library : Library
+    dest : str or Path
+        The site folder to create (replaced only with ``force``).
+    force : bool
+    progress : callable(stage, done, total), optional
+
+    Returns
+    -------
+    GalleryInfo
+    """
+    dest = Path(dest)
+    scan = library.scan()
+    styles = library.styles()
+    entries = sorted(scan.entries, key=lambda e: (e.data.get("created", ""), e.id), reverse=True)
+    tpl = resources.files("videoloop.library") / "templates"
+    with atomic_dir(dest, force=force) as tmp:
+        (tmp / "assets").mkdir()
+        for name in ("gallery.css", "gallery.js"):
+            (tmp / "assets" / name).write_text((tpl / name).read_text(encoding="utf-8"), encoding="utf-8")
+        assets = {}
+        for k, entry in enumerate(entries):
+            if progress is not None:
+                progress("gallery", k, len(entries))
+            out = tmp / "entries" / entry.id
+            assets[entry.id] = _copy_assets(entry, out)
+            (out / "index.html").write_text(_entry_html(entry, assets[entry.id], out), encoding="utf-8")
+        (tmp / "index.html").write_text(_index_html(library, entries, assets, scan.problems, styles),
+                                        encoding="utf-8")
+        publish_permissions(tmp)
+    if progress is not None:
+        progress("gallery", len(entries), len(entries))
+    return GalleryInfo(folder=dest, index=dest / "index.html", entries=tuple(e.id for e in entries),
+                       skipped=scan.problems, styles=tuple(s.name for s in styles))

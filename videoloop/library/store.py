@@ -57,6 +57,7 @@ __all__ = [
     "ReindexResult",
     "NoSuchEntry",
     "resolve_library",
+    "publish_permissions",
 ]
 
 DEFAULT_LIBRARY = "library"
@@ -151,6 +152,16 @@ class ReindexResult:
     scan: Scan
     removed: tuple  # hidden temporary folders cleaned up (names)
     index: Path
+
+
+def publish_permissions(folder) -> None:
+    """Give a finished folder the umask's usual modes (temporary folders are made private)."""
+    mask = os.umask(0)
+    os.umask(mask)
+    folder = Path(folder)
+    for p in [folder, *folder.rglob("*")]:
+        if not p.is_symlink():
+            os.chmod(p, (0o777 if p.is_dir() else 0o666) & ~mask)
 
 
 def _now() -> str:
@@ -323,6 +334,7 @@ class Library:
                     if child.name != _OWNER:
                         os.replace(child, tmp / child.name)
                 (tmp / ENTRY_FILE).write_text(json.dumps(data, indent=1, allow_nan=False) + "\n")
+                publish_permissions(tmp)
                 try:
                     entry_from_dict(data, tmp, expected_id=entry_id)
                 except ValueError as err:

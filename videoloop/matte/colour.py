@@ -127,10 +127,11 @@ class KeyAxes:
         if norm < 1e-6:
             raise ValueError(f"key: a grey colour {tuple(self.rgb)} cannot be keyed")
         u = ab / norm
-        # rows: s, t, unused (applied to RGB; cv2.transform is fastest 3 -> 3)
+        # rows: s, t (applied to RGB), kept apart: two one-row cv2.transform
+        # calls beat one two-row call, or one three-row call and a split
         st = np.stack([u @ _AB, np.array([-u[1], u[0]]) @ _AB])
         self._st = st.astype(np.float32)
-        self._st3 = np.vstack([st, np.zeros((1, 3))]).astype(np.float32)
+        self._s_row, self._t_row = self._st[:1].copy(), self._st[1:].copy()
         self.hue = float(hue_deg(ab))
         self.chroma_len = norm / (float(self.rgb.max()) + EPS)
         self.spill_key = norm  # t = 0 for the key itself
@@ -151,8 +152,7 @@ class KeyAxes:
         """
         if frame.dtype != np.float32:
             frame = frame.astype(np.float32)
-        s_raw, t_raw, _ = cv2.split(cv2.transform(frame, self._st3))
-        return s_raw, t_raw
+        return cv2.transform(frame, self._s_row), cv2.transform(frame, self._t_row)
 
     def distance(self, frame: np.ndarray) -> np.ndarray:
         """Chroma distance of each pixel from the key.
@@ -170,7 +170,7 @@ class KeyAxes:
             of it (a shadow), 1 at grey. Colours more saturated than the key
             along its hue count as the key.
         """
-        s_raw, t_raw, _ = cv2.split(cv2.transform(frame.astype(np.float32), self._st3))
+        s_raw, t_raw = self.st_raw(frame)
         r, g, b = cv2.split(frame)
         inv = cv2.LUT(cv2.max(cv2.max(r, g), b), _INV_BRIGHTNESS)
         along = np.float32(self.chroma_len) - s_raw * inv

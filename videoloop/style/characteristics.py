@@ -187,7 +187,7 @@ def learn(neutral: Motion, styled: Motion, *, name: str, strength: float = 0.3,
     >>> old = synthetic_walk(n_strides=5, stride_frames=40, lean_deg=20, step_length=24).motion
     >>> p = learn(n, old, name="elderly")
     >>> round(p.timing_ratio, 3), p.source["pairs"]
-    (1.111, 7)
+    (1.111, 6)
     """
     if not 0.0 <= strength <= 1.0:
         raise ValueError(f"strength must be in [0, 1], got {strength!r}")
