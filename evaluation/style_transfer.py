@@ -84,6 +84,7 @@ def evaluate(data: Path, styles, *, filter_strength: float, strength: float) -> 
             "gap_neutral_cm": round(g0, 2),
             "gap_embedded_cm": round(ge, 2),
             "gap_take1_cm": round(gc, 2),
+            "self_closure": round(1 - gap(pe, p1) / gap(pn, p1), 3),
             "closed_cm": round(closed, 2),
             "ceiling_cm": round(ceiling, 2),
             "ratio": round(closed / ceiling, 3) if ceiling > 1e-9 else None,
@@ -100,7 +101,7 @@ def evaluate(data: Path, styles, *, filter_strength: float, strength: float) -> 
 
 def _table(rows) -> str:
     head = (f"{'style':<14}{'gap n1':>8}{'gap emb':>8}{'gap s1':>8}{'closed':>8}{'ceiling':>8}{'ratio':>7}"
-            f"  {'timing':>6}{'pairs':>6}   step frames n1 / emb / s1 / s2")
+            f"  {'self':>5}  {'timing':>6}{'pairs':>6}   step frames n1 / emb / s1 / s2")
     lines = [head, "-" * len(head)]
     for r in rows:
         sf = r["step_frames"]
@@ -108,10 +109,11 @@ def _table(rows) -> str:
         mark = " *" if r["style"] in HEADLINE else ""
         lines.append(
             f"{r['style'] + mark:<14}{r['gap_neutral_cm']:8.2f}{r['gap_embedded_cm']:8.2f}{r['gap_take1_cm']:8.2f}"
-            f"{r['closed_cm']:8.2f}{r['ceiling_cm']:8.2f}{ratio}  {r['timing_ratio']:6.3f}{r['pairs']:6d}"
+            f"{r['closed_cm']:8.2f}{r['ceiling_cm']:8.2f}{ratio}  {r['self_closure']:5.2f}  {r['timing_ratio']:6.3f}{r['pairs']:6d}"
             f"   {sf['neutral']:.0f} / {sf['embedded']:.0f} / {sf['take1']:.0f} / {sf['take2']:.0f}"
         )
-    lines.append("gaps in cm; ratio = closed / ceiling; * = the issue's headline styles (need >= 0.5)")
+    lines.append("gaps in cm; ratio = closed / ceiling; * = the issue's headline styles (need >= 0.5);")
+    lines.append("self = 1 - gap(embedded, s1) / gap(n1, s1): how much of the take learned from is reproduced")
     return "\n".join(lines)
 
 

@@ -639,7 +639,7 @@ def _textured(rng, u, v, floor, horizon) -> np.ndarray:
     h, w = u.shape
     wall = np.stack([150 + 40 * v, 170 + 20 * u, 190 - 30 * v], axis=-1)
     wall += 14 * _smooth_noise(rng, (h, w), 9)[..., None]
-    colours = np.array([[70, 110, 170], [90, 160, 150], [150, 110, 170], [220, 200, 90],
+    colours = np.array([[70, 110, 170], [90, 160, 150], [150, 110, 170], [170, 180, 110],
                         [60, 140, 90], [120, 130, 200], [40, 90, 110]], np.float32)
     for _ in range(6):  # posters / doors / shelves
         cu, cv_ = rng.uniform(0.05, 0.95), rng.uniform(0.08, horizon - 0.08)
@@ -656,9 +656,11 @@ def _textured(rng, u, v, floor, horizon) -> np.ndarray:
     tiles = ((np.floor((u - 0.5) / depth * 0.08 * 6) + np.floor(1.0 / depth)) % 2)
     stone = np.stack([140 + 30 * tiles, 150 + 25 * tiles, 165 + 20 * tiles], axis=-1)
     stone += 8 * _smooth_noise(rng, (h, w), 24)[..., None]
-    plate = wall * (1 - floor) + stone * floor
-    plate += 5 * rng.standard_normal((h, w, 1)).astype(np.float32)  # fine grain
-    return plate.astype(np.float32)
+    plate = (wall * (1 - floor) + stone * floor).astype(np.float32)
+    # a lens is never perfectly sharp: soft edges also survive 4:2:0 chroma
+    plate = cv2.GaussianBlur(plate, (0, 0), max(0.8, 0.006 * max(h, w)))
+    plate += 3 * rng.standard_normal((h, w, 1)).astype(np.float32)  # fine grain
+    return plate
 
 
 # --------------------------------------------------------------- the clips
@@ -840,9 +842,16 @@ def render_nonperiodic(
             cy = height * 0.55 + centre[t, 1] * 0.3 + offsets[t, 2 * b + 1] - shake[t, 1]
             a = 0.09 * height * sizes[t, 2 * b]
             bb = 0.05 * height * sizes[t, 2 * b + 1]
-            cov = _ellipse_coverage(xs, ys, (cx, cy), (a, bb), angles[t, b])[..., None]
-            frame = frame * (1.0 - cov) + colours[b] * cov
-        frame += rng.standard_normal(frame.shape, dtype=np.float32) * np.float32(noise_sigma)
+            reach = max(a, bb) + 2.0
+            y0, y1 = max(int(cy - reach), 0), min(int(cy + reach) + 1, height)
+            x0, x1 = max(int(cx - reach), 0), min(int(cx + reach) + 1, width)
+            if y1 <= y0 or x1 <= x0:
+                continue
+            cov = _ellipse_coverage(xs[y0:y1, x0:x1], ys[y0:y1, x0:x1], (cx, cy), (a, bb), angles[t, b])
+            region = frame[y0:y1, x0:x1]
+            frame[y0:y1, x0:x1] = region * (1.0 - cov[..., None]) + colours[b] * cov[..., None]
+        if noise_sigma > 0:
+            frame += _gaussian_noise(rng, frame.shape, noise_sigma)
         frames[t] = np.clip(np.rint(frame), 0, 255).astype(np.uint8)
     return frames
 

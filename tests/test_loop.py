@@ -97,3 +97,43 @@ def test_config_validation():
 def test_estimate_period_none_when_clip_too_short():
     lags = np.full((10, 4), np.nan, np.float32)
     assert estimate_period(lags, min_length=5, max_length=3) is None
+
+
+def _c(start, stop, cost=1.0):
+    from videoloop.loop import LoopCandidate
+
+    return LoopCandidate(start, stop, stop - start + 1, cost, cost)
+
+
+def test_schedule_overlapping_loops_plays_as_one_cycle():
+    from videoloop.loop import schedule_transitions
+
+    order, frames = schedule_transitions([_c(10, 30), _c(20, 40)])
+    assert [(t.start, t.stop) for t in order] == [(10, 30), (20, 40)]
+    assert frames == tuple(range(20, 31)) + tuple(range(10, 41))
+    assert len(frames) == 21 + 21
+    # each jump in the sequence is one of the loops' stop -> start
+    jumps = [(a, b) for a, b in zip(frames, frames[1:] + frames[:1]) if b != a + 1]
+    assert sorted(jumps) == [(30, 10), (40, 20)]
+    assert schedule_transitions([_c(10, 20), _c(30, 40)]) is None  # disjoint: cannot
+
+
+def test_compound_loop_dynamic_programming():
+    from videoloop.loop import compound_loop
+
+    prims = [_c(10, 29, 1.0), _c(15, 44, 1.5), _c(40, 49, 0.9)]  # lengths 20, 30, 10
+    best = compound_loop(prims, length=50)
+    assert best.length == 50 and best.cost == pytest.approx(2.5)  # 20 + 30 overlapping
+    assert compound_loop(prims, length=40).cost == pytest.approx(2.0)  # 20 twice
+    # 20 + 10 (1.9) would be cheaper, but 10..29 and 40..49 are disjoint: not schedulable
+    best = compound_loop(prims, length=30)
+    assert best.cost == pytest.approx(1.5) and len(best.transitions) == 1
+    assert compound_loop([_c(10, 19), _c(30, 39)], length=20).transitions[0].length == 10
+
+
+def test_compound_loop_from_find(tmp_path):
+    folder, _ = _clip(tmp_path, "walk", period_frames=20, n_frames=100, mode="in_place")
+    result = find_loop(folder, FindConfig(fps=25, compound_length=60))
+    assert result.compound is not None and result.compound.length == 60
+    assert len(result.compound.frames) == 60
+    assert result.compound.worst_seam_ratio <= 1.2

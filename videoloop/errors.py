@@ -97,7 +97,8 @@ class NoLoopFound(VideoloopError):
         self.best_seam_ratio = best_seam_ratio
         self.threshold = threshold
         if best_seam_ratio is None:
-            msg = "no good loop: no candidate loop fits the length limits"
+            msg = f"no good loop: {detail}" if detail else "no good loop: no candidate loop fits the length limits"
+            detail = ""
         else:
             msg = (
                 f"no good loop: best seam ratio {best_seam_ratio:.2f} is over "

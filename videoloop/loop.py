@@ -35,6 +35,10 @@ __all__ = [
     "estimate_period",
     "select_loop",
     "best_loop_from_features",
+    "CompoundLoop",
+    "schedule_transitions",
+    "compound_loop",
+    "primitive_loops",
 ]
 
 
@@ -196,9 +200,33 @@ def lag_profile(dp_lags: np.ndarray, *, quantile: float = 20.0) -> np.ndarray:
     return prof
 
 
-def _minima(prof: np.ndarray, lo: int, hi: int) -> list[int]:
-    from scipy.signal import find_peaks
+def _prominent_minima(values: np.ndarray, min_prominence: float) -> list[int]:
+    """Indices of local minima whose prominence (depth below the lower of the
+    highest points on either side before a lower value) reaches ``min_prominence``.
 
+    >>> _prominent_minima(np.array([5., 1, 4, 2, 3, 0.5, 6]), 1.5)
+    [1, 5]
+    """
+    out = []
+    n = values.size
+    for p in range(1, n - 1):
+        v = values[p]
+        if not (v < values[p - 1] and v <= values[p + 1]):
+            continue
+        k, left = p - 1, values[p - 1]
+        while k >= 0 and values[k] >= v:
+            left = max(left, values[k])
+            k -= 1
+        k, right = p + 1, values[p + 1]
+        while k < n and values[k] >= v:
+            right = max(right, values[k])
+            k += 1
+        if min(left, right) - v >= min_prominence:
+            out.append(p)
+    return out
+
+
+def _minima(prof: np.ndarray, lo: int, hi: int) -> list[int]:
     seg = prof[lo:hi + 1].astype(np.float64)
     if seg.size < 3 or not np.isfinite(seg).any():
         return []
@@ -210,8 +238,7 @@ def _minima(prof: np.ndarray, lo: int, hi: int) -> list[int]:
     # a minimum needs a rise before it (short lags always look alike, so the
     # window's left edge never counts); the right edge may cut a dip short
     padded = np.concatenate([seg, [fill]])
-    peaks, _ = find_peaks(-padded, prominence=0.08 * span)
-    return [int(p + lo) for p in peaks if p < seg.size]
+    return [int(p + lo) for p in _prominent_minima(padded, 0.08 * span) if p < seg.size]
 
 
 def _dip_near_half(prof: np.ndarray, lag: int) -> int | None:
@@ -390,6 +417,24 @@ def select_loop(dp_lags: np.ndarray, *, fps: float, config: LoopConfig = LoopCon
     return Selection(best, good, tuple(alts), period, (lo, hi), config.max_seam)
 
 
+def primitive_loops(dp_lags: np.ndarray, *, min_length: int, max_length: int, per_length: int = 3
+                    ) -> list[LoopCandidate]:
+    """The best few primitive loops of each length in the limits (for compound loops)."""
+    n = dp_lags.shape[0]
+    lag1 = dp_lags[:, 1] if dp_lags.shape[1] > 1 else np.full(n, np.nan, np.float32)
+    out = []
+    for lag in range(max(2, min_length), min(max_length, dp_lags.shape[1] - 1) + 1):
+        cands = _window_candidates(dp_lags, lag1, range(lag, lag + 1), "primitive")
+        picked: list[LoopCandidate] = []
+        for c in cands:
+            if all(abs(c.start - o.start) > 2 for o in picked):
+                picked.append(c)
+            if len(picked) >= per_length:
+                break
+        out.extend(picked)
+    return out
+
+
 def best_loop_from_features(features, *, fps: float, min_length: int | None = None,
                             max_length: int | None = None, usable=None, m: int = 2,
                             config: LoopConfig | None = None) -> Selection:
@@ -417,3 +462,125 @@ def best_loop_from_features(features, *, fps: float, min_length: int | None = No
     _, hi = config.length_limits(fps, f.shape[0])
     band = banded_distances(f, max_lag=max(2, hi + 1), valid=usable)
     return select_loop(filter_lags(band, m=m), fps=fps, config=config)
+
+
+# ------------------------------------------------------------ compound loops
+@dataclasses.dataclass(frozen=True)
+class CompoundLoop:
+    """Several primitive loops played as one (Video Textures sec. 3.5).
+
+    Attributes
+    ----------
+    transitions : tuple of LoopCandidate
+        The primitive loops (backward jumps stop -> start), in play order; the
+        last one closes the cycle.
+    length : int
+        Frames in one pass: the sum of the primitive loops' lengths.
+    cost : float
+        The sum of their costs.
+    frames : tuple of int
+        Source frames in play order, ``length`` of them.
+    """
+
+    transitions: tuple[LoopCandidate, ...]
+    length: int
+    cost: float
+    frames: tuple[int, ...]
+
+    @property
+    def worst_seam_ratio(self) -> float:
+        return max(t.seam_ratio for t in self.transitions)
+
+
+def schedule_transitions(loops) -> tuple[tuple[LoopCandidate, ...], tuple[int, ...]] | None:
+    """Order primitive loops so that they play as one cycle, or None if they cannot.
+
+    The loop with the latest ``stop`` is taken first; from its ``start`` the
+    clip plays forward, taking each remaining jump at the first chance (the
+    unused loop with the smallest ``stop`` not before the current frame),
+    until it reaches the first loop's ``stop`` again and closes the cycle.
+    Every loop must be used exactly once.
+
+    Returns
+    -------
+    (transitions, frames) or None
+    """
+    loops = list(loops)
+    if not loops:
+        return None
+    first = max(range(len(loops)), key=lambda k: (loops[k].stop, -loops[k].start))
+    rest = loops[:first] + loops[first + 1:]
+    pos = loops[first].start
+    order: list[LoopCandidate] = []
+    frames: list[int] = []
+    while rest:
+        ahead = [c for c in rest if c.stop >= pos]
+        if not ahead:
+            return None
+        nxt = min(ahead, key=lambda c: (c.stop, c.start))
+        frames.extend(range(pos, nxt.stop + 1))
+        order.append(nxt)
+        rest.remove(nxt)
+        pos = nxt.start
+    if pos > loops[first].stop:
+        return None
+    frames.extend(range(pos, loops[first].stop + 1))
+    order.append(loops[first])
+    return tuple(order), tuple(frames)
+
+
+def compound_loop(primitives, *, length: int, tolerance: int = 0, max_primitives: int = 24,
+                  keep: int = 6) -> CompoundLoop | None:
+    """The cheapest compound loop of a requested length, by dynamic programming.
+
+    Parameters
+    ----------
+    primitives : sequence of LoopCandidate
+        Candidate primitive loops (e.g. the best few of each length); the
+        cheapest ``max_primitives`` are used, each any number of times.
+    length : int
+        Frames wanted in one pass.
+    tolerance : int
+        Accept lengths within this many frames of ``length``.
+    keep : int
+        Multisets kept per length in the table (the DP over (length,
+        transitions) keeps the cheapest few, since some cannot be scheduled).
+
+    Returns
+    -------
+    CompoundLoop or None
+        None when no schedulable combination has that length.
+    """
+    if length < 2:
+        raise ValueError(f"length must be >= 2, got {length!r}")
+    prims = sorted(primitives, key=lambda c: c.cost)[:max_primitives]
+    if not prims:
+        return None
+    top = length + tolerance
+    # table[l] = cheapest multisets (cost, counts tuple) of total length l
+    table: list[list[tuple[float, tuple[int, ...]]]] = [[] for _ in range(top + 1)]
+    table[0] = [(0.0, ())]
+    for total in range(1, top + 1):
+        cands: dict[tuple[int, ...], float] = {}
+        for k, p in enumerate(prims):
+            if p.length > total:
+                continue
+            for cost, combo in table[total - p.length]:
+                if combo and k < combo[-1]:
+                    continue  # build each multiset in one (sorted) order
+                new = combo + (k,)
+                c = cost + p.cost
+                if c < cands.get(new, np.inf):
+                    cands[new] = c
+        table[total] = sorted(((c, m) for m, c in cands.items()), key=lambda x: x[0])[:keep]
+    best: CompoundLoop | None = None
+    for total in range(max(2, length - tolerance), top + 1):
+        for cost, combo in table[total]:
+            scheduled = schedule_transitions([prims[k] for k in combo])
+            if scheduled is None:
+                continue
+            order, frames = scheduled
+            if best is None or cost < best.cost:
+                best = CompoundLoop(order, len(frames), float(cost), frames)
+            break  # the cheapest schedulable multiset of this length
+    return best

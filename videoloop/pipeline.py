@@ -27,8 +27,17 @@ from typing import Callable, Iterator
 import cv2
 import numpy as np
 
-from .errors import InputUnreadable, NoSubjectFound
-from .loop import LoopCandidate, LoopConfig, PeriodEstimate, Selection, select_loop
+from .errors import InputUnreadable, NoLoopFound, NoSubjectFound
+from .loop import (
+    CompoundLoop,
+    LoopCandidate,
+    LoopConfig,
+    PeriodEstimate,
+    Selection,
+    compound_loop,
+    primitive_loops,
+    select_loop,
+)
 from .matte import MatteConfig, fit_matte
 from .similarity import (
     FeatureConfig,
@@ -82,6 +91,9 @@ class FindConfig:
     background_path : str, optional
         The clean plate's path, for the report (the plate itself is in
         ``matte.background``).
+    compound_length : int, optional
+        Also build a compound loop (several primitive loops played as one)
+        of this many frames; exports then use its play order.
     """
 
     matte: MatteConfig = MatteConfig()
@@ -99,6 +111,7 @@ class FindConfig:
     dense_limit: int = 1500
     pilot_frames: int = 40
     background_path: str | None = None
+    compound_length: int | None = None
 
     def __post_init__(self):
         if not 64 <= self.analysis_size <= 8192:
@@ -109,6 +122,8 @@ class FindConfig:
             raise ValueError(f"align must be 'feet' or 'floor', got {self.align!r}")
         if self.sigma is not None and not self.sigma > 0:
             raise ValueError(f"sigma must be positive, got {self.sigma!r}")
+        if self.compound_length is not None and self.compound_length < 2:
+            raise ValueError(f"compound_length must be >= 2, got {self.compound_length!r}")
         if self.pilot_frames < 3:
             raise ValueError(f"pilot_frames must be >= 3, got {self.pilot_frames!r}")
 
@@ -125,7 +140,7 @@ class FindConfig:
             "analysis_size": self.analysis_size, "margin_frac": self.margin_frac,
             "align": self.align, "filter_m": self.filter_m, "sigma": self.sigma,
             "dense_limit": self.dense_limit, "pilot_frames": self.pilot_frames,
-            "background_path": self.background_path,
+            "background_path": self.background_path, "compound_length": self.compound_length,
         }
 
 
@@ -171,6 +186,8 @@ class LoopResult:
     config : FindConfig
     pilot_frames : tuple of int
         The frames the matte was fitted on (exports refit it from them).
+    compound : CompoundLoop or None
+        With ``config.compound_length``: the compound loop.
     """
 
     info: VideoInfo
@@ -188,13 +205,16 @@ class LoopResult:
     timings_s: dict
     config: FindConfig
     pilot_frames: tuple[int, ...] = ()
+    compound: CompoundLoop | None = None
 
     @property
     def period(self) -> PeriodEstimate | None:
         return self.selection.period
 
     def loop_frames(self) -> list[int]:
-        """Source indices of the loop, in play order."""
+        """Source indices of the loop, in play order (the compound loop's when there is one)."""
+        if self.compound is not None:
+            return list(self.compound.frames)
         if self.loop is None:
             return []
         return list(range(self.loop.start, self.loop.stop + 1))
@@ -348,11 +368,22 @@ def find_loop(source, config: FindConfig = FindConfig(), *, progress: Progress |
     # candidates index rows; rows are consecutive source frames from frames[0]
     first = frames[0]
     sel = _offset_selection(selection, first)
+    compound = None
+    if config.compound_length is not None:
+        lo, hi = sel.length_limits
+        prims = primitive_loops(dp_lags, min_length=lo, max_length=hi)
+        compound = compound_loop([dataclasses.replace(c, start=c.start + first, stop=c.stop + first)
+                                  for c in prims], length=config.compound_length)
+        if compound is None:
+            raise NoLoopFound(None, config.loop.max_seam,
+                              f"no compound loop of {config.compound_length} frames can be built from the "
+                              f"cheapest primitive loops")
     timings["selection"] = time.perf_counter() - t4
     timings["total"] = time.perf_counter() - t0
     return LoopResult(
-        info=info, decoded_frames=decoded, loop=sel.best, good=sel.good, selection=sel,
-        track=track, crop=crop, matte=model, frames=np.asarray(frames), dp=dp, dp_lags=dp_lags,
+        info=info, decoded_frames=decoded, loop=sel.best,
+        good=sel.good if compound is None else bool(compound.worst_seam_ratio <= config.loop.max_seam),
+        selection=sel, compound=compound, track=track, crop=crop, matte=model, frames=np.asarray(frames), dp=dp, dp_lags=dp_lags,
         sigma=float(sigma), timings_s={k: round(v, 4) for k, v in timings.items()}, config=config,
         pilot_frames=tuple(int(i) for i in pilot_idx),
     )

@@ -113,6 +113,15 @@ def report_dict(result, *, files: dict | None = None) -> dict:
         "summary": thesis_line(info.n_frames, result.loop) if result.loop is not None else None,
         "loop": loop,
         "alternatives": [_candidate(c, fps, good=bool(c.seam_ratio <= sel.max_seam)) for c in sel.alternatives],
+        "compound": None if result.compound is None else {
+            "length": result.compound.length,
+            "seconds": round(result.compound.length / fps, 4),
+            "cost": round(result.compound.cost, 6),
+            "worst_seam_ratio": round(result.compound.worst_seam_ratio, 4),
+            "good": result.good,
+            "transitions": [_candidate(c, fps) for c in result.compound.transitions],
+            "frames": list(result.compound.frames),
+        },
         "period": None if period is None else {
             "frames": period.period_frames,
             "step_frames": period.step_frames,
@@ -177,6 +186,13 @@ class LoopReport:
         return float(self.source["fps"])
 
     def loop_frames(self) -> list[int]:
+        """Source frames of the loop in play order (a compound loop's when there is one)."""
+        compound = self.data.get("compound")
+        if compound:
+            try:
+                return [int(i) for i in compound["frames"]]
+            except (KeyError, TypeError, ValueError) as err:
+                raise InputUnreadable(self.path, "is damaged: 'compound.frames' is not a list of frames") from err
         if self.loop is None:
             raise InputUnreadable(self.path, "the report has no loop to export")
         return list(range(int(self.loop["start"]), int(self.loop["stop"]) + 1))

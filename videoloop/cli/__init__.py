@@ -38,6 +38,7 @@ def _register() -> None:
     from . import export as _export; cli.add_command(_export.export)
     cli.add_command(_export.splice)
     cli.add_command(_export.composite)
+    from . import library as _library; cli.add_command(_library.library)
 
 
 _register()

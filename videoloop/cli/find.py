@@ -23,7 +23,7 @@ Examples:
 
 
 def build_config(*, fps, start, end, matte, key, background, min_length, max_length, cycles, gait,
-                 max_seam, sigma, filter_m, feature_size, analysis_size, align, margin):
+                 max_seam, sigma, filter_m, feature_size, analysis_size, align, margin, compound=None):
     """Options -> :class:`~videoloop.pipeline.FindConfig` (lengths in seconds stay seconds)."""
     from ..loop import LoopConfig
     from ..matte import MatteConfig
@@ -52,6 +52,7 @@ def build_config(*, fps, start, end, matte, key, background, min_length, max_len
         fps=fps, start=start, end=end, analysis_size=analysis_size, align=align,
         margin_frac=margin, filter_m=filter_m, sigma=sigma,
         background_path=str(Path(background).resolve()) if background else None,
+        compound_length=compound,
     )
 
 
@@ -87,8 +88,12 @@ def build_config(*, fps, start, end, matte, key, background, min_length, max_len
               help="Crop alignment: feet on the ground line (walks) or the floor fixed (hops, jumps).")
 @click.option("--margin", type=click.FloatRange(0, 1), default=0.08, show_default=True,
               help="Crop margin around the largest box, fraction of its height.")
+@click.option("--compound", type=click.IntRange(min=2), metavar="FRAMES",
+              help="Also build a compound loop of this many frames (several loops played as one; "
+                   "Video Textures); the exports then play it.")
 def find(source, output, force, as_json, quiet, fps, start, end, matte, key, background, min_length,
-         max_length, cycles, gait, max_seam, sigma, filter_m, feature_size, analysis_size, align, margin):
+         max_length, cycles, gait, max_seam, sigma, filter_m, feature_size, analysis_size, align, margin,
+         compound):
     """Find the best seamless cycle in SOURCE and write NAME.loop/.
 
     SOURCE is a video (mp4, mov, avi, webm, ogg, gif...), a folder of images,
@@ -111,7 +116,7 @@ def find(source, output, force, as_json, quiet, fps, start, end, matte, key, bac
         config = build_config(fps=fps, start=start, end=end, matte=matte, key=key, background=background,
                               min_length=min_length, max_length=max_length, cycles=cycles, gait=gait,
                               max_seam=max_seam, sigma=sigma, filter_m=filter_m, feature_size=feature_size,
-                              analysis_size=analysis_size, align=align, margin=margin)
+                              analysis_size=analysis_size, align=align, margin=margin, compound=compound)
     except ValueError as err:
         raise click.BadParameter(str(err)) from err
     progress = Progress(quiet=quiet or as_json)
@@ -136,9 +141,16 @@ def find(source, output, force, as_json, quiet, fps, start, end, matte, key, bac
             loop = result.loop
             click.echo(f"{thesis_line(info.n_frames, loop)}  ({loop.seconds(info.fps):.2f} s, "
                        f"{loop.length} frames {loop.start}..{loop.stop}, seam ratio {loop.seam_ratio:.2f})")
+        if result.compound is not None:
+            c = result.compound
+            jumps = ", ".join(f"{t.stop}->{t.start}" for t in c.transitions)
+            click.echo(f"compound loop: {c.length} frames ({c.length / info.fps:.2f} s), jumps {jumps}, "
+                       f"worst seam ratio {c.worst_seam_ratio:.2f}")
         click.echo(f"wrote {dest}/")
     if not result.good:
-        err = NoLoopFound(result.loop.seam_ratio if result.loop else None, result.selection.max_seam)
+        worst = result.compound.worst_seam_ratio if result.compound is not None else (
+            result.loop.seam_ratio if result.loop else None)
+        err = NoLoopFound(worst, result.selection.max_seam)
         if not quiet:
             click.echo(f"videoloop: {err}", err=True)
         return EXIT_NO_LOOP

@@ -1,24 +1,37 @@
 """Exports: what animators take away from a loop.
 
-RGBA image sequences with a sidecar (:func:`write_frames`), looping GIFs
-(:func:`write_gif`), and the background compositing they share
-(:func:`compose_background`).
+- RGBA image sequences with a sidecar (:func:`write_frames`) and rotoscope
+  kits with Blender and Maya import scripts (:func:`write_rotoscope`);
+- looping GIFs (:func:`write_gif`) and movies (:func:`write_movie`);
+- Muybridge-style photo plates (:func:`render_plate`, :func:`write_plate`);
+- choosing the frames (:func:`select_frames`: ``start_at``, ``every``) and
+  exporting a saved loop again (:func:`export_loop`);
+- splicing two loops (:func:`splice_loops`) and compositing loops into a
+  scene (:func:`render_composite`, :func:`write_composite`);
+- backgrounds for all of them (:func:`compose_background`).
 """
 
 from .background import Background, compose_background, fill_image, resolve_background
+from .composite import Sprite, measured_travel, render_composite, sprite_position, write_composite
 from .frames import frame_filename, write_frames
 from .gif import GifInfo, GifStructure, gif_delays_ms, inspect_gif, write_gif
+from .movie import MOVIE_FORMATS, MovieInfo, fps_fraction, movie_frame_count, write_movie
+from .plate import PlateConfig, PlateInfo, PlateLayout, auto_cols, plate_caption, plate_layout, render_plate, write_plate
+from .rotoscope import RotoscopeInfo, blender_fps, write_rotoscope
+from .run import ExportConfig, ExportResult, LoopFrames, export_loop, read_loop_frames, select_frames
+from .sequence import contact_position, feet_spread, loop_order, parse_start_at
+from .splice import Seam, Splice, SpliceConfig, splice_loops, write_splice
 
 __all__ = [
-    "Background",
-    "compose_background",
-    "fill_image",
-    "resolve_background",
-    "frame_filename",
-    "write_frames",
-    "GifInfo",
-    "GifStructure",
-    "gif_delays_ms",
-    "inspect_gif",
-    "write_gif",
+    "Background", "compose_background", "fill_image", "resolve_background",
+    "frame_filename", "write_frames",
+    "GifInfo", "GifStructure", "gif_delays_ms", "inspect_gif", "write_gif",
+    "MOVIE_FORMATS", "MovieInfo", "fps_fraction", "movie_frame_count", "write_movie",
+    "PlateConfig", "PlateInfo", "PlateLayout", "auto_cols", "plate_caption", "plate_layout", "render_plate",
+    "write_plate",
+    "RotoscopeInfo", "blender_fps", "write_rotoscope",
+    "ExportConfig", "ExportResult", "LoopFrames", "export_loop", "read_loop_frames", "select_frames",
+    "contact_position", "feet_spread", "loop_order", "parse_start_at",
+    "Seam", "Splice", "SpliceConfig", "splice_loops", "write_splice",
+    "Sprite", "measured_travel", "render_composite", "sprite_position", "write_composite",
 ]

@@ -64,7 +64,6 @@ def write_loop_folder(result, dest, *, force: bool = False, progress=None, after
             write_report(report, tmp / "report.json")
             loaded = LoopReport(path=tmp / "report.json", data=report)
             previews = []
-            loop = result.loop
             h, w = capped_size(result.crop.height, result.crop.width, PREVIEW_MAX_SIZE)
 
             def frames_and_previews():
@@ -75,7 +74,7 @@ def write_loop_folder(result, dest, *, force: bool = False, progress=None, after
             write_frames(
                 frames_and_previews(), tmp / "frames", name="loop", fps=result.info.fps,
                 ground_line=result.crop.ground_line, pivot_x=result.crop.width // 2,
-                source_frames=list(range(loop.start, loop.stop + 1)),
+                source_frames=result.loop_frames(),
             )
             gif = write_gif(previews, tmp / "loop.gif", fps=result.info.fps, background=PREVIEW_BACKGROUND)
             report["gif"] = {"size_bytes": gif.size_bytes, "width": gif.width, "height": gif.height,

@@ -76,7 +76,10 @@ class EntryMeta:
     def title_for(self, source_name: str) -> str:
         if self.title is not None:
             return self.title.strip()
-        return f"{self.subject} {self.motion} ({Path(source_name).stem})"
+        head = self.motion if self.subject == "other" else f"{self.subject} {self.motion}"
+        if self.style:
+            head += f", {self.style}"
+        return f"{head[:1].upper()}{head[1:]} ({Path(source_name).stem})"
 
     def fields(self, source_name: str) -> dict:
         return {"title": self.title_for(source_name), "subject": self.subject, "motion": self.motion,

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 
+import cv2
 import numpy as np
 
 from .colour import KeyAxes, chroma, hue_deg, hue_name
@@ -157,16 +158,24 @@ def estimate_key(pixels: np.ndarray, *, hue=None) -> KeyEstimate:
 
 
 MIN_UNMIX_ALPHA = 0.2
+UNSPILL_PAD = 4
+UNMIX_RADIUS = 4
 
 
 def unspill(frame: np.ndarray, alpha: np.ndarray, axes: KeyAxes) -> np.ndarray:
-    """Remove the key colour from the subject's pixels.
+    """The subject's own colours: the screen taken out of edges, spill removed.
 
-    Two steps: spill is subtracted along the key's colour (for a green
-    key, ``G`` is lowered to ``max(R, B)``), then what remains of the
-    screen in a partly transparent edge pixel (the key's grey floor, its
-    lowest channel) is taken out by un-mixing with the pixel's alpha, so
-    that a dark subject's edge stays dark over a new background.
+    A partly transparent edge pixel is a mix ``I = a F + (1 - a) B`` of
+    the subject's colour ``F`` and the screen's ``B``. ``B`` is the mean of
+    the fully transparent pixels nearby (the key where there are none) and
+    ``F = (I - (1 - a) B) / a``; where ``a`` is small that estimate is noise,
+    so it is blended toward the mean colour of the nearby opaque subject.
+    Then spill (screen light on the subject) is subtracted along the key's
+    colour, for a green key lowering ``G`` to ``max(R, B)``.
+
+    Only the box around ``alpha > 0``, grown by ``UNSPILL_PAD`` pixels, is
+    processed; pixels further out are fully transparent and keep the
+    frame's colours.
 
     Parameters
     ----------
@@ -181,12 +190,50 @@ def unspill(frame: np.ndarray, alpha: np.ndarray, axes: KeyAxes) -> np.ndarray:
     (H, W, 3) ndarray of uint8
         New colours (the input is not modified).
     """
-    f = frame.astype(np.float32)
+    out = frame.copy()
+    rows = np.flatnonzero((alpha > 0).any(axis=1))
+    if rows.size == 0:
+        return out
+    cols = np.flatnonzero((alpha > 0).any(axis=0))
+    h, w = alpha.shape
+    pad = UNSPILL_PAD + UNMIX_RADIUS
+    roi = (
+        slice(max(rows[0] - pad, 0), min(rows[-1] + 1 + pad, h)),
+        slice(max(cols[0] - pad, 0), min(cols[-1] + 1 + pad, w)),
+    )
+    f = frame[roi].astype(np.float32)
+    a_roi = alpha[roi]
+    edge = np.flatnonzero((a_roi > 0.0) & (a_roi < 1.0))
+    if edge.size:
+        flat = f.reshape(-1, 3)
+        a = a_roi.reshape(-1)[edge][:, None]
+        colour = flat[edge]
+        screen = _local_mean(f, a_roi <= 0.0, edge, default=axes.rgb)
+        inside = _local_mean(f, a_roi >= 1.0, edge, default=None)
+        unmixed = (colour - (1.0 - a) * screen) / np.maximum(a, MIN_UNMIX_ALPHA)
+        if inside is not None:
+            trust = np.clip((a - MIN_UNMIX_ALPHA) / (0.5 - MIN_UNMIX_ALPHA), 0.0, 1.0)
+            known = ~np.isnan(inside[:, 0])
+            blend = trust * unmixed + (1.0 - trust) * np.where(known[:, None], inside, unmixed)
+            unmixed = np.where(known[:, None], blend, unmixed)
+        flat[edge] = np.clip(unmixed, 0.0, 255.0)
     f -= axes.spill(f)[..., None] * axes.spill_dir.astype(np.float32)
-    floor = np.float32(axes.rgb.min())
-    edge = np.nonzero((alpha > 0.0) & (alpha < 1.0))
-    if floor > 0 and edge[0].size:
-        a = np.maximum(alpha[edge], MIN_UNMIX_ALPHA).astype(np.float32)[:, None]
-        f[edge] = (f[edge] - (1.0 - a) * floor) / a
     np.clip(f, 0.0, 255.0, out=f)
-    return (f + 0.5).astype(np.uint8)
+    out[roi] = (f + 0.5).astype(np.uint8)
+    return out
+
+
+def _local_mean(img, where, flat_idx, *, default):
+    """Mean colour of the `where` pixels within ``UNMIX_RADIUS`` of each indexed pixel.
+
+    Rows with no such pixel get `default` (NaN rows when `default` is None).
+    """
+    k = (2 * UNMIX_RADIUS + 1,) * 2
+    mask = where.astype(np.uint8)
+    total = cv2.boxFilter(cv2.bitwise_and(img, img, mask=mask), -1, k, normalize=False,
+                          borderType=cv2.BORDER_CONSTANT).reshape(-1, 3)[flat_idx]
+    count = cv2.boxFilter(mask.astype(np.float32), -1, k, normalize=False,
+                          borderType=cv2.BORDER_CONSTANT).reshape(-1)[flat_idx]
+    mean = total / np.maximum(count, 1.0)[:, None]
+    fill = np.full(3, np.nan) if default is None else np.asarray(default, np.float32)
+    return np.where((count > 0)[:, None], mean, fill).astype(np.float32)

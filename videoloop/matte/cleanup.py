@@ -274,44 +274,46 @@ def refine_edges(
         return _drop(out, garbage)
     fg = cv2.erode(m, _disk(1))
     near = cv2.dilate(m, _disk(edge_px))
-    band = np.nonzero((near > 0) & (fg == 0))
+    band = np.flatnonzero(cv2.subtract(near, fg))
     res = fg.astype(np.float32)
-    if band[0].size:
-        res[band] = _mixing_alpha(frame[roi], a, fg, near, band, radius,
-                                  None if background is None else background[roi])
+    if band.size:
+        res.reshape(-1)[band] = _mixing_alpha(
+            frame[roi], a, fg, near, band, radius, None if background is None else background[roi]
+        )
     out[roi] = res
     return _drop(out, garbage)
 
 
 def _mixing_alpha(frame, alpha, fg, near, band, radius, background) -> np.ndarray:
-    """Alpha of the `band` pixels from the local subject and background colours."""
+    """Alpha of the `band` pixels (flat indices) from the local subject and background colours."""
     img = frame.astype(np.float32)
     k = (2 * radius + 1, 2 * radius + 1)
 
-    def local_sum(x):
-        return cv2.boxFilter(x, -1, k, normalize=False, borderType=cv2.BORDER_CONSTANT)
+    def local_sum(x, mask=None):
+        if mask is not None:
+            x = cv2.bitwise_and(x, x, mask=mask)
+        summed = cv2.boxFilter(x, -1, k, normalize=False, borderType=cv2.BORDER_CONSTANT)
+        return summed.reshape(-1, summed.shape[2] if summed.ndim == 3 else 1)[band]
 
-    fg_f = fg.astype(np.float32)
-    bg_f = ((near == 0) & (alpha <= 0.02)).astype(np.float32)
-    f_w = local_sum(fg_f)[band]
-    fg_col = local_sum(img * fg_f[..., None])[band] / np.maximum(f_w, 1.0)[:, None]
-    colour = img[band]
+    bg = cv2.bitwise_and(cv2.compare(alpha, 0.02, cv2.CMP_LE), cv2.compare(near, 0, cv2.CMP_EQ))
+    f_w = local_sum(fg.astype(np.float32))
+    fg_col = local_sum(img, fg) / np.maximum(f_w, 1.0)
+    colour = img.reshape(-1, 3)[band]
     if background is None:
-        b_w = local_sum(bg_f)[band]
-        bg_col = local_sum(img * bg_f[..., None])[band] / np.maximum(b_w, 1.0)[:, None]
-        usable = (f_w > 0) & (b_w > 0)
+        b_w = local_sum((bg > 0).astype(np.float32))
+        bg_col = local_sum(img, bg) / np.maximum(b_w, 1.0)
+        usable = (f_w[:, 0] > 0) & (b_w[:, 0] > 0)
     else:
         plate = background.astype(np.float32)
-        num = local_sum(img * bg_f[..., None])[band]
-        den = local_sum(plate * bg_f[..., None])[band]
+        num, den = local_sum(img, bg), local_sum(plate, bg)
         gain = np.where(den > 1.0, num / np.maximum(den, 1.0), 1.0)
-        bg_col = plate[band] * np.clip(gain, 0.0, 1.5)
-        usable = f_w > 0
+        bg_col = plate.reshape(-1, 3)[band] * np.clip(gain, 0.0, 1.5)
+        usable = f_w[:, 0] > 0
     d = fg_col - bg_col
     dd = np.einsum("nc,nc->n", d, d)
     mixed = np.einsum("nc,nc->n", colour - bg_col, d) / np.maximum(dd, 1.0)
     usable &= dd >= MIN_CONTRAST**2
-    return np.where(usable, np.clip(mixed, 0.0, 1.0), alpha[band]).astype(np.float32)
+    return np.where(usable, np.clip(mixed, 0.0, 1.0), alpha.reshape(-1)[band]).astype(np.float32)
 
 
 def _drop(alpha: np.ndarray, garbage: np.ndarray | None) -> np.ndarray:

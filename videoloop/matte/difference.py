@@ -21,7 +21,7 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-__all__ = ["median_background", "noise_sigma", "DifferenceBackground", "MIN_SIGMA"]
+__all__ = ["median_background", "match_exposure", "noise_sigma", "DifferenceBackground", "MIN_SIGMA"]
 
 #: Floor of the noise estimate (0..255 units), so that a noise-free synthetic
 #: clip does not turn one grey level of difference into a subject.
@@ -48,6 +48,39 @@ def median_background(samples: np.ndarray) -> np.ndarray:
     0
     """
     return np.median(samples, axis=0).round().astype(np.uint8)
+
+
+def match_exposure(plate: np.ndarray, samples: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Scale a clean plate per channel to the clip's exposure.
+
+    A plate shot apart from the take often differs by a few grey levels of
+    exposure or white balance, which would otherwise count as noise
+    everywhere. The gain per channel is the median ratio of sample to plate
+    over pixels that are not dark (the subject covers a minority of them).
+
+    Parameters
+    ----------
+    plate : (H, W, 3) ndarray of uint8
+        At the samples' resolution.
+    samples : (K, H, W, 3) ndarray of uint8
+
+    Returns
+    -------
+    plate : (H, W, 3) ndarray of uint8
+        The corrected plate (a new array).
+    gain : (3,) ndarray of float32
+    """
+    step = max(1, len(samples) // 8)
+    ref = plate.astype(np.float32).reshape(-1, 3)[::7]
+    sub = samples[::step].astype(np.float32).reshape(len(samples[::step]), -1, 3)[:, ::7]
+    gain = np.ones(3, dtype=np.float32)
+    for c in range(3):
+        ok = ref[:, c] >= 20
+        if ok.sum() >= 100:
+            gain[c] = np.median(sub[:, ok, c] / ref[ok, c])
+    gain = np.clip(gain, 0.5, 2.0)
+    corrected = np.clip(plate.astype(np.float32) * gain + 0.5, 0, 255).astype(np.uint8)
+    return corrected, gain
 
 
 def _prepare(frame: np.ndarray) -> np.ndarray:

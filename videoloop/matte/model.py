@@ -12,7 +12,7 @@ from .chroma import KeyEstimate, border_pixels, estimate_key, unspill
 from .cleanup import edge_radius, refine_edges, soft_ramp, static_garbage, subject_mask
 from .colour import KeyAxes
 from .config import MatteConfig
-from .difference import DifferenceBackground, median_background, noise_sigma
+from .difference import DifferenceBackground, match_exposure, median_background, noise_sigma
 
 __all__ = ["MatteModel", "fit_matte", "AUTO_MIN_SATURATION", "AUTO_MIN_MATCH", "MAX_ASPECT_MISMATCH"]
 
@@ -323,8 +323,9 @@ def _fit_difference(samples, config, picked) -> MatteModel:
     shape = samples.shape[1:3]
     if config.background is not None:
         _check_aspect(config.background.shape, shape, what="plate", name=config.background_name)
-        image = _resize(config.background, shape)
-        desc = {"background": "plate", "plate": config.background_name}
+        image, gain = match_exposure(_resize(config.background, shape), samples)
+        desc = {"background": "plate", "plate": config.background_name,
+                "plate_gain": [round(float(g), 3) for g in gain]}
     else:
         image = median_background(samples)
         desc = {"background": f"median of {len(samples)} frames"}

@@ -34,6 +34,8 @@ __all__ = [
     "forward_kinematics",
     "with_local_rotations",
     "with_root_positions",
+    "shift_world",
+    "translation_joint",
     "euler_nearest",
     "unwrap_euler",
     "quat_slerp",
@@ -473,6 +475,27 @@ def with_root_positions(motion: Motion, positions: np.ndarray, *, joint: int | N
         if col is not None:
             vals[:, col] = positions[:, axis]
     return motion.replace(values=vals)
+
+
+def shift_world(motion: Motion, delta: np.ndarray, *, joint: int | None = None) -> Motion:
+    """A new motion whose body is moved by world offsets ``delta`` (T, 3) in each frame.
+
+    The offset goes into the position channels of ``joint`` (default: the
+    nearest joint at or above the hips that has position channels, found as
+    :func:`translation_joint`), through its parent's world rotation.
+    """
+    sk = motion.skeleton
+    delta = np.asarray(delta, dtype=np.float64)
+    if delta.shape != (motion.n_frames, 3):
+        raise ValueError(f"delta must be {(motion.n_frames, 3)}, got {delta.shape!r}")
+    j = translation_joint(motion) if joint is None else joint
+    p = sk.parents[j]
+    if p >= 0:
+        R = forward_kinematics(motion).rotations[:, p]
+        local = np.einsum("tba,tb->ta", R, delta)
+    else:
+        local = delta
+    return with_root_positions(motion, local_translations(motion)[:, j] + local, joint=j)
 
 
 def translation_joint(motion: Motion) -> int:

@@ -28,6 +28,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from ..mocap.body import BODY_PARTS, BodyMap, find_body
+from ..mocap.feet import plant_feet
 from ..mocap.gait import Gait, Step, analyse_gait
 from ..mocap.motion import Motion, resample_at
 from .space import TRANSLATION_AXES, compose, decompose, from_relative, relative_channels
@@ -316,7 +317,7 @@ def _retime(motion: Motion, start: int, end: int, ratio: float, ramp: int) -> Mo
 
 
 def embed(motion: Motion, style, start: int = 0, end: int | None = None, *, strength: float = 1.0,
-          parts=None, retime: bool = True, hand_over_s: float = 0.25) -> Motion:
+          parts=None, retime: bool = True, hand_over_s: float = 0.25, feet: bool = True) -> Motion:
     """Embed a characteristic into frames ``start .. end - 1`` of a walk: the paper's ``embed(elderly, 0, 44)``.
 
     Parameters
@@ -338,6 +339,11 @@ def embed(motion: Motion, style, start: int = 0, end: int | None = None, *, stre
     hand_over_s : float
         Length of the cosine hand-over inside each edge of the range that
         has frames beyond it, seconds.
+    feet : bool
+        Afterwards, move the hips so the feet touch the ground and planted
+        feet do not slide (:func:`~videoloop.mocap.feet.plant_feet`; the
+        paper's feet IK controllers). The hips' mapped travel then only
+        shows where no foot is planted.
 
     Returns
     -------
@@ -397,6 +403,8 @@ def embed(motion: Motion, style, start: int = 0, end: int | None = None, *, stre
                 change += w * (f(dec.displacement[rows, k]) - dec.displacement[rows, k])
             disp[rows, k] += strength * h[rows] * change
     out = compose(dec, rot, disp)
+    if feet:
+        out = plant_feet(out, motion, body=body)
     if retime:
         out = _retime(out, start, end, mix_ratio(weighted, strength=strength), ramp)
     label = "+".join(p.name if w == 1 else f"{p.name}={w:g}" for p, w in weighted)

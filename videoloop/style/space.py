@@ -22,7 +22,7 @@ from scipy.spatial.transform import Rotation
 
 from ..mocap.body import BodyMap, find_body
 from ..mocap.conventions import UP_AXIS
-from ..mocap.motion import Motion, forward_kinematics, local_rotations, local_translations
+from ..mocap.motion import Motion, forward_kinematics, local_rotations
 from ..mocap.pose import facing
 
 __all__ = ["Decomposition", "decompose", "compose", "relative_channels", "from_relative", "TRANSLATION_AXES"]
@@ -99,7 +99,7 @@ def compose(dec: Decomposition, rotations: np.ndarray, displacement: np.ndarray)
     :class:`Decomposition`; the hips path is integrated from its first
     frame's position. The heading is the original's.
     """
-    from ..mocap.motion import with_local_rotations, with_root_positions
+    from ..mocap.motion import shift_world, with_local_rotations
 
     m = dec.motion
     sk = m.skeleton
@@ -113,17 +113,12 @@ def compose(dec: Decomposition, rotations: np.ndarray, displacement: np.ndarray)
         return out
     steps = yaw[1:].apply(np.asarray(displacement, dtype=np.float64)[1:])
     path = dec.hips_world[0] + np.concatenate([np.zeros((1, 3)), np.cumsum(steps, axis=0)])
-    delta = path - dec.hips_world
     tj = h
     while tj >= 0 and not any(c.endswith("position") for c in sk.channels[tj]):
         tj = sk.parents[tj]
     if tj < 0:
         return out  # nothing carries the travel: keep it
-    fk = forward_kinematics(m)
-    pj = sk.parents[tj]
-    R = fk.rotations[:, pj] if pj >= 0 else np.broadcast_to(np.eye(3), (m.n_frames, 3, 3))
-    local = local_translations(m)[:, tj] + np.einsum("tba,tb->ta", R, delta)
-    return with_root_positions(out, local, joint=tj)
+    return shift_world(out, path - dec.hips_world, joint=tj)
 
 
 def relative_channels(quats: np.ndarray, reference: np.ndarray) -> np.ndarray:

@@ -1,0 +1,115 @@
+"""Build the shipped example library (the repository's ``library/``) from our own samples.
+
+Run from the repository root::
+
+    python -m videoloop.library.build_example            # writes ./library
+    python -m videoloop.library.build_example -o /tmp/lib --force
+
+It files, with ``videoloop library add``'s code:
+
+- ``samples/walker_green.mp4`` (green screen, chroma key),
+- ``samples/walker_textured.mp4`` (no screen: difference matte against
+  ``samples/walker_textured_plate.png``),
+- a BVH walk made by :func:`videoloop.mocap.synth.synthetic_walk`.
+
+Everything in it is synthetic and made by this repository: no third-party
+material. The whole library is built in a temporary folder and moved into
+place when complete. ``samples/walker_inplace.mp4`` is left out to keep the
+library under 3 MB.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import tempfile
+from pathlib import Path
+
+from ..fsutil import atomic_dir
+from .add import EntryMeta, add_bvh, add_clip
+from .store import Library
+
+__all__ = ["EXAMPLE_CLIPS", "build_example", "main"]
+
+#: (sample file, find options, entry fields) of the example's video entries.
+EXAMPLE_CLIPS = (
+    ("walker_green.mp4", {}, dict(
+        subject="female", motion="walk", title="Walker on a green screen",
+        tags=("synthetic", "side-view", "green-screen"),
+        notes="Synthetic walker crossing an uneven green screen right to left, with a soft shadow, "
+              "flicker and noise. The loop is one whole stride (24 frames), not the 12-frame step.")),
+    ("walker_textured.mp4", {"matte": "difference", "background": "walker_textured_plate.png"}, dict(
+        subject="female", motion="walk", title="Walker in a room (no screen)",
+        tags=("synthetic", "side-view", "difference-matte"),
+        notes="The same walker over a static, colourful room; cut out with a difference matte "
+              "against the clean plate walker_textured_plate.png.")),
+)
+
+
+def _find_config(samples: Path, options: dict):
+    from ..cli.find import build_config
+
+    background = samples / options["background"] if "background" in options else None
+    return build_config(fps=None, start=None, end=None, matte=options.get("matte", "auto"), key="auto",
+                        background=background, min_length=None, max_length=None, cycles=1, gait="biped",
+                        max_seam=2.0, sigma=None, filter_m=2, feature_size=80, analysis_size=640,
+                        align="feet", margin=0.08)
+
+
+def build_example(dest, *, samples, force: bool = False, log=print) -> Library:
+    """Build the example library into ``dest`` (atomically).
+
+    Parameters
+    ----------
+    dest : str or Path
+        The library folder to create.
+    samples : str or Path
+        The repository's ``samples/`` folder.
+    force : bool
+        Replace an existing ``dest``.
+    log : callable(str)
+    """
+    from ..mocap import write_bvh
+    from ..mocap.synth import synthetic_walk
+
+    samples = Path(samples)
+    dest = Path(dest)
+    with atomic_dir(dest, force=force) as tmp:
+        lib = Library(tmp)
+        for name, options, fields in EXAMPLE_CLIPS:
+            entry = add_clip(lib, str(samples / name), EntryMeta(**fields), config=_find_config(samples, options))
+            log(f"added {entry.id} from samples/{name}")
+        with tempfile.TemporaryDirectory() as work:
+            bvh = Path(work) / "synthetic_walk.bvh"
+            walk = synthetic_walk(n_strides=3.0)
+            write_bvh(walk.motion, bvh)
+            entry = add_bvh(lib, bvh, EntryMeta(
+                subject="other", motion="walk", style="neutral", title="Procedural walk (BVH)",
+                tags=("synthetic", "mocap"), actor="videoloop.mocap.synth.synthetic_walk",
+                notes="A procedural walker (Y up, centimetres) with designed foot contacts and key poses: "
+                      "three strides of 36 frames at 30 fps."))
+            log(f"added {entry.id} (synthetic BVH walk)")
+        scan = lib.reindex().scan
+        log(f"{len(scan.entries)} entries")
+    return Library(dest)
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m videoloop.library.build_example", description=__doc__.split("\n")[0])
+    parser.add_argument("-o", "--output", type=Path, default=Path("library"), help="library folder (default ./library)")
+    parser.add_argument("--samples", type=Path, default=Path("samples"), help="the samples folder (default ./samples)")
+    parser.add_argument("--force", action="store_true", help="replace an existing library folder")
+    args = parser.parse_args(argv)
+    from ..errors import VideoloopError
+
+    try:
+        build_example(args.output, samples=args.samples, force=args.force,
+                      log=lambda m: print(m, file=sys.stderr))
+    except VideoloopError as err:
+        print(f"videoloop: error: {err}", file=sys.stderr)
+        return err.exit_code
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
