@@ -42,6 +42,12 @@ def check_writable_target(dest: Path, *, force: bool) -> None:
         raise OutputRefused(dest, f"{probe} is not writable")
 
 
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
 def _os_error(dest: Path, err: OSError) -> OutputRefused:
     if err.errno in (errno.ENOSPC, errno.EDQUOT):
         return OutputRefused(dest, "disk full while writing; nothing was changed")
@@ -85,6 +91,7 @@ def atomic_dir(dest, *, force: bool = False) -> Iterator[Path]:
     try:
         dest.parent.mkdir(parents=True, exist_ok=True)
         tmp = Path(tempfile.mkdtemp(prefix=f".{dest.name}.tmp-", dir=dest.parent))
+        os.chmod(tmp, 0o777 & ~_umask())  # mkdtemp makes it private; outputs are ordinary folders
     except OSError as err:
         raise _os_error(dest, err) from err
     try:
@@ -114,6 +121,7 @@ def atomic_file(dest, *, force: bool = False, suffix: str | None = None) -> Iter
             dir=dest.parent,
         )
         os.close(fd)
+        os.chmod(name, 0o666 & ~_umask())  # mkstemp makes it private; outputs are ordinary files
     except OSError as err:
         raise _os_error(dest, err) from err
     tmp = Path(name)

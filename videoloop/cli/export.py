@@ -110,7 +110,7 @@ def export(loop_dir, plate, gif, movie, frames_, rotoscope, every, background, s
     if as_json:
         click.echo(json.dumps(result.as_dict(), indent=1))
     elif not quiet:
-        thinned = f", every {result.every}th frame" if result.every > 1 else ""
+        thinned = f", every {result.every} frames" if result.every > 1 else ""
         click.echo(f"{len(result.source_frames)} frames at {result.fps:.4g} fps, starting at source frame "
                    f"{result.source_frames[0]} (loop position {result.start_position}){thinned}")
         for name, out in result.outputs.items():
@@ -197,6 +197,7 @@ Per-loop options follow their LOOP_DIR:
   --travel T      auto (the subject's own measured ground speed, so feet do not
                   slide), 0 (in place), or pixels per output frame (+ = right)
   --every K       every K-th frame of the loop (stylised)
+  --source PATH   where the loop's source clip is now, if it moved
 """
 
 
