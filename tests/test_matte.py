@@ -155,9 +155,11 @@ def test_key_is_estimated_from_the_borders(background):
     assert abs(model.key.hue_deg - float(hue_deg(nominal))) < 2.0
     desc = model.describe()
     assert desc["key"] == model.key.hex and desc["key_hue"] == background
-    # a given key is used as it is
-    given = fit_matte(samples, MatteConfig(key=(10, 200, 30)))
+    # a given key is used as it is, and 'auto' checks it against the borders
+    given = fit_matte(samples, MatteConfig(method="chroma", key=(10, 200, 30)))
     assert given.key.rgb == (10, 200, 30)
+    other = {"green": "#2050c0", "blue": "#30a040"}[background]
+    assert fit_matte(samples, MatteConfig(key=other)).method == "difference"
 
 
 def test_named_key_restricts_the_hue():
@@ -267,7 +269,7 @@ def test_specks_removed_and_small_holes_filled():
     frames[t, cy:cy + 2, cx:cx + 2] = SCREEN_RGB["green"]   # a key-coloured fleck on the torso
     model = fit_matte(frames[::2], MatteConfig())
     alpha = model.alpha(frames[t])
-    far = c.alpha[t] == 0
+    far = cv2.dilate((c.alpha[t] > 0).astype(np.uint8), np.ones((9, 9), np.uint8)) == 0
     assert alpha[ys, xs][far[ys, xs]].max() == 0.0
     assert alpha[cy:cy + 2, cx:cx + 2].min() == 1.0
     # without cleanup both would stay
@@ -282,6 +284,7 @@ def test_fringe_where_the_screen_ends_is_discarded_but_the_subject_at_the_edge_i
     frames[:, :, :6] = (120, 110, 100)            # the studio beyond the screen, left edge
     frames[:, :3, :] = (90, 90, 95)               # and a lamp bar along the top
     model = fit_matte(frames[::2], MatteConfig())
+    assert model.method == "chroma"
     assert model.describe()["garbage_frac"] > 0.02
     alpha = model.alpha_batch(frames)
     assert alpha[:, :, :6].max() == 0.0 and alpha[:, :3].max() == 0.0

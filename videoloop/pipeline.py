@@ -58,6 +58,9 @@ __all__ = ["FindConfig", "LoopResult", "find_loop", "iter_loop_rgba", "Progress"
 
 Progress = Callable[[str, int, int], None]
 
+#: Features larger than this are stored as float16 (distances still in float32).
+_FLOAT16_ABOVE_BYTES = 256 * 1024 * 1024
+
 
 @dataclasses.dataclass(frozen=True)
 class FindConfig:
@@ -271,8 +274,11 @@ def find_loop(source, config: FindConfig = FindConfig(), *, progress: Progress |
         info = src.info
         a_w, a_h = src.size_for(config.analysis_size)
         to_full = info.width / a_w
-        pilot_idx = _pilot_indices(src, config.pilot_frames)
-        pilot = src.read_frames(pilot_idx, max_side=config.analysis_size)
+        got = src.read_available(_pilot_indices(src, config.pilot_frames), max_side=config.analysis_size)
+        if not got:
+            raise InputUnreadable(info.path, "no frame could be decoded")
+        pilot_idx = sorted(got)
+        pilot = np.stack([got[i] for i in pilot_idx])
         matte_cfg = config.matte
         if matte_cfg.background is not None:
             matte_cfg = dataclasses.replace(
@@ -288,7 +294,8 @@ def find_loop(source, config: FindConfig = FindConfig(), *, progress: Progress |
             est_h = max(s[1] for s in sizes) * (1 + 2 * config.margin_frac)
         else:
             est_w, est_h = a_w, a_h
-        scale = config.features.size / max(est_w, est_h, 1.0)
+        # never upscale: tiny frames give tiny features
+        scale = min(1.0, config.features.size / max(est_w, est_h, 1.0))
 
         frames, boxes, areas, thumbs = [], [], [], []
         total = len(src.indices)
@@ -345,6 +352,9 @@ def find_loop(source, config: FindConfig = FindConfig(), *, progress: Progress |
                 for t in thumbs]
     features = assemble_features(thumbs_f, placements, canvas_size=canvas, config=config.features)
     del thumbs_f, thumbs
+    if features.nbytes > _FLOAT16_ABOVE_BYTES:
+        # long clips: half the memory; distances are computed in float32 blocks
+        features = features.astype(np.float16)
     timings["features"] = time.perf_counter() - t2
 
     t3 = time.perf_counter()

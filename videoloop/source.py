@@ -148,6 +148,16 @@ class Source:
         else:
             self.decoded_frames = count
 
+    def read_available(self, indices: Iterable[int], *, max_side: int | None = None) -> dict[int, np.ndarray]:
+        """Read chosen frames again, skipping any that cannot be decoded (a damaged tail).
+
+        Returns
+        -------
+        dict of int to (H, W, 3) ndarray of uint8
+        """
+        wanted = sorted({int(i) for i in indices if 0 <= int(i) < self.info.n_frames})
+        return self._read_sorted(wanted, self.size_for(max_side))
+
     def read_frames(self, indices: Iterable[int], *, max_side: int | None = None) -> np.ndarray:
         """Read chosen frames again, in the order given.
 

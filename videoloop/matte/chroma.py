@@ -1,10 +1,12 @@
 """Chroma keying: the key colour from the frame borders, and unspilling.
 
 The key is estimated from the top, left and right border bands of the
-samples (the bottom is often floor). Border pixels are pooled over time; the
-saturated ones vote for a hue, and the key is the per-channel median of the
-pixels near the winning hue. A subject crossing a border is outvoted, since
-it covers a border only in a few samples and rarely has the screen's hue.
+samples (the bottom is often floor), and from a second ring of such bands
+set ``INSET_FRAC`` into the frame, past a strip where the screen may end.
+Border pixels are pooled over time; the saturated ones vote for a hue, and
+the key is the per-channel median of the pixels near the winning hue. A
+subject crossing a border is outvoted, since it covers a border only in a
+few samples and rarely has the screen's hue.
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ from .colour import KeyAxes, chroma, hue_deg, hue_name
 __all__ = [
     "KeyEstimate",
     "border_pixels",
+    "INSET_FRAC",
     "estimate_key",
     "NOMINAL_KEYS",
     "unspill",
@@ -29,6 +32,7 @@ NOMINAL_KEYS = {"green": (0, 255, 0), "blue": (0, 0, 255)}
 _NAMED_HUES = {"green": 120.0, "blue": 240.0}
 
 BORDER_FRAC = 0.03        # width of the border bands, fraction of the shorter side
+INSET_FRAC = 0.08         # the inner ring of bands, for a screen that ends near the edge
 MIN_SATURATION = 0.2      # chroma length a border pixel needs to vote for a hue
 HUE_WINDOW_DEG = 15.0     # pixels this close to the winning hue make the key
 NAMED_WINDOW_DEG = 45.0   # 'green' / 'blue': search this close to 120 / 240 degrees
@@ -71,7 +75,7 @@ class KeyEstimate:
         return hue_name(self.hue_deg)
 
 
-def border_pixels(samples: np.ndarray, *, band_frac: float = BORDER_FRAC) -> np.ndarray:
+def border_pixels(samples: np.ndarray, *, band_frac: float = BORDER_FRAC, inset_frac: float = 0.0) -> np.ndarray:
     """The pixels of the top, left and right border bands of every sample.
 
     Parameters
@@ -79,6 +83,9 @@ def border_pixels(samples: np.ndarray, *, band_frac: float = BORDER_FRAC) -> np.
     samples : (K, H, W, 3) ndarray of uint8
     band_frac : float, keyword-only
         Band width as a fraction of the shorter side (at least 2 pixels).
+    inset_frac : float, keyword-only
+        Move the bands this fraction of the height (top) and width (sides)
+        into the frame, past a strip where the screen may end.
 
     Returns
     -------
@@ -87,10 +94,13 @@ def border_pixels(samples: np.ndarray, *, band_frac: float = BORDER_FRAC) -> np.
     """
     _, h, w, _ = samples.shape
     band = max(2, int(round(band_frac * min(h, w))))
+    y0 = int(round(inset_frac * h))
+    x0 = int(round(inset_frac * w))
+    x1 = w - x0
     parts = [
-        samples[:, :band].reshape(-1, 3),
-        samples[:, band:, :band].reshape(-1, 3),
-        samples[:, band:, w - band :].reshape(-1, 3),
+        samples[:, y0 : y0 + band, x0:x1].reshape(-1, 3),
+        samples[:, y0 + band :, x0 : x0 + band].reshape(-1, 3),
+        samples[:, y0 + band :, x1 - band : x1].reshape(-1, 3),
     ]
     pixels = np.concatenate(parts)
     step = max(1, -(-len(pixels) // MAX_BORDER_PIXELS))

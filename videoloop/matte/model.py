@@ -8,7 +8,7 @@ import cv2
 import numpy as np
 
 from ..errors import InputUnreadable
-from .chroma import KeyEstimate, border_pixels, estimate_key, unspill
+from .chroma import INSET_FRAC, KeyEstimate, border_pixels, estimate_key, unspill
 from .cleanup import edge_radius, refine_edges, soft_ramp, static_garbage, subject_mask
 from .colour import KeyAxes
 from .config import MatteConfig
@@ -292,19 +292,23 @@ def fit_matte(samples: np.ndarray, config: MatteConfig) -> MatteModel:
 
 
 def _border_key(samples, config) -> tuple[KeyEstimate, float]:
-    """The key (estimated or given) and the fraction of border pixels it keys out."""
-    pixels = border_pixels(samples)
+    """The key (estimated or given) and the fraction of border pixels it keys out.
+
+    The fraction is the better of the outer ring of border bands and the
+    inner one (see :func:`~videoloop.matte.chroma.border_pixels`), so that a
+    screen ending near the frame's edge still counts as uniform.
+    """
+    rings = [border_pixels(samples), border_pixels(samples, inset_frac=INSET_FRAC)]
     if isinstance(config.key, tuple):
         axes = KeyAxes(config.key)
         key = KeyEstimate(config.key, axes.hue, axes.chroma_len, 1.0)
     else:
-        key = estimate_key(pixels, hue=None if config.key == "auto" else config.key)
+        key = estimate_key(np.concatenate(rings), hue=None if config.key == "auto" else config.key)
         if key.saturation == 0.0:
             return key, 0.0
         axes = KeyAxes(key.rgb)
     inner, outer = config.tolerances("chroma")
-    distance = axes.distance(pixels.reshape(-1, 1, 3))
-    match = float(np.mean(distance <= 0.5 * (inner + outer)))
+    match = max(float(np.mean(axes.distance(px.reshape(-1, 1, 3)) <= 0.5 * (inner + outer))) for px in rings)
     return key, match
 
 

@@ -93,23 +93,27 @@ def banded_distances(features, *, max_lag: int, valid=None) -> np.ndarray:
     (N, max_lag + 1) ndarray of float32
         ``B[i, l] = D[i, i + l]``; NaN beyond the clip or for invalid frames.
     """
-    f = _as_features(features)
+    f = np.asarray(features)
+    if f.ndim != 2:
+        raise ValueError(f"features must be (N, d), got shape {f.shape!r}")
     n = f.shape[0]
     if max_lag < 0:
         raise ValueError(f"max_lag must be >= 0, got {max_lag!r}")
-    sq = _norms(f)
     out = np.full((n, max_lag + 1), np.nan, np.float32)
     lags = np.arange(max_lag + 1)
     block = max(_BLOCK, max_lag)
     for i0 in range(0, n, block):
         i1 = min(n, i0 + block)
         j1 = min(n, i1 + max_lag)
-        g = f[i0:i1] @ f[i0:j1].T  # (b, b + L)
+        # float32 per block, so float16 features never need a float32 copy in full
+        fb = np.ascontiguousarray(f[i0:j1], dtype=np.float32)
+        sq = _norms(fb)
+        g = fb[: i1 - i0] @ fb.T  # (b, b + L)
         rows = np.arange(i1 - i0)[:, None]
         cols = rows + lags[None, :]  # (b, L + 1), local column index
         inside = cols < (j1 - i0)
         cols_c = np.where(inside, cols, 0)
-        d2 = sq[i0:i1, None] + sq[i0 + cols_c] - 2.0 * g[rows, cols_c]
+        d2 = sq[: i1 - i0, None] + sq[cols_c] - 2.0 * g[rows, cols_c]
         np.maximum(d2, 0.0, out=d2)
         d = np.sqrt(d2, dtype=np.float32)
         d[:, 0] = 0.0

@@ -108,19 +108,9 @@ class TransferFunction:
     def __call__(self, values) -> np.ndarray:
         """Map neutral values to styled ones (shape kept, float64)."""
         v = np.asarray(values, dtype=np.float64)
-        import os
         out = np.interp(v, self.x, self.y)
-        mode = os.environ.get("XMODE", "end")
-        lo, hi = self.y[0] - self.x[0], self.y[-1] - self.x[-1]
-        if mode == "end":
-            out = np.where(v < self.x[0], v + lo, out)
-            return np.where(v > self.x[-1], v + hi, out)
-        mean = float(np.mean(self.y - self.x))
-        s = max(float(os.environ.get("XS", "0.25")) * (self.x[-1] - self.x[0]), 1e-9)
-        elo = np.exp(-np.maximum(self.x[0] - v, 0) / s)
-        ehi = np.exp(-np.maximum(v - self.x[-1], 0) / s)
-        out = np.where(v < self.x[0], v + mean + (lo - mean) * elo, out)
-        return np.where(v > self.x[-1], v + mean + (hi - mean) * ehi, out)
+        out = np.where(v < self.x[0], v + (self.y[0] - self.x[0]), out)
+        return np.where(v > self.x[-1], v + (self.y[-1] - self.x[-1]), out)
 
     def offset_range(self) -> tuple[float, float]:
         """Smallest and largest ``y - x`` over the knots (how far the style moves this channel)."""
