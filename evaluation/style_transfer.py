@@ -121,7 +121,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--data", type=Path, default=DATA, help="folder of the Bandai Namco BVH files")
     ap.add_argument("--styles", nargs="*", default=list(STYLES))
-    ap.add_argument("--filter", type=float, default=0.3, dest="filter_strength",
+    ap.add_argument("--filter", type=float, default=0.5, dest="filter_strength",
                     help="mean-filter strength used to learn (0 none .. 1 complete average)")
     ap.add_argument("--strength", type=float, default=1.0, help="embedding strength")
     ap.add_argument("--json", action="store_true")

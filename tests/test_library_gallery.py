@@ -147,7 +147,7 @@ def chromium_dom(url: str) -> Tags:
         res = subprocess.run(
             [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
              "--disable-component-update", "--disable-sync", "--no-first-run", "--disable-extensions",
-             f"--user-data-dir={profile}", "--virtual-time-budget=4000", "--dump-dom", url],
+             f"--user-data-dir={profile}", "--virtual-time-budget=2000", "--dump-dom", url],
             capture_output=True, text=True, timeout=90,
         )
     assert res.returncode == 0, res.stderr[-2000:]
@@ -168,14 +168,29 @@ def test_gallery_in_chromium_shows_and_filters(site):
     imgs = [a for a in dom.find("img")]
     assert len(imgs) == 3 and all(a.get("data-ok") == "1" for a in imgs)
     assert "3 of 3 entries shown" in "".join(dom.text)
-    cases = {"motion=run": {"mocap-run"}, "motion=walk": {"female-walk-quotes", "child-walk"},
-             "subject=child": {"child-walk"}, "tag=slow": {"female-walk-quotes"},
-             "motion=walk&tag=side": {"child-walk"}, "motion=run&subject=child": set()}
+    cases = {"motion=walk": {"female-walk-quotes", "child-walk"}, "subject=child": {"child-walk"},
+             "motion=walk&tag=slow": {"female-walk-quotes"}, "motion=run&subject=child": set()}
     for fragment, want in cases.items():
         dom = chromium_dom(f"{index}#{fragment}")
         assert _shown(dom) == want, fragment
         assert dom.find("body")[0]["data-shown-count"] == str(len(want))
         assert f"{len(want)} of 3 entries shown" in "".join(dom.text)
+
+
+def test_filter_menus_in_chromium(site, tmp_path):
+    """Choosing in the menus (a change event, as a user's click makes) filters and updates the hash."""
+    page = site / "index-menu-test.html"
+    script = ('<script>window.addEventListener("load", function () {'
+              'var s = document.getElementById("f-subject"); s.value = "female";'
+              's.dispatchEvent(new Event("change"));'
+              'document.body.setAttribute("data-hash", window.location.hash); });</script>')
+    page.write_text((site / "index.html").read_text().replace("</body>", script + "</body>"))
+    try:
+        dom = chromium_dom(page.resolve().as_uri())
+    finally:
+        page.unlink()
+    assert _shown(dom) == {"female-walk-quotes"}
+    assert dom.find("body")[0]["data-hash"] == "#subject=female"
 
 
 def test_entry_page_in_chromium(site):

@@ -314,7 +314,8 @@ def test_fit_small_apply_large(background):
         assert a_big.shape == (360, 480)
         upscaled = cv2.resize(a_small, (480, 360), interpolation=cv2.INTER_LINEAR)
         assert np.abs(a_big - upscaled).mean() < 0.01
-        assert matte_error(a_big, big.alpha[t]).sad <= 4 * (DIFF_SAD if background == "textured" else CHROMA_SAD)
+        # twice the outline of the small frame: twice the per-frame bound
+        assert matte_error(a_big, big.alpha[t]).sad <= 2 * (DIFF_SAD if background == "textured" else CHROMA_SAD)
     with pytest.raises(ValueError, match="aspect"):
         model.alpha(np.zeros((100, 300, 3), np.uint8))
 

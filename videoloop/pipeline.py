@@ -301,7 +301,7 @@ def find_loop(source, config: FindConfig = FindConfig(), *, progress: Progress |
         total = len(src.indices)
         t1 = time.perf_counter()
         t_matte = 0.0
-        for index, frame in src.iter_frames(max_side=config.analysis_size):
+        for index, frame in src.iter_frames(max_side=config.analysis_size, prefetch=8):
             tm = time.perf_counter()
             alpha = model.alpha(frame)
             box, area = box_from_alpha(alpha, threshold=config.track.alpha_threshold)

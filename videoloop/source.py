@@ -121,13 +121,16 @@ class Source:
         """``(width, height)`` of frames yielded with ``max_side``."""
         return _scaled_size(self.info.width, self.info.height, max_side)
 
-    def iter_frames(self, *, max_side: int | None = None) -> Iterator[tuple[int, np.ndarray]]:
+    def iter_frames(self, *, max_side: int | None = None, prefetch: int = 0) -> Iterator[tuple[int, np.ndarray]]:
         """Yield ``(index, frame)`` for every frame in the trim range.
 
         Parameters
         ----------
         max_side : int, optional
             Downscale (area interpolation) so the longer side is at most this.
+        prefetch : int
+            Decode up to this many frames ahead in a background thread, so that
+            decoding overlaps the caller's work (0: decode in the caller's thread).
 
         Yields
         ------
@@ -138,7 +141,8 @@ class Source:
         """
         size = self.size_for(max_side)
         count = 0
-        for index, frame in self._iter_all(size):
+        frames = self._iter_all(size) if prefetch <= 0 else _prefetched(self._iter_all(size), prefetch)
+        for index, frame in frames:
             count += 1
             if index < self.start:
                 continue
@@ -179,6 +183,56 @@ class Source:
         if not wanted:
             return np.zeros((0, size[1], size[0], 3), np.uint8)
         return np.stack([got[i] for i in wanted])
+
+
+def _prefetched(iterator, depth: int):
+    """Run ``iterator`` in a daemon thread, ``depth`` items ahead; errors re-raised here."""
+    import queue
+    import threading
+
+    q: queue.Queue = queue.Queue(maxsize=depth)
+    stop = threading.Event()
+    done = object()
+
+    def work():
+        try:
+            for item in iterator:
+                while not stop.is_set():
+                    try:
+                        q.put(item, timeout=0.1)
+                        break
+                    except queue.Full:
+                        continue
+                if stop.is_set():
+                    break
+            q.put((done, None))
+        except BaseException as err:  # handed to the consumer
+            q.put((done, err))
+        finally:
+            close = getattr(iterator, "close", None)
+            if close is not None and stop.is_set():
+                try:
+                    close()
+                except Exception:
+                    pass
+
+    thread = threading.Thread(target=work, name="videoloop-decode", daemon=True)
+    thread.start()
+    try:
+        while True:
+            item = q.get()
+            if item[0] is done:
+                if item[1] is not None:
+                    raise item[1]
+                return
+            yield item
+    finally:
+        stop.set()
+        while thread.is_alive():
+            try:
+                q.get_nowait()
+            except queue.Empty:
+                thread.join(timeout=0.05)
 
 
 # ---------------------------------------------------------------- video files

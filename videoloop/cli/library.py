@@ -68,7 +68,7 @@ Examples:
 
 
 @library.command(epilog=ADD_EPILOG)
-@click.argument("source", type=click.Path(exists=True, path_type=Path))
+@click.argument("source", type=click.Path(path_type=Path))
 @click.option("--subject", help="Subject class: male, female, child, animal, other ... (required for clips).")
 @click.option("--motion", required=True, help="walk, run, hop, jump, carry ...")
 @click.option("--title", help="Title (default: subject, motion and the source's name); the id is made from it.")
@@ -96,6 +96,8 @@ def add(ctx, source, subject, motion, title, tags, notes, style, actor, fps, sta
     from ..library import EntryMeta, add_bvh, add_clip, add_loop_folder
 
     lib = _lib(ctx)
+    if not source.exists() and not any(c in str(source) for c in "%*"):
+        raise click.BadParameter(f"{str(source)!r} does not exist", param_hint="SOURCE")
     is_bvh = source.is_file() and source.suffix.lower() == ".bvh"
     is_loop = source.is_dir() and (source / "report.json").is_file()
     if not is_bvh and subject is None:

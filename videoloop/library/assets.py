@@ -266,7 +266,8 @@ def write_mocap_preview(motion, dest, *, size: int = 160, max_frames: int = 120)
 
     if size < 32:
         raise ValueError(f"size: must be >= 32 px, got {size!r}")
-    step = max(1, math.ceil(motion.n_frames / max_frames))
+    # at most max_frames frames, and at most 30 fps (browsers play GIF delays under 20 ms slowly)
+    step = max(1, math.ceil(motion.n_frames / max_frames), math.ceil(motion.fps / 30.0 - 1e-9))
     fk = forward_kinematics(motion)
     pos = fk.positions[::step]
     ends = fk.end_sites[::step]

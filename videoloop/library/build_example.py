@@ -85,7 +85,7 @@ def build_example(dest, *, samples, force: bool = False, log=print) -> Library:
             write_bvh(walk.motion, bvh)
             entry = add_bvh(lib, bvh, EntryMeta(
                 subject="other", motion="walk", style="neutral", title="Procedural walk (BVH)",
-                tags=("synthetic", "mocap"), actor="videoloop.mocap.synth.synthetic_walk",
+                tags=("synthetic", "procedural"), actor="videoloop.mocap.synth.synthetic_walk",
                 notes="A procedural walker (Y up, centimetres) with designed foot contacts and key poses: "
                       "three strides of 36 frames at 30 fps."))
             log(f"added {entry.id} (synthetic BVH walk)")

@@ -28,7 +28,7 @@ from importlib import resources
 from pathlib import Path
 
 from ..fsutil import atomic_dir
-from .entry import Entry
+from .entry import Entry, EntryProblem
 from .store import Library, publish_permissions
 
 __all__ = ["GalleryInfo", "build_gallery", "DOWNLOADS"]
@@ -298,17 +298,23 @@ def build_gallery(library: Library, dest, *, force: bool = False, progress=None)
         (tmp / "assets").mkdir()
         for name in ("gallery.css", "gallery.js"):
             (tmp / "assets" / name).write_text((tpl / name).read_text(encoding="utf-8"), encoding="utf-8")
-        assets = {}
+        assets, shown, problems = {}, [], list(scan.problems)
         for k, entry in enumerate(entries):
             if progress is not None:
                 progress("gallery", k, len(entries))
             out = tmp / "entries" / entry.id
-            assets[entry.id] = _copy_assets(entry, out)
+            try:
+                assets[entry.id] = _copy_assets(entry, out)
+            except (OSError, zipfile.BadZipFile) as err:  # removed or damaged while we read it
+                shutil.rmtree(out, ignore_errors=True)
+                problems.append(EntryProblem(entry.folder, f"cannot copy its files ({err})"))
+                continue
             (out / "index.html").write_text(_entry_html(entry, assets[entry.id], out), encoding="utf-8")
-        (tmp / "index.html").write_text(_index_html(library, entries, assets, scan.problems, styles),
+            shown.append(entry)
+        (tmp / "index.html").write_text(_index_html(library, shown, assets, problems, styles),
                                         encoding="utf-8")
         publish_permissions(tmp)
     if progress is not None:
         progress("gallery", len(entries), len(entries))
-    return GalleryInfo(folder=dest, index=dest / "index.html", entries=tuple(e.id for e in entries),
-                       skipped=scan.problems, styles=tuple(s.name for s in styles))
+    return GalleryInfo(folder=dest, index=dest / "index.html", entries=tuple(e.id for e in shown),
+                       skipped=tuple(problems), styles=tuple(s.name for s in styles))

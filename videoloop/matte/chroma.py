@@ -36,6 +36,7 @@ INSET_FRAC = 0.08         # the inner ring of bands, for a screen that ends near
 MIN_SATURATION = 0.2      # chroma length a border pixel needs to vote for a hue
 HUE_WINDOW_DEG = 15.0     # pixels this close to the winning hue make the key
 NAMED_WINDOW_DEG = 45.0   # 'green' / 'blue': search this close to 120 / 240 degrees
+MIN_SUPPORT = 0.1         # fewer border pixels than this near the winning hue: no screen
 MAX_BORDER_PIXELS = 200_000
 
 
@@ -129,9 +130,9 @@ def estimate_key(pixels: np.ndarray, *, hue=None) -> KeyEstimate:
     Returns
     -------
     KeyEstimate
-        With ``found=False`` and the nominal pure green / blue when `hue` is
-        given and no border pixel has it, or the saturation-0 grey median
-        when no border pixel is saturated at all (``hue=None``).
+        With ``found=False`` when fewer than ``MIN_SUPPORT`` of the pixels
+        are saturated and near one hue (no screen): the nominal pure green /
+        blue when `hue` is given, else their median with saturation 0.
 
     Examples
     --------
@@ -148,6 +149,10 @@ def estimate_key(pixels: np.ndarray, *, hue=None) -> KeyEstimate:
     if hue is not None:
         centre = _NAMED_HUES[hue]
         voters &= np.abs((hues - centre + 180.0) % 360.0 - 180.0) <= NAMED_WINDOW_DEG
+    mode = _circular_mode(hues[voters]) if voters.any() else 0.0
+    near = voters & (np.abs((hues - mode + 180.0) % 360.0 - 180.0) <= HUE_WINDOW_DEG)
+    if near.sum() < MIN_SUPPORT * len(pixels):
+        voters[:] = False
     if not voters.any():
         if hue is not None:
             rgb = NOMINAL_KEYS[hue]
@@ -155,8 +160,6 @@ def estimate_key(pixels: np.ndarray, *, hue=None) -> KeyEstimate:
             return KeyEstimate(rgb, axes.hue, axes.chroma_len, 0.0, found=False)
         med = tuple(int(v) for v in np.median(pixels, axis=0))
         return KeyEstimate(med, 0.0, 0.0, 0.0, found=False)
-    mode = _circular_mode(hues[voters])
-    near = voters & (np.abs((hues - mode + 180.0) % 360.0 - 180.0) <= HUE_WINDOW_DEG)
     rgb = tuple(int(round(v)) for v in np.median(pixels[near], axis=0))
     c_key = chroma(rgb)
     return KeyEstimate(

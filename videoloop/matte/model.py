@@ -42,7 +42,7 @@ class MatteModel:
     """
 
     def __init__(self, *, method, config, picked, fit_shape, key=None, background=None,
-                 background_desc=None, garbage=None, border_match=None):
+                 background_desc=None, garbage=None, border_match=None, plate_gain=(1.0, 1.0, 1.0)):
         self.method = method
         self.config = config
         self.picked = picked
@@ -55,6 +55,8 @@ class MatteModel:
         self._border_match = border_match
         self._tol = config.tolerances(method) if method != "none" else None
         self._garbage_cache: dict[tuple[int, int], np.ndarray | None] = {}
+        self._background_cache: dict[tuple[int, int], np.ndarray] = {}
+        self._plate_gain = np.asarray(plate_gain, dtype=np.float32)
 
     # -- alpha ---------------------------------------------------------------
 
@@ -107,27 +109,51 @@ class MatteModel:
         return self._clean(frame, raw)
 
     def _difference_alpha(self, frame: np.ndarray) -> np.ndarray:
-        h, w = frame.shape[:2]
+        # The score needs the noise level, known at the fitted resolution
+        # only: the subject is found there, and its edges are refined at the
+        # frame's own resolution against the background resized to it.
+        shape = frame.shape[:2]
         work_shape = self._background.shape
         work = _resize(frame, work_shape)
         raw = soft_ramp(self._background.score(work), *self._tol)
-        alpha = self._clean(work, raw, background=self._background.image)
-        if (h, w) != work_shape:
-            alpha = cv2.resize(alpha, (w, h), interpolation=cv2.INTER_LINEAR)
-            np.clip(alpha, 0.0, 1.0, out=alpha)
-        return alpha
+        mask = self._mask(raw)
+        if shape == work_shape:
+            return self._refine(frame, raw, mask, background=self._background.image)
+        size = (shape[1], shape[0])
+        raw = cv2.resize(raw, size, interpolation=cv2.INTER_LINEAR)
+        soft = cv2.resize(mask.astype(np.float32), size, interpolation=cv2.INTER_LINEAR)
+        mask = (soft >= 0.5).astype(np.uint8)
+        return self._refine(frame, raw, mask, background=self._background_at(shape))
 
-    def _clean(self, frame, raw, *, background=None) -> np.ndarray:
+    def _clean(self, frame, raw) -> np.ndarray:
+        return self._refine(frame, raw, self._mask(raw))
+
+    def _mask(self, raw) -> np.ndarray:
         cfg = self.config
+        return subject_mask(
+            raw, garbage=self._garbage_at(raw.shape), min_area_frac=cfg.min_area_frac,
+            max_hole_frac=cfg.max_hole_frac,
+        )
+
+    def _refine(self, frame, raw, mask, *, background=None) -> np.ndarray:
         shape = raw.shape
-        garbage = self._garbage_at(shape)
-        mask = subject_mask(
-            raw, garbage=garbage, min_area_frac=cfg.min_area_frac, max_hole_frac=cfg.max_hole_frac
-        )
         return refine_edges(
-            frame, raw, mask, edge_px=edge_radius(shape, cfg.edge_frac),
-            background=background, garbage=garbage,
+            frame, raw, mask, edge_px=edge_radius(shape, self.config.edge_frac),
+            background=background, garbage=self._garbage_at(shape),
         )
+
+    def _background_at(self, shape) -> np.ndarray:
+        """The background at another resolution: the plate itself when it is that sharp."""
+        shape = tuple(shape)
+        if shape not in self._background_cache:
+            plate = self.config.background
+            if plate is not None and plate.shape[0] > self._background.shape[0]:
+                image = _resize(plate, shape).astype(np.float32) * self._plate_gain
+                image = np.clip(image + 0.5, 0, 255).astype(np.uint8)
+            else:
+                image = _resize(self._background.image, shape)
+            self._background_cache[shape] = image
+        return self._background_cache[shape]
 
     def _garbage_at(self, shape) -> np.ndarray | None:
         shape = tuple(shape)
@@ -287,7 +313,12 @@ def fit_matte(samples: np.ndarray, config: MatteConfig) -> MatteModel:
     if key.saturation >= AUTO_MIN_SATURATION and match >= AUTO_MIN_MATCH:
         picked = f"auto: borders are a uniform saturated {key.hue_name} ({described})"
         return _fit_chroma(samples, config, key, match, picked)
-    picked = f"auto: borders are not a uniform saturated key colour (best {described})"
+    why = []
+    if key.saturation < AUTO_MIN_SATURATION:
+        why.append(f"saturation below {AUTO_MIN_SATURATION:.2f}")
+    if match < AUTO_MIN_MATCH:
+        why.append(f"match below {AUTO_MIN_MATCH:.0%}")
+    picked = f"auto: borders are not a uniform saturated key colour (best {described}: {', '.join(why)})"
     return _fit_difference(samples, config, picked)
 
 
@@ -325,6 +356,7 @@ def _fit_chroma(samples, config, key, match, picked) -> MatteModel:
 
 def _fit_difference(samples, config, picked) -> MatteModel:
     shape = samples.shape[1:3]
+    gain = np.ones(3, dtype=np.float32)
     if config.background is not None:
         _check_aspect(config.background.shape, shape, what="plate", name=config.background_name)
         image, gain = match_exposure(_resize(config.background, shape), samples)
@@ -340,7 +372,7 @@ def _fit_difference(samples, config, picked) -> MatteModel:
     garbage = static_garbage(raw, margin_frac=config.margin_frac)
     return MatteModel(
         method="difference", config=config, picked=picked, fit_shape=shape,
-        background=background, background_desc=desc, garbage=garbage,
+        background=background, background_desc=desc, garbage=garbage, plate_gain=gain,
     )
 
 

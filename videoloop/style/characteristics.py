@@ -154,7 +154,7 @@ def _source_of(m: Motion, path) -> dict:
             "fps": m.fps}
 
 
-def learn(neutral: Motion, styled: Motion, *, name: str, strength: float = 0.3,
+def learn(neutral: Motion, styled: Motion, *, name: str, strength: float = 0.5,
           neutral_path=None, styled_path=None, licence: str | None = None) -> StylePreset:
     """Learn a characteristic from a neutral walk and the same walk performed with it.
 

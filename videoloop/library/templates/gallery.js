@@ -64,7 +64,7 @@
   function toHash(want) {
     var parts = [];
     KEYS.forEach(function (k) { if (want[k]) { parts.push(k + "=" + encodeURIComponent(want[k])); } });
-    return parts.length ? "#" + parts.join("&") : " ";
+    return parts.length ? "#" + parts.join("&") : window.location.pathname + window.location.search;
   }
 
   function setup() {
@@ -86,7 +86,7 @@
     });
     form.addEventListener("reset", function () {
       setTimeout(function () {
-        try { history.replaceState(null, "", " "); } catch (e) { /* ignore */ }
+        try { history.replaceState(null, "", toHash({})); } catch (e) { /* ignore */ }
         apply({});
       }, 0);
     });

@@ -1,0 +1,216 @@
+"""Measured proposals for ``find``: ``python -m benchmarks.experiments [--height 1080] [--seconds 10]``.
+
+Each experiment swaps one internal of the pipeline *in this process only*
+(monkeypatching; no videoloop file is changed) and times ``find_loop``
+against the unmodified pipeline on the same clip, checking that the loop
+found stays the same. They are evidence for changes the pipeline's owner
+may make, not features:
+
+- ``yuv_area``: scale in swscale as yuv420p -> yuv420p (AREA) and only then
+  convert to rgb24, instead of scaling and converting in one rgb24 step;
+- ``prefetch``: decode (and convert) frames in a background thread, a few
+  frames ahead of the matte, so decoding overlaps analysis;
+- ``keyframe_pilots``: pick the matte's pilot frames at and just after
+  keyframes and seek to each group, instead of spreading them evenly (which
+  decodes the whole clip once more before the main pass).
+"""
+
+from __future__ import annotations
+
+import argparse
+import bisect
+import json
+import queue
+import statistics
+import sys
+import threading
+import time
+from contextlib import ExitStack, contextmanager
+
+from .clips import ClipSpec, ensure_clip
+
+
+# ----------------------------------------------------------------- patches
+@contextmanager
+def _patched(obj, name, value):
+    old = getattr(obj, name)
+    setattr(obj, name, value)
+    try:
+        yield
+    finally:
+        setattr(obj, name, old)
+
+
+def _to_rgb_yuv_area(self, frame, size):
+    if (frame.width, frame.height) == size:
+        return frame.to_ndarray(format="rgb24")
+    small = frame.reformat(format="yuv420p", width=size[0], height=size[1], interpolation="AREA")
+    return small.to_ndarray(format="rgb24")
+
+
+def _prefetching(original):
+    def iter_frames(self, *, max_side=None):
+        q: queue.Queue = queue.Queue(maxsize=8)
+        done = object()
+        stop = threading.Event()
+
+        def work():
+            try:
+                for item in original(self, max_side=max_side):
+                    if stop.is_set():
+                        break
+                    q.put(item)
+                q.put(done)
+            except BaseException as err:  # hand the error to the consumer
+                q.put(err)
+
+        t = threading.Thread(target=work, daemon=True)
+        t.start()
+        try:
+            while True:
+                item = q.get()
+                if item is done:
+                    return
+                if isinstance(item, BaseException):
+                    raise item
+                yield item
+        finally:
+            stop.set()
+            while t.is_alive():
+                try:
+                    q.get_nowait()
+                except queue.Empty:
+                    t.join(0.01)
+
+    return iter_frames
+
+
+def _keyframes(path) -> list[int]:
+    """Indices (display order) of keyframes, from one demux pass."""
+    import av
+
+    with av.open(str(path)) as c:
+        s = c.streams.video[0]
+        pts, key = [], set()
+        for p in c.demux(s):
+            if p.size == 0:
+                continue
+            v = p.pts if p.pts is not None else (p.dts or 0)
+            pts.append(v)
+            if p.is_keyframe:
+                key.add(v)
+    order = sorted(pts)
+    return [i for i, v in enumerate(order) if v in key]
+
+
+def _keyframe_pilot_indices(src, k):
+    kf = [i for i in _keyframes(src._path) if src.start <= i <= src.end]
+    src._bench_keyframes = kf or [src.start]
+    if len(kf) >= k:
+        pick = [kf[round(j * (len(kf) - 1) / (k - 1))] for j in range(k)]
+        return sorted(set(pick))
+    per = -(-k // max(1, len(kf)))  # frames per keyframe group
+    out = []
+    for a in kf:
+        out += [i for i in range(a, a + per) if i <= src.end]
+    return sorted(set(out))[:k] if out else list(src.indices)[:k]
+
+
+def _read_sorted_by_keyframe(self, indices, size):
+    kf = getattr(self, "_bench_keyframes", None) or [0]
+    groups: dict[int, list[int]] = {}
+    for i in indices:
+        groups.setdefault(kf[max(0, bisect.bisect_right(kf, i) - 1)], []).append(i)
+    got = {}
+    container, stream = self._open_stream()
+    try:
+        for k, idxs in sorted(groups.items()):
+            container.seek(self._pts[k], stream=stream, backward=True, any_frame=False)
+            want, last = set(idxs), max(idxs)
+            for frame in self._decode(container, stream):
+                i = self._index_of(frame.pts)
+                if i is None:
+                    break
+                if i in want:
+                    got[i] = self._to_rgb(frame, size)
+                if i >= last:
+                    break
+    finally:
+        container.close()
+    return got
+
+
+@contextmanager
+def experiment(name: str):
+    """Apply one experiment (or several, joined by '+') for the duration of the block."""
+    import videoloop.pipeline as pipeline
+    import videoloop.source as source
+
+    with ExitStack() as stack:
+        for part in filter(None, name.split("+")):
+            if part == "baseline":
+                continue
+            if part == "yuv_area":
+                stack.enter_context(_patched(source._VideoSource, "_to_rgb", _to_rgb_yuv_area))
+            elif part == "prefetch":
+                stack.enter_context(_patched(source.Source, "iter_frames", _prefetching(source.Source.iter_frames)))
+            elif part == "keyframe_pilots":
+                stack.enter_context(_patched(pipeline, "_pilot_indices", _keyframe_pilot_indices))
+                stack.enter_context(_patched(source._VideoSource, "_read_sorted", _read_sorted_by_keyframe))
+            else:
+                raise ValueError(f"unknown experiment {part!r}")
+        yield
+
+
+NAMES = ("baseline", "yuv_area", "prefetch", "keyframe_pilots", "yuv_area+prefetch+keyframe_pilots")
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m benchmarks.experiments", description=__doc__.splitlines()[0])
+    ap.add_argument("--height", type=int, default=1080)
+    ap.add_argument("--seconds", type=float, default=10)
+    ap.add_argument("--repeats", type=int, default=2)
+    ap.add_argument("--out", help="write the figures as JSON here")
+    a = ap.parse_args(argv)
+    from videoloop.pipeline import FindConfig, find_loop
+
+    from .run import _decode, is_true_cycle
+
+    spec = ClipSpec(a.height, a.seconds)
+    path = str(ensure_clip(spec, log=lambda m: print(m, file=sys.stderr)))
+    times = {n: [] for n in NAMES}
+    decode, info = [], {}
+    for r in range(a.repeats):
+        decode.append(_timed(lambda: _decode(path, None)))
+        for n in NAMES:
+            with experiment(n):
+                t0 = time.perf_counter()
+                res = find_loop(path, FindConfig())
+                times[n].append(time.perf_counter() - t0)
+            info[n] = {"timings_s": res.timings_s, "loop": None if res.loop is None else
+                       [res.loop.start, res.loop.stop, res.loop.length], "pilots": len(res.pilot_frames),
+                       "true_cycle": is_true_cycle(None if res.loop is None else res.loop.length)}
+    base = times["baseline"]
+    print(f"{spec.label}: decode-only {statistics.median(decode):.2f} s (n={len(decode)})")
+    print(f"  {'experiment':<36} {'find s':>7} {'vs baseline':>11} {'vs decode':>9}  loop, pilots, stage timings")
+    out = {"clip": spec.label, "decode_s": decode, "experiments": {}}
+    for n in NAMES:
+        rel = statistics.median(t / b for t, b in zip(times[n], base))
+        dec = statistics.median(t / d for t, d in zip(times[n], decode))
+        print(f"  {n:<36} {statistics.median(times[n]):>7.2f} {rel:>10.2f}x {dec:>8.2f}x  "
+              f"{info[n]['loop']} {'ok' if info[n]['true_cycle'] else 'WRONG'}, {info[n]['pilots']}, {info[n]['timings_s']}")
+        out["experiments"][n] = {"find_s": times[n], "ratio_to_baseline": rel, "ratio_to_decode": dec, **info[n]}
+    if a.out:
+        with open(a.out, "w") as fh:
+            json.dump(out, fh, indent=1)
+    return 0
+
+
+def _timed(fn) -> float:
+    t0 = time.perf_counter()
+    fn()
+    return time.perf_counter() - t0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,310 @@
+"""Drawing a mocap walk as a shaded figure seen from the side.
+
+The camera looks across the walk (from the performer's right side when the
+walk goes to the right of the screen): screen x is the walking direction,
+screen y the up axis. Each bone is a capsule (outline, body, highlight),
+drawn far to near; limbs on the camera's side are light, the far side's
+dark, the torso and head between, so the legs read clearly as they cross.
+Frames are straight-alpha RGBA on a transparent background; the export code
+(:func:`videoloop.export.write_movie`, ``write_gif``, ``write_frames``,
+``render_plate``) lays them on a green screen or keeps the alpha.
+
+Camera ``'fixed'`` frames the whole walk, so the figure crosses the view;
+``'follow'`` keeps the hips at the centre (the figure walks in place, as the
+video pipeline's aligned crops do).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Iterator
+
+import cv2
+import numpy as np
+from scipy.ndimage import gaussian_filter1d
+
+from .body import BodyMap, find_body, measure
+from .conventions import UP_AXIS
+from .motion import Motion, forward_kinematics
+from .pose import travel_direction
+
+__all__ = ["RenderConfig", "RenderLayout", "render_layout", "render_rgba", "write_render", "GREEN_SCREEN"]
+
+#: The chroma-key green the figure is laid on for ``background='green'``.
+GREEN_SCREEN = "#00b140"
+
+_NEAR = np.array([236, 226, 214], np.float64)
+_MID = np.array([178, 170, 162], np.float64)
+_FAR = np.array([104, 98, 94], np.float64)
+
+
+@dataclass(frozen=True)
+class RenderConfig:
+    """How the figure is drawn.
+
+    Parameters
+    ----------
+    width, height : int
+        Frame size in pixels (each >= 16; even sizes suit yuv420p movies).
+    camera : {'fixed', 'follow'}
+    margin : float
+        Empty border as a fraction of the frame height.
+    thickness : float
+        Limb thickness as a fraction of the leg length.
+    supersample : int
+        Draw at this many times the size and scale down (smoother edges).
+    """
+
+    width: int = 640
+    height: int = 480
+    camera: str = "fixed"
+    margin: float = 0.08
+    thickness: float = 0.085
+    supersample: int = 2
+
+    def __post_init__(self):
+        if self.camera not in ("fixed", "follow"):
+            raise ValueError(f"camera must be 'fixed' or 'follow', got {self.camera!r}")
+        if self.width < 16 or self.height < 16:
+            raise ValueError(f"width and height must be >= 16, got {self.width!r}x{self.height!r}")
+        if not 0 <= self.margin < 0.4:
+            raise ValueError(f"margin must be in [0, 0.4), got {self.margin!r}")
+        if not 0 < self.thickness < 0.5:
+            raise ValueError(f"thickness must be in (0, 0.5), got {self.thickness!r}")
+        if self.supersample not in (1, 2, 3, 4):
+            raise ValueError(f"supersample must be 1..4, got {self.supersample!r}")
+
+
+@dataclass(frozen=True, eq=False)
+class RenderLayout:
+    """Where the figure lands in every frame.
+
+    Parameters
+    ----------
+    screen : (T, J, 2) ndarray of float64
+        Pixel (x, y) of every joint.
+    depth : (T, J) ndarray of float64
+        Distance from the camera plane (larger = farther).
+    scale : float
+        Pixels per file unit.
+    ground_line : int
+        Image row of the ground (the feet's lowest level).
+    pivot_x : (T,) ndarray of float64
+        Image column of the hips.
+    forward : (3,) ndarray of float64
+        The walking direction (screen +x).
+    centre : (T,) ndarray of float64
+        The walking-direction coordinate at the frame's centre column.
+    ground : float
+        The up coordinate of the ground line.
+    width : int
+    """
+
+    screen: np.ndarray
+    depth: np.ndarray
+    scale: float
+    ground_line: int
+    pivot_x: np.ndarray
+    forward: np.ndarray
+    centre: np.ndarray
+    ground: float
+    width: int
+
+    def project(self, points: np.ndarray) -> np.ndarray:
+        """Pixel (x, y) of world points ``(T, ..., 3)`` -> ``(T, ..., 2)``."""
+        pts = np.asarray(points, dtype=np.float64)
+        c = self.centre.reshape((-1,) + (1,) * (pts.ndim - 2))
+        out = np.empty(pts.shape[:-1] + (2,))
+        out[..., 0] = self.width / 2 + (pts @ self.forward - c) * self.scale
+        out[..., 1] = self.ground_line - (pts[..., UP_AXIS] - self.ground) * self.scale
+        return out
+
+
+def render_layout(motion: Motion, *, config: RenderConfig = RenderConfig(), body: BodyMap | None = None,
+                  positions: np.ndarray | None = None) -> RenderLayout:
+    """Project the walk onto the screen (see the module docstring)."""
+    body = body or find_body(motion.skeleton)
+    P = forward_kinematics(motion).positions if positions is None else positions
+    fwd = travel_direction(P, body)
+    up = np.zeros(3)
+    up[UP_AXIS] = 1.0
+    left = np.cross(up, fwd)
+    depth = P @ left  # the camera is on the performer's right: far = larger 'left'
+    figure = P[:, motion.skeleton.descendants(body.hips)]  # not a dummy root left at the origin
+    sx = figure @ fwd
+    sy = figure[..., UP_AXIS]
+    ground = float(np.percentile(sy.min(axis=1), 2))
+    top = float(sy.max())
+    pad = 0.6 * config.thickness * measure(motion, body=body).leg_length
+    W, H = config.width, config.height
+    m = config.margin * H
+    hips_x = sx[:, 0]
+    if config.camera == "fixed":
+        x0, x1 = float(sx.min()) - pad, float(sx.max()) + pad
+        scale = min((W - 2 * m) / max(x1 - x0, 1e-9), (H - 2 * m) / max(top - ground + pad, 1e-9))
+        cx = np.full(len(P), 0.5 * (x0 + x1))
+    else:
+        span = float(np.max(np.abs(sx - hips_x[:, None]))) + pad
+        scale = min((W - 2 * m) / max(2 * span, 1e-9), (H - 2 * m) / max(top - ground + pad, 1e-9))
+        cx = gaussian_filter1d(hips_x, sigma=2.0, mode="nearest") if len(P) > 1 else hips_x
+    ground_line = int(round(H - m))
+    layout = RenderLayout(screen=np.zeros(P.shape[:2] + (2,)), depth=depth, scale=float(scale),
+                          ground_line=ground_line, pivot_x=W / 2 + (hips_x - cx) * scale, forward=fwd,
+                          centre=cx, ground=ground, width=W)
+    object.__setattr__(layout, "screen", layout.project(P))
+    return layout
+
+
+def _bones(motion: Motion, body: BodyMap):
+    sk = motion.skeleton
+    below = set(sk.descendants(body.hips))
+    left = set(sk.descendants(body.left_leg.upper)) | set(
+        sk.descendants(body.left_arm.clavicle if body.left_arm.clavicle is not None else body.left_arm.upper))
+    right = set(sk.descendants(body.right_leg.upper)) | set(
+        sk.descendants(body.right_arm.clavicle if body.right_arm.clavicle is not None else body.right_arm.upper))
+    out = []
+    for j in below:
+        p = sk.parents[j]
+        if j == body.hips or p < 0:
+            continue
+        side = "left" if j in left else "right" if j in right else "mid"
+        if side != "mid" and p not in (left if side == "left" else right):
+            # the bone from the pelvis / chest to a limb's first joint belongs to the trunk
+            side = "mid"
+        out.append((p, j, side))
+    return out
+
+
+def _shade(rgb: np.ndarray, f: float) -> tuple:
+    return tuple(float(v) for v in np.clip(rgb * f, 0, 255))
+
+
+def _draw_capsule(img, alpha, a, b, radius, colour, sub):
+    a = tuple(int(round(v * sub)) for v in a)
+    b = tuple(int(round(v * sub)) for v in b)
+    r = max(1, int(round(radius * sub)))
+    outline = _shade(colour, 0.55)
+    for canvas, col in ((img, outline), (alpha, 255)):
+        cv2.line(canvas, a, b, col, 2 * r + 2 * sub, cv2.LINE_AA)
+    cv2.line(img, a, b, tuple(colour), 2 * r, cv2.LINE_AA)
+    hr = max(1, r // 3)
+    off = (int(round(-0.35 * r)), int(round(-0.35 * r)))
+    cv2.line(img, (a[0] + off[0], a[1] + off[1]), (b[0] + off[0], b[1] + off[1]), _shade(colour, 1.12), 2 * hr,
+             cv2.LINE_AA)
+
+
+def render_rgba(motion: Motion, *, config: RenderConfig = RenderConfig(), layout: RenderLayout | None = None,
+                body: BodyMap | None = None) -> Iterator[np.ndarray]:
+    """Draw each frame of the walk.
+
+    Yields
+    ------
+    (H, W, 4) ndarray of uint8
+        Straight-alpha RGBA, transparent around the figure.
+
+    Examples
+    --------
+    >>> from videoloop.mocap.synth import synthetic_walk
+    >>> frames = list(render_rgba(synthetic_walk(n_strides=1).motion, config=RenderConfig(width=96, height=64)))
+    >>> len(frames), frames[0].shape, frames[0].dtype, bool(frames[0][..., 3].max() == 255)
+    (36, (64, 96, 4), dtype('uint8'), True)
+    """
+    body = body or find_body(motion.skeleton)
+    fk = forward_kinematics(motion)
+    layout = layout or render_layout(motion, config=config, body=body, positions=fk.positions)
+    bones = _bones(motion, body)
+    leg = measure(motion, body=body).leg_length
+    radius = 0.5 * config.thickness * leg * layout.scale
+    sub = config.supersample
+    W, H = config.width, config.height
+    head = body.head
+    sk = motion.skeleton
+    head_parent = layout.screen[:, sk.parents[head]]
+    if sk.end_sites[head] is not None and np.linalg.norm(sk.end_sites[head]) > 1e-6:
+        tips = layout.project(fk.end_sites[:, head])
+    else:
+        kids = sk.children(head)
+        tips = layout.screen[:, kids[0]] if kids else None
+    for t in range(motion.n_frames):
+        img = np.zeros((H * sub, W * sub, 3), np.uint8)
+        alpha = np.zeros((H * sub, W * sub), np.uint8)
+        items = []
+        for p, j, side in bones:
+            d = 0.5 * (layout.depth[t, p] + layout.depth[t, j])
+            base = {"left": _FAR, "right": _NEAR, "mid": _MID}[side]
+            r = radius * (1.5 if side == "mid" else 1.0)
+            items.append((d, layout.screen[t, p], layout.screen[t, j], r, base))
+        # the head: a disc over the head bone, or above the head joint when the bone has no length
+        hp = layout.screen[t, head]
+        tip = None if tips is None else tips[t]
+        if tip is not None and np.linalg.norm(tip - hp) > 0.05 * leg * layout.scale:
+            centre, hr = 0.5 * (hp + tip), max(0.5 * float(np.linalg.norm(tip - hp)), 0.09 * leg * layout.scale)
+        else:
+            v = hp - head_parent[t]
+            v = v / max(float(np.linalg.norm(v)), 1e-9)
+            hr = 0.11 * leg * layout.scale
+            centre = hp + v * hr
+        items.append((float(layout.depth[t, head]), centre, centre, hr, _MID * 1.05))
+        for _, a, b, r, colour in sorted(items, key=lambda it: -it[0]):
+            _draw_capsule(img, alpha, a, b, r, colour, sub)
+        if sub > 1:
+            img = cv2.resize(img, (W, H), interpolation=cv2.INTER_AREA)
+            alpha = cv2.resize(alpha, (W, H), interpolation=cv2.INTER_AREA)
+        a = alpha.astype(np.float32) / 255.0
+        rgb = np.where(a[..., None] > 0, img.astype(np.float32) / np.maximum(a[..., None], 1e-6), 0.0)
+        yield np.dstack([np.clip(rgb + 0.5, 0, 255).astype(np.uint8), alpha])
+
+
+def write_render(motion: Motion, dest, *, config: RenderConfig = RenderConfig(), background: str = "green",
+                 force: bool = False, crf: int | None = None):
+    """Render a walk to a movie, a GIF or a folder of PNG frames.
+
+    Parameters
+    ----------
+    motion : Motion
+    dest : str or Path
+        ``.mp4`` (H.264, yuv420p; green only), ``.webm`` (VP9, with alpha when
+        transparent), ``.mov`` (ProRes 4444), ``.gif``, or a folder (no
+        suffix): PNG frames ``<name>.0001.png ...`` with a JSON sidecar.
+    background : {'green', 'transparent'} or '#rrggbb'
+    force : bool
+        Replace an existing output.
+
+    Returns
+    -------
+    MovieInfo or GifInfo or Path
+        What the export writer returns.
+
+    Raises
+    ------
+    ValueError
+        A transparent background for ``.mp4``, or an unknown suffix.
+    OutputRefused
+    """
+    from ..export import write_frames, write_gif, write_movie
+
+    dest = Path(dest)
+    bg = GREEN_SCREEN if background == "green" else background
+    body = find_body(motion.skeleton)
+    P = forward_kinematics(motion).positions
+    layout = render_layout(motion, config=config, body=body, positions=P)
+    frames = render_rgba(motion, config=config, layout=layout, body=body)
+    suffix = dest.suffix.lower()
+    if suffix in (".mp4", ".webm", ".mov"):
+        if bg == "transparent" and suffix == ".mp4":
+            raise ValueError("background: an .mp4 cannot keep transparency; write .webm (VP9 with alpha), "
+                             ".mov or a folder of PNG frames")
+        return write_movie(frames, dest, fps=motion.fps, background=bg, crf=crf, force=force)
+    if suffix == ".gif":
+        return write_gif(frames, dest, fps=motion.fps, background=bg, force=force)
+    if suffix == "":
+        if bg != "transparent":
+            from ..export import compose_background
+
+            frames = (np.dstack([compose_background(f, bg), np.full(f.shape[:2], 255, np.uint8)]) for f in frames)
+        return write_frames(frames, dest, name=motion.name or "mocap", fps=motion.fps,
+                            ground_line=layout.ground_line, pivot_x=int(round(float(np.median(layout.pivot_x)))),
+                            source_frames=list(range(motion.n_frames)), force=force,
+                            extra={"camera": config.camera, "source": motion.name})
+    raise ValueError(f"dest: suffix must be .mp4, .webm, .mov, .gif or none (a folder), got {dest.name!r}")
