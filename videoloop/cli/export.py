@@ -175,9 +175,8 @@ def splice(loop_a, loop_b, output, min_fraction, max_fraction, source_a, source_
         click.echo(json.dumps(doc, indent=1))
     elif not quiet:
         ab, ba = result.seams
-        click.echo(f"A frames {doc['a_frames'][0]}..{doc['a_frames'][-1]} ({len(doc['a_frames'])}), then "
-                   f"B frames {doc['b_frames'][0]}..{doc['b_frames'][-1]} ({len(doc['b_frames'])}): "
-                   f"{doc['length']} frames")
+        click.echo(f"{len(doc['a_frames'])} frames of A from source frame {doc['a_frames'][0]}, then "
+                   f"{len(doc['b_frames'])} of B from {doc['b_frames'][0]} (cyclic): {doc['length']} frames")
         click.echo(f"seam A {ab.from_frame} -> B {ab.to_frame}: ratio {ab.seam_ratio:.2f}; "
                    f"seam B {ba.from_frame} -> A {ba.to_frame}: ratio {ba.seam_ratio:.2f}")
         click.echo(f"wrote {output}/")

@@ -135,8 +135,9 @@ def render_layout(motion: Motion, *, config: RenderConfig = RenderConfig(), body
     sx = figure @ fwd
     sy = figure[..., UP_AXIS]
     ground = float(np.percentile(sy.min(axis=1), 2))
-    top = float(sy.max())
-    pad = 0.6 * config.thickness * measure(motion, body=body).leg_length
+    leg = measure(motion, body=body).leg_length
+    top = float(sy.max()) + 0.25 * leg  # room for the head disc
+    pad = 0.6 * config.thickness * leg
     W, H = config.width, config.height
     m = config.margin * H
     hips_x = sx[:, 0]
@@ -221,6 +222,7 @@ def render_rgba(motion: Motion, *, config: RenderConfig = RenderConfig(), layout
     head = body.head
     sk = motion.skeleton
     head_parent = layout.screen[:, sk.parents[head]]
+    trunk = {j: 2.2 for j in body.spine} | {j: 1.4 for j in body.neck} | {head: 1.4}
     if sk.end_sites[head] is not None and np.linalg.norm(sk.end_sites[head]) > 1e-6:
         tips = layout.project(fk.end_sites[:, head])
     else:
@@ -233,7 +235,7 @@ def render_rgba(motion: Motion, *, config: RenderConfig = RenderConfig(), layout
         for p, j, side in bones:
             d = 0.5 * (layout.depth[t, p] + layout.depth[t, j])
             base = {"left": _FAR, "right": _NEAR, "mid": _MID}[side]
-            r = radius * (1.5 if side == "mid" else 1.0)
+            r = radius * (trunk.get(j, 1.3) if side == "mid" else 1.0)
             items.append((d, layout.screen[t, p], layout.screen[t, j], r, base))
         # the head: a disc over the head bone, or above the head joint when the bone has no length
         hp = layout.screen[t, head]
