@@ -154,3 +154,15 @@ def test_real_cockatoo_no_good_loop(tmp_path):
     assert code in (EXIT_NO_LOOP, EXIT_NO_SUBJECT)
     if code == EXIT_NO_LOOP:
         assert report["loop"] is None or not report["loop"]["good"]
+
+
+def test_find_with_exports(tmp_path):
+    code, out, err = run(["find", str(SAMPLES / "walker_inplace.mp4"), "-o", "w.loop", "--export",
+                          "plate,movie,rotoscope", "-q"], tmp_path)
+    assert code == 0, err
+    names = {p.name for p in (tmp_path / "w.loop").iterdir()}
+    assert {"plate.png", "plate.pdf", "loop.mp4", "rotoscope", "loop.gif", "frames", "report.json"} <= names
+    code, out, err = run(["find", str(SAMPLES / "walker_inplace.mp4"), "-o", "x.loop", "--export", "poster"],
+                         tmp_path)
+    assert code == EXIT_USAGE and "poster" in err
+    assert not (tmp_path / "x.loop").exists()

@@ -185,7 +185,7 @@ def test_add_bvh_records_its_facts(bvh_file, tmp_path):
 
     lib = tmp_path / "lib"
     (lib / "styles").mkdir(parents=True)
-    (lib / "styles" / "neutral.json").write_text(json.dumps({"name": "neutral", "description": "no change"}))
+    (lib / "styles" / "neutral.json").write_text(json.dumps({"name": "neutral"}))  # not a valid preset
     res = run(*lib_args(lib, "add", bvh_file, "--motion", "walk", "--style", "neutral", "--actor", "Ann"))
     assert res.exit_code == 0, res.output
     entry = Library(lib).get(res.stdout.strip())
@@ -201,7 +201,7 @@ def test_add_bvh_records_its_facts(bvh_file, tmp_path):
 
     assert inspect_gif(entry.folder / entry.files["gif"]).n_frames > 10
     res = run(*lib_args(lib, "list"))
-    assert "styles: neutral" in res.stdout
+    assert res.exit_code == 0 and re.search(r"style neutral +damaged", res.stdout)
 
 
 def test_add_bad_bvh_is_exit_4(tmp_path):

@@ -63,8 +63,12 @@ def site(tmp_path_factory):
     bvh = root / "run.bvh"
     write_bvh(synthetic_walk(n_strides=1.0).motion, bvh)
     lib = root / "lib"
-    (lib / "styles").mkdir(parents=True)
-    (lib / "styles" / "neutral.json").write_text(json.dumps({"description": "the performer's own walk"}))
+    from videoloop.style import learn, save_preset
+
+    neutral = synthetic_walk(n_strides=3.0).motion
+    stooped = synthetic_walk(n_strides=3.0, stride_frames=40, lean_deg=20, step_length=24).motion
+    save_preset(learn(neutral, stooped, name="stooped"), lib / "styles" / "stooped.json")
+    (lib / "styles" / "broken-style.json").write_text("{")
     adds = [
         (loop, "--subject", "female", "--motion", "walk", "--tag", "slow", "--title", TITLE),
         (loop, "--subject", "child", "--motion", "walk", "--tag", "side", "--title", "Child walk"),
@@ -80,6 +84,7 @@ def site(tmp_path_factory):
     assert res.exit_code == 0, res.output
     info = json.loads(res.stdout)
     assert [p["id"] for p in info["problems"]] == ["broken-one"]
+    assert info["styles"] == ["broken-style", "stooped"]
     return root / "site"
 
 
@@ -114,7 +119,9 @@ def test_index_lists_entries_styles_and_problems(site):
     assert {a["data-id"] for a in tags.find("li") if "data-id" in a} == IDS
     assert "Female &lt;walk&gt; &amp; &quot;quotes&quot;" in text and TITLE not in text  # escaped
     assert "broken-one" in text and "Skipped (damaged) entries" in text
-    assert "neutral" in text and "the performer&#x27;s own walk" in text
+    styles = text[text.index("Style presets"):]
+    assert "<strong>stooped</strong>" in styles and "channel maps" in styles
+    assert "<strong>broken-style</strong>" in styles and "damaged" in styles
     assert tags.find("meta", name="viewport")
 
 

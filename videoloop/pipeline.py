@@ -273,64 +273,17 @@ def find_loop(source, config: FindConfig = FindConfig(), *, progress: Progress |
     with open_source(source, fps=config.fps, start=config.start, end=config.end) as src:
         info = src.info
         a_w, a_h = src.size_for(config.analysis_size)
-        to_full = info.width / a_w
-        got = src.read_available(_pilot_indices(src, config.pilot_frames), max_side=config.analysis_size)
-        if not got:
-            raise InputUnreadable(info.path, "no frame could be decoded")
-        pilot_idx = sorted(got)
-        pilot = np.stack([got[i] for i in pilot_idx])
-        matte_cfg = config.matte
-        if matte_cfg.background is not None:
-            matte_cfg = dataclasses.replace(
-                matte_cfg, background=cv2.resize(matte_cfg.background, (a_w, a_h), interpolation=cv2.INTER_AREA))
-        model = fit_matte(pilot, matte_cfg)
+        model, pilot_idx, scale = _fit_on_pilot(src, config)
         timings["pilot_and_fit"] = time.perf_counter() - t0
-
-        # the feature scale, from the pilot's largest subject
-        pilot_boxes = [box_from_alpha(model.alpha(f), threshold=config.track.alpha_threshold)[0] for f in pilot]
-        sizes = [(b.width, b.height) for b in pilot_boxes if b is not None]
-        if sizes:
-            est_w = max(s[0] for s in sizes) * (1 + 2 * config.margin_frac)
-            est_h = max(s[1] for s in sizes) * (1 + 2 * config.margin_frac)
-        else:
-            est_w, est_h = a_w, a_h
-        # never upscale: tiny frames give tiny features
-        scale = min(1.0, config.features.size / max(est_w, est_h, 1.0))
-
-        frames, boxes, areas, thumbs = [], [], [], []
-        total = len(src.indices)
-        t1 = time.perf_counter()
-        t_matte = 0.0
-        for index, frame in src.iter_frames(max_side=config.analysis_size, prefetch=8):
-            tm = time.perf_counter()
-            alpha = model.alpha(frame)
-            box, area = box_from_alpha(alpha, threshold=config.track.alpha_threshold)
-            if box is not None:
-                colour = model.unspill(frame, alpha)
-                t = thumbnail(colour, alpha, box, scale=scale)
-                thumbs.append(np.clip(t * np.array([1, 1, 1, 255], np.float32) + 0.5, 0, 255).astype(np.uint8))
-            else:
-                thumbs.append(None)
-            t_matte += time.perf_counter() - tm
-            frames.append(index)
-            boxes.append(box)
-            areas.append(area)
-            if progress is not None and (len(frames) % 25 == 0 or len(frames) == total):
-                progress("analysing", len(frames), total)
-        decoded = len(frames)
-        timings["decode"] = time.perf_counter() - t1 - t_matte
-        timings["matte_track_thumbnails"] = t_matte
-    if decoded == 0:
+        scan = _scan(src, model, scale, config, progress, timings)
+    if not scan.frames:
         raise InputUnreadable(info.path, "no frame could be decoded")
+    decoded = len(scan.frames)
 
     t2 = time.perf_counter()
-    track_a = make_track(frames, boxes, areas, frame_size=(a_w, a_h), config=config.track)
-    if not track_a.usable.any():
-        counts = {r: track_a.reasons.count(r) for r in set(track_a.reasons)}
-        if counts.get("missing", 0) + counts.get("small", 0) == decoded:
-            raise NoSubjectFound(decoded, "no subject found")
-        raise NoSubjectFound(decoded, "the subject is never whole and in view (it always touches the frame edge)")
-    plan_a = plan_crop(track_a, margin_frac=config.margin_frac, align=config.align)
+    track_a = make_track(scan.frames, scan.boxes, scan.areas, frame_size=(a_w, a_h), config=config.track)
+    _require_subject(track_a, decoded)
+    to_full = info.width / a_w
     track = Track(
         frames=track_a.frames,
         boxes=tuple(_scale_box(b, to_full, (info.width, info.height)) for b in track_a.boxes),
@@ -338,8 +291,101 @@ def find_loop(source, config: FindConfig = FindConfig(), *, progress: Progress |
         ground_speed_px=track_a.ground_speed_px * to_full, frame_size=(info.width, info.height),
     )
     crop = plan_crop(track, margin_frac=config.margin_frac, align=config.align)
+    features = _features(scan.thumbs, track_a, scale, config)
+    timings["features"] = time.perf_counter() - t2
 
-    # features: every thumbnail on one aligned canvas
+    t3 = time.perf_counter()
+    _, hi = config.loop.length_limits(info.fps, decoded)
+    dp, dp_lags = _filtered_distances(features, track.usable, max_lag=max(2, hi + 1), config=config)
+    sigma = config.sigma if config.sigma is not None else (
+        default_sigma(dp) if dp is not None else default_sigma(dp_lags[:, 1:]))
+    timings["distances"] = time.perf_counter() - t3
+
+    t4 = time.perf_counter()
+    # rows are consecutive source frames from the first analysed one
+    sel = _offset_selection(select_loop(dp_lags, fps=info.fps, config=config.loop), scan.frames[0])
+    compound = None
+    if config.compound_length is not None:
+        compound = _compound(dp_lags, sel, scan.frames[0], config)
+    timings["selection"] = time.perf_counter() - t4
+    timings["total"] = time.perf_counter() - t0
+    return LoopResult(
+        info=info, decoded_frames=decoded, loop=sel.best,
+        good=sel.good if compound is None else bool(compound.worst_seam_ratio <= config.loop.max_seam),
+        selection=sel, compound=compound, track=track, crop=crop, matte=model,
+        frames=np.asarray(scan.frames), dp=dp, dp_lags=dp_lags, sigma=float(sigma),
+        timings_s={k: round(v, 4) for k, v in timings.items()}, config=config,
+        pilot_frames=tuple(int(i) for i in pilot_idx),
+    )
+
+
+def _fit_on_pilot(src, config: FindConfig):
+    """Fit the matte on pilot frames; pick the feature scale from their largest subject."""
+    a_w, a_h = src.size_for(config.analysis_size)
+    got = src.read_available(_pilot_indices(src, config.pilot_frames), max_side=config.analysis_size)
+    if not got:
+        raise InputUnreadable(src.info.path, "no frame could be decoded")
+    pilot_idx = sorted(got)
+    pilot = np.stack([got[i] for i in pilot_idx])
+    matte_cfg = config.matte
+    if matte_cfg.background is not None:
+        matte_cfg = dataclasses.replace(
+            matte_cfg, background=cv2.resize(matte_cfg.background, (a_w, a_h), interpolation=cv2.INTER_AREA))
+    model = fit_matte(pilot, matte_cfg)
+    boxes = [box_from_alpha(a, threshold=config.track.alpha_threshold)[0] for a in model.alpha_batch(pilot)]
+    sizes = [(b.width, b.height) for b in boxes if b is not None]
+    grow = 1 + 2 * config.margin_frac
+    est = max(max(s[0] for s in sizes), max(s[1] for s in sizes)) * grow if sizes else max(a_w, a_h)
+    # never upscale: tiny frames give tiny features
+    return model, pilot_idx, min(1.0, config.features.size / max(est, 1.0))
+
+
+@dataclasses.dataclass
+class _Scan:
+    frames: list
+    boxes: list
+    areas: list
+    thumbs: list
+
+
+def _scan(src, model, scale: float, config: FindConfig, progress, timings) -> _Scan:
+    """The streaming pass: matte, box and a small premultiplied thumbnail per frame."""
+    scan = _Scan([], [], [], [])
+    total = len(src.indices)
+    t1 = time.perf_counter()
+    busy = 0.0
+    to_bytes = np.array([1, 1, 1, 255], np.float32)
+    for index, frame in src.iter_frames(max_side=config.analysis_size, prefetch=8):
+        tm = time.perf_counter()
+        alpha = model.alpha(frame)
+        box, area = box_from_alpha(alpha, threshold=config.track.alpha_threshold)
+        thumb = None
+        if box is not None:
+            t = thumbnail(model.unspill(frame, alpha), alpha, box, scale=scale)
+            thumb = np.clip(t * to_bytes + 0.5, 0, 255).astype(np.uint8)
+        busy += time.perf_counter() - tm
+        scan.frames.append(index)
+        scan.boxes.append(box)
+        scan.areas.append(area)
+        scan.thumbs.append(thumb)
+        if progress is not None and (len(scan.frames) % 25 == 0 or len(scan.frames) == total):
+            progress("analysing", len(scan.frames), total)
+    timings["decode_wait"] = time.perf_counter() - t1 - busy
+    timings["matte_track_thumbnails"] = busy
+    return scan
+
+
+def _require_subject(track: Track, decoded: int) -> None:
+    if track.usable.any():
+        return
+    if all(r in ("missing", "small") for r in track.reasons):
+        raise NoSubjectFound(decoded, "no subject found")
+    raise NoSubjectFound(decoded, "the subject is never whole and in view (it always touches the frame edge)")
+
+
+def _features(thumbs, track_a: Track, scale: float, config: FindConfig) -> np.ndarray:
+    """Every thumbnail placed on one aligned canvas (feet on the ground line), flattened."""
+    plan_a = plan_crop(track_a, margin_frac=config.margin_frac, align=config.align)
     canvas = (max(1, int(round(plan_a.width * scale))), max(1, int(round(plan_a.height * scale))))
     placements = []
     for box in track_a.boxes:
@@ -348,55 +394,33 @@ def find_loop(source, config: FindConfig = FindConfig(), *, progress: Progress |
             continue
         win = crop_window(box, plan_a)
         placements.append((int(round((box.top - win.top) * scale)), int(round((box.left - win.left) * scale))))
-    thumbs_f = [None if t is None else t.astype(np.float32) * np.array([1, 1, 1, 1 / 255.0], np.float32)
-                for t in thumbs]
-    features = assemble_features(thumbs_f, placements, canvas_size=canvas, config=config.features)
-    del thumbs_f, thumbs
+    to_unit = np.array([1, 1, 1, 1 / 255.0], np.float32)
+    patches = [None if t is None else t.astype(np.float32) * to_unit for t in thumbs]
+    features = assemble_features(patches, placements, canvas_size=canvas, config=config.features)
     if features.nbytes > _FLOAT16_ABOVE_BYTES:
         # long clips: half the memory; distances are computed in float32 blocks
         features = features.astype(np.float16)
-    timings["features"] = time.perf_counter() - t2
+    return features
 
-    t3 = time.perf_counter()
-    usable = track.usable
-    lo, hi = config.loop.length_limits(info.fps, decoded)
-    max_lag = max(2, hi + 1)
-    dp = None
-    if decoded <= config.dense_limit:
-        d = distance_matrix(features, valid=usable)
-        dp = filter_diagonals(d, m=config.filter_m)
-        dp_lags = dense_to_lags(dp, max_lag=max_lag)
-        del d
-    else:
-        dp_lags = filter_lags(banded_distances(features, max_lag=max_lag, valid=usable), m=config.filter_m)
-    sigma = config.sigma if config.sigma is not None else (
-        default_sigma(dp) if dp is not None else default_sigma(dp_lags[:, 1:]))
-    timings["distances"] = time.perf_counter() - t3
 
-    t4 = time.perf_counter()
-    selection = select_loop(dp_lags, fps=info.fps, config=config.loop)
-    # candidates index rows; rows are consecutive source frames from frames[0]
-    first = frames[0]
-    sel = _offset_selection(selection, first)
-    compound = None
-    if config.compound_length is not None:
-        lo, hi = sel.length_limits
-        prims = primitive_loops(dp_lags, min_length=lo, max_length=hi)
-        compound = compound_loop([dataclasses.replace(c, start=c.start + first, stop=c.stop + first)
-                                  for c in prims], length=config.compound_length)
-        if compound is None:
-            raise NoLoopFound(None, config.loop.max_seam,
-                              f"no compound loop of {config.compound_length} frames can be built from the "
-                              f"cheapest primitive loops")
-    timings["selection"] = time.perf_counter() - t4
-    timings["total"] = time.perf_counter() - t0
-    return LoopResult(
-        info=info, decoded_frames=decoded, loop=sel.best,
-        good=sel.good if compound is None else bool(compound.worst_seam_ratio <= config.loop.max_seam),
-        selection=sel, compound=compound, track=track, crop=crop, matte=model, frames=np.asarray(frames), dp=dp, dp_lags=dp_lags,
-        sigma=float(sigma), timings_s={k: round(v, 4) for k, v in timings.items()}, config=config,
-        pilot_frames=tuple(int(i) for i in pilot_idx),
-    )
+def _filtered_distances(features, usable, *, max_lag: int, config: FindConfig):
+    """D' dense (short clips, for the heat map too) or banded, and always in lag form."""
+    if len(features) <= config.dense_limit:
+        dp = filter_diagonals(distance_matrix(features, valid=usable), m=config.filter_m)
+        return dp, dense_to_lags(dp, max_lag=max_lag)
+    return None, filter_lags(banded_distances(features, max_lag=max_lag, valid=usable), m=config.filter_m)
+
+
+def _compound(dp_lags, sel: Selection, first: int, config: FindConfig) -> CompoundLoop:
+    lo, hi = sel.length_limits
+    prims = [dataclasses.replace(c, start=c.start + first, stop=c.stop + first)
+             for c in primitive_loops(dp_lags, min_length=lo, max_length=hi)]
+    compound = compound_loop(prims, length=config.compound_length)
+    if compound is None:
+        raise NoLoopFound(None, config.loop.max_seam,
+                          f"no compound loop of {config.compound_length} frames can be built from the "
+                          f"cheapest primitive loops")
+    return compound
 
 
 def _offset_selection(sel: Selection, first: int) -> Selection:

@@ -39,6 +39,8 @@ def _register() -> None:
     cli.add_command(_export.splice)
     cli.add_command(_export.composite)
     from . import library as _library; cli.add_command(_library.library)
+    from . import mocap as _mocap; cli.add_command(_mocap.mocap)
+    from . import style as _style; cli.add_command(_style.style)
 
 
 _register()

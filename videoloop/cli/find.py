@@ -19,6 +19,7 @@ Examples:
   videoloop find frames/%04d.png --fps 24 --matte chroma --key blue
   videoloop find take2.avi --matte difference --background plate.png
   videoloop find run.mov --min-length 0.3s --max-length 2s --cycles 2
+  videoloop find walk.mp4 --export plate,movie,rotoscope
 """
 
 
@@ -56,6 +57,18 @@ def build_config(*, fps, start, end, matte, key, background, min_length, max_len
     )
 
 
+def _export_hook(text: str):
+    """``--export plate,movie`` -> an ExportConfig for what ``find`` does not already write."""
+    from ..export.run import OUTPUTS, ExportConfig
+
+    wanted = [w.strip() for w in text.split(",") if w.strip()]
+    bad = [w for w in wanted if w not in OUTPUTS]
+    if bad:
+        raise click.BadParameter(f"unknown {bad}; choose from {', '.join(OUTPUTS)}", param_hint="--export")
+    rest = tuple(w for w in wanted if w not in ("gif", "frames"))
+    return ExportConfig(outputs=rest) if rest else None
+
+
 @click.command(epilog=EPILOG)
 @click.argument("source", type=click.Path(path_type=str))
 @click.option("-o", "--output", type=click.Path(path_type=Path), help="Folder to write (default ./NAME.loop).")
@@ -88,12 +101,15 @@ def build_config(*, fps, start, end, matte, key, background, min_length, max_len
               help="Crop alignment: feet on the ground line (walks) or the floor fixed (hops, jumps).")
 @click.option("--margin", type=click.FloatRange(0, 1), default=0.08, show_default=True,
               help="Crop margin around the largest box, fraction of its height.")
+@click.option("--export", "exports", metavar="LIST", default="",
+              help="Also export right away: a comma list of plate, gif, movie, frames, rotoscope "
+                   "(gif and frames are always written; see `videoloop export --help` for the options).")
 @click.option("--compound", type=click.IntRange(min=2), metavar="FRAMES",
               help="Also build a compound loop of this many frames (several loops played as one; "
                    "Video Textures); the exports then play it.")
 def find(source, output, force, as_json, quiet, fps, start, end, matte, key, background, min_length,
          max_length, cycles, gait, max_seam, sigma, filter_m, feature_size, analysis_size, align, margin,
-         compound):
+         exports, compound):
     """Find the best seamless cycle in SOURCE and write NAME.loop/.
 
     SOURCE is a video (mp4, mov, avi, webm, ogg, gif...), a folder of images,
@@ -119,10 +135,17 @@ def find(source, output, force, as_json, quiet, fps, start, end, matte, key, bac
                               analysis_size=analysis_size, align=align, margin=margin, compound=compound)
     except ValueError as err:
         raise click.BadParameter(str(err)) from err
+    extra = _export_hook(exports)
     progress = Progress(quiet=quiet or as_json)
     try:
         result = find_loop(source, config, progress=progress)
-        report = write_loop_folder(result, dest, force=force, progress=progress)
+        after = None
+        if extra is not None and result.good:
+            from ..export.run import export_loop
+
+            def after(report, folder):
+                export_loop(report, folder, config=extra, model=result.matte, force=True, progress=progress)
+        report = write_loop_folder(result, dest, force=force, progress=progress, after=after)
     except ValueError as err:
         raise click.UsageError(str(err)) from err
     finally:

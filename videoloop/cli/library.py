@@ -178,8 +178,9 @@ def list_(ctx, motion, subject, tags, kind, as_json, quiet):
             what = f"BVH {s['total_frames']} frames at {_num(s['fps'], 'g')} fps" + (f", style {s['style']}" if s["style"] else "")
         tags_txt = f"  [{', '.join(e.tags)}]" if e.tags else ""
         click.echo(f"{e.id:<32} {e.kind:<5} {e.subject:<8} {e.motion:<8} {what}  {e.title}{tags_txt}")
-    if styles:
-        click.echo("styles: " + ", ".join(s.name + (" (damaged)" if s.problem else "") for s in styles))
+    for s in styles:
+        detail = f"damaged: {s.problem}" if s.problem else s.describe()
+        click.echo(f"style {s.name:<26} {detail}")
 
 
 @library.command(epilog="\b\nExamples:\n  videoloop library show female-walk\n  videoloop library show female-walk --json")

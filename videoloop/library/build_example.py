@@ -10,7 +10,9 @@ It files, with ``videoloop library add``'s code:
 - ``samples/walker_green.mp4`` (green screen, chroma key),
 - ``samples/walker_textured.mp4`` (no screen: difference matte against
   ``samples/walker_textured_plate.png``),
-- a BVH walk made by :func:`videoloop.mocap.synth.synthetic_walk`.
+- two BVH walks made by :func:`videoloop.mocap.synth.synthetic_walk`, a
+  neutral one and a stooped one, and the style preset ``styles/stooped.json``
+  learned from the pair with :func:`videoloop.style.learn`.
 
 Everything in it is synthetic and made by this repository: no third-party
 material. The whole library is built in a temporary folder and moved into
@@ -29,7 +31,7 @@ from ..fsutil import atomic_dir
 from .add import EntryMeta, add_bvh, add_clip
 from .store import Library
 
-__all__ = ["EXAMPLE_CLIPS", "build_example", "main"]
+__all__ = ["EXAMPLE_CLIPS", "STOOPED", "build_example", "main"]
 
 #: (sample file, find options, entry fields) of the example's video entries.
 EXAMPLE_CLIPS = (
@@ -44,6 +46,10 @@ EXAMPLE_CLIPS = (
         notes="The same walker over a static, colourful room; cut out with a difference matte "
               "against the clean plate walker_textured_plate.png.")),
 )
+
+
+#: How the example's styled BVH walk differs from the neutral one (synthetic_walk parameters).
+STOOPED = dict(stride_frames=40.0, lean_deg=20.0, head_deg=10.0, step_length=24.0, arm_swing_deg=10.0)
 
 
 def _find_config(samples: Path, options: dict):
@@ -71,6 +77,7 @@ def build_example(dest, *, samples, force: bool = False, log=print) -> Library:
     """
     from ..mocap import write_bvh
     from ..mocap.synth import synthetic_walk
+    from ..style import learn, save_preset
 
     samples = Path(samples)
     dest = Path(dest)
@@ -80,15 +87,30 @@ def build_example(dest, *, samples, force: bool = False, log=print) -> Library:
             entry = add_clip(lib, str(samples / name), EntryMeta(**fields), config=_find_config(samples, options))
             log(f"added {entry.id} from samples/{name}")
         with tempfile.TemporaryDirectory() as work:
-            bvh = Path(work) / "synthetic_walk.bvh"
-            walk = synthetic_walk(n_strides=3.0)
-            write_bvh(walk.motion, bvh)
-            entry = add_bvh(lib, bvh, EntryMeta(
+            neutral = synthetic_walk(n_strides=3.0).motion
+            stooped = synthetic_walk(n_strides=3.0, **STOOPED).motion
+            paths = {}
+            for name, motion in (("synthetic_walk", neutral), ("synthetic_walk_stooped", stooped)):
+                paths[name] = Path(work) / f"{name}.bvh"
+                write_bvh(motion, paths[name])
+            preset = learn(neutral, stooped, name="stooped", neutral_path=paths["synthetic_walk"].name,
+                           styled_path=paths["synthetic_walk_stooped"].name,
+                           licence="synthetic, made by videoloop.mocap.synth (MIT)")
+            save_preset(preset, lib.styles_dir / "stooped.json")
+            log("saved the style preset styles/stooped.json")
+            entry = add_bvh(lib, paths["synthetic_walk"], EntryMeta(
                 subject="other", motion="walk", style="neutral", title="Procedural walk (BVH)",
                 tags=("synthetic", "procedural"), actor="videoloop.mocap.synth.synthetic_walk",
                 notes="A procedural walker (Y up, centimetres) with designed foot contacts and key poses: "
                       "three strides of 36 frames at 30 fps."))
             log(f"added {entry.id} (synthetic BVH walk)")
+            entry = add_bvh(lib, paths["synthetic_walk_stooped"], EntryMeta(
+                subject="other", motion="walk", style="stooped", title="Procedural walk, stooped (BVH)",
+                tags=("synthetic", "procedural"), actor="videoloop.mocap.synth.synthetic_walk",
+                notes="The same walker bent forward (spine 20 degrees, neck 10), with shorter, slower "
+                      "steps and less arm swing; the style preset styles/stooped.json is learned from "
+                      "this pair."))
+            log(f"added {entry.id} (synthetic BVH walk, stooped)")
         scan = lib.reindex().scan
         log(f"{len(scan.entries)} entries")
     return Library(dest)

@@ -277,11 +277,31 @@ class Library:
             raise InputUnreadable(folder / ENTRY_FILE, f"damaged entry: {err}") from None
 
     def styles(self) -> tuple:
-        """The style presets in ``styles/*.json`` (damaged ones carry a problem)."""
+        """The style presets in ``styles/*.json`` (damaged ones carry a problem).
+
+        Presets are read with :func:`videoloop.style.list_presets` (which
+        validates them); a preset is described by what it was learned from.
+        """
+        try:
+            from ..style.preset import list_presets
+        except ImportError:  # pragma: no cover - the style tools are part of videoloop
+            list_presets = None
         out = []
+        if list_presets is not None:
+            for info in list_presets(self.root):
+                if info.error:
+                    out.append(StylePreset(info.path.stem, info.path, None, info.error))
+                    continue
+                bits = [f"{info.channels} channel maps"]
+                if info.timing_ratio is not None:
+                    bits.append(f"timing x{info.timing_ratio:.3g}")
+                if info.learned_from:
+                    bits.append(f"learned from {info.learned_from}")
+                if info.licence:
+                    bits.append(f"licence: {info.licence}")
+                out.append(StylePreset(info.name, info.path, {"description": ", ".join(bits)}))
+            return tuple(out)
         for path in sorted(self.styles_dir.glob("*.json")) if self.styles_dir.is_dir() else ():
-            if path.name.startswith("."):
-                continue
             try:
                 data = json.loads(path.read_text(encoding="utf-8"))
                 if not isinstance(data, dict):
@@ -295,7 +315,7 @@ class Library:
 
     def _free_id(self, wanted: str) -> str:
         base = slugify(wanted) or "entry"
-        base = base[: MAX_ID_LENGTH - 4].strip("-") or "entry"
+        base = base[: MAX_ID_LENGTH - 8].strip("-") or "entry"
         taken = {p.name for p in self.entries_dir.iterdir()} if self.entries_dir.is_dir() else set()
         candidate, k = base, 1
         while candidate in taken:

@@ -206,7 +206,8 @@ class MatteModel:
         -------
         dict
             ``method``, ``picked`` and, for chroma, ``key`` ('#rrggbb'),
-            ``key_hue``, ``key_saturation``, ``border_match``; for difference,
+            ``key_source``, ``key_hue``, ``key_saturation``, ``border_match``;
+            for difference,
             ``background`` ('plate' or 'median of K frames'), ``plate`` (its
             name) and ``noise_sigma``; the tolerances and the fringe
             discarded.
@@ -216,8 +217,17 @@ class MatteModel:
             return out
         inner, outer = self._tol
         if self.method == "chroma":
+            if isinstance(self.config.key, tuple):
+                source = "given"
+            elif not self.key.found:
+                source = "nominal (no such screen colour on the borders)"
+            elif self.config.key == "auto":
+                source = "borders"
+            else:
+                source = f"borders ({self.config.key} hues)"
             out.update(
                 key=self.key.hex,
+                key_source=source,
                 key_hue=self.key.hue_name,
                 key_saturation=round(self.key.saturation, 3),
                 despill=self.config.despill,

@@ -240,7 +240,9 @@ def walk_cycle(motion: Motion, *, min_length: int | None = None, max_length: int
 
     When no limits are given and steps are found, the cycle is held to
     0.8 .. 1.25 times the stride (two steps), so that a half cycle (one step,
-    legs swapped at the seam) cannot win.
+    legs swapped at the seam) cannot win. The selection runs with
+    ``LoopConfig(gait='any')``: unlike silhouettes, pose features tell the
+    legs apart, so the first repeat of the features is the stride itself.
 
     Returns
     -------
@@ -253,13 +255,16 @@ def walk_cycle(motion: Motion, *, min_length: int | None = None, max_length: int
     videoloop.errors.NoLoopFound
         From the selection, when no candidate fits.
     """
-    from ..loop import best_loop_from_features
+    from ..loop import LoopConfig, best_loop_from_features
 
     if min_length is None and max_length is None:
         gait = gait or analyse_gait(motion)
         if np.isfinite(gait.stride_frames):
             min_length = max(2, int(np.floor(0.8 * gait.stride_frames)))
             max_length = int(np.ceil(1.25 * gait.stride_frames))
+    # pose features tell the left leg from the right, so the first repeat already is the
+    # stride: the selection must not double it as it does for silhouettes (gait='biped')
     return best_loop_from_features(
         pose_features(motion), fps=motion.fps, min_length=min_length, max_length=max_length,
+        config=LoopConfig(gait="any"),
     )

@@ -35,6 +35,7 @@ __all__ = [
     "with_local_rotations",
     "with_root_positions",
     "shift_world",
+    "turned",
     "translation_joint",
     "euler_nearest",
     "unwrap_euler",
@@ -496,6 +497,34 @@ def shift_world(motion: Motion, delta: np.ndarray, *, joint: int | None = None) 
     else:
         local = delta
     return with_root_positions(motion, local_translations(motion)[:, j] + local, joint=j)
+
+
+def turned(motion: Motion, degrees: float) -> Motion:
+    """A new motion turned by ``degrees`` about the up axis through the origin.
+
+    Every root joint's rotation and translation is turned; nothing else
+    changes (the walk now heads elsewhere).
+
+    Examples
+    --------
+    >>> from videoloop.mocap.synth import synthetic_walk
+    >>> w = synthetic_walk(n_strides=1).motion
+    >>> t = turned(w, 90.0)
+    >>> np.round(forward_kinematics(t).positions[-1, 0], 3)  # the hips went toward +X instead of +Z
+    array([43.333, 89.066,  0.   ])
+    """
+    axis = "XYZ"[UP_AXIS]
+    R = Rotation.from_euler(axis, [degrees], degrees=True)
+    q = local_rotations(motion)
+    t = local_translations(motion)
+    roots = [j for j, p in enumerate(motion.skeleton.parents) if p < 0]
+    for j in roots:
+        q[:, j] = (R * Rotation.from_quat(q[:, j])).as_quat()
+    out = with_local_rotations(motion, q, joints=roots)
+    for j in roots:
+        if any(c.endswith("position") for c in motion.skeleton.channels[j]):
+            out = with_root_positions(out, R.apply(t[:, j]), joint=j)
+    return out
 
 
 def translation_joint(motion: Motion) -> int:
