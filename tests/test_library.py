@@ -399,3 +399,23 @@ def test_concurrent_adds_all_succeed(loop_dir, tmp_path):
     index = json.loads((lib / "index.json").read_text())
     assert sorted(e["id"] for e in index["entries"]) == ["same-title", "same-title-2", "same-title-3"]
     assert [p.name for p in (lib / "entries").iterdir() if p.name.startswith(".")] == []
+
+
+def test_sigterm_during_add_leaves_the_library_as_it_was(mixed_library):
+    """A real ``videoloop library add clip.mp4`` terminated while it works: exit 143, nothing filed."""
+    before = sorted(p.name for p in (mixed_library / "entries").iterdir())
+    proc = subprocess.Popen(
+        [sys.executable, "-c", "from videoloop.cli import main; main()"]
+        + lib_args(mixed_library, "add", SAMPLE, "--subject", "male", "--motion", "walk", "-q"),
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT)
+    deadline = time.time() + 60
+    staging = []
+    while time.time() < deadline and not staging and proc.poll() is None:
+        staging = [p for p in (mixed_library / "entries").iterdir() if p.name.startswith(".staging-")]
+        time.sleep(0.02)
+    assert staging, "the add never started staging"
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 143, err
+    assert sorted(p.name for p in (mixed_library / "entries").iterdir()) == before
+    assert len(Library(mixed_library).scan().entries) == 3

@@ -100,6 +100,11 @@ def atomic_dir(dest, *, force: bool = False) -> Iterator[Path]:
     except OSError as err:
         shutil.rmtree(tmp, ignore_errors=True)
         raise _os_error(dest, err) from err
+    except OutputRefused as err:
+        shutil.rmtree(tmp, ignore_errors=True)
+        if str(tmp) in err.path:  # a nested output inside this one: name what the user asked for
+            raise OutputRefused(dest, err.reason) from err
+        raise
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise

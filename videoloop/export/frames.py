@@ -159,8 +159,12 @@ def write_sequence_into(
             raise ValueError(f"source_frames: {len(source_frames)} given for more frames than that")
         fname = frame_filename(name, start_number + k)
         bgra = cv2.cvtColor(rgba, cv2.COLOR_RGBA2BGRA)
-        if not cv2.imwrite(str(folder / fname), bgra, [cv2.IMWRITE_PNG_COMPRESSION, 3]):
-            raise OSError(f"cannot write {folder / fname}")
+        ok, buf = cv2.imencode(".png", bgra, [cv2.IMWRITE_PNG_COMPRESSION, 3])
+        if not ok:
+            raise ValueError(f"frames_rgba: frame {k} could not be encoded as PNG")
+        # Python's own write, so a full disk raises OSError(ENOSPC) rather than
+        # libpng printing to stderr
+        (folder / fname).write_bytes(buf.tobytes())
         files.append(fname)
     if not files:
         raise ValueError("frames_rgba: no frames given")

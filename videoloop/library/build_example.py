@@ -75,7 +75,7 @@ def build_example(dest, *, samples, force: bool = False, log=print) -> Library:
         Replace an existing ``dest``.
     log : callable(str)
     """
-    from ..mocap import write_bvh
+    from ..mocap import read_bvh, write_bvh
     from ..mocap.synth import synthetic_walk
     from ..style import learn, save_preset
 
@@ -93,6 +93,7 @@ def build_example(dest, *, samples, force: bool = False, log=print) -> Library:
             for name, motion in (("synthetic_walk", neutral), ("synthetic_walk_stooped", stooped)):
                 paths[name] = Path(work) / f"{name}.bvh"
                 write_bvh(motion, paths[name])
+            neutral, stooped = (read_bvh(paths[n]) for n in ("synthetic_walk", "synthetic_walk_stooped"))
             preset = learn(neutral, stooped, name="stooped", neutral_path=paths["synthetic_walk"].name,
                            styled_path=paths["synthetic_walk_stooped"].name,
                            licence="synthetic, made by videoloop.mocap.synth (MIT)")

@@ -63,7 +63,9 @@ def raw_chroma(rgb) -> np.ndarray:
     >>> np.round(raw_chroma([0, 255, 0]), 1)
     array([-127.5,  220.8])
     """
-    return np.asarray(rgb, dtype=np.float64) @ _AB.T
+    rgb = np.asarray(rgb, dtype=np.float64)
+    r, g, b = rgb[..., 0], rgb[..., 1], rgb[..., 2]
+    return np.stack([r - 0.5 * (g + b), (SQRT3 / 2) * (g - b)], axis=-1)
 
 
 def chroma(rgb) -> np.ndarray:

@@ -101,8 +101,9 @@ class MatteConfig:
         ``'chroma'`` keys out a coloured screen; ``'difference'`` compares
         each frame with a background (a clean plate, or the temporal median
         of the samples); ``'auto'`` picks chroma when the frame borders are a
-        uniform saturated colour and difference otherwise; ``'none'`` makes
-        every pixel subject.
+        uniform saturated colour (matching `key` when one is given) and
+        difference otherwise, and difference whenever a `background` plate
+        is given; ``'none'`` makes every pixel subject.
     key : {'auto', 'green', 'blue'} or str or (r, g, b)
         Chroma key colour. ``'auto'`` estimates it from the frame borders
         over time; ``'green'`` / ``'blue'`` estimate it among border pixels
@@ -125,7 +126,8 @@ class MatteConfig:
         from the subject (chroma only).
     min_area_frac : float
         Connected pieces of subject smaller than this fraction of the frame
-        area are discarded as specks.
+        area are discarded as specks (the large pieces are all kept: a
+        hand or a foot cut off from the body by a thin gap stays).
     max_hole_frac : float
         Holes inside the subject smaller than this fraction of the frame
         area are filled.
@@ -136,10 +138,11 @@ class MatteConfig:
         whatever static non-background touches them) are discarded. A
         subject that only passes through the fringe is kept.
     edge_frac : float
-        Width of the soft edge around the subject, as a fraction of the
-        frame's shorter side, inside which brightness mixing (a dark subject
-        blending into the screen) counts toward alpha even though a shadow
-        would look the same.
+        Width of the soft edge along the subject's outline, as a fraction of
+        the frame's shorter side. There alpha is the pixel's mixing ratio of
+        the nearby subject and background colours (so a dark subject's edge
+        is soft even though its chroma is the screen's); further out it is
+        0, further in 1.
     shadow_floor : float
         Difference matte: the darkest a shadow can make the background, as a
         ratio of brightness; a pixel with the background's chromaticity and

@@ -15,7 +15,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .motion import Motion, Skeleton
+from scipy.spatial.transform import Rotation
+
+from .motion import Motion, Skeleton, unwrap_euler
 
 __all__ = ["turning_joint", "synthetic_walk", "SyntheticWalk", "WalkStepTruth"]
 
@@ -172,6 +174,7 @@ def synthetic_walk(
     head_deg: float = 0.0,
     arm_swing_deg: float = 20.0,
     elbow_deg: float = 10.0,
+    pelvis_yaw_deg: float = 0.0,
 ) -> SyntheticWalk:
     """A procedural walker toward +Z with known contacts and key poses.
 
@@ -196,6 +199,9 @@ def synthetic_walk(
         Forward bend of the spine and of the neck (degrees), constant.
     arm_swing_deg, elbow_deg : float
         Shoulder swing amplitude and constant elbow bend (degrees).
+    pelvis_yaw_deg : float
+        Amplitude of the pelvis' turn about the vertical within each stride
+        (degrees); the thighs counter-turn, so the feet keep their tracks.
 
     Returns
     -------
@@ -222,11 +228,25 @@ def synthetic_walk(
 
     vals[:, sk.column(0, "Yposition")] = pel_y
     vals[:, sk.column(0, "Zposition")] = pel_z
+    yaw = np.deg2rad(pelvis_yaw_deg) * np.sin(2 * np.pi * t / P)
+    vals[:, sk.column(0, "Yrotation")] = np.rad2deg(yaw)
     contacts = {}
     for side, phase0 in (("L", 0.0), ("R", 0.5)):
         az, ay, stance = _foot_track(t, P, phase0, step_length, lift)
-        az = az - 0.0
-        thigh, knee = _leg_angles(pel_y - 5.0, pel_z, ay, az)
+        hip_z = pel_z - (9.0 if side == "L" else -9.0) * np.sin(yaw)  # the hip joint, turned with the pelvis
+        thigh, knee = _leg_angles(pel_y - 5.0, hip_z, ay, az)
+        if pelvis_yaw_deg:
+            # thigh = Ry(-yaw) Rx(thigh) in the pelvis frame, so it swings in the world's Y-Z plane
+            r = Rotation.from_euler("Y", -yaw[:, None]) * Rotation.from_euler("X", thigh[:, None])
+            cols = [sk.column(sk.index(f"UpperLeg_{side}"), c) for c in _ZXY]
+            vals[:, cols] = unwrap_euler(r.as_euler("ZXY", degrees=True), "ZXY")
+            setx(f"LowerLeg_{side}", knee)
+            setx(f"Foot_{side}", -(thigh + knee))
+            contacts[side] = stance
+            swing = np.deg2rad(arm_swing_deg) * np.cos(2 * np.pi * (t / P - phase0))
+            setx(f"UpperArm_{side}", swing)
+            setx(f"LowerArm_{side}", np.full(n_frames, -np.deg2rad(elbow_deg)))
+            continue
         setx(f"UpperLeg_{side}", thigh)
         setx(f"LowerLeg_{side}", knee)
         setx(f"Foot_{side}", -(thigh + knee))

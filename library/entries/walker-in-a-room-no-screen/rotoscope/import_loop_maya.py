@@ -17,7 +17,7 @@ import os
 
 import maya.cmds as cmds
 
-CONFIG = {'export_dir': '/work/main/.library.tmp-ykja8n3u/entries/.staging-jv8u6v72/entry/rotoscope',
+CONFIG = {'export_dir': '/work/main/.library.tmp-sqkwkvcj/entries/.staging-x_cq5c25/entry/rotoscope',
  'files': ['loop.0001.png',
            'loop.0002.png',
            'loop.0003.png',

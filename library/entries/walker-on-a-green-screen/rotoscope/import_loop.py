@@ -20,7 +20,7 @@ import sys
 
 import bpy
 
-CONFIG = {'export_dir': '/work/main/.library.tmp-ykja8n3u/entries/.staging-nuf5r3l4/entry/rotoscope',
+CONFIG = {'export_dir': '/work/main/.library.tmp-sqkwkvcj/entries/.staging-myjmdm8v/entry/rotoscope',
  'files': ['loop.0001.png',
            'loop.0002.png',
            'loop.0003.png',
