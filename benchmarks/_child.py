@@ -1,15 +1,20 @@
 """One measured job in a fresh process (the parent reads its peak RSS).
 
-``python -m benchmarks._child find CLIP`` or
-``python -m benchmarks._child moviepy CLIP --window S --threshold T --min-span S``
-prints one JSON line: the finder's own wall time (imports excluded), the RSS
-after imports, and what it found.
+``python -m benchmarks._child find CLIP``,
+``python -m benchmarks._child moviepy CLIP --window S --threshold T --min-span S``,
+``python -m benchmarks._child cli find CLIP -o DIR --force -q`` (the real
+command line, in-process) or ``python -m benchmarks._child import`` print one
+JSON line: the job's own wall time (imports excluded), the RSS after imports,
+what it found, and ``peak_rss_bytes``, this process's ``VmHWM``.
+
+Children of the job (moviepy's ffmpeg reader) are not included in the peak.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import sys
 import time
 
 
@@ -18,6 +23,29 @@ def _rss_bytes() -> int:
 
     with open("/proc/self/statm") as fh:
         return int(fh.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
+
+
+def _vmhwm_bytes() -> int:
+    """Peak RSS of this process image (``VmHWM``; unlike ``ru_maxrss`` it does
+    not count the parent's memory that a fork copied before ``exec``)."""
+    with open("/proc/self/status") as fh:
+        for line in fh:
+            if line.startswith("VmHWM:"):
+                return int(line.split()[1]) * 1024
+    raise RuntimeError("no VmHWM in /proc/self/status")
+
+
+def _cli(args: list[str]) -> dict:
+    from videoloop.cli import main as cli_main
+
+    rss0 = _rss_bytes()
+    t0 = time.perf_counter()
+    code = 0
+    try:
+        cli_main(args)
+    except SystemExit as err:
+        code = err.code if isinstance(err.code, int) else (0 if err.code is None else 1)
+    return {"seconds": time.perf_counter() - t0, "rss_after_import": rss0, "exit": code}
 
 
 def _find(path: str) -> dict:
@@ -57,13 +85,25 @@ def _moviepy(path: str, window: float, threshold: float, min_span: float) -> dic
 
 def main() -> None:
     ap = argparse.ArgumentParser()
-    ap.add_argument("job", choices=["find", "moviepy"])
-    ap.add_argument("clip")
+    ap.add_argument("job", choices=["find", "moviepy", "cli", "import"])
+    ap.add_argument("clip", nargs="?")
     ap.add_argument("--window", type=float, default=4.0)
     ap.add_argument("--threshold", type=float, default=10.0)
     ap.add_argument("--min-span", type=float, default=0.25)
-    a = ap.parse_args()
-    out = _find(a.clip) if a.job == "find" else _moviepy(a.clip, a.window, a.threshold, a.min_span)
+    a, rest = ap.parse_known_args()
+    if a.job == "cli":  # everything after 'cli' goes to the videoloop command line
+        out = _cli(sys.argv[sys.argv.index("cli") + 1:])
+    elif a.job == "import":
+        import videoloop.cli  # noqa: F401
+        import videoloop.export  # noqa: F401
+        import videoloop.pipeline  # noqa: F401
+
+        out = {"seconds": 0.0}
+    elif a.job == "find":
+        out = _find(a.clip)
+    else:
+        out = _moviepy(a.clip, a.window, a.threshold, a.min_span)
+    out["peak_rss_bytes"] = _vmhwm_bytes()
     print(json.dumps(out))
 
 

@@ -37,10 +37,9 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from videoloop.mocap import forward_kinematics, read_bvh  # noqa: E402
-from videoloop.mocap.body import find_body  # noqa: E402
+from videoloop.mocap import read_bvh  # noqa: E402
 from videoloop.mocap.gait import analyse_gait  # noqa: E402
-from videoloop.mocap.pose import to_body_frame, travel_direction  # noqa: E402
+from videoloop.mocap.pose import mean_posture, posture_gap  # noqa: E402
 from videoloop.style import embed, learn  # noqa: E402
 
 DATA = ROOT / ".." / "shared" / "data" / "mocap" / "bandai-namco-1"
@@ -51,19 +50,12 @@ HEADLINE = ("old", "tired", "sad", "active")
 
 def posture(motion) -> np.ndarray:
     """``(J_body, 3)`` mean joint positions relative to the hips in the walking frame, middle 60 %."""
-    body = find_body(motion.skeleton)
-    P = forward_kinematics(motion).positions
-    T = len(P)
-    a, b = int(round(0.2 * T)), int(round(0.8 * T))
-    fwd = travel_direction(P, body, start=a, stop=b)
-    joints = [j for j in motion.skeleton.descendants(body.hips) if j != body.hips]
-    rel = to_body_frame(P[a:b][:, joints] - P[a:b][:, body.hips:body.hips + 1], fwd)
-    return rel.mean(axis=0)
+    return mean_posture(motion, middle=0.6)
 
 
 def gap(p: np.ndarray, q: np.ndarray) -> float:
     """Mean distance between corresponding joints' mean positions."""
-    return float(np.linalg.norm(p - q, axis=-1).mean())
+    return posture_gap(p, q)
 
 
 def evaluate(data: Path, styles, *, filter_strength: float, strength: float) -> list[dict]:

@@ -78,6 +78,7 @@ def test_matte_error_definitions():
     "field, value",
     [
         ("method", "magic"), ("key", "purple"), ("key", (0, 300, 0)), ("key", "#12345"),
+        ("key", "#808080"), ("key", True),
         ("inner", -1.0), ("outer", float("nan")), ("min_area_frac", 0.9), ("max_hole_frac", -0.1),
         ("margin_frac", 0.5), ("edge_frac", "wide"), ("shadow_floor", 1.5), ("despill", "yes"),
         ("background", np.zeros((4, 4), np.uint8)), ("background", np.zeros((4, 4, 3), np.float32)),
@@ -380,6 +381,7 @@ def test_real_izzy90_shadow_beside_the_feet_is_background():
     assert shadow.sum() > 2000
     assert alpha[feet - 20: feet + 15, cols[-1] + 20:][shadow].max() < 0.05
     assert 640 <= feet <= 662                     # the soles, not the shadow's lower edge
+    assert cols[-1] - cols[0] <= 300              # a walking man, not man and shadow
     assert 260 <= rows[-1] - rows[0] <= 560       # a whole man, not a strip of floor
 
 

@@ -140,9 +140,12 @@ def test_strength_weights_mixes_and_parts(elderly):
 
 def test_walks_heading_across_180_degrees_map_sanely():
     # walking toward -Z: the hips' yaw channel sits at +-180 and wraps every few frames
-    n, old = (turned(m, 180.0) for m in _walks())
-    yaw = n.channel("Hips", "Yrotation")
-    assert yaw.max() > 179 and yaw.min() < -179 or np.abs(yaw).min() > 179
+    n = turned(synthetic_walk(n_strides=6, pelvis_yaw_deg=5).motion, 180.0)
+    old = turned(synthetic_walk(n_strides=6, stride_frames=40, lean_deg=20, step_length=24, pelvis_yaw_deg=5).motion,
+                 180.0)
+    for m in (n, old):
+        yaw = (m.channel("Hips", "Yrotation") + 180.0) % 360.0 - 180.0  # as a file would write it
+        assert yaw.max() > 170 and yaw.min() < -170  # it crosses +-180
     p = learn(n, old, name="elderly")
     for c in p.channels:
         if c.kind == "rotation":

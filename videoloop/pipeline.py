@@ -327,11 +327,9 @@ def _fit_on_pilot(src, config: FindConfig):
         raise InputUnreadable(src.info.path, "no frame could be decoded")
     pilot_idx = sorted(got)
     pilot = np.stack([got[i] for i in pilot_idx])
-    matte_cfg = config.matte
-    if matte_cfg.background is not None:
-        matte_cfg = dataclasses.replace(
-            matte_cfg, background=cv2.resize(matte_cfg.background, (a_w, a_h), interpolation=cv2.INTER_AREA))
-    model = fit_matte(pilot, matte_cfg)
+    # the plate stays at its own size: the matte checks its aspect and uses it
+    # sharp at export's full resolution
+    model = fit_matte(pilot, config.matte)
     boxes = [box_from_alpha(a, threshold=config.track.alpha_threshold)[0] for a in model.alpha_batch(pilot)]
     sizes = [(b.width, b.height) for b in boxes if b is not None]
     grow = 1 + 2 * config.margin_frac
@@ -510,9 +508,6 @@ def refit_matte(report, path):
         raise InputUnreadable(report.path, f"the report's matte settings are damaged ({err})") from err
     with open_source(path, fps=report.source.get("fps")) as src:
         samples = src.read_frames([int(i) for i in pilot], max_side=size)
-        a_w, a_h = src.size_for(size)
-    if cfg.background is not None:
-        cfg = dataclasses.replace(cfg, background=cv2.resize(cfg.background, (a_w, a_h), interpolation=cv2.INTER_AREA))
     return fit_matte(samples, cfg)
 
 

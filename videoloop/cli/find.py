@@ -33,8 +33,8 @@ def build_config(*, fps, start, end, matte, key, background, min_length, max_len
     from ..source import load_plate
 
     plate = load_plate(background) if background is not None else None
-    matte_cfg = MatteConfig(method=matte, key=key, background=plate,
-                            background_name=str(background) if background else "")
+    matte_kw = {"background_name": str(background)} if background is not None else {}
+    matte_cfg = MatteConfig(method=matte, key=key, background=plate, **matte_kw)
     loop_kw = {"cycles": cycles, "gait": gait, "max_seam": max_seam}
     for name, value in (("min", min_length), ("max", max_length)):
         if value is None:

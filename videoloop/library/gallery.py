@@ -163,7 +163,10 @@ def facts_rows(entry: Entry) -> list[tuple[str, str]]:
             ("Channels", _fmt(src.get("channels"))),
             ("Source", _fmt(src.get("name"))),
         ]
-    rows.append(("Added", _fmt(d.get("created"))))
+    created = str(d.get("created") or "")
+    if created.endswith("+00:00"):
+        created = created[:16].replace("T", " ") + " UTC"
+    rows.append(("Added", created or "–"))
     return rows
 
 

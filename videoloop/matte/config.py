@@ -17,6 +17,8 @@ __all__ = [
 
 METHODS = ("auto", "chroma", "difference", "none")
 KEY_NAMES = ("auto", "green", "blue")
+#: A given key's channels must spread at least this much (0..255): grey cannot be keyed.
+MIN_KEY_CHROMA = 16
 
 #: ``(inner, outer)`` used when :attr:`MatteConfig.inner` / ``outer`` are None.
 #: Chroma: distance from the key in the brightness-free chroma plane, as a
@@ -180,6 +182,8 @@ class MatteConfig:
         if self.method not in METHODS:
             raise ValueError(f"method: expected one of {METHODS}, got {self.method!r}")
         object.__setattr__(self, "key", parse_key(self.key))
+        if isinstance(self.key, tuple) and max(self.key) - min(self.key) < MIN_KEY_CHROMA:
+            raise ValueError(f"key: {self.key!r} is grey; a key colour needs a hue")
         if self.background is not None:
             bg = self.background
             if not isinstance(bg, np.ndarray) or bg.dtype != np.uint8 or bg.ndim != 3 or bg.shape[2] != 3:

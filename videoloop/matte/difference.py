@@ -26,7 +26,6 @@ __all__ = ["median_background", "match_exposure", "noise_sigma", "DifferenceBack
 #: Floor of the noise estimate (0..255 units), so that a noise-free synthetic
 #: clip does not turn one grey level of difference into a subject.
 MIN_SIGMA = 1.5
-_BLUR = None
 _SUM = np.ones((1, 3), dtype=np.float32)
 
 
@@ -84,8 +83,8 @@ def match_exposure(plate: np.ndarray, samples: np.ndarray) -> tuple[np.ndarray, 
 
 
 def _prepare(frame: np.ndarray) -> np.ndarray:
-    f = frame.astype(np.float32)
-    return f if _BLUR is None else cv2.GaussianBlur(f, _BLUR, 0)
+    # no blur: it would spread the subject into the narrow gaps between limbs
+    return frame.astype(np.float32)
 
 
 def noise_sigma(samples: np.ndarray, background: np.ndarray) -> np.ndarray:

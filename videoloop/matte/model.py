@@ -396,7 +396,10 @@ def _check_frame(frame, name: str) -> np.ndarray:
 def _check_aspect(shape, fit_shape, *, what: str, name: str = "") -> None:
     aspect = shape[1] / shape[0]
     fit_aspect = fit_shape[1] / fit_shape[0]
-    if abs(aspect / fit_aspect - 1.0) <= MAX_ASPECT_MISMATCH:
+    tolerance = MAX_ASPECT_MISMATCH
+    if what == "frame":  # a small analysis size rounds the aspect ratio
+        tolerance += 1.0 / min(fit_shape[:2])
+    if abs(aspect / fit_aspect - 1.0) <= tolerance:
         return
     size = f"{shape[1]}x{shape[0]}"
     fit = f"{fit_shape[1]}x{fit_shape[0]}"

@@ -25,7 +25,8 @@ from .body import BodyMap, find_body, measure
 from .conventions import UP_AXIS
 from .motion import Motion, forward_kinematics
 
-__all__ = ["facing", "travel_direction", "to_body_frame", "body_positions", "pose_features"]
+__all__ = ["facing", "travel_direction", "to_body_frame", "body_positions", "pose_features", "mean_posture",
+           "posture_gap"]
 
 
 def _horizontal_unit(v: np.ndarray) -> np.ndarray:
@@ -191,3 +192,33 @@ def pose_features(motion: Motion, *, body: BodyMap | None = None, velocity_s: fl
         vel = np.zeros_like(pose)
         travel = np.zeros((T, 3))
     return np.concatenate([pose, vel, travel], axis=1).astype(np.float32)
+
+
+def mean_posture(motion: Motion, *, middle: float = 0.6, body: BodyMap | None = None) -> np.ndarray:
+    """A walk's posture: mean joint positions relative to the hips, heading removed.
+
+    Over the middle ``middle`` fraction of the frames, every joint below the
+    hips relative to the hips, rotated about the vertical so that the walking
+    direction over those frames (:func:`travel_direction`) is +Z.
+
+    Returns
+    -------
+    (J_body, 3) ndarray of float64
+        In file units; X = left, Y = up, Z = forward.
+    """
+    if not 0 < middle <= 1:
+        raise ValueError(f"middle must be in (0, 1], got {middle!r}")
+    body = body or find_body(motion.skeleton)
+    P = forward_kinematics(motion).positions
+    T = len(P)
+    a = int(round(0.5 * (1 - middle) * T))
+    b = max(a + 1, int(round(0.5 * (1 + middle) * T)))
+    fwd = travel_direction(P, body, start=a, stop=b)
+    joints = [j for j in motion.skeleton.descendants(body.hips) if j != body.hips]
+    rel = to_body_frame(P[a:b][:, joints] - P[a:b][:, body.hips:body.hips + 1], fwd)
+    return rel.mean(axis=0)
+
+
+def posture_gap(a: np.ndarray, b: np.ndarray) -> float:
+    """Mean distance between corresponding joints of two postures (file units)."""
+    return float(np.linalg.norm(np.asarray(a) - np.asarray(b), axis=-1).mean())

@@ -57,11 +57,18 @@ def preset_to_dict(preset: StylePreset, *, digits: int = 4) -> dict:
         "source": preset.source,
         "reference": {k: [_num(v, 8) for v in q] for k, q in preset.reference.items()},
         "channels": [
-            {"joint": c.joint, "kind": c.kind, "axis": c.axis,
-             "x": [_num(v, digits) for v in c.function.x], "y": [_num(v, digits) for v in c.function.y]}
+            {"joint": c.joint, "kind": c.kind, "axis": c.axis, **_rounded_knots(c.function, digits)}
             for c in preset.channels
         ],
     }
+
+
+def _rounded_knots(f: TransferFunction, digits: int) -> dict:
+    """Knots rounded to ``digits`` decimals; knots whose x round alike are merged (y averaged)."""
+    x = np.round(f.x, digits)
+    ux, inv = np.unique(x, return_inverse=True)
+    y = np.bincount(inv, weights=f.y) / np.bincount(inv)
+    return {"x": [_num(v, digits) for v in ux], "y": [_num(v, digits) for v in y]}
 
 
 class _Damaged(Exception):
