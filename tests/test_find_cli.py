@@ -1,16 +1,13 @@
 """`videoloop find` end to end: outputs, report, exit codes, real clips."""
 
 import json
-import os
 import subprocess
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 from tests.conftest import SAMPLES, shared, write_sequence
-from videoloop.cli import main
 from videoloop.errors import EXIT_INPUT, EXIT_NO_LOOP, EXIT_NO_SUBJECT, EXIT_OUTPUT, EXIT_USAGE
 from videoloop.report import load_report
 

@@ -21,10 +21,8 @@ from __future__ import annotations
 
 import dataclasses
 import time
-from pathlib import Path
 from typing import Callable, Iterator
 
-import cv2
 import numpy as np
 
 from .errors import InputUnreadable, NoLoopFound, NoSubjectFound
