@@ -58,12 +58,16 @@ def is_true_cycle(length: int | None, period: float = PERIOD_FRAMES, tol: float 
 
 
 def _run_child(args: list[str]) -> tuple[dict | None, int, int, float]:
-    """Run ``python -m benchmarks._child ARGS``; return (json, exit status, peak RSS bytes, wall s)."""
+    """Run ``python -m benchmarks._child ARGS``; return (json, exit status, ru_maxrss, wall s).
+
+    Use the child's own ``peak_rss_bytes`` (VmHWM): ``ru_maxrss`` also counts
+    the parent's pages that the fork copied before ``exec``.
+    """
     return _run_measured([sys.executable, "-m", "benchmarks._child", *args], parse_json=True)
 
 
 def _run_measured(cmd: list[str], *, parse_json: bool = False):
-    """Run a command; peak RSS of exactly that child from ``os.wait4``."""
+    """Run a command; its exit status, ``ru_maxrss`` (from ``os.wait4``) and wall time."""
     t0 = time.perf_counter()
     with tempfile.TemporaryFile() as out, tempfile.TemporaryFile() as err:
         p = subprocess.Popen(cmd, stdout=out, stderr=err, cwd=str(Path(__file__).resolve().parents[1]))
@@ -211,18 +215,18 @@ def case_end_to_end(*, quick: bool) -> list[dict]:
 def case_memory(*, quick: bool) -> dict:
     height, base = (720, 3.75) if quick else (1080, 11.25)
     with tempfile.TemporaryDirectory() as tmp:
-        _, _, rss_import, _ = _run_measured(
-            [sys.executable, "-c", "import videoloop.cli, videoloop.pipeline, videoloop.export"])
+        imp, _, _, _ = _run_child(["import"])
+        rss_import = imp["peak_rss_bytes"]
         points = []
         for mult in (1, 4, 16):
             spec = ClipSpec(height, base * mult)
             path = ensure_clip(spec, log=_log)
-            cmd = [sys.executable, "-c", "from videoloop.cli import main; main()", "find", str(path),
-                   "-o", os.path.join(tmp, f"out{mult}.loop"), "--force", "-q"]
-            _, code, rss, wall = _run_measured(cmd)
-            points.append({"clip": spec.label, "multiple": mult, "frames": spec.n_frames, "exit": code,
+            data, _, _, wall = _run_child(["cli", "find", str(path), "-o", os.path.join(tmp, f"out{mult}.loop"),
+                                           "--force", "-q"])
+            rss = data["peak_rss_bytes"]
+            points.append({"clip": spec.label, "multiple": mult, "frames": spec.n_frames, "exit": data["exit"],
                            "peak_rss_bytes": rss, "ratio_to_import_rss": rss / rss_import, "wall_s": wall})
-            _log(f"  memory {spec.label}: peak {rss / MIB:.0f} MiB (exit {code})")
+            _log(f"  memory {spec.label}: peak {rss / MIB:.0f} MiB (exit {data['exit']})")
     n = np.array([p["frames"] for p in points], float)
     m = np.array([p["peak_rss_bytes"] for p in points], float)
     slope, icpt = np.polyfit(n, m, 1)
@@ -245,10 +249,12 @@ def case_peer(*, quick: bool) -> list[dict]:
         for mode in ("in_place", "cross"):
             spec = ClipSpec(height, 10, mode)
             path = ensure_clip(spec, log=_log)
-            ours, _, ours_rss, _ = _run_child(["find", str(path)])
+            ours, _, _, _ = _run_child(["find", str(path)])
+            ours_rss = ours["peak_rss_bytes"] if ours else None
             _log(f"  peer {spec.label}: ours {ours and ours['seconds']:.1f} s; running moviepy ...")
-            theirs, _, their_rss, _ = _run_child(["moviepy", str(path), "--window", str(window),
-                                                  "--threshold", "10", "--min-span", str(lc.min_seconds)])
+            theirs, _, _, _ = _run_child(["moviepy", str(path), "--window", str(window),
+                                          "--threshold", "10", "--min-span", str(lc.min_seconds)])
+            their_rss = theirs["peak_rss_bytes"] if theirs else None
             row = {"clip": spec.label, "mode": mode, "window_s": window, "distance_threshold": 10.0,
                    "ours": ours, "ours_peak_rss_bytes": ours_rss,
                    "moviepy": theirs, "moviepy_peak_rss_bytes": their_rss}
@@ -319,7 +325,7 @@ def print_table(res: dict) -> None:
               f"        {shares}; loop {r['loop_length']} ({'true cycle' if r['true_cycle'] else 'WRONG'})")
     mem = res.get("memory")
     if mem:
-        p(f"\n3. memory: peak RSS of `videoloop find` (child process; import-only {mem['import_only_rss_bytes'] / MIB:.0f} MiB)")
+        p(f"\n3. memory: peak RSS (VmHWM) of `videoloop find` incl. its exports (child process; import-only {mem['import_only_rss_bytes'] / MIB:.0f} MiB)")
         for pt in mem["points"]:
             p(f"  {pt['clip']:<12} {pt['multiple']:>3}x {pt['frames']:>6} frames  {pt['peak_rss_bytes'] / MIB:>7.0f} MiB"
               f"  ({pt['ratio_to_import_rss']:.1f}x import-only)  exit {pt['exit']}")
@@ -373,6 +379,7 @@ def main(argv=None) -> int:
         t0 = time.perf_counter()
         res[c] = CASES[c](quick=a.quick)
         _log(f"case {c} done in {time.perf_counter() - t0:.0f} s")
+        Path(a.out).write_text(json.dumps(res, indent=1))  # partial results survive an interrupted run
     res["targets"] = targets(res)
     Path(a.out).write_text(json.dumps(res, indent=1))
     print_table(res)

@@ -20,7 +20,7 @@ from hypothesis import given, settings, strategies as st
 
 from videoloop.cli import main
 from videoloop.library import EntryMeta, Library, add_bvh, check_id, slugify
-from videoloop.library.entry import ENTRY_VERSION, load_entry
+from videoloop.library.entry import ENTRY_VERSION, entry_from_dict, load_entry
 
 ROOT = Path(__file__).resolve().parent.parent
 SAMPLE = ROOT / "samples" / "walker_green.mp4"
@@ -72,7 +72,7 @@ def bvh_file(work):
     from videoloop.mocap.synth import synthetic_walk
 
     path = work / "Walk Take 1.bvh"
-    write_bvh(synthetic_walk(n_strides=1.0).motion, path)
+    write_bvh(synthetic_walk(n_strides=2.0).motion, path)  # stride: 36 frames at 30 fps
     return path
 
 
@@ -197,11 +197,29 @@ def test_add_bvh_records_its_facts(bvh_file, tmp_path):
     assert entry.data["mocap"]["style_preset"] == "styles/neutral.json"
     stored = entry.folder / entry.files["bvh"]
     assert stored.read_bytes() == bvh_file.read_bytes() and stored.name == "walk-take-1.bvh"
+    cycle = entry.data["mocap"]["cycle"]
+    assert cycle["length"] == 36 and cycle["good"]  # the designed stride
+    preview = entry.data["mocap"]["preview"]
+    assert preview["figure"] == "shaded" and preview["frames"] == [cycle["start"], cycle["stop"], 1]
     from videoloop.export import inspect_gif
 
-    assert inspect_gif(entry.folder / entry.files["gif"]).n_frames > 10
+    assert inspect_gif(entry.folder / entry.files["gif"]).n_frames == preview["n_frames"] > 10
     res = run(*lib_args(lib, "list"))
     assert res.exit_code == 0 and re.search(r"style neutral +damaged", res.stdout)
+
+
+def test_add_bvh_of_any_skeleton(tmp_path):
+    """A skeleton that is not a walker: filed, no cycle, a stick-figure preview."""
+    from videoloop.mocap import write_bvh
+    from videoloop.mocap.synth import turning_joint
+
+    path = tmp_path / "arm.bvh"
+    write_bvh(turning_joint(n_frames=40), path)
+    lib = Library(tmp_path / "lib")
+    entry = add_bvh(lib, path, EntryMeta(subject="other", motion="wave"))
+    assert entry.data["mocap"]["cycle"] is None
+    assert entry.data["mocap"]["preview"]["figure"] == "stick"
+    assert entry.data["source"]["joints"] == 4 and entry.data["source"]["total_frames"] == 40
 
 
 def test_add_bad_bvh_is_exit_4(tmp_path):
@@ -253,6 +271,16 @@ def test_damaged_entries_are_reported_and_skipped(mixed_library):
     lib = mixed_library
     (lib / "entries" / "child-walk-walker-green" / "entry.json").write_text("{ not json")
     (lib / "entries" / "run" / "entry.json").write_text(json.dumps({"schema": "videoloop.library.entry"}))
+    female = lib / "entries" / "female-walk-walker-green"
+    for role, rel, why in (("report", "/etc/hostname", "unsafe path"), ("report", "../run/entry.json", "unsafe path"),
+                           ("secret", "link.txt", "leads outside")):
+        data = json.loads((female / "entry.json").read_text())
+        data["files"][role] = rel
+        (female / "link.txt").unlink(missing_ok=True)
+        (female / "link.txt").symlink_to("/etc/hostname")
+        with pytest.raises(ValueError, match=why):
+            entry_from_dict(data, female)
+    (female / "link.txt").unlink()
     res = run(*lib_args(lib, "list", "--json"))
     assert res.exit_code == 0
     data = json.loads(res.stdout)

@@ -61,7 +61,7 @@ def site(tmp_path_factory):
     loop = root / "walk.loop"
     assert run("find", SAMPLE, "-o", loop, "-q").exit_code == 0
     bvh = root / "run.bvh"
-    write_bvh(synthetic_walk(n_strides=1.0).motion, bvh)
+    write_bvh(synthetic_walk(n_strides=2.0).motion, bvh)
     lib = root / "lib"
     from videoloop.style import learn, save_preset
 
@@ -142,6 +142,7 @@ def test_entry_page_files(site):
     assert "child-walk-frames/loop.json" in names and "child-walk-frames/import_loop.py" in names
     mocap = (site / "entries" / "mocap-run" / "index.html").read_text()
     assert {"run.bvh", "preview.gif"} <= {a["href"] for a in Tags(mocap).find("a") if "download" in a}
+    assert '<th scope="row">Cycle</th><td>36 frames' in mocap  # the synthetic walk's stride
 
 
 # ------------------------------------------------------------------ in Chromium
@@ -224,3 +225,24 @@ def test_broken_image_is_marked(site, tmp_path):
     marks = {a["src"].split("/")[1]: a.get("data-ok") for a in dom.find("img")}
     assert marks == {"female-walk-quotes": "1", "child-walk": "0", "mocap-run": "1"}
     assert dom.find("body")[0]["data-images-broken"] == "1"
+
+
+def test_entry_removed_during_build_is_skipped(site, tmp_path, monkeypatch):
+    """An entry whose files vanish while the gallery is built is skipped, not fatal."""
+    from videoloop.library import Library, build_gallery
+    from videoloop.library import gallery as gallery_mod
+
+    lib = Library(site.parent / "lib")
+    real = gallery_mod._link_or_copy
+
+    def vanishing(src, dst):
+        if "child-walk" in src.parts:
+            raise FileNotFoundError(2, "No such file or directory", str(src))
+        real(src, dst)
+
+    monkeypatch.setattr(gallery_mod, "_link_or_copy", vanishing)
+    info = build_gallery(lib, tmp_path / "site")
+    assert set(info.entries) == IDS - {"child-walk"}
+    assert {p.folder.name for p in info.skipped} == {"broken-one", "child-walk"}
+    assert not (tmp_path / "site" / "entries" / "child-walk").exists()
+    assert "child-walk" in (tmp_path / "site" / "index.html").read_text()  # listed as skipped

@@ -191,3 +191,15 @@ def test_damaged_presets_are_input_unreadable(tmp_path, elderly, damage, words):
     with pytest.raises(InputUnreadable, match=words):
         load_preset(path)
     assert list_presets(tmp_path)[0].error is not None
+
+
+def test_a_preset_from_another_skeleton_warns(elderly):
+    from videoloop.mocap.motion import Skeleton
+
+    n, _, p = elderly
+    sk = n.skeleton
+    offsets = np.array(sk.offsets)
+    offsets[1:4] = offsets[1:4][:, [1, 0, 2]]  # the spine's bones along X instead of Y
+    other = n.replace(skeleton=Skeleton(sk.names, sk.parents, offsets, sk.channels, sk.end_sites))
+    with pytest.warns(UserWarning, match="bones point elsewhere"):
+        embed(other, p, retime=False, feet=False)

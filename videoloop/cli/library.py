@@ -175,7 +175,11 @@ def list_(ctx, motion, subject, tags, kind, as_json, quiet):
         if e.kind == "loop":
             what = f"{s['loop_frames']} frames, {_num(s['seconds'])} s, seam {_num(s['seam_ratio'])}"
         else:
-            what = f"BVH {s['total_frames']} frames at {_num(s['fps'], 'g')} fps" + (f", style {s['style']}" if s["style"] else "")
+            what = f"BVH {s['total_frames']} frames at {_num(s['fps'], 'g')} fps"
+            if s["loop_frames"]:
+                what += f", cycle {s['loop_frames']}"
+            if s["style"]:
+                what += f", style {s['style']}"
         tags_txt = f"  [{', '.join(e.tags)}]" if e.tags else ""
         click.echo(f"{e.id:<32} {e.kind:<5} {e.subject:<8} {e.motion:<8} {what}  {e.title}{tags_txt}")
     for s in styles:

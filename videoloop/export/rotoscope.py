@@ -145,7 +145,6 @@ def write_rotoscope(
             "scene_start": 1,
             "plane_height": float(plane_height),
             "plane_height_cm": float(plane_height) * 100.0,
-            "export_dir": str(dest_dir.resolve()),
         }
         (tmp / BLENDER_SCRIPT).write_text(render_script("blender", config))
         (tmp / MAYA_SCRIPT).write_text(render_script("maya", config))

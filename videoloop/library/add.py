@@ -14,7 +14,7 @@ import shutil
 from pathlib import Path
 
 from ..errors import InputUnreadable, NoLoopFound
-from .assets import add_standard_exports, bvh_facts, loop_facts, write_mocap_preview
+from .assets import add_standard_exports, bvh_facts, loop_facts, mocap_cycle, write_mocap_preview
 from .entry import Entry, check_slug
 from .store import Library
 
@@ -178,7 +178,11 @@ def add_loop_folder(library: Library, loop_dir, meta: EntryMeta, *, progress=Non
 
 
 def add_bvh(library: Library, path, meta: EntryMeta, *, preview: bool = True) -> Entry:
-    """File a motion-capture clip: the BVH file, its facts, a stick-figure preview GIF.
+    """File a motion-capture clip: the BVH file, its facts, its walk cycle, a preview GIF.
+
+    The cycle (``entry.json`` ``mocap.cycle``, null when none is found) is
+    chosen by :func:`videoloop.mocap.gait.walk_cycle`; the preview GIF plays
+    it (see :func:`~videoloop.library.assets.write_mocap_preview`).
 
     Raises
     ------
@@ -196,9 +200,10 @@ def add_bvh(library: Library, path, meta: EntryMeta, *, preview: bool = True) ->
         bvh_name = (check_slug(path.stem, name="path") + ".bvh")
         shutil.copyfile(path, staged / bvh_name)
         files = {"bvh": bvh_name}
-        extra = {}
+        cycle = mocap_cycle(motion)
+        extra = {"cycle": cycle}
         if preview:
-            extra["preview"] = write_mocap_preview(motion, staged / "preview.gif")
+            extra["preview"] = write_mocap_preview(motion, staged / "preview.gif", cycle=cycle)
             files["gif"] = "preview.gif"
         fields = meta.fields(path.name)
         entry_meta = {

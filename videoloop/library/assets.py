@@ -36,11 +36,15 @@ __all__ = [
     "add_standard_exports",
     "loop_facts",
     "bvh_facts",
+    "mocap_cycle",
     "write_mocap_preview",
+    "MOCAP_BACKGROUND",
 ]
 
 #: Background of the movie and the mocap preview (the find preview's grey).
 LIBRARY_BACKGROUND = "#d9d9d4"
+#: Background of the shaded mocap figure (its near limbs are light).
+MOCAP_BACKGROUND = "#4b5361"
 #: The movie repeats the loop at least this long.
 MOVIE_MIN_SECONDS = 4.0
 _PLATE_CELL_HEIGHT = 160
@@ -243,34 +247,88 @@ def _side_view(positions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return along, up
 
 
-def write_mocap_preview(motion, dest, *, size: int = 160, max_frames: int = 120) -> dict:
-    """Draw a looping side-view stick-figure GIF of a motion (root followed).
+def mocap_cycle(motion) -> dict | None:
+    """The walk cycle of a mocap clip, or None when none is found.
+
+    Found by :func:`videoloop.mocap.gait.walk_cycle` (the video-looping
+    selection on pose features). Frame indices are 0-based, ``stop``
+    inclusive, as in a loop report.
+    """
+    from ..errors import NoLoopFound
+    from ..mocap.gait import walk_cycle
+
+    try:
+        sel = walk_cycle(motion)
+    except (NoLoopFound, ValueError):  # not a walk: no feet, or no step fits
+        return None
+    c = sel.best
+    if c is None:
+        return None
+    return {
+        "start": int(c.start), "stop": int(c.stop), "length": int(c.length),
+        "seconds": round(c.length / motion.fps, 4), "seam_ratio": round(float(c.seam_ratio), 4),
+        "good": bool(sel.good), "best_frames": f"{c.stop}-{c.start}", "range": int(c.stop - c.start),
+        "method": "videoloop.mocap.gait.walk_cycle (pose features)",
+    }
+
+
+def write_mocap_preview(motion, dest, *, cycle: dict | None = None, size: int = 180,
+                        max_frames: int = 90) -> dict:
+    """Write a looping GIF of a motion seen from the side, the camera following the hips.
+
+    A humanoid is drawn with :func:`videoloop.mocap.render.render_rgba`
+    (shaded limbs); any other skeleton as a stick figure.
 
     Parameters
     ----------
     motion : videoloop.mocap.Motion
     dest : str or Path
         The ``.gif`` to write (the caller owns the folder).
+    cycle : dict, optional
+        From :func:`mocap_cycle`: when good, the preview is that cycle (it
+        loops seamlessly); otherwise the clip's start.
     size : int
-        Height and width of the square preview, px.
+        Height of the preview, px (the width is 4/5 of it).
     max_frames : int
-        The motion is sampled down to at most this many frames.
+        At most this many frames (and at most 30 fps) when there is no cycle.
 
     Returns
     -------
     dict
-        ``n_frames``, ``fps``, ``width``, ``height`` of the GIF.
+        ``n_frames``, ``fps``, ``width``, ``height``, ``frames`` (the source
+        frames shown: start, stop, step) and ``figure`` ({'shaded', 'stick'}).
     """
     from ..export.gif import write_gif
-    from ..mocap import forward_kinematics
 
     if size < 32:
         raise ValueError(f"size: must be >= 32 px, got {size!r}")
-    # at most max_frames frames, and at most 30 fps (browsers play GIF delays under 20 ms slowly)
-    step = max(1, math.ceil(motion.n_frames / max_frames), math.ceil(motion.fps / 30.0 - 1e-9))
+    if cycle is not None and cycle.get("good"):
+        start, stop, step = int(cycle["start"]), int(cycle["stop"]), 1
+    else:
+        step = max(1, math.ceil(motion.fps / 30.0 - 1e-9))
+        start, stop = 0, min(motion.n_frames, max_frames * step) - 1
+    part = motion.replace(values=motion.values[start: stop + 1: step], frame_time_s=motion.frame_time_s * step)
+    fps = motion.fps / step
+    try:
+        from ..mocap.render import RenderConfig, render_rgba
+
+        frames = list(render_rgba(part, config=RenderConfig(width=size * 4 // 5, height=size, camera="follow")))
+        figure, background = "shaded", MOCAP_BACKGROUND
+    except (ImportError, ValueError):  # not a humanoid the renderer knows (or no renderer)
+        frames = _stick_frames(part, size=size)
+        figure, background = "stick", LIBRARY_BACKGROUND
+    info = write_gif(frames, dest, fps=fps, background=background, colors=64)
+    return {"n_frames": info.n_frames, "fps": round(fps, 4), "width": info.width, "height": info.height,
+            "frames": [start, stop, step], "figure": figure}
+
+
+def _stick_frames(motion, *, size: int) -> list:
+    """Side-view stick figure frames (root followed), (size, size, 4) uint8 each."""
+    from ..mocap import forward_kinematics
+
     fk = forward_kinematics(motion)
-    pos = fk.positions[::step]
-    ends = fk.end_sites[::step]
+    pos = fk.positions
+    ends = fk.end_sites
     J = pos.shape[1]
     both_along, both_up = _side_view(np.concatenate([pos, np.where(np.isnan(ends), pos, ends)], axis=1))
     along, e_along = both_along[:, :J], both_along[:, J:]
@@ -299,6 +357,4 @@ def write_mocap_preview(motion, dest, *, size: int = 160, max_frames: int = 120)
                 cv2.line(img, tuple(map(int, joints[t, j])), tuple(map(int, tips[t, j])),
                          (30, 30, 40, 255), 2, cv2.LINE_8)
         frames.append(img)
-    fps = motion.fps / step
-    info = write_gif(frames, dest, fps=fps, background=LIBRARY_BACKGROUND)
-    return {"n_frames": info.n_frames, "fps": round(fps, 4), "width": info.width, "height": info.height}
+    return frames

@@ -184,7 +184,7 @@ class Entry:
     def summary(self) -> dict:
         """The fields ``list`` shows and the index keeps."""
         d = self.data
-        loop = d.get("loop") or {}
+        loop = d.get("loop") or (d.get("mocap") or {}).get("cycle") or {}
         src = d.get("source") or {}
         return {
             "id": d["id"], "kind": d["kind"], "title": d["title"], "subject": d["subject"],
@@ -247,11 +247,14 @@ def entry_from_dict(data, folder: Path, *, expected_id: str | None = None) -> En
         raise ValueError("entry.json tags must be strings")
     if data["kind"] == "loop" and not isinstance(data.get("loop"), dict):
         raise ValueError("entry.json of a loop has no 'loop' object")
+    inside = folder.resolve()
     for role, rel in data["files"].items():
         if not _safe_rel(rel):
             raise ValueError(f"entry.json file {role!r} has an unsafe path {rel!r}")
         if not (folder / rel).exists():
             raise ValueError(f"entry.json lists {role!r} = {rel!r}, which is missing")
+        if not (folder / rel).resolve().is_relative_to(inside):
+            raise ValueError(f"entry.json file {role!r} = {rel!r} leads outside the entry (a link)")
     return Entry(folder=folder, data=data)
 
 

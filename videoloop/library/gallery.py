@@ -163,6 +163,15 @@ def facts_rows(entry: Entry) -> list[tuple[str, str]]:
             ("Channels", _fmt(src.get("channels"))),
             ("Source", _fmt(src.get("name"))),
         ]
+        cycle = (d.get("mocap") or {}).get("cycle")
+        if cycle:
+            rows += [
+                ("Cycle", f"{cycle['length']} frames ({cycle['start']}..{cycle['stop']}), "
+                          f"{_fmt(cycle.get('seconds'))} s{'' if cycle.get('good') else ' (poor seam)'}"),
+                ("Best frames", _fmt(cycle.get("best_frames"))),
+                ("Range", _fmt(cycle.get("range"))),
+                ("Seam ratio", _fmt(cycle.get("seam_ratio"))),
+            ]
     created = str(d.get("created") or "")
     if created.endswith("+00:00"):
         created = created[:16].replace("T", " ") + " UTC"
@@ -197,7 +206,10 @@ def _card(entry: Entry, assets: dict) -> str:
         meta = f"{_e(d['motion'])} · {_e(d['subject'])} · {_fmt(loop.get('length'))} frames · {_fmt(loop.get('seconds'))} s"
     else:
         src = d.get("source") or {}
+        cycle = (d.get("mocap") or {}).get("cycle")
         meta = f"{_e(d['motion'])} · {_e(d['subject'])} · BVH {_fmt(src.get('total_frames'))} frames"
+        if cycle and cycle.get("good"):
+            meta += f" · cycle {cycle['length']} frames"
         if d.get("style"):
             meta += f" · {_e(d['style'])}"
     return (

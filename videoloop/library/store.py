@@ -368,6 +368,8 @@ class Library:
             check_id(entry_id)
         except ValueError:
             raise NoSuchEntry(self.root, entry_id) from None
+        if not (self.entries_dir / entry_id).is_dir():  # before locking: never create a library here
+            raise NoSuchEntry(self.root, entry_id)
         with self.lock():
             folder = self.entries_dir / entry_id
             if not folder.is_dir():

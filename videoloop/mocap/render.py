@@ -54,6 +54,10 @@ class RenderConfig:
         Limb thickness as a fraction of the leg length.
     supersample : int
         Draw at this many times the size and scale down (smoother edges).
+    scale : float, optional
+        Pixels per file unit; default: fit the figure (and, for a fixed
+        camera, the whole walk) into the frame. Give one value to draw
+        several walks at the same size.
     """
 
     width: int = 640
@@ -62,6 +66,7 @@ class RenderConfig:
     margin: float = 0.08
     thickness: float = 0.085
     supersample: int = 2
+    scale: float | None = None
 
     def __post_init__(self):
         if self.camera not in ("fixed", "follow"):
@@ -74,6 +79,8 @@ class RenderConfig:
             raise ValueError(f"thickness must be in (0, 0.5), got {self.thickness!r}")
         if self.supersample not in (1, 2, 3, 4):
             raise ValueError(f"supersample must be 1..4, got {self.supersample!r}")
+        if self.scale is not None and not self.scale > 0:
+            raise ValueError(f"scale must be positive, got {self.scale!r}")
 
 
 @dataclass(frozen=True, eq=False)
@@ -149,6 +156,8 @@ def render_layout(motion: Motion, *, config: RenderConfig = RenderConfig(), body
         span = float(np.max(np.abs(sx - hips_x[:, None]))) + pad
         scale = min((W - 2 * m) / max(2 * span, 1e-9), (H - 2 * m) / max(top - ground + pad, 1e-9))
         cx = gaussian_filter1d(hips_x, sigma=2.0, mode="nearest") if len(P) > 1 else hips_x
+    if config.scale is not None:
+        scale = config.scale
     ground_line = int(round(H - m))
     layout = RenderLayout(screen=np.zeros(P.shape[:2] + (2,)), depth=depth, scale=float(scale),
                           ground_line=ground_line, pivot_x=W / 2 + (hips_x - cx) * scale, forward=fwd,

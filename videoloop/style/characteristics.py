@@ -21,7 +21,7 @@ the heading frame. The paper writes the map as ``v' = v . f(v)``; here
 
 from __future__ import annotations
 
-import dataclasses
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -30,7 +30,7 @@ from scipy.spatial.transform import Rotation
 from ..mocap.body import BODY_PARTS, BodyMap, find_body
 from ..mocap.feet import plant_feet
 from ..mocap.gait import Gait, Step, analyse_gait
-from ..mocap.motion import Motion, resample_at
+from ..mocap.motion import Motion, local_translations, resample_at
 from .space import TRANSLATION_AXES, compose, decompose, from_relative, relative_channels
 from .transfer import TransferFunction
 
@@ -154,6 +154,43 @@ def _source_of(m: Motion, path) -> dict:
             "fps": m.fps}
 
 
+def _fixed_offsets(m: Motion) -> dict:
+    """Each joint's local translation where it does not move (position channels replace OFFSETs)."""
+    t = local_translations(m)
+    if len(t) == 0:
+        return dict(zip(m.skeleton.names, m.skeleton.offsets))
+    still = np.ptp(t, axis=0).max(axis=1) < 1e-6
+    return {name: t[0, j] for j, name in enumerate(m.skeleton.names) if still[j]}
+
+
+def _bone_directions(m: Motion) -> dict:
+    """Unit direction of each fixed, non-zero bone (the joint frames the maps live in)."""
+    out = {}
+    for name, off in _fixed_offsets(m).items():
+        n = float(np.linalg.norm(off))
+        if n > 1e-6:
+            out[name] = [round(float(v) / n, 3) for v in off]
+    return out
+
+
+def _check_skeleton(motion: Motion, preset: StylePreset) -> None:
+    bones = preset.source.get("bones") or {}
+    off = _fixed_offsets(motion)
+    bad = []
+    for name, d in bones.items():
+        o = off.get(name)
+        if o is None or np.linalg.norm(o) < 1e-6:
+            continue
+        cos = float(np.dot(o, d) / (np.linalg.norm(o) * max(np.linalg.norm(d), 1e-9)))
+        if cos < np.cos(np.deg2rad(30)):
+            bad.append(name)
+    if bad:
+        warnings.warn(
+            f"style {preset.name!r} was learned on a skeleton whose bones point elsewhere ({', '.join(bad[:4])}"
+            f"{', ...' if len(bad) > 4 else ''}); its maps assume that skeleton's joint frames, so the result "
+            "will be wrong: learn the style on this skeleton", stacklevel=3)
+
+
 def learn(neutral: Motion, styled: Motion, *, name: str, strength: float = 0.5,
           neutral_path=None, styled_path=None, licence: str | None = None) -> StylePreset:
     """Learn a characteristic from a neutral walk and the same walk performed with it.
@@ -166,7 +203,9 @@ def learn(neutral: Motion, styled: Motion, *, name: str, strength: float = 0.5,
         The characteristic ("elderly", "sad", ...).
     strength : float
         Mean-filter strength in [0, 1] for every channel's map (0: none,
-        1: complete average, i.e. a constant shift).
+        1: complete average, i.e. a constant shift). The default 0.5 is the
+        value that best reproduces the styled take itself on the Bandai
+        Namco walks (``evaluation/style_transfer.py``, column "self").
     neutral_path, styled_path : str or Path, optional
         Recorded in the preset's provenance.
     licence : str, optional
@@ -236,6 +275,7 @@ def learn(neutral: Motion, styled: Motion, *, name: str, strength: float = 0.5,
         "neutral_step_frames": float(np.mean([a.frames for a, _ in pairs])),
         "styled_step_frames": float(np.mean([b.frames for _, b in pairs])),
         "licence": licence,
+        "bones": _bone_directions(neutral),
     }
     return StylePreset(name=name, channels=tuple(channels), reference=reference, timing_ratio=ratio,
                        strength=float(strength), source=source)
@@ -369,6 +409,11 @@ def embed(motion: Motion, style, start: int = 0, end: int | None = None, *, stre
         raise ValueError(f"hand_over_s must be >= 0, got {hand_over_s!r}")
     weighted = _weighted(style)
     body = find_body(motion.skeleton)
+    for preset, _ in weighted:
+        _check_skeleton(motion, preset)
+        if not set(preset.reference) & set(motion.skeleton.names):
+            raise ValueError(f"style {preset.name!r} maps joints {', '.join(sorted(preset.reference)[:4])}, ...; "
+                             f"none of them is in this skeleton")
     allowed, with_travel = _part_joints(motion, body, parts)
     dec = decompose(motion, body=body)
     ramp = int(round(hand_over_s * motion.fps))
@@ -409,8 +454,3 @@ def embed(motion: Motion, style, start: int = 0, end: int | None = None, *, stre
         out = _retime(out, start, end, mix_ratio(weighted, strength=strength), ramp)
     label = "+".join(p.name if w == 1 else f"{p.name}={w:g}" for p, w in weighted)
     return out.replace(name=f"{motion.name}+{label}" if motion.name else label)
-
-
-def scaled(preset: StylePreset, **changes) -> StylePreset:
-    """A copy of ``preset`` with fields replaced (``name=``, ``source=``...)."""
-    return dataclasses.replace(preset, **changes)

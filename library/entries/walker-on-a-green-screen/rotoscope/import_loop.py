@@ -20,7 +20,7 @@ import sys
 
 import bpy
 
-CONFIG = {'export_dir': '/work/main/.library.tmp-sqkwkvcj/entries/.staging-myjmdm8v/entry/rotoscope',
+CONFIG = {'export_dir': '/work/main/.library.tmp-p56oasb3/entries/.staging-1i1h567f/entry/rotoscope',
  'files': ['loop.0001.png',
            'loop.0002.png',
            'loop.0003.png',
