@@ -8,8 +8,8 @@ may make, not features:
 
 - ``yuv_area``: scale in swscale as yuv420p -> yuv420p (AREA) and only then
   convert to rgb24, instead of scaling and converting in one rgb24 step;
-- ``prefetch``: decode (and convert) frames in a background thread, a few
-  frames ahead of the matte, so decoding overlaps analysis;
+- ``analysis_size=N``: match and track at a smaller size than the default
+  640 (a FindConfig setting, no patch);
 - ``keyframe_pilots``: pick the matte's pilot frames at and just after
   keyframes and seek to each group, instead of spreading them evenly (which
   decodes the whole clip once more before the main pass).
@@ -20,10 +20,8 @@ from __future__ import annotations
 import argparse
 import bisect
 import json
-import queue
 import statistics
 import sys
-import threading
 import time
 from contextlib import ExitStack, contextmanager
 
@@ -46,43 +44,6 @@ def _to_rgb_yuv_area(self, frame, size):
         return frame.to_ndarray(format="rgb24")
     small = frame.reformat(format="yuv420p", width=size[0], height=size[1], interpolation="AREA")
     return small.to_ndarray(format="rgb24")
-
-
-def _prefetching(original):
-    def iter_frames(self, *, max_side=None):
-        q: queue.Queue = queue.Queue(maxsize=8)
-        done = object()
-        stop = threading.Event()
-
-        def work():
-            try:
-                for item in original(self, max_side=max_side):
-                    if stop.is_set():
-                        break
-                    q.put(item)
-                q.put(done)
-            except BaseException as err:  # hand the error to the consumer
-                q.put(err)
-
-        t = threading.Thread(target=work, daemon=True)
-        t.start()
-        try:
-            while True:
-                item = q.get()
-                if item is done:
-                    return
-                if isinstance(item, BaseException):
-                    raise item
-                yield item
-        finally:
-            stop.set()
-            while t.is_alive():
-                try:
-                    q.get_nowait()
-                except queue.Empty:
-                    t.join(0.01)
-
-    return iter_frames
 
 
 def _keyframes(path) -> list[int]:
@@ -148,12 +109,10 @@ def experiment(name: str):
 
     with ExitStack() as stack:
         for part in filter(None, name.split("+")):
-            if part == "baseline":
+            if part == "baseline" or part.startswith("analysis_size="):
                 continue
             if part == "yuv_area":
                 stack.enter_context(_patched(source._VideoSource, "_to_rgb", _to_rgb_yuv_area))
-            elif part == "prefetch":
-                stack.enter_context(_patched(source.Source, "iter_frames", _prefetching(source.Source.iter_frames)))
             elif part == "keyframe_pilots":
                 stack.enter_context(_patched(pipeline, "_pilot_indices", _keyframe_pilot_indices))
                 stack.enter_context(_patched(source._VideoSource, "_read_sorted", _read_sorted_by_keyframe))
@@ -162,7 +121,8 @@ def experiment(name: str):
         yield
 
 
-NAMES = ("baseline", "yuv_area", "prefetch", "keyframe_pilots", "yuv_area+prefetch+keyframe_pilots")
+NAMES = ("baseline", "yuv_area", "keyframe_pilots", "analysis_size=480", "analysis_size=320",
+         "yuv_area+keyframe_pilots+analysis_size=320")
 
 
 def main(argv=None) -> int:
@@ -183,9 +143,13 @@ def main(argv=None) -> int:
     for r in range(a.repeats):
         decode.append(_timed(lambda: _decode(path, None)))
         for n in NAMES:
+            cfg = FindConfig()
+            for part in n.split("+"):
+                if part.startswith("analysis_size="):
+                    cfg = FindConfig(analysis_size=int(part.split("=")[1]))
             with experiment(n):
                 t0 = time.perf_counter()
-                res = find_loop(path, FindConfig())
+                res = find_loop(path, cfg)
                 times[n].append(time.perf_counter() - t0)
             info[n] = {"timings_s": res.timings_s, "loop": None if res.loop is None else
                        [res.loop.start, res.loop.stop, res.loop.length], "pilots": len(res.pilot_frames),

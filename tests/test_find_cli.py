@@ -163,3 +163,30 @@ def test_find_with_exports(tmp_path):
                          tmp_path)
     assert code == EXIT_USAGE and "poster" in err
     assert not (tmp_path / "x.loop").exists()
+
+
+def test_find_on_a_bvh_walk_reports_the_stride(tmp_path):
+    from videoloop.mocap import write_bvh
+    from videoloop.mocap.synth import synthetic_walk
+
+    walk = synthetic_walk(n_strides=4, stride_frames=36)
+    write_bvh(walk.motion, tmp_path / "walk.bvh")
+    code, out, err = run(["find", str(tmp_path / "walk.bvh"), "-o", "w.loop", "--export", "plate"], tmp_path)
+    assert code == 0, err
+    report = json.loads((tmp_path / "w.loop" / "report.json").read_text())
+    assert report["source"]["kind"] == "bvh" and report["loop"]["length"] == 36
+    assert report["loop"]["seam_ratio"] <= 1.2
+    assert len(list((tmp_path / "w.loop" / "frames").glob("loop.*.png"))) == 36
+    assert (tmp_path / "w.loop" / "plate.png").exists() and (tmp_path / "w.loop" / "loop.gif").exists()
+    # the saved report exports again through the same code
+    code, out, err = run(["export", "w.loop", "--gif", "-o", "again", "--every", "2"], tmp_path)
+    assert code == 0, err
+
+
+def test_find_on_a_real_bvh_walk(tmp_path):
+    bvh = shared("mocap/bandai-namco-1/dataset-1_walk_normal_001.bvh")
+    code, out, err = run(["find", str(bvh), "-o", "b.loop"], tmp_path)
+    assert code == 0, err
+    report = json.loads((tmp_path / "b.loop" / "report.json").read_text())
+    assert 28 <= report["loop"]["length"] <= 36  # one stride (the feet measure 32 frames)
+    assert "stride" in report["period"]["choice"]

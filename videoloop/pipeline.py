@@ -461,6 +461,11 @@ def iter_loop_rgba(report, *, frames=None, source=None, model=None, progress: Pr
     from .report import check_source
 
     path = check_source(report, source)
+    if report.source.get("kind") == "bvh":
+        from .mocap.find import iter_mocap_rgba
+
+        yield from iter_mocap_rgba(path, report.loop_frames() if frames is None else frames)
+        return
     if model is None:
         model = refit_matte(report, path)
     plan = report.crop_plan()

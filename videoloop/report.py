@@ -143,6 +143,56 @@ def report_dict(result, *, files: dict | None = None) -> dict:
     }
 
 
+def mocap_report_dict(result, *, files: dict | None = None) -> dict:
+    """The report of a :class:`~videoloop.mocap.find.MocapLoopResult`, in the same shape."""
+    from . import __version__
+    from .mocap.find import MOCAP_RENDER, mocap_ground_line
+    from .pipeline import thesis_line
+
+    motion = result.motion
+    fps = float(motion.fps)
+    sel = result.selection
+    loop = _candidate(result.loop, fps, good=result.good)
+    if loop is not None:
+        loop["cycles"] = result.config.cycles
+    period = sel.period
+    n = motion.n_frames
+    return {
+        "version": REPORT_VERSION,
+        "tool": f"videoloop {__version__}",
+        "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+        "source": {
+            "path": result.path, "name": Path(result.path).name, "kind": "bvh", "fps": fps,
+            "fps_assumed": False, "total_frames": n, "decoded_frames": n,
+            "width": MOCAP_RENDER.width, "height": MOCAP_RENDER.height,
+            "duration_s": round(n / fps, 4), "frame_delays_s": None, "trim": {"start": 0, "end": n - 1},
+            "joints": len(motion.skeleton.names) if hasattr(motion.skeleton, "names") else None,
+            **source_fingerprint(result.path),
+        },
+        "summary": thesis_line(n, result.loop) if result.loop is not None else None,
+        "loop": loop,
+        "alternatives": [_candidate(c, fps, good=bool(c.seam_ratio <= sel.max_seam)) for c in sel.alternatives],
+        "compound": None,
+        "period": None if period is None else {
+            "frames": period.period_frames, "step_frames": period.step_frames, "minima": list(period.minima),
+            "choice": period.choice + ("" if not math.isfinite(result.stride_frames) else
+                                       f"; the feet measure a stride of {result.stride_frames:.1f} frames"),
+            "gait": "any (pose features tell the legs apart)",
+            "lag_profile": [None if not math.isfinite(v) else round(float(v), 4) for v in period.profile],
+        },
+        "thresholds": {"max_seam": sel.max_seam, "min_length": sel.length_limits[0],
+                       "max_length": sel.length_limits[1]},
+        "usable": [[0, n - 1]],
+        "track": [],
+        "crop": {"width": MOCAP_RENDER.width, "height": MOCAP_RENDER.height,
+                 "ground_line": mocap_ground_line(result.path), "margin": 0, "align": "feet", "floor_y": None},
+        "matte": {"method": "none", "picked": "mocap: the figure is drawn, not matted"},
+        "params": {"loop": dataclasses.asdict(result.config), "render": dataclasses.asdict(MOCAP_RENDER)},
+        "timings_s": {},
+        "files": files or {},
+    }
+
+
 def write_report(report: dict, path) -> None:
     """Write a report dict as indented JSON (the caller makes it atomic)."""
     Path(path).write_text(json.dumps(report, indent=1, allow_nan=False) + "\n")

@@ -57,6 +57,28 @@ def build_config(*, fps, start, end, matte, key, background, min_length, max_len
     )
 
 
+def summary_lines(report: dict) -> list[str]:
+    """What ``find`` prints: the clip, the period's reasoning, the thesis' line."""
+    src = report["source"]
+    runs = report["usable"]
+    tracked = f"subject tracked in frames {runs[0][0]}-{runs[-1][1]}" if runs else "subject never usable"
+    what = "poses" if src["kind"] == "bvh" else f"{src['width']}x{src['height']}"
+    lines = [f"{src['name']}: {src['total_frames']} frames at {src['fps']:.4g} fps, {what}; {tracked}; "
+             f"matte: {report['matte'].get('method')}"]
+    if report.get("period"):
+        lines.append(f"period: {report['period']['choice']}")
+    loop = report.get("loop")
+    if loop:
+        lines.append(f"{report['summary']}  ({loop['seconds']:.2f} s, {loop['length']} frames "
+                     f"{loop['start']}..{loop['stop']}, seam ratio {loop['seam_ratio']:.2f})")
+    compound = report.get("compound")
+    if compound:
+        jumps = ", ".join(f"{t['stop']}->{t['start']}" for t in compound["transitions"])
+        lines.append(f"compound loop: {compound['length']} frames ({compound['seconds']:.2f} s), jumps {jumps}, "
+                     f"worst seam ratio {compound['worst_seam_ratio']:.2f}")
+    return lines
+
+
 def _export_hook(text: str):
     """``--export plate,movie`` -> an ExportConfig for what ``find`` does not already write."""
     from ..export.run import OUTPUTS, ExportConfig
@@ -113,7 +135,8 @@ def find(source, output, force, as_json, quiet, fps, start, end, matte, key, bac
     """Find the best seamless cycle in SOURCE and write NAME.loop/.
 
     SOURCE is a video (mp4, mov, avi, webm, ogg, gif...), a folder of images,
-    or a pattern such as frames/%04d.png. The folder gets report.json,
+    a pattern such as frames/%04d.png, or a BVH mocap walk (its cycle is found
+    with the same engine on pose features and drawn as a shaded figure). The folder gets report.json,
     similarity.png (the distance matrix with the loop marked), loop.gif (a
     looping preview of the cut-out subject) and frames/ (the loop's aligned
     RGBA crops, loop.0001.png ...).
@@ -122,7 +145,8 @@ def find(source, output, force, as_json, quiet, fps, start, end, matte, key, bac
     still written, the loop marked not good).
     """
     from ..export.loop_folder import write_loop_folder
-    from ..pipeline import find_loop, thesis_line
+    from ..mocap.find import find_mocap_loop, is_bvh
+    from ..pipeline import find_loop
 
     dest = output or default_output(source, ".loop")
     from ..fsutil import check_writable_target
@@ -138,13 +162,17 @@ def find(source, output, force, as_json, quiet, fps, start, end, matte, key, bac
     extra = _export_hook(exports)
     progress = Progress(quiet=quiet or as_json)
     try:
-        result = find_loop(source, config, progress=progress)
+        if is_bvh(source):
+            result = find_mocap_loop(source, config.loop, filter_m=config.filter_m)
+        else:
+            result = find_loop(source, config, progress=progress)
         after = None
         if extra is not None and result.good:
             from ..export.run import export_loop
 
             def after(report, folder):
-                export_loop(report, folder, config=extra, model=result.matte, force=True, progress=progress)
+                export_loop(report, folder, config=extra, model=getattr(result, "matte", None), force=True,
+                            progress=progress)
         report = write_loop_folder(result, dest, force=force, progress=progress, after=after)
     except ValueError as err:
         raise click.UsageError(str(err)) from err
@@ -153,25 +181,12 @@ def find(source, output, force, as_json, quiet, fps, start, end, matte, key, bac
     if as_json:
         click.echo(json.dumps(report, indent=1))
     elif not quiet:
-        info = result.info
-        runs = report["usable"]
-        tracked = f"subject tracked in frames {runs[0][0]}-{runs[-1][1]}" if runs else "subject never usable"
-        click.echo(f"{Path(source).name}: {info.n_frames} frames at {info.fps:.4g} fps, "
-                   f"{info.width}x{info.height}; {tracked}; matte: {result.matte.describe().get('method')}")
-        if result.period is not None:
-            click.echo(f"period: {result.period.choice}")
-        if result.loop is not None:
-            loop = result.loop
-            click.echo(f"{thesis_line(info.n_frames, loop)}  ({loop.seconds(info.fps):.2f} s, "
-                       f"{loop.length} frames {loop.start}..{loop.stop}, seam ratio {loop.seam_ratio:.2f})")
-        if result.compound is not None:
-            c = result.compound
-            jumps = ", ".join(f"{t.stop}->{t.start}" for t in c.transitions)
-            click.echo(f"compound loop: {c.length} frames ({c.length / info.fps:.2f} s), jumps {jumps}, "
-                       f"worst seam ratio {c.worst_seam_ratio:.2f}")
+        for line in summary_lines(report):
+            click.echo(line)
         click.echo(f"wrote {dest}/")
     if not result.good:
-        worst = result.compound.worst_seam_ratio if result.compound is not None else (
+        compound = getattr(result, "compound", None)
+        worst = compound.worst_seam_ratio if compound is not None else (
             result.loop.seam_ratio if result.loop else None)
         err = NoLoopFound(worst, result.selection.max_seam)
         if not quiet:

@@ -12,7 +12,7 @@ import cv2
 import numpy as np
 
 from ..fsutil import atomic_dir
-from ..report import LoopReport, report_dict, write_report
+from ..report import LoopReport, mocap_report_dict, report_dict, write_report
 from ._image import capped_size, resize_rgba
 from .frames import write_frames
 from .gif import write_gif
@@ -36,7 +36,7 @@ def write_loop_folder(result, dest, *, force: bool = False, progress=None, after
 
     Parameters
     ----------
-    result : LoopResult
+    result : LoopResult or MocapLoopResult
     dest : str or Path
         The folder to create (e.g. ``clip.loop``).
     force : bool
@@ -56,7 +56,8 @@ def write_loop_folder(result, dest, *, force: bool = False, progress=None, after
     dest = Path(dest)
     with atomic_dir(dest, force=force) as tmp:
         files = {"report": "report.json", "similarity": "similarity.png"}
-        report = report_dict(result, files=files)
+        mocap = not hasattr(result, "track")
+        report = mocap_report_dict(result, files=files) if mocap else report_dict(result, files=files)
         _write_png(tmp / "similarity.png", render_similarity_map(result))
         if result.loop is not None and result.good:
             files["gif"] = "loop.gif"
@@ -64,19 +65,21 @@ def write_loop_folder(result, dest, *, force: bool = False, progress=None, after
             write_report(report, tmp / "report.json")
             loaded = LoopReport(path=tmp / "report.json", data=report)
             previews = []
-            h, w = capped_size(result.crop.height, result.crop.width, PREVIEW_MAX_SIZE)
+            crop = loaded.crop_plan()
+            h, w = capped_size(crop.height, crop.width, PREVIEW_MAX_SIZE)
+            model = None if mocap else result.matte
 
             def frames_and_previews():
-                for _, rgba in iter_loop_rgba(loaded, model=result.matte, progress=progress):
+                for _, rgba in iter_loop_rgba(loaded, model=model, progress=progress):
                     previews.append(resize_rgba(rgba, h, w))
                     yield rgba
 
             write_frames(
-                frames_and_previews(), tmp / "frames", name="loop", fps=result.info.fps,
-                ground_line=result.crop.ground_line, pivot_x=result.crop.width // 2,
+                frames_and_previews(), tmp / "frames", name="loop", fps=loaded.fps,
+                ground_line=crop.ground_line, pivot_x=crop.width // 2,
                 source_frames=result.loop_frames(),
             )
-            gif = write_gif(previews, tmp / "loop.gif", fps=result.info.fps, background=PREVIEW_BACKGROUND)
+            gif = write_gif(previews, tmp / "loop.gif", fps=loaded.fps, background=PREVIEW_BACKGROUND)
             report["gif"] = {"size_bytes": gif.size_bytes, "width": gif.width, "height": gif.height,
                              "duration_s": round(gif.duration_s, 4)}
         write_report(report, tmp / "report.json")

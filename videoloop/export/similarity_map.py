@@ -49,14 +49,19 @@ def _colour(norm: np.ndarray, invalid: np.ndarray) -> np.ndarray:
 
 
 def render_similarity_map(result) -> np.ndarray:
-    """Draw the heat map of a :class:`~videoloop.pipeline.LoopResult`.
+    """Draw the heat map of a :class:`~videoloop.pipeline.LoopResult` (or a mocap one).
 
     Returns
     -------
     (H, W, 3) ndarray of uint8
     """
-    usable = np.asarray(result.track.usable, bool)
-    first = int(result.frames[0])
+    track = getattr(result, "track", None)
+    if track is not None:
+        usable = np.asarray(track.usable, bool)
+        first = int(result.frames[0])
+    else:  # mocap: every pose is usable
+        usable = np.ones(result.dp.shape[0], bool)
+        first = 0
     if result.dp is not None:
         img, to_px, dense = _dense_image(result.dp, usable)
     else:

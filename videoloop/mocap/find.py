@@ -1,0 +1,114 @@
+"""``videoloop find walk.bvh``: the seamless cycle of a mocap walk, reported like a video's.
+
+The same similarity engine runs on pose features (joint positions relative to
+the hips in the body's heading frame, and their velocities) instead of pixels;
+the loop's frames are drawn by :mod:`videoloop.mocap.render` as a shaded
+figure walking in place, so plates, GIFs and movies come from the same export
+code as for video.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+from typing import Iterator
+
+import numpy as np
+
+from ..loop import LoopCandidate, LoopConfig, Selection, best_loop_from_features
+from ..similarity import distance_matrix, filter_diagonals
+from .bvh import read_bvh
+from .gait import analyse_gait
+from .motion import Motion
+from .pose import pose_features
+from .render import RenderConfig, render_layout, render_rgba
+
+__all__ = ["MocapLoopResult", "find_mocap_loop", "iter_mocap_rgba", "mocap_ground_line", "MOCAP_RENDER", "is_bvh"]
+
+#: How mocap loops are drawn for previews and exports: walking in place.
+MOCAP_RENDER = RenderConfig(width=360, height=480, camera="follow")
+
+
+def is_bvh(path) -> bool:
+    return str(path).lower().endswith(".bvh")
+
+
+@dataclasses.dataclass(frozen=True)
+class MocapLoopResult:
+    """What ``find`` found in a BVH walk.
+
+    Attributes
+    ----------
+    path : str
+    motion : Motion
+    loop : LoopCandidate or None
+    good : bool
+    selection : Selection
+    dp : (T, T) ndarray of float32
+        Filtered pose distances (for the heat map).
+    stride_frames : float
+        The stride measured from foot contacts (NaN when no steps were found).
+    config : LoopConfig
+    """
+
+    path: str
+    motion: Motion
+    loop: LoopCandidate | None
+    good: bool
+    selection: Selection
+    dp: np.ndarray
+    stride_frames: float
+    config: LoopConfig
+
+    @property
+    def period(self):
+        return self.selection.period
+
+    def loop_frames(self) -> list[int]:
+        return [] if self.loop is None else list(range(self.loop.start, self.loop.stop + 1))
+
+
+def find_mocap_loop(path, config: LoopConfig = LoopConfig(), *, filter_m: int = 2) -> MocapLoopResult:
+    """Find the walk's cycle in a BVH file.
+
+    Pose features tell the left leg from the right, so the first repeat is the
+    stride itself (``gait='any'``); when foot contacts are found the length is
+    held to 0.8-1.25 strides unless ``config`` gives limits.
+
+    Raises
+    ------
+    InputUnreadable
+        A malformed BVH file.
+    """
+    motion = read_bvh(path)
+    gait = analyse_gait(motion)
+    stride = float(gait.stride_frames)
+    lo, hi = config.min_length, config.max_length
+    if lo is None and hi is None and np.isfinite(stride):
+        lo, hi = max(2, int(np.floor(0.8 * stride))), int(np.ceil(1.25 * stride))
+    cfg = dataclasses.replace(config, gait="any", min_length=lo, max_length=hi)
+    features = pose_features(motion)
+    sel = best_loop_from_features(features, fps=motion.fps, m=filter_m, config=cfg)
+    dp = filter_diagonals(distance_matrix(features), m=filter_m)
+    return MocapLoopResult(str(Path(path).resolve()), motion, sel.best, sel.good, sel, dp, stride, cfg)
+
+
+def iter_mocap_rgba(path, frames) -> Iterator[tuple[int, np.ndarray]]:
+    """Draw chosen frames of a BVH walk as RGBA (walking in place, ground line fixed)."""
+    motion = read_bvh(path)
+    layout = render_layout(motion, config=MOCAP_RENDER)
+    wanted = list(frames)
+    images = {}
+    for index, rgba in enumerate(render_rgba(motion, config=MOCAP_RENDER, layout=layout)):
+        if index in wanted:
+            images[index] = rgba
+        if len(images) == len(set(wanted)):
+            break
+    for index in wanted:
+        yield index, images[index]
+
+
+def mocap_ground_line(path) -> int:
+    motion = read_bvh(path)
+    return int(render_layout(motion, config=MOCAP_RENDER).ground_line)
+
