@@ -20,8 +20,7 @@ import sys
 
 import bpy
 
-CONFIG = {'export_dir': '/work/main/.library.tmp-p56oasb3/entries/.staging-sndj6ohy/entry/rotoscope',
- 'files': ['loop.0001.png',
+CONFIG = {'files': ['loop.0001.png',
            'loop.0002.png',
            'loop.0003.png',
            'loop.0004.png',
@@ -94,7 +93,7 @@ def _args():
 
 
 def find_folder(explicit=None):
-    """The folder holding the images: --frames, this script's folder, its text block, the export folder."""
+    """The folder holding the images: --frames, this script's folder, or its text block's."""
     candidates = [explicit]
     try:
         candidates.append(os.path.dirname(os.path.abspath(__file__)))
@@ -103,7 +102,6 @@ def find_folder(explicit=None):
     for text in bpy.data.texts:
         if text.filepath:
             candidates.append(os.path.dirname(bpy.path.abspath(text.filepath)))
-    candidates.append(CONFIG["export_dir"])
     for folder in candidates:
         if folder and os.path.isfile(os.path.join(folder, CONFIG["files"][0])):
             return folder

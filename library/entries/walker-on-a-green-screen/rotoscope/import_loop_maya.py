@@ -17,8 +17,7 @@ import os
 
 import maya.cmds as cmds
 
-CONFIG = {'export_dir': '/work/main/.library.tmp-p56oasb3/entries/.staging-1i1h567f/entry/rotoscope',
- 'files': ['loop.0001.png',
+CONFIG = {'files': ['loop.0001.png',
            'loop.0002.png',
            'loop.0003.png',
            'loop.0004.png',
@@ -90,7 +89,6 @@ def find_folder(explicit=None):
         candidates.append(os.path.dirname(os.path.abspath(__file__)))
     except NameError:
         pass
-    candidates.append(CONFIG["export_dir"])
     for folder in candidates:
         if folder and os.path.isfile(os.path.join(folder, CONFIG["files"][0])):
             return folder
