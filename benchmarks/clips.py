@@ -80,11 +80,29 @@ def cache_dir() -> Path:
     return d
 
 
+def _wait_for_other_writer(path: Path, log) -> None:
+    """Another live process is generating this clip: wait for it rather than render it twice."""
+    told = False
+    while not path.exists():
+        writers = []
+        for tmp in path.parent.glob(path.name + ".tmp*.mp4"):
+            pid = tmp.name[len(path.name) + 4:-4]
+            if pid.isdigit() and int(pid) != os.getpid() and Path(f"/proc/{pid}").exists():
+                writers.append(pid)
+        if not writers:
+            return
+        if not told:
+            log(f"  waiting for process {writers[0]} to finish generating {path.name}")
+            told = True
+        time.sleep(10)
+
+
 def ensure_clip(spec: ClipSpec, *, log=print) -> Path:
     """Path of the clip, rendering and encoding it first when not cached."""
     import av
 
     path = cache_dir() / f"walker-{spec.label}-{spec.key()}.mp4"
+    _wait_for_other_writer(path, log)
     if path.exists():
         return path
     t0 = time.perf_counter()

@@ -145,7 +145,9 @@ def case_distance(*, quick: bool, d: int = 80 * 50 * 3, max_lag: int = 120) -> l
             band = banded_distances(f, max_lag=max_lag)
             i = np.arange(n - max_lag)
             err = float(np.nanmax(np.abs(band[i, max_lag] - dense[i, i + max_lag])))
-            rows[-1 if "numpy broadcast" in subjects else -2]["band_vs_dense_max_abs_err"] = err
+            for row in rows:
+                if row["n"] == n and row["subject"].startswith("banded_distances"):
+                    row["band_vs_dense_max_abs_err"] = err
         del f
     return rows
 
@@ -179,7 +181,7 @@ def case_end_to_end(*, quick: bool) -> list[dict]:
         for secs in lengths:
             spec = ClipSpec(height, secs)
             path = ensure_clip(spec, log=_log)
-            repeats = {10: 3, 60: 2, 180: 1}[secs]
+            repeats = {10: 3, 60: 1, 180: 1}[secs]
             a_size = _scaled_size(spec.width, spec.height, cfg.analysis_size)
             dec_full, dec_small, find_t, results = [], [], [], []
             for r in range(repeats):
@@ -244,8 +246,8 @@ def case_peer(*, quick: bool) -> list[dict]:
     lc = LoopConfig()
     window = lc.max_seconds
     rows = []
-    heights = (720,) if quick else (720, 1080)
-    for height in heights:
+    # 720p only: at 1080p moviepy holds 120 float64 frames (6 GB) and needs ~10 min a clip
+    for height in (720,):
         for mode in ("in_place", "cross"):
             spec = ClipSpec(height, 10, mode)
             path = ensure_clip(spec, log=_log)
@@ -354,7 +356,7 @@ def all_clip_specs(*, quick: bool) -> list[ClipSpec]:
     specs = [ClipSpec(h, s) for h in (720, 1080) for s in lengths]
     height, base = (720, 3.75) if quick else (1080, 11.25)
     specs += [ClipSpec(height, base * m) for m in (1, 4, 16)]
-    specs += [ClipSpec(h, 10, mode) for h in ((720,) if quick else (720, 1080)) for mode in ("in_place", "cross")]
+    specs += [ClipSpec(720, 10, mode) for mode in ("in_place", "cross")]
     return list(dict.fromkeys(specs))
 
 
@@ -364,8 +366,10 @@ CASES = {"distance": case_distance, "end_to_end": case_end_to_end, "memory": cas
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m benchmarks.run", description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="small sizes and 10 s clips only (minutes, not an hour)")
-    ap.add_argument("--out", default="benchmark-results.json", help="JSON file to write")
+    ap.add_argument("--out", default="benchmarks/results.json", help="JSON file to write (default benchmarks/results.json)")
     ap.add_argument("--cases", default=",".join(CASES), help=f"comma-separated subset of {','.join(CASES)}")
+    ap.add_argument("--keep", action="store_true",
+                    help="keep the cases already in --out that this run does not redo (one table from runs in parts)")
     a = ap.parse_args(argv)
     chosen = [c.strip() for c in a.cases.split(",") if c.strip()]
     for c in chosen:
@@ -374,6 +378,13 @@ def main(argv=None) -> int:
     res = {"command": " ".join(["python -m benchmarks.run", *(argv if argv is not None else sys.argv[1:])]),
            "quick": a.quick, "started": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
            "machine": machine_facts(), "clip": {"fps": FPS, "period_frames": PERIOD_FRAMES}}
+    if a.keep and Path(a.out).exists():
+        old = json.loads(Path(a.out).read_text())
+        kept = [c for c in CASES if c in old and c not in chosen]
+        for c in kept:
+            res[c] = old[c]
+        if kept:
+            res["kept_from_earlier_run"] = {"cases": kept, "command": old.get("command"), "started": old.get("started")}
     for c in chosen:
         _log(f"case {c} ...")
         t0 = time.perf_counter()

@@ -96,18 +96,13 @@ class NoLoopFound(VideoloopError):
     def __init__(self, best_seam_ratio: float | None, threshold: float, detail: str = ""):
         self.best_seam_ratio = best_seam_ratio
         self.threshold = threshold
-        if best_seam_ratio is None:
-            msg = f"no good loop: {detail}" if detail else "no good loop: no candidate loop fits the length limits"
-            detail = ""
-        else:
-            msg = (
-                f"no good loop: best seam ratio {best_seam_ratio:.2f} is over "
-                f"the threshold {threshold:.2f}"
-            )
         if detail:
-            msg += f" ({detail})"
-        msg += "; try --min-length/--max-length or a higher --max-seam"
-        super().__init__(msg)
+            reason = detail
+        elif best_seam_ratio is None:
+            reason = "no candidate loop fits the length limits"
+        else:
+            reason = f"best seam ratio {best_seam_ratio:.2f} is over the threshold {threshold:.2f}"
+        super().__init__(f"no good loop: {reason}; try --min-length/--max-length or a higher --max-seam")
 
 
 class OutputRefused(VideoloopError):

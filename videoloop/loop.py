@@ -165,7 +165,10 @@ class PeriodEstimate:
 
 @dataclasses.dataclass(frozen=True)
 class Selection:
-    """The chosen loop, whether it is good, and what else was considered."""
+    """The chosen loop, whether it is good, and what else was considered.
+
+    ``verdict`` says why the loop is not good ('' when it is).
+    """
 
     best: LoopCandidate | None
     good: bool
@@ -173,6 +176,11 @@ class Selection:
     period: PeriodEstimate | None
     length_limits: tuple[int, int]
     max_seam: float
+    verdict: str = ""
+
+
+#: A cycle needs some lag whose frames differ at least this many ordinary steps.
+_MIN_MOTION = 1.3
 
 
 def _step_scale(dp_lags: np.ndarray) -> float:
@@ -367,7 +375,8 @@ def select_loop(dp_lags: np.ndarray, *, fps: float, config: LoopConfig = LoopCon
     period = estimate_period(dp_lags, min_length=lo, max_length=hi, gait=config.gait,
                              tolerance=config.period_tolerance) if hi >= lo else None
     if period is None:
-        return Selection(None, False, (), None, (lo, hi), config.max_seam)
+        return Selection(None, False, (), None, (lo, hi), config.max_seam,
+                         "the clip is too short for the length limits")
     tol = config.period_tolerance
     p = period.period_frames
     k = config.cycles
@@ -391,7 +400,8 @@ def select_loop(dp_lags: np.ndarray, *, fps: float, config: LoopConfig = LoopCon
         best = anyc[0] if anyc else None
         pool["best of any length"] = anyc[1:]
     if best is None:
-        return Selection(None, False, (), period, (lo, hi), config.max_seam)
+        return Selection(None, False, (), period, (lo, hi), config.max_seam,
+                         "no candidate loop fits the length limits and the usable frames")
     if note:
         period = dataclasses.replace(period, choice=period.choice + "; " + note)
     alts: list[LoopCandidate] = []
@@ -410,11 +420,26 @@ def select_loop(dp_lags: np.ndarray, *, fps: float, config: LoopConfig = LoopCon
         if not any(abs(c.start - o.start) < max(3, o.length // 3) and abs(c.length - o.length) <= 2
                    for o in [best, *alts]):
             alts.append(c)
-    # a loop made up of the shortest lag of footage with no repeat in it is not a loop
-    # nor is the best of any length when nothing near the motion's cycle fits
-    good = bool(best.seam_ratio <= config.max_seam and period.minima
-                and best.kind != "best of any length")
-    return Selection(best, good, tuple(alts), period, (lo, hi), config.max_seam)
+    # a loop made up of the shortest lag of footage with no repeat in it is not a
+    # loop, nor the best of any length when nothing near the motion's cycle fits,
+    # nor any loop of a subject that hardly changes (every lag as near as a step)
+    moves = bool(np.nanmax(period.profile) >= _MIN_MOTION) if np.isfinite(period.profile).any() else False
+    if not moves:
+        period = dataclasses.replace(
+            period, choice=period.choice + "; but the subject hardly changes: no lag differs from an "
+                                           "ordinary step by more than " + f"{_MIN_MOTION:g}x")
+    if best.seam_ratio > config.max_seam:
+        verdict = f"best seam ratio {best.seam_ratio:.2f} is over the threshold {config.max_seam:.2f}"
+    elif not period.minima:
+        verdict = "nothing repeats: the lag profile has no minimum"
+    elif best.kind == "best of any length":
+        verdict = "no loop near the motion's cycle fits the length limits and the usable frames"
+    elif not moves:
+        verdict = "the subject hardly changes from frame to frame"
+    else:
+        verdict = ""
+    good = not verdict
+    return Selection(best, good, tuple(alts), period, (lo, hi), config.max_seam, verdict)
 
 
 def primitive_loops(dp_lags: np.ndarray, *, min_length: int, max_length: int, per_length: int = 3

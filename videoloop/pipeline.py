@@ -56,6 +56,9 @@ __all__ = ["FindConfig", "LoopResult", "find_loop", "iter_loop_rgba", "Progress"
 
 Progress = Callable[[str, int, int], None]
 
+#: Exports re-read at most this many bytes of full-resolution frames at once.
+_READ_CHUNK_BYTES = 96 * 1024 * 1024
+
 #: Features larger than this are stored as float16 (distances still in float32).
 _FLOAT16_ABOVE_BYTES = 256 * 1024 * 1024
 
@@ -379,8 +382,11 @@ def _require_subject(track: Track, decoded: int) -> None:
     raise NoSubjectFound(decoded, "the subject is never whole and in view (it always touches the frame edge)")
 
 
-def _features(thumbs, track_a: Track, scale: float, config: FindConfig) -> np.ndarray:
-    """Every thumbnail placed on one aligned canvas (feet on the ground line), flattened."""
+def _features(thumbs: list, track_a: Track, scale: float, config: FindConfig) -> np.ndarray:
+    """Every thumbnail placed on one aligned canvas (feet on the ground line), flattened.
+
+    Empties ``thumbs`` as it goes.
+    """
     plan_a = plan_crop(track_a, margin_frac=config.margin_frac, align=config.align)
     canvas = (max(1, int(round(plan_a.width * scale))), max(1, int(round(plan_a.height * scale))))
     placements = []
@@ -391,12 +397,19 @@ def _features(thumbs, track_a: Track, scale: float, config: FindConfig) -> np.nd
         win = crop_window(box, plan_a)
         placements.append((int(round((box.top - win.top) * scale)), int(round((box.left - win.left) * scale))))
     to_unit = np.array([1, 1, 1, 1 / 255.0], np.float32)
-    patches = [None if t is None else t.astype(np.float32) * to_unit for t in thumbs]
-    features = assemble_features(patches, placements, canvas_size=canvas, config=config.features)
-    if features.nbytes > _FLOAT16_ABOVE_BYTES:
-        # long clips: half the memory; distances are computed in float32 blocks
-        features = features.astype(np.float16)
-    return features
+
+    def patches():
+        # each thumbnail is freed once placed, so thumbnails and features never
+        # both sit in memory in full
+        for k in range(len(thumbs)):
+            t, thumbs[k] = thumbs[k], None
+            yield None if t is None else t.astype(np.float32) * to_unit
+
+    d = canvas[0] * canvas[1] * (3 if config.features.colour else 1)
+    # long clips: float16 halves the memory; distances are computed in float32 blocks
+    dtype = np.float16 if len(thumbs) * d * 4 > _FLOAT16_ABOVE_BYTES else np.float32
+    return assemble_features(patches(), placements, canvas_size=canvas, config=config.features,
+                             n=len(thumbs), dtype=dtype)
 
 
 def _filtered_distances(features, usable, *, max_lag: int, config: FindConfig):
@@ -472,10 +485,12 @@ def iter_loop_rgba(report, *, frames=None, source=None, model=None, progress: Pr
     wanted = list(report.loop_frames() if frames is None else frames)
     boxes = report.boxes()
     with open_source(path, fps=report.source.get("fps")) as src:
-        # read in runs so a long loop never sits in memory at full resolution
+        # read a few at a time so a long loop never sits in memory at full
+        # resolution (8K frames: one at a time)
+        per_chunk = int(max(1, min(16, _READ_CHUNK_BYTES // (3 * src.info.width * src.info.height))))
         done = 0
-        for chunk_start in range(0, len(wanted), 16):
-            chunk = wanted[chunk_start:chunk_start + 16]
+        for chunk_start in range(0, len(wanted), per_chunk):
+            chunk = wanted[chunk_start:chunk_start + per_chunk]
             images = src.read_frames(chunk)
             for index, frame in zip(chunk, images):
                 box = boxes.get(index)

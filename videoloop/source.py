@@ -266,7 +266,7 @@ class _VideoSource(Source):
             container.close()
         if not pts or not width or not height:
             raise InputUnreadable(path, "has no video frames")
-        self._pts = sorted(pts)
+        self._pts = np.array(sorted(pts), dtype=np.int64)
         n = len(self._pts)
         delays = None
         if is_gif:
@@ -305,7 +305,7 @@ class _VideoSource(Source):
         try:
             seeking = self.start > 0
             if seeking:
-                container.seek(self._pts[self.start], stream=stream, backward=True, any_frame=False)
+                container.seek(int(self._pts[self.start]), stream=stream, backward=True, any_frame=False)
             counter = -1
             for frame in self._decode(container, stream):
                 i = self._index_of(frame.pts)
@@ -345,35 +345,29 @@ class _VideoSource(Source):
         got: dict[int, np.ndarray] = {}
         if not indices:
             return got
+        pending = list(indices)  # sorted; consumed from the front
         container, stream = self._open_stream()
         try:
-            # group runs so a contiguous loop costs one seek
-            pos = 0
-            while pos < len(indices):
-                first = indices[pos]
-                container.seek(self._pts[first], stream=stream, backward=True, any_frame=False)
-                last_wanted = indices[-1]
-                sequential = None
+            while pending:
+                first = pending[0]
+                # one seek per run: a contiguous loop is read in one go; a gap of
+                # more than a few hundred frames seeks again
+                container.seek(int(self._pts[first]), stream=stream, backward=True, any_frame=False)
                 for frame in self._decode(container, stream):
                     i = self._index_of(frame.pts)
                     if i is None:
-                        # no usable timestamps: count from the seek point
-                        sequential = (sequential + 1) if sequential is not None else 0
-                        i = sequential
-                    if i in indices[pos:] and i not in got:
+                        continue
+                    while pending and pending[0] < i:
+                        pending.pop(0)  # passed without a match: not decodable
+                    if pending and pending[0] == i:
                         got[i] = self._to_rgb(frame, size)
-                    if i >= last_wanted:
+                        pending.pop(0)
+                    if not pending or pending[0] - i > 300:
                         break
-                    # a gap larger than a few hundred frames: seek again
-                    nxt = next((j for j in indices[pos:] if j not in got), None)
-                    if nxt is not None and nxt - i > 300:
-                        break
-                remaining = [j for j in indices[pos:] if j not in got]
-                if not remaining:
-                    break
-                if remaining[0] == first:  # seeking did not reach it
-                    break
-                pos = indices.index(remaining[0])
+                else:
+                    break  # the stream ended
+                if pending and pending[0] == first:
+                    break  # seeking did not reach it
         finally:
             container.close()
         return got

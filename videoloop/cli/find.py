@@ -188,7 +188,8 @@ def find(source, output, force, as_json, quiet, fps, start, end, matte, key, bac
         compound = getattr(result, "compound", None)
         worst = compound.worst_seam_ratio if compound is not None else (
             result.loop.seam_ratio if result.loop else None)
-        err = NoLoopFound(worst, result.selection.max_seam)
+        verdict = "" if compound is not None else result.selection.verdict
+        err = NoLoopFound(worst, result.selection.max_seam, verdict)
         if not quiet:
             click.echo(f"videoloop: {err}", err=True)
         return EXIT_NO_LOOP

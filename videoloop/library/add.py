@@ -111,8 +111,9 @@ def _file_loop(library: Library, staged_loop: Path, meta: EntryMeta, *, progress
     loop = report.get("loop")
     if not loop or not loop.get("good"):
         ratio = loop.get("seam_ratio") if loop else None
+        why = report.get("verdict") or "the loop is not good"
         raise NoLoopFound(ratio, (report.get("thresholds") or {}).get("max_seam", float("nan")),
-                          "only good loops are filed in the library")
+                          f"{why}; only good loops are filed in the library")
     name = report["source"].get("name") or Path(report["source"].get("path", "clip")).name
     title = meta.title_for(name)
     done = add_standard_exports(staged_loop, title=title, progress=progress)
@@ -152,7 +153,7 @@ def add_clip(library: Library, source, meta: EntryMeta, *, config=None, progress
     result = find_loop(source, config if config is not None else FindConfig(), progress=progress)
     if not result.good:
         raise NoLoopFound(result.loop.seam_ratio if result.loop else None, result.selection.max_seam,
-                          "only good loops are filed in the library")
+                          f"{result.selection.verdict}; only good loops are filed in the library")
     with library.staging() as staging:
         loop_dir = staging / "entry"
         write_loop_folder(result, loop_dir, progress=progress)

@@ -68,26 +68,33 @@ def thumbnail(frame: np.ndarray, alpha: np.ndarray, box, *, scale: float) -> np.
     return cv2.resize(patch, (w, h), interpolation=cv2.INTER_AREA)
 
 
-def assemble_features(thumbs, placements, *, canvas_size: tuple[int, int], config: FeatureConfig) -> np.ndarray:
+def assemble_features(thumbs, placements, *, canvas_size: tuple[int, int], config: FeatureConfig,
+                      n: int | None = None, dtype=np.float32) -> np.ndarray:
     """Place each thumbnail on one aligned canvas and flatten.
 
     Parameters
     ----------
-    thumbs : sequence of ((h, w, 4) ndarray or None)
-        From :func:`thumbnail`; None for frames with no subject.
+    thumbs : iterable of ((h, w, 4) ndarray or None)
+        From :func:`thumbnail`; None for frames with no subject. May be a
+        generator, so the caller can free each thumbnail once it is used.
     placements : sequence of (int, int)
         ``(top, left)`` of each thumbnail on the canvas.
     canvas_size : (int, int)
         ``(width, height)`` of the canvas, at feature scale.
+    n : int, optional
+        Number of thumbnails (default ``len(placements)``).
+    dtype : {np.float32, np.float16}
+        Storage of the result (float16 halves the memory of long clips).
 
     Returns
     -------
-    (N, d) ndarray of float32
+    (N, d) ndarray of ``dtype``
         Zero rows for missing thumbnails.
     """
     cw, ch = canvas_size
     channels = 3 if config.colour else 1
-    out = np.zeros((len(thumbs), ch * cw * channels), np.float32)
+    n = len(placements) if n is None else n
+    out = np.zeros((n, ch * cw * channels), dtype)
     canvas = np.empty((ch, cw, 4), np.float32)
     for k, (t, (top, left)) in enumerate(zip(thumbs, placements)):
         if t is None:
