@@ -32,6 +32,7 @@ from .errors import InputUnreadable
 
 __all__ = ["VideoInfo", "Source", "open_source", "load_plate", "IMAGE_SUFFIXES", "DEFAULT_IMAGE_FPS"]
 
+_FRAME_THREADING_MAX_PIXELS = 3840 * 2160
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".tif", ".tiff", ".bmp", ".exr", ".webp")
 DEFAULT_IMAGE_FPS = 24.0
 
@@ -292,7 +293,10 @@ class _VideoSource(Source):
 
         container = av.open(str(self._path))
         stream = container.streams.video[0]
-        stream.thread_type = "AUTO"
+        # frame threading keeps several decoded frames in flight: fine up to
+        # 4K, too much memory beyond (an 8K frame is 50 MB); slices otherwise
+        big = self.info.width * self.info.height > _FRAME_THREADING_MAX_PIXELS
+        stream.thread_type = "SLICE" if big else "AUTO"
         return container, stream
 
     def _to_rgb(self, frame, size: tuple[int, int]) -> np.ndarray:

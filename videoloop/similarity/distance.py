@@ -102,6 +102,7 @@ def banded_distances(features, *, max_lag: int, valid=None) -> np.ndarray:
     out = np.full((n, max_lag + 1), np.nan, np.float32)
     lags = np.arange(max_lag + 1)
     block = max(_BLOCK, max_lag)
+    bad = None if valid is None else ~np.asarray(valid, bool)
     for i0 in range(0, n, block):
         i1 = min(n, i0 + block)
         j1 = min(n, i1 + max_lag)
@@ -118,15 +119,11 @@ def banded_distances(features, *, max_lag: int, valid=None) -> np.ndarray:
         d = np.sqrt(d2, dtype=np.float32)
         d[:, 0] = 0.0
         d[~inside] = np.nan
+        if bad is not None:
+            # pairs with an invalid frame on either side, block by block
+            d[bad[i0:i1]] = np.nan
+            d[inside & bad[i0 + cols_c]] = np.nan
         out[i0:i1] = d
-    if valid is not None:
-        bad = ~np.asarray(valid, bool)
-        out[bad, :] = np.nan
-        idx = np.arange(n)[:, None] + lags[None, :]
-        hit = np.zeros_like(out, dtype=bool)
-        ok = idx < n
-        hit[ok] = bad[idx[ok]]
-        out[hit] = np.nan
     return out
 
 

@@ -1,0 +1,87 @@
+"""Very large frames and very long clips: streamed, never all held; memory bounded."""
+
+import json
+import resource
+import subprocess
+import sys
+
+import av
+import numpy as np
+import pytest
+
+GIB = 1 << 30
+
+
+def _encode(path, frames, *, size, fps=25, crf="10"):
+    with av.open(str(path), "w") as c:
+        s = c.add_stream("libx264", rate=fps)
+        s.width, s.height = size
+        s.pix_fmt = "yuv420p"
+        s.options = {"preset": "ultrafast", "crf": crf}
+        for f in frames:
+            for p in s.encode(av.VideoFrame.from_ndarray(f, format="rgb24")):
+                c.mux(p)
+        for p in s.encode():
+            c.mux(p)
+
+
+def _tiny_frames(n, period=20):
+    """A blob on a green screen, in place, changing shape and colour with a known period."""
+    base = np.zeros((32, 32, 3), np.uint8)
+    base[..., 1], base[..., 0] = 200, 40
+    yy, xx = np.mgrid[0:32, 0:32]
+    cycle = []
+    for t in range(period):
+        ph = 2 * np.pi * t / period
+        f = base.copy()
+        cx, cy = 16 + 5 * np.cos(ph), 16 + 4 * np.sin(2 * ph)
+        f[(xx - cx) ** 2 / 16 + (yy - cy) ** 2 / 36 < 1] = (200, 60, 40) if np.sin(ph) > 0 else (60, 60, 200)
+        cycle.append(f)
+    for t in range(n):
+        yield cycle[t % period]
+
+
+def _peak_child_rss_after(args, cwd):
+    before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+    proc = subprocess.run([sys.executable, "-m", "videoloop", *args], cwd=cwd, capture_output=True, text=True,
+                          timeout=900)
+    after = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+    # ru_maxrss of children is the largest child so far (KiB); only trust a rise
+    return proc, (after * 1024 if after > before else None)
+
+
+def test_a_long_clip_of_tiny_frames_uses_the_band(tmp_path):
+    clip = tmp_path / "tiny.mp4"
+    _encode(clip, _tiny_frames(100_000), size=(32, 32))
+    proc, peak = _peak_child_rss_after(["find", str(clip), "-o", "t.loop", "--gait", "any", "-q"], tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    report = json.loads((tmp_path / "t.loop" / "report.json").read_text())
+    assert report["source"]["decoded_frames"] == 100_000
+    assert report["loop"]["length"] == 20
+    assert report["params"]["dense_limit"] < 100_000  # the banded distances were used
+    if peak is not None:
+        assert peak < 1 * GIB, f"peak {peak / GIB:.2f} GiB"
+
+
+def test_8k_frames_are_streamed_not_held(tmp_path):
+    w, h = 7680, 4320
+    base = np.zeros((h, w, 3), np.uint8)
+    base[..., 1], base[..., 0] = 200, 40
+
+    def frames():
+        for t in range(10):
+            f = base.copy()
+            f[1500:3500, 1000 + 400 * t:1600 + 400 * t] = (200, 80, 60)
+            yield f
+
+    clip = tmp_path / "8k.mp4"
+    _encode(clip, frames(), size=(w, h), crf="30")
+    proc, peak = _peak_child_rss_after(["find", str(clip), "-o", "k.loop"], tmp_path)
+    # a rigid block sliding by: it does not change, so there is no cycle to find
+    assert proc.returncode == 3, proc.stderr
+    assert "hardly changes" in proc.stderr and "Traceback" not in proc.stderr
+    report = json.loads((tmp_path / "k.loop" / "report.json").read_text())
+    assert report["source"]["width"] == w and report["source"]["decoded_frames"] == 10
+    if peak is not None:
+        # ten 8K frames are 1 GB; the run holds far less
+        assert peak < 0.6 * GIB, f"peak {peak / GIB:.2f} GiB"
