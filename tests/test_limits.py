@@ -1,7 +1,6 @@
 """Very large frames and very long clips: streamed, never all held; memory bounded."""
 
 import json
-import resource
 import subprocess
 import sys
 
@@ -41,13 +40,28 @@ def _tiny_frames(n, period=20):
         yield cycle[t % period]
 
 
+_WRAPPER = """
+import atexit, sys
+def _hwm():
+    for line in open('/proc/self/status'):
+        if line.startswith('VmHWM:'):
+            open(sys.argv[1], 'w').write(line.split()[1])
+atexit.register(_hwm)
+from videoloop.cli import main
+main(sys.argv[2:])
+"""
+
+
 def _peak_child_rss_after(args, cwd):
-    before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
-    proc = subprocess.run([sys.executable, "-m", "videoloop", *args], cwd=cwd, capture_output=True, text=True,
-                          timeout=900)
-    after = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
-    # ru_maxrss of children is the largest child so far (KiB); only trust a rise
-    return proc, (after * 1024 if after > before else None)
+    """Run the CLI; return the process and its peak resident memory in bytes.
+
+    The peak is the child's own VmHWM (it starts afresh at exec, unlike
+    ru_maxrss, which a fork from this large test process would inflate).
+    """
+    out = cwd / "peak.txt"
+    proc = subprocess.run([sys.executable, "-c", _WRAPPER, str(out), *args], cwd=cwd, capture_output=True,
+                          text=True, timeout=900)
+    return proc, (int(out.read_text()) * 1024 if out.exists() else None)
 
 
 def test_a_long_clip_of_tiny_frames_uses_the_band(tmp_path):
@@ -59,8 +73,7 @@ def test_a_long_clip_of_tiny_frames_uses_the_band(tmp_path):
     assert report["source"]["decoded_frames"] == 100_000
     assert report["loop"]["length"] == 20
     assert report["params"]["dense_limit"] < 100_000  # the banded distances were used
-    if peak is not None:
-        assert peak < 1 * GIB, f"peak {peak / GIB:.2f} GiB"
+    assert peak is not None and peak < 1 * GIB, f"peak {peak / GIB:.2f} GiB"
 
 
 def test_8k_frames_are_streamed_not_held(tmp_path):
@@ -82,6 +95,5 @@ def test_8k_frames_are_streamed_not_held(tmp_path):
     assert "hardly changes" in proc.stderr and "Traceback" not in proc.stderr
     report = json.loads((tmp_path / "k.loop" / "report.json").read_text())
     assert report["source"]["width"] == w and report["source"]["decoded_frames"] == 10
-    if peak is not None:
-        # ten 8K frames are 1 GB; the run holds far less
-        assert peak < 0.6 * GIB, f"peak {peak / GIB:.2f} GiB"
+    # ten 8K frames are 1 GB; the run holds far less
+    assert peak is not None and peak < 0.6 * GIB, f"peak {peak / GIB:.2f} GiB"
