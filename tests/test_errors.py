@@ -118,3 +118,155 @@ def test_disk_filling_up_during_a_write(tiny_disk):
     assert code == EXIT_OUTPUT and one_line(err) and "disk full" in err
     assert sorted(p.name for p in tiny_disk.iterdir()) == ["w.loop"]
     assert (earlier / "report.json").read_text() == "{}"
+
+
+# --- every command: a missing input is one line and exit 4 ----------------
+@pytest.mark.parametrize("args", [
+    ["find", "nope.mp4"],
+    ["find", "nope.bvh"],
+    ["export", "nope.loop", "--gif"],
+    ["splice", "a.loop", "b.loop", "-o", "ab.loop"],
+    ["composite", "--background", "nope.png", "nope.loop", "--at", "1,1", "-o", "s.mp4", "--duration", "1"],
+    ["library", "add", "nope.mp4", "--subject", "male", "--motion", "walk"],
+    ["library", "show", "nope"],
+    ["mocap", "info", "nope.bvh"],
+    ["mocap", "render", "nope.bvh", "-o", "x.mp4"],
+    ["style", "learn", "a.bvh", "b.bvh", "--name", "x", "-o", "p.json"],
+], ids=lambda a: " ".join(a[:2]))
+def test_missing_input_everywhere(tmp_path, args):
+    code, out, err = run(args, tmp_path)
+    assert code == EXIT_INPUT and one_line(err), err
+    assert sorted(p.name for p in tmp_path.iterdir()) == []
+
+
+# --- find on awkward footage -------------------------------------------------
+def _walker(**spec):
+    from samples.synthetic import WalkerSpec, render_walker
+
+    return render_walker(WalkerSpec(**spec))
+
+
+def _write_mp4(path, frames, fps=25):
+    import av
+
+    with av.open(str(path), "w") as c:
+        s = c.add_stream("libx264", rate=fps)
+        s.height, s.width = frames[0].shape[:2]
+        s.pix_fmt = "yuv420p"
+        for f in frames:
+            for p in s.encode(av.VideoFrame.from_ndarray(f, format="rgb24")):
+                c.mux(p)
+        for p in s.encode():
+            c.mux(p)
+
+
+def test_cut_off_and_undecodable_videos(tmp_path):
+    clip = _walker(n_frames=60, period_frames=20)
+    _write_mp4(tmp_path / "whole.mp4", clip.frames)
+    data = (tmp_path / "whole.mp4").read_bytes()
+    (tmp_path / "cut.mp4").write_bytes(data[: len(data) // 2])  # moov at the end: gone
+    code, out, err = run(["find", "cut.mp4"], tmp_path)
+    assert code == EXIT_INPUT and one_line(err)
+    # a container whose frame data is garbage: nothing decodes
+    blob = bytearray(data)
+    start = data.find(b"mdat") + 8
+    blob[start:start + (len(data) - start) // 1] = bytes(len(blob) - start)
+    (tmp_path / "zeros.mp4").write_bytes(bytes(blob))
+    code, out, err = run(["find", "zeros.mp4"], tmp_path)
+    assert code == EXIT_INPUT and one_line(err), err
+    assert not any(p.name.endswith(".loop") for p in tmp_path.iterdir())
+
+
+@pytest.mark.parametrize("n", [1, 2])
+def test_one_or_two_frames_is_no_loop_with_a_report(tmp_path, n):
+    from tests.conftest import write_sequence
+
+    clip = _walker(n_frames=40, period_frames=20, mode="in_place")
+    write_sequence(tmp_path / "few", clip.frames[:n])
+    code, out, err = run(["find", "few", "--fps", "25"], tmp_path)
+    assert code == 3 and one_line(err) and "no good loop" in err
+    report = json.loads((tmp_path / "few.loop" / "report.json").read_text())
+    assert report["loop"] is None and report["source"]["total_frames"] == n
+
+
+def test_a_gif_of_one_frame(tmp_path):
+    from PIL import Image
+
+    clip = _walker(n_frames=1, period_frames=20, mode="in_place")
+    Image.fromarray(clip.frames[0]).save(tmp_path / "one.gif")
+    code, out, err = run(["find", "one.gif"], tmp_path)
+    assert code == 3 and one_line(err)
+
+
+def test_subject_always_touching_the_edge_or_never_whole(tmp_path):
+    from tests.conftest import write_sequence
+
+    # too tall for the frame: head and feet always cut off
+    big = _walker(n_frames=30, period_frames=20, mode="in_place", figure_height_frac=1.0, floor_frac=1.0)
+    write_sequence(tmp_path / "big", big.frames)
+    code, out, err = run(["find", "big", "--fps", "25"], tmp_path)
+    assert code == 5 and one_line(err) and "never whole" in err
+    assert not (tmp_path / "big.loop").exists()
+
+
+def test_malformed_bvh_and_damaged_preset(tmp_path):
+    (tmp_path / "bad.bvh").write_text("HIERARCHY\nROOT Hips\n{\n OFFSET 0 0 0\n CHANNELS 3 Xposition\n}\n")
+    for args in (["find", "bad.bvh"], ["mocap", "info", "bad.bvh"]):
+        code, out, err = run(args, tmp_path)
+        assert code == EXIT_INPUT and one_line(err) and "line" in err, err
+    from videoloop.mocap import write_bvh
+    from videoloop.mocap.synth import synthetic_walk
+
+    write_bvh(synthetic_walk(n_strides=2).motion, tmp_path / "walk.bvh")
+    (tmp_path / "broken.json").write_text('{"name": "old", "channels": [1, 2')
+    code, out, err = run(["style", "embed", "walk.bvh", "--style", "broken.json", "--start", "0", "--end", "20",
+                          "-o", "out.bvh"], tmp_path)
+    assert code == EXIT_INPUT and one_line(err), err
+    assert not (tmp_path / "out.bvh").exists()
+
+
+# --- fuzzing: the report loader and the image-pattern parser -----------------
+from hypothesis import HealthCheck, given, settings, strategies as st  # noqa: E402
+
+_json = st.recursive(
+    st.none() | st.booleans() | st.integers(-5, 10**6) | st.floats(allow_nan=False) | st.text(max_size=8),
+    lambda inner: st.lists(inner, max_size=4) | st.dictionaries(st.text(max_size=8), inner, max_size=4),
+    max_leaves=20,
+)
+
+
+@settings(derandomize=True, max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(key=st.sampled_from(["version", "source", "loop", "alternatives", "usable", "track", "crop", "matte",
+                            "params", "compound"]), value=_json, drop=st.booleans())
+def test_fuzz_report_loader(tmp_path, key, value, drop):
+    from videoloop.errors import VideoloopError
+    from videoloop.report import load_report
+
+    base = json.loads((SAMPLES.parent / "library" / "entries" / "walker-on-a-green-screen" / "report.json").read_text())
+    if drop:
+        base.pop(key, None)
+    else:
+        base[key] = value
+    path = tmp_path / "report.json"
+    path.write_text(json.dumps(base))
+    try:
+        report = load_report(path)
+        report.loop_frames()
+        report.crop_plan()
+        report.boxes()
+    except VideoloopError:
+        pass
+
+
+@settings(derandomize=True, max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(pattern=st.text(alphabet="%0123456789dsx*?[]./-_ab", min_size=1, max_size=16))
+def test_fuzz_image_pattern(tmp_path, pattern):
+    from videoloop.errors import VideoloopError
+    from videoloop.source import open_source
+
+    (tmp_path / "seq").mkdir(exist_ok=True)
+    try:
+        with open_source(str(tmp_path / "seq" / pattern)) as src:
+            list(src.iter_frames())
+    except VideoloopError:
+        pass

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import click
 
-from .options import Progress, force_option, json_option, quiet_option
+from .options import InputPath, Progress, force_option, json_option, quiet_option
 
 __all__ = ["export", "splice", "composite"]
 
@@ -42,7 +42,7 @@ def _background_option(help_text):
 
 
 @click.command(epilog=EXPORT_EPILOG)
-@click.argument("loop_dir", type=click.Path(exists=True, file_okay=False, path_type=Path))
+@click.argument("loop_dir", type=InputPath("folder"))
 @click.option("--plate", is_flag=True, help="Photo plate: plate.png and plate.pdf.")
 @click.option("--gif", is_flag=True, help="loop.gif: loops forever at the true rate, one palette.")
 @click.option("--movie", is_flag=True,
@@ -128,8 +128,8 @@ Examples:
 
 
 @click.command(epilog=SPLICE_EPILOG)
-@click.argument("loop_a", type=click.Path(exists=True, file_okay=False, path_type=Path))
-@click.argument("loop_b", type=click.Path(exists=True, file_okay=False, path_type=Path))
+@click.argument("loop_a", type=InputPath("folder"))
+@click.argument("loop_b", type=InputPath("folder"))
 @click.option("-o", "--output", type=click.Path(file_okay=False, path_type=Path), required=True,
               help="Folder to write (splice.json, frames/, loop.gif).")
 @click.option("--min-fraction", type=click.FloatRange(0, 1, min_open=True), default=0.5, show_default=True,
@@ -244,7 +244,7 @@ def _parse_sprites(args):
 
 @click.command(epilog=COMPOSITE_EPILOG,
                context_settings={"ignore_unknown_options": True, "allow_interspersed_args": True})
-@click.option("--background", required=True, type=click.Path(exists=True, dir_okay=False, path_type=Path),
+@click.option("--background", required=True, type=InputPath("file"),
               help="The scene's background image (sets the output size).")
 @click.option("-o", "--output", required=True, type=click.Path(dir_okay=False, path_type=Path),
               help="scene.mp4 (H.264), .webm, .mov or .gif.")

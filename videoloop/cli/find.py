@@ -8,7 +8,7 @@ from pathlib import Path
 import click
 
 from ..errors import EXIT_NO_LOOP, NoLoopFound
-from .options import Progress, default_output, force_option, json_option, length_type, quiet_option
+from .options import InputPath, Progress, default_output, force_option, json_option, length_type, quiet_option
 
 __all__ = ["find", "build_config"]
 
@@ -103,7 +103,7 @@ def _export_hook(text: str):
 @click.option("--matte", type=click.Choice(["auto", "chroma", "difference", "none"]), default="auto",
               show_default=True, help="How to cut the subject out: chroma key, difference against a background, or none.")
 @click.option("--key", default="auto", show_default=True, help="Chroma key colour: auto, green, blue or #RRGGBB.")
-@click.option("--background", type=click.Path(exists=True, path_type=Path),
+@click.option("--background", type=InputPath(),
               help="Clean plate (image or clip without the subject) for --matte difference.")
 @click.option("--min-length", type=length_type, help="Shortest loop: frames (12) or seconds (0.4s). Default 0.25s.")
 @click.option("--max-length", type=length_type, help="Longest loop: frames or seconds. Default 4s.")

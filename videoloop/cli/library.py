@@ -7,7 +7,7 @@ from pathlib import Path
 
 import click
 
-from .options import Progress, force_option, json_option, quiet_option
+from .options import InputPath, Progress, force_option, json_option, quiet_option
 
 __all__ = ["library"]
 
@@ -82,7 +82,7 @@ Examples:
 @click.option("--matte", type=click.Choice(["auto", "chroma", "difference", "none"]), default="auto",
               show_default=True, help="Clips: how to cut the subject out.")
 @click.option("--key", default="auto", show_default=True, help="Clips: chroma key colour.")
-@click.option("--background", type=click.Path(exists=True, path_type=Path), help="Clips: clean plate for --matte difference.")
+@click.option("--background", type=InputPath(), help="Clips: clean plate for --matte difference.")
 @json_option
 @quiet_option
 @click.pass_context
@@ -97,7 +97,9 @@ def add(ctx, source, subject, motion, title, tags, notes, style, actor, fps, sta
 
     lib = _lib(ctx)
     if not source.exists() and not any(c in str(source) for c in "%*"):
-        raise click.BadParameter(f"{str(source)!r} does not exist", param_hint="SOURCE")
+        from ..errors import InputUnreadable
+
+        raise InputUnreadable(source, "no such file or folder")
     is_bvh = source.is_file() and source.suffix.lower() == ".bvh"
     is_loop = source.is_dir() and (source / "report.json").is_file()
     if not is_bvh and subject is None:

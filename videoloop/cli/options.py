@@ -8,11 +8,37 @@ from pathlib import Path
 
 import click
 
-__all__ = ["force_option", "json_option", "quiet_option", "length_type", "LengthType", "Progress"]
+__all__ = ["force_option", "json_option", "quiet_option", "length_type", "LengthType", "Progress", "InputPath"]
 
 force_option = click.option("--force", is_flag=True, help="Replace existing outputs (only once the new ones are complete).")
 json_option = click.option("--json", "as_json", is_flag=True, help="Print the result as JSON on stdout.")
 quiet_option = click.option("-q", "--quiet", is_flag=True, help="Print nothing but errors (and --json output).")
+
+
+class InputPath(click.ParamType):
+    """An input that must exist; a missing one is "input unreadable" (exit 4), one line.
+
+    Parameters
+    ----------
+    kind : {'any', 'file', 'folder'}
+    """
+
+    name = "PATH"
+
+    def __init__(self, kind: str = "any"):
+        self.kind = kind
+
+    def convert(self, value, param, ctx):
+        from ..errors import InputUnreadable
+
+        path = Path(value)
+        if not path.exists():
+            raise InputUnreadable(path, "no such file or folder")
+        if self.kind == "file" and path.is_dir():
+            raise InputUnreadable(path, "is a folder; a file is needed here")
+        if self.kind == "folder" and not path.is_dir():
+            raise InputUnreadable(path, "is not a folder; give the loop folder that `videoloop find` wrote")
+        return path
 
 
 class LengthType(click.ParamType):
