@@ -243,7 +243,7 @@ class LoopReport:
         if compound:
             try:
                 return [int(i) for i in compound["frames"]]
-            except (KeyError, TypeError, ValueError) as err:
+            except (KeyError, TypeError, ValueError, AttributeError) as err:
                 raise InputUnreadable(self.path, "is damaged: 'compound.frames' is not a list of frames") from err
         if self.loop is None:
             raise InputUnreadable(self.path, "the report has no loop to export")
@@ -255,7 +255,7 @@ class LoopReport:
             return CropPlan(width=int(c["width"]), height=int(c["height"]),
                             ground_line=int(c["ground_line"]), margin=int(c.get("margin", 0)),
                             align=c.get("align", "feet"), floor_y=c.get("floor_y"))
-        except (KeyError, TypeError, ValueError) as err:
+        except (KeyError, TypeError, ValueError, AttributeError) as err:
             raise InputUnreadable(self.path, f"the report's crop is damaged ({err})") from err
 
     def boxes(self) -> dict[int, Box | None]:
@@ -263,12 +263,15 @@ class LoopReport:
         try:
             for t in self.data["track"]:
                 out[int(t["frame"])] = Box.from_list(t["box"]) if t.get("box") is not None else None
-        except (KeyError, TypeError, ValueError) as err:
+        except (KeyError, TypeError, ValueError, AttributeError) as err:
             raise InputUnreadable(self.path, f"the report's track is damaged ({err})") from err
         return out
 
     def ground_speed(self) -> dict[int, float | None]:
-        return {int(t["frame"]): t.get("ground_speed_px") for t in self.data["track"]}
+        try:
+            return {int(t["frame"]): t.get("ground_speed_px") for t in self.data["track"]}
+        except (KeyError, TypeError, ValueError, AttributeError) as err:
+            raise InputUnreadable(self.path, f"the report's track is damaged ({err})") from err
 
 
 def load_report(location) -> LoopReport:
@@ -306,7 +309,7 @@ def load_report(location) -> LoopReport:
     if loop is not None:
         try:
             start, stop = int(loop["start"]), int(loop["stop"])
-        except (KeyError, TypeError, ValueError) as err:
+        except (KeyError, TypeError, ValueError, AttributeError) as err:
             raise InputUnreadable(path, "is damaged: 'loop' needs integer start and stop") from err
         if not 0 <= start <= stop < int(src["total_frames"]):
             raise InputUnreadable(path, f"is damaged: loop {start}..{stop} is outside the clip")
