@@ -87,3 +87,14 @@ def test_load_plate_from_image_and_clip(tmp_path):
     np.testing.assert_array_equal(load_plate(tmp_path / "p.png"), frames[0])
     plate = load_plate(SAMPLES / "walker_green.mp4")
     assert plate.shape == (240, 320, 3)
+
+
+def test_sample_frames_are_spread_and_readable_again():
+    with open_source(SAMPLES / "walker_green.mp4") as src:
+        got = src.sample_frames(10, max_side=160)
+        assert len(got) >= 8 and min(got) <= 10 and max(got) >= 90
+        again = src.read_frames(sorted(got), max_side=160)
+        for k, i in enumerate(sorted(got)):
+            np.testing.assert_array_equal(again[k], got[i])
+    with open_source(SAMPLES / "walker_green.mp4", start=20, end=40) as src:
+        assert all(20 <= i <= 40 for i in src.sample_frames(10))

@@ -107,7 +107,7 @@ class FindConfig:
     fps: float | None = None
     start: int | None = None
     end: int | None = None
-    analysis_size: int = 640
+    analysis_size: int = 480
     margin_frac: float = 0.08
     align: str = "feet"
     filter_m: int = 2
@@ -230,14 +230,6 @@ class LoopResult:
         return transition_probabilities(self.dp, sigma=self.sigma)
 
 
-def _pilot_indices(src, k: int) -> list[int]:
-    idx = np.array(list(src.indices))
-    if idx.size <= k:
-        return idx.tolist()
-    pick = np.linspace(0, idx.size - 1, k).round().astype(int)
-    return sorted(set(idx[pick].tolist()))
-
-
 def _scale_box(box: Box | None, factor: float, size: tuple[int, int]) -> Box | None:
     if box is None:
         return None
@@ -323,7 +315,7 @@ def find_loop(source, config: FindConfig = FindConfig(), *, progress: Progress |
 def _fit_on_pilot(src, config: FindConfig):
     """Fit the matte on pilot frames; pick the feature scale from their largest subject."""
     a_w, a_h = src.size_for(config.analysis_size)
-    got = src.read_available(_pilot_indices(src, config.pilot_frames), max_side=config.analysis_size)
+    got = src.sample_frames(config.pilot_frames, max_side=config.analysis_size)
     if not got:
         raise InputUnreadable(src.info.path, "no frame could be decoded")
     pilot_idx = sorted(got)

@@ -153,6 +153,29 @@ class Source:
         else:
             self.decoded_frames = count
 
+    def sample_frames(self, k: int, *, max_side: int | None = None) -> dict[int, np.ndarray]:
+        """About ``k`` frames spread over the trim range, cheaply.
+
+        For a video these are the keyframes nearest ``k`` evenly spaced
+        positions (each costs one keyframe decode, not the frames before it);
+        when the clip has too few keyframes for that, the exact positions are
+        decoded instead. Which frames were taken is in the keys, so they can be
+        read again exactly.
+
+        Returns
+        -------
+        dict of int to (H, W, 3) ndarray of uint8
+        """
+        idx = np.array(list(self.indices))
+        targets = sorted(set(idx[np.linspace(0, idx.size - 1, min(k, idx.size)).round().astype(int)].tolist()))
+        got = self._keyframes_near(targets, self.size_for(max_side))
+        if len(got) >= min(len(targets), max(8, k // 4)):
+            return got
+        return self.read_available(targets, max_side=max_side)
+
+    def _keyframes_near(self, targets, size) -> dict[int, np.ndarray]:
+        return {}
+
     def read_available(self, indices: Iterable[int], *, max_side: int | None = None) -> dict[int, np.ndarray]:
         """Read chosen frames again, skipping any that cannot be decoded (a damaged tail).
 
@@ -328,6 +351,23 @@ class _VideoSource(Source):
                     yield i, self._to_rgb(frame, size)
         finally:
             container.close()
+
+    def _keyframes_near(self, targets, size) -> dict[int, np.ndarray]:
+        got: dict[int, np.ndarray] = {}
+        if len(targets) < 2:
+            return got
+        container, stream = self._open_stream()
+        try:
+            for t in targets:
+                container.seek(int(self._pts[t]), stream=stream, backward=True, any_frame=False)
+                for frame in self._decode(container, stream):
+                    i = self._index_of(frame.pts)
+                    if i is not None and self.start <= i <= self.end and i not in got:
+                        got[i] = self._to_rgb(frame, size)
+                    break
+        finally:
+            container.close()
+        return got
 
     def _index_of(self, pts) -> int | None:
         if pts is None:

@@ -117,7 +117,7 @@ def _export_hook(text: str):
               help="Diagonal filter over 2m neighbouring frames (keeps dynamics); 0 = off.")
 @click.option("--feature-size", type=click.IntRange(16, 256), default=80, show_default=True,
               help="Longer side of the per-frame feature image, px.")
-@click.option("--analysis-size", type=click.IntRange(64, 8192), default=640, show_default=True,
+@click.option("--analysis-size", type=click.IntRange(64, 8192), default=480, show_default=True,
               help="Longer side at which frames are matted and tracked, px.")
 @click.option("--align", type=click.Choice(["feet", "floor"]), default="feet", show_default=True,
               help="Crop alignment: feet on the ground line (walks) or the floor fixed (hops, jumps).")
