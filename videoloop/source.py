@@ -166,15 +166,29 @@ class Source:
         -------
         dict of int to (H, W, 3) ndarray of uint8
         """
-        idx = np.array(list(self.indices))
-        targets = sorted(set(idx[np.linspace(0, idx.size - 1, min(k, idx.size)).round().astype(int)].tolist()))
-        got = self._keyframes_near(targets, self.size_for(max_side))
-        if len(got) >= min(len(targets), max(8, k // 4)):
+        got = self.keyframe_samples(k, max_side=max_side)
+        if len(got) >= self.enough_samples(k):
             return got
-        return self.read_available(targets, max_side=max_side)
+        return self.read_available(self.spread_indices(k), max_side=max_side)
+
+    def spread_indices(self, k: int) -> list[int]:
+        """``k`` (or fewer) evenly spaced frame indices of the trim range."""
+        idx = np.array(list(self.indices))
+        return sorted(set(idx[np.linspace(0, idx.size - 1, min(k, idx.size)).round().astype(int)].tolist()))
+
+    def enough_samples(self, k: int) -> int:
+        """How many keyframe samples stand in for ``k`` spread frames."""
+        return min(len(self.indices), max(8, k // 4))
+
+    def keyframe_samples(self, k: int, *, max_side: int | None = None) -> dict[int, np.ndarray]:
+        """The keyframes nearest ``k`` evenly spaced positions (image sequences: those frames).
+
+        Each costs one keyframe decode; a clip with few keyframes gives few.
+        """
+        return self._keyframes_near(self.spread_indices(k), self.size_for(max_side))
 
     def _keyframes_near(self, targets, size) -> dict[int, np.ndarray]:
-        return {}
+        return self._read_sorted(list(targets), size)
 
     def read_available(self, indices: Iterable[int], *, max_side: int | None = None) -> dict[int, np.ndarray]:
         """Read chosen frames again, skipping any that cannot be decoded (a damaged tail).
