@@ -51,6 +51,23 @@ def _version(mod: str) -> str | None:
         return None
 
 
+def _source_digest() -> str | None:
+    """sha1 of videoloop's *.py files as imported (the code under test changes between runs)."""
+    import hashlib
+    from pathlib import Path
+
+    try:
+        import videoloop
+    except ImportError:
+        return None
+    root = Path(videoloop.__file__).parent
+    h = hashlib.sha1()
+    for f in sorted(root.rglob("*.py")):
+        h.update(str(f.relative_to(root)).encode())
+        h.update(f.read_bytes())
+    return h.hexdigest()[:12]
+
+
 def machine_facts() -> dict:
     """CPU, cores, memory, OS and package versions, JSON-able."""
     import av
@@ -78,4 +95,5 @@ def machine_facts() -> dict:
         "moviepy": _version("moviepy"),
         "psutil": _version("psutil"),
         "videoloop": _version("videoloop"),
+        "videoloop_source_sha1": _source_digest(),
     }

@@ -66,6 +66,79 @@ def _run_child(args: list[str]) -> tuple[dict | None, int, int, float]:
     return _run_measured([sys.executable, "-m", "benchmarks._child", *args], parse_json=True)
 
 
+def _run_child_tree(args: list[str], *, every_s: float = 0.1, hang_s: float = 60.0) -> tuple[dict | None, dict]:
+    """Run ``python -m benchmarks._child ARGS`` and sample its whole process tree.
+
+    ``find`` may analyse in worker processes, whose memory the child's own
+    ``VmHWM`` does not include. Every ``every_s`` seconds the RSS and the PSS
+    (shared pages divided among the processes sharing them, so forked workers
+    are not double counted) of the child and all its descendants are summed;
+    the peaks of the sums are returned with the process count. Sampling can
+    miss a peak shorter than ``every_s``; the child's VmHWM is a lower bound.
+    A tree that uses no CPU for ``hang_s`` seconds is killed and marked ``hung``.
+    Needs psutil (the ``bench`` extra).
+    """
+    import threading
+
+    import psutil
+
+    cmd = [sys.executable, "-m", "benchmarks._child", *args]
+    peak = {"tree_rss_bytes": 0, "tree_pss_bytes": 0, "max_processes": 0, "hung": False}
+    with tempfile.TemporaryFile() as out, tempfile.TemporaryFile() as err:
+        p = subprocess.Popen(cmd, stdout=out, stderr=err, cwd=str(Path(__file__).resolve().parents[1]))
+        stop = threading.Event()
+
+        def sample():
+            root = psutil.Process(p.pid)
+            last_cpu, last_progress = 0.0, time.monotonic()
+            while not stop.is_set():
+                try:
+                    procs = [root, *root.children(recursive=True)]
+                except psutil.Error:
+                    break
+                rss = pss = 0
+                cpu = 0.0
+                for q in procs:
+                    try:
+                        info = q.memory_full_info()
+                        rss += info.rss
+                        pss += getattr(info, "pss", info.rss)
+                        ct = q.cpu_times()
+                        cpu += ct.user + ct.system
+                    except psutil.Error:
+                        pass
+                if cpu > last_cpu + 0.5:
+                    last_cpu, last_progress = cpu, time.monotonic()
+                elif time.monotonic() - last_progress > hang_s:
+                    # no CPU used by the whole tree for hang_s: a deadlock; kill exactly this tree
+                    peak["hung"] = True
+                    _log(f"  ! no progress for {hang_s:.0f} s (deadlock?): killing process tree {[q.pid for q in procs]}")
+                    for q in reversed(procs):
+                        try:
+                            q.kill()
+                        except psutil.Error:
+                            pass
+                    break
+                peak["tree_rss_bytes"] = max(peak["tree_rss_bytes"], rss)
+                peak["tree_pss_bytes"] = max(peak["tree_pss_bytes"], pss)
+                peak["max_processes"] = max(peak["max_processes"], len(procs))
+                stop.wait(every_s)
+
+        t = threading.Thread(target=sample, daemon=True)
+        t.start()
+        p.wait()
+        stop.set()
+        t.join()
+        out.seek(0)
+        err.seek(0)
+        text, etext = out.read().decode(), err.read().decode()
+    lines = [ln for ln in text.splitlines() if ln.startswith("{")]
+    data = json.loads(lines[-1]) if lines else None
+    if data is None:
+        _log(f"  ! {' '.join(cmd[:6])} ... exited {p.returncode}: {etext.strip()[-400:]}")
+    return data, peak
+
+
 def _run_measured(cmd: list[str], *, parse_json: bool = False):
     """Run a command; its exit status, ``ru_maxrss`` (from ``os.wait4``) and wall time."""
     t0 = time.perf_counter()
@@ -214,8 +287,13 @@ def case_end_to_end(*, quick: bool) -> list[dict]:
 
 
 # ----------------------------------------------------------- case 3: memory
+#: What the memory case runs: the command line (with its exports) or find_loop alone.
+MEMORY_JOB = os.environ.get("VIDEOLOOP_BENCH_MEMORY_JOB", "cli")
+
+
 def case_memory(*, quick: bool) -> dict:
     height, base = (720, 3.75) if quick else (1080, 11.25)
+    job = MEMORY_JOB
     with tempfile.TemporaryDirectory() as tmp:
         imp, _, _, _ = _run_child(["import"])
         rss_import = imp["peak_rss_bytes"]
@@ -223,17 +301,31 @@ def case_memory(*, quick: bool) -> dict:
         for mult in (1, 4, 16):
             spec = ClipSpec(height, base * mult)
             path = ensure_clip(spec, log=_log)
-            data, _, _, wall = _run_child(["cli", "find", str(path), "-o", os.path.join(tmp, f"out{mult}.loop"),
-                                           "--force", "-q"])
-            rss = data["peak_rss_bytes"]
+            t0 = time.perf_counter()
+            args = (["cli", "find", str(path), "-o", os.path.join(tmp, f"out{mult}.loop"), "--force", "-q"]
+                    if job == "cli" else ["find", str(path)])
+            data, tree = _run_child_tree(args)
+            data = None if data is None else {"exit": 0, **data}
+            wall = time.perf_counter() - t0
+            if data is None:
+                points.append({"clip": spec.label, "multiple": mult, "frames": spec.n_frames, "exit": None,
+                               "failed": "hung (killed)" if tree["hung"] else "no result", **tree, "wall_s": wall})
+                _log(f"  memory {spec.label}: FAILED ({points[-1]['failed']})")
+                continue
+            # the headline: the whole tree's sampled PSS, never below the main process's own VmHWM
+            rss = max(tree["tree_pss_bytes"], data["peak_rss_bytes"])
             points.append({"clip": spec.label, "multiple": mult, "frames": spec.n_frames, "exit": data["exit"],
-                           "peak_rss_bytes": rss, "ratio_to_import_rss": rss / rss_import, "wall_s": wall})
-            _log(f"  memory {spec.label}: peak {rss / MIB:.0f} MiB (exit {data['exit']})")
-    n = np.array([p["frames"] for p in points], float)
-    m = np.array([p["peak_rss_bytes"] for p in points], float)
-    slope, icpt = np.polyfit(n, m, 1)
+                           "peak_rss_bytes": rss, "main_process_vmhwm_bytes": data["peak_rss_bytes"], **tree,
+                           "ratio_to_import_rss": rss / rss_import, "wall_s": wall})
+            _log(f"  memory {spec.label}: peak {rss / MIB:.0f} MiB (main process {data['peak_rss_bytes'] / MIB:.0f} MiB,"
+                 f" {tree['max_processes']} processes; exit {data['exit']})")
+    ok = [p for p in points if "peak_rss_bytes" in p]
+    n = np.array([p["frames"] for p in ok], float)
+    m = np.array([p["peak_rss_bytes"] for p in ok], float)
+    slope, icpt = np.polyfit(n, m, 1) if len(ok) >= 2 else (float("nan"), float("nan"))
     w = ClipSpec(height, base).width
-    return {"points": points, "import_only_rss_bytes": rss_import,
+    return {"job": "videoloop find CLIP -o DIR --force -q" if job == "cli" else "find_loop(CLIP) (no exports)",
+            "points": points, "import_only_rss_bytes": rss_import,
             "growth_bytes_per_frame": float(slope), "intercept_bytes": float(icpt),
             "frame_bytes_full_res": w * height * 3,
             "growth_in_full_frames_per_frame": float(slope / (w * height * 3))}
@@ -286,7 +378,7 @@ def targets(res: dict) -> list[dict]:
             out.append({"target": f"1080p end to end <= 2x decode-only ({row['clip']})", "value": r, "pass": r <= 2.0})
     mem = res.get("memory")
     if mem:
-        big = [p for p in mem["points"] if p["clip"] == "1080p-180s"]
+        big = [p for p in mem["points"] if p["clip"] == "1080p-180s" and "peak_rss_bytes" in p]
         if big:
             v = big[0]["peak_rss_bytes"] / GIB
             out.append({"target": "peak memory, 3-minute 1080p < 1 GiB", "value": v, "pass": v < 1.0})
@@ -327,10 +419,14 @@ def print_table(res: dict) -> None:
               f"        {shares}; loop {r['loop_length']} ({'true cycle' if r['true_cycle'] else 'WRONG'})")
     mem = res.get("memory")
     if mem:
-        p(f"\n3. memory: peak RSS (VmHWM) of `videoloop find` incl. its exports (child process; import-only {mem['import_only_rss_bytes'] / MIB:.0f} MiB)")
+        p(f"\n3. memory: peak of {mem.get('job', 'videoloop find')}: whole process tree, sampled PSS (import-only {mem['import_only_rss_bytes'] / MIB:.0f} MiB)")
         for pt in mem["points"]:
+            if "peak_rss_bytes" not in pt:
+                p(f"  {pt['clip']:<12} {pt['multiple']:>3}x {pt['frames']:>6} frames  FAILED: {pt.get('failed')}")
+                continue
             p(f"  {pt['clip']:<12} {pt['multiple']:>3}x {pt['frames']:>6} frames  {pt['peak_rss_bytes'] / MIB:>7.0f} MiB"
-              f"  ({pt['ratio_to_import_rss']:.1f}x import-only)  exit {pt['exit']}")
+              f"  ({pt['ratio_to_import_rss']:.1f}x import-only; main process {pt.get('main_process_vmhwm_bytes', 0) / MIB:.0f}"
+              f" MiB, {pt.get('max_processes', 1)} processes)  exit {pt['exit']}")
         p(f"  growth {mem['growth_bytes_per_frame'] / 1024:.1f} KiB/frame "
           f"(= {mem['growth_in_full_frames_per_frame']:.4f} full-resolution frames per frame)")
     if res.get("peer"):

@@ -190,3 +190,35 @@ def test_find_on_a_real_bvh_walk(tmp_path):
     report = json.loads((tmp_path / "b.loop" / "report.json").read_text())
     assert 28 <= report["loop"]["length"] <= 36  # one stride (the feet measure 32 frames)
     assert "stride" in report["period"]["choice"]
+
+
+def _gif(path, frames, fps=25):
+    from PIL import Image
+
+    ims = [Image.fromarray(f) for f in frames]
+    ims[0].save(path, save_all=True, append_images=ims[1:], duration=int(1000 / fps), loop=0)
+
+
+def test_a_gif_that_is_one_cycle_loops_as_a_whole(tmp_path):
+    from samples.synthetic import WalkerSpec, render_walker
+
+    clip = render_walker(WalkerSpec(period_frames=20, n_frames=20, mode="in_place"))
+    _gif(tmp_path / "cycle.gif", clip.frames)
+    code, out, err = run(["find", "cycle.gif", "--json"], tmp_path)
+    assert code == 0, err
+    loop = json.loads(out)["loop"]
+    assert (loop["start"], loop["stop"]) == (0, 19) and loop["kind"].startswith("the whole clip")
+    assert loop["seam_ratio"] <= 1.5
+    # two thirds of a cycle is no loop: the jump back is far larger than a step
+    _gif(tmp_path / "part.gif", clip.frames[:13])
+    code, out, err = run(["find", "part.gif", "--json"], tmp_path)
+    assert code == 3
+
+
+def test_real_muybridge_gallop_is_its_own_cycle(tmp_path):
+    gif = shared("video/classic/The_Horse_in_Motion-anim.gif")
+    code, out, err = run(["find", str(gif), "--matte", "none", "-o", "h.loop", "--export", "plate"], tmp_path)
+    assert code == 0, err
+    report = json.loads((tmp_path / "h.loop" / "report.json").read_text())
+    assert report["loop"]["length"] == 11 and report["summary"] == "Total frames: 11, best frames: 10-0, range: 10"
+    assert (tmp_path / "h.loop" / "plate.png").exists()

@@ -274,7 +274,10 @@ def find_loop(source, config: FindConfig = FindConfig(), *, progress: Progress |
     decoded = len(scan.frames)
 
     t2 = time.perf_counter()
-    track_a = make_track(scan.frames, scan.boxes, scan.areas, frame_size=(a_w, a_h), config=config.track)
+    track_cfg = config.track
+    if model.method == "none":  # the whole frame is the subject: it always touches the edge
+        track_cfg = dataclasses.replace(track_cfg, require_inside=False)
+    track_a = make_track(scan.frames, scan.boxes, scan.areas, frame_size=(a_w, a_h), config=track_cfg)
     _require_subject(track_a, decoded)
     to_full = info.width / a_w
     track = Track(
@@ -297,6 +300,8 @@ def find_loop(source, config: FindConfig = FindConfig(), *, progress: Progress |
     t4 = time.perf_counter()
     # rows are consecutive source frames from the first analysed one
     sel = _offset_selection(select_loop(dp_lags, fps=info.fps, config=config.loop), scan.frames[0])
+    if info.kind == "gif" and not sel.good:
+        sel = _whole_gif_loop(features, track.usable, scan.frames, sel, config) or sel
     compound = None
     if config.compound_length is not None:
         compound = _compound(dp_lags, sel, scan.frames[0], config)
@@ -410,6 +415,38 @@ def _filtered_distances(features, usable, *, max_lag: int, config: FindConfig):
         dp = filter_diagonals(distance_matrix(features, valid=usable), m=config.filter_m)
         return dp, dense_to_lags(dp, max_lag=max_lag)
     return None, filter_lags(banded_distances(features, max_lag=max_lag, valid=usable), m=config.filter_m)
+
+
+def _whole_gif_loop(features, usable, frames, sel: Selection, config: FindConfig) -> Selection | None:
+    """A GIF is made to loop: when no loop inside it is good, try the whole clip as the cycle.
+
+    Its seam is the jump from the last frame back to the first, compared with
+    the ordinary steps between consecutive frames: a GIF that already is one
+    seamless cycle, such as Muybridge's 11-frame gallop, scores about 1.0.
+    """
+    n = len(frames)
+    if n < 3 or not np.all(usable) or frames[-1] - frames[0] != n - 1 or n > config.dense_limit:
+        return None
+    d = distance_matrix(features)
+    i = np.arange(n)
+    # unfiltered: a filter window across the seam would dilute the jump with
+    # the ordinary steps around it
+    steps = d[i, (i + 1) % n]
+    typical = float(np.median(steps[:-1]))
+    if not typical > 0:
+        return None
+    seam = float(steps[-1])
+    ratio = seam / typical
+    cand = LoopCandidate(int(frames[0]), int(frames[-1]), n, seam, ratio, "the whole clip (a GIF that loops)")
+    if ratio > config.loop.max_seam:
+        return None
+    period = sel.period
+    if period is not None:
+        period = dataclasses.replace(period, choice=period.choice + (
+            f"; no loop inside the clip is good ({sel.verdict}), but the GIF loops as a whole: "
+            f"its last-to-first jump is {ratio:.2f} ordinary steps"))
+    return dataclasses.replace(sel, best=cand, good=True, period=period, alternatives=tuple(
+        c for c in (sel.best, *sel.alternatives) if c is not None)[: config.loop.alternatives], verdict="")
 
 
 def _compound(dp_lags, sel: Selection, first: int, config: FindConfig) -> CompoundLoop:

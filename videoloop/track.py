@@ -84,11 +84,15 @@ class TrackConfig:
         A subject smaller than this fraction of the frame is "missing".
     edge_px : int
         A box within this many pixels of the frame edge "touches" it.
+    require_inside : bool
+        Frames whose subject touches the edge are not usable (False when the
+        whole frame is the subject, ``--matte none``).
     """
 
     alpha_threshold: float = 0.3
     min_area_frac: float = 0.002
     edge_px: int = 1
+    require_inside: bool = True
 
     def __post_init__(self):
         if not 0.0 < self.alpha_threshold < 1.0:
@@ -194,7 +198,8 @@ def make_track(frames: Sequence[int], boxes: Sequence[Box | None], areas: Sequen
             reasons.append("missing")
         elif area < min_area:
             reasons.append("small")
-        elif box.top < e or box.left < e or box.bottom > height - e or box.right > width - e:
+        elif config.require_inside and (box.top < e or box.left < e or box.bottom > height - e
+                                        or box.right > width - e):
             reasons.append("edge")
         else:
             usable[k] = True

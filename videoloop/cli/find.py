@@ -69,8 +69,9 @@ def summary_lines(report: dict) -> list[str]:
         lines.append(f"period: {report['period']['choice']}")
     loop = report.get("loop")
     if loop:
+        kind = "" if loop.get("kind", "cycle") == "cycle" else f", {loop['kind']}"
         lines.append(f"{report['summary']}  ({loop['seconds']:.2f} s, {loop['length']} frames "
-                     f"{loop['start']}..{loop['stop']}, seam ratio {loop['seam_ratio']:.2f})")
+                     f"{loop['start']}..{loop['stop']}, seam ratio {loop['seam_ratio']:.2f}{kind})")
     compound = report.get("compound")
     if compound:
         jumps = ", ".join(f"{t['stop']}->{t['start']}" for t in compound["transitions"])
