@@ -114,6 +114,8 @@ def experiment(name: str):
             if part == "yuv_area":
                 stack.enter_context(_patched(source._VideoSource, "_to_rgb", _to_rgb_yuv_area))
             elif part == "keyframe_pilots":
+                if not hasattr(pipeline, "_pilot_indices"):
+                    raise LookupError("this pipeline no longer has _pilot_indices to replace")
                 stack.enter_context(_patched(pipeline, "_pilot_indices", _keyframe_pilot_indices))
                 stack.enter_context(_patched(source._VideoSource, "_read_sorted", _read_sorted_by_keyframe))
             else:
@@ -206,12 +208,20 @@ def main(argv=None) -> int:
 
     spec = ClipSpec(a.height, a.seconds)
     path = str(ensure_clip(spec, log=lambda m: print(m, file=sys.stderr)))
-    times = {n: [] for n in NAMES}
+    times: dict[str, list[float]] = {}
     decode, info = [], {}
+    names = []
+    for n in NAMES:
+        try:
+            with experiment(n):
+                pass
+            names.append(n)
+        except LookupError as err:
+            print(f"  skipping {n}: {err}", file=sys.stderr)
     find_loop(path, FindConfig())  # warm-up (imports, caches, BLAS threads), not timed
     for r in range(a.repeats):
         decode.append(_timed(lambda: _decode(path, None)))
-        order = NAMES if r % 2 == 0 else NAMES[::-1]  # alternate the order against drift
+        order = names if r % 2 == 0 else names[::-1]  # alternate the order against drift
         for n in order:
             cfg = FindConfig()
             for part in n.split("+"):
@@ -220,7 +230,7 @@ def main(argv=None) -> int:
             with experiment(n):
                 t0 = time.perf_counter()
                 res = find_loop(path, cfg)
-                times[n].append(time.perf_counter() - t0)
+                times.setdefault(n, []).append(time.perf_counter() - t0)
             info[n] = {"timings_s": res.timings_s, "loop": None if res.loop is None else
                        [res.loop.start, res.loop.stop, res.loop.length], "pilots": len(res.pilot_frames),
                        "true_cycle": is_true_cycle(None if res.loop is None else res.loop.length)}
@@ -228,7 +238,7 @@ def main(argv=None) -> int:
     print(f"{spec.label}: decode-only {statistics.median(decode):.2f} s (n={len(decode)})")
     print(f"  {'experiment':<36} {'find s (median, min)':>20} {'vs baseline':>11} {'vs decode':>9}  loop, pilots, stage timings")
     out = {"clip": spec.label, "decode_s": decode, "experiments": {}}
-    for n in NAMES:
+    for n in names:
         rel = statistics.median(t / b for t, b in zip(times[n], base))
         dec = statistics.median(t / d for t, d in zip(times[n], decode))
         print(f"  {n:<36} {statistics.median(times[n]):>7.2f} (min {min(times[n]):5.2f}) {rel:>10.2f}x {dec:>8.2f}x  "

@@ -56,6 +56,9 @@ __all__ = ["FindConfig", "LoopResult", "find_loop", "iter_loop_rgba", "Progress"
 
 Progress = Callable[[str, int, int], None]
 
+#: Pixels around the subject's box that spill removal looks at.
+_UNSPILL_PAD = 8
+
 #: Exports re-read at most this many bytes of full-resolution frames at once.
 _READ_CHUNK_BYTES = 96 * 1024 * 1024
 
@@ -357,7 +360,15 @@ def _scan(src, model, scale: float, config: FindConfig, progress, timings) -> _S
         box, area = box_from_alpha(alpha, threshold=config.track.alpha_threshold)
         thumb = None
         if box is not None:
-            t = thumbnail(model.unspill(frame, alpha), alpha, box, scale=scale)
+            # spill is removed around the subject only (the rest of the frame is
+            # screen), with a margin so edge pixels see their neighbourhood
+            top, left = max(0, box.top - _UNSPILL_PAD), max(0, box.left - _UNSPILL_PAD)
+            bottom = min(frame.shape[0], box.bottom + _UNSPILL_PAD)
+            right = min(frame.shape[1], box.right + _UNSPILL_PAD)
+            sub_alpha = alpha[top:bottom, left:right]
+            colour = model.unspill(frame[top:bottom, left:right], sub_alpha)
+            inner = Box(box.top - top, box.left - left, box.bottom - top, box.right - left)
+            t = thumbnail(colour, sub_alpha, inner, scale=scale)
             thumb = np.clip(t * to_bytes + 0.5, 0, 255).astype(np.uint8)
         busy += time.perf_counter() - tm
         scan.frames.append(index)
@@ -526,11 +537,22 @@ def iter_loop_rgba(report, *, frames=None, source=None, model=None, progress: Pr
                 if box is None:
                     raise InputUnreadable(report.path, f"frame {index} has no subject box in the report")
                 alpha = model.alpha(frame)
-                colour = model.unspill(frame, alpha)
-                yield index, crop_rgba(colour, alpha, crop_window(box, plan))
+                yield index, _unspilled_crop(model, frame, alpha, crop_window(box, plan))
                 done += 1
                 if progress is not None:
                     progress("reading loop frames", done, len(wanted))
+
+
+def _unspilled_crop(model, frame: np.ndarray, alpha: np.ndarray, window: Box) -> np.ndarray:
+    """``crop_rgba`` of the spill-free colours, removing spill only inside the window."""
+    h, w = frame.shape[:2]
+    top, left = max(0, window.top - _UNSPILL_PAD), max(0, window.left - _UNSPILL_PAD)
+    bottom, right = min(h, window.bottom + _UNSPILL_PAD), min(w, window.right + _UNSPILL_PAD)
+    if bottom <= top or right <= left:
+        return crop_rgba(frame, alpha, window)
+    colour = model.unspill(frame[top:bottom, left:right], alpha[top:bottom, left:right])
+    moved = Box(window.top - top, window.left - left, window.bottom - top, window.right - left)
+    return crop_rgba(colour, alpha[top:bottom, left:right], moved)
 
 
 def refit_matte(report, path):
