@@ -270,3 +270,45 @@ def test_fuzz_image_pattern(tmp_path, pattern):
             list(src.iter_frames())
     except VideoloopError:
         pass
+
+
+# --- every command that writes: an existing output is refused without --force
+@pytest.fixture(scope="module")
+def walk_bvh(tmp_path_factory):
+    from videoloop.mocap import write_bvh
+    from videoloop.mocap.synth import synthetic_walk
+
+    root = tmp_path_factory.mktemp("bvh")
+    write_bvh(synthetic_walk(n_strides=2).motion, root / "walk.bvh")
+    return root / "walk.bvh"
+
+
+@pytest.mark.parametrize("case", ["find", "export", "mocap-render", "style-embed", "library-gallery",
+                                  "library-export"])
+def test_existing_output_refused_without_force(loop_dir, walk_bvh, tmp_path, case):
+    taken = tmp_path / {"find": "out.loop", "export": "out", "mocap-render": "w.mp4", "style-embed": "o.bvh",
+                        "library-gallery": "site", "library-export": "dest"}[case]
+    if taken.suffix:
+        taken.write_bytes(b"mine")
+    else:
+        taken.mkdir()
+        (taken / "mine.txt").write_text("mine")
+    if case == "export":
+        # the export folder exists and holds a plate already
+        (taken / "plate.png").write_bytes(b"mine")
+    library = SAMPLES.parent / "library"
+    args = {
+        "find": ["find", str(SAMPLES / "walker_inplace.mp4"), "-o", str(taken)],
+        "export": ["export", str(loop_dir / "walk.loop"), "--plate", "-o", str(taken)],
+        "mocap-render": ["mocap", "render", str(walk_bvh), "-o", str(taken)],
+        "style-embed": ["style", "embed", str(walk_bvh), "--style",
+                        str(library / "styles" / "stooped.json"), "--start", "0", "--end", "20", "-o", str(taken)],
+        "library-gallery": ["library", "--library", str(library), "gallery", "-o", str(taken)],
+        "library-export": ["library", "--library", str(library), "export", "walker-on-a-green-screen", str(taken)],
+    }[case]
+    before = sorted((p.name, p.read_bytes()) for p in ([taken] if taken.is_file() else taken.iterdir()))
+    code, out, err = run(args, tmp_path)
+    assert code == EXIT_OUTPUT and one_line(err) and "--force" in err, (code, err)
+    after = sorted((p.name, p.read_bytes()) for p in ([taken] if taken.is_file() else taken.iterdir()))
+    assert after == before
+    assert not [p for p in tmp_path.iterdir() if ".tmp-" in p.name]

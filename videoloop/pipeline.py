@@ -110,7 +110,7 @@ class FindConfig:
     fps: float | None = None
     start: int | None = None
     end: int | None = None
-    analysis_size: int = 480
+    analysis_size: int = 400
     margin_frac: float = 0.08
     align: str = "feet"
     filter_m: int = 2

@@ -67,7 +67,7 @@ def _background_option(help_text):
 @click.option("--repeat", type=click.IntRange(min=1), help="Movie: play the loop N times (default 1).")
 @click.option("--duration", type=click.FloatRange(min=0, min_open=True), help="Movie: fill S seconds instead.")
 @click.option("--movie-format", type=click.Choice(["auto", "mp4", "webm", "mov"]), default="auto", show_default=True,
-              help="auto: mp4, or webm when the background is transparent; mov: ProRes (4444 with alpha).")
+              help="auto: mp4, or webm when the background is transparent; mov: ProRes (4444 with alpha when transparent, else 422 HQ).")
 @click.option("--source", type=click.Path(path_type=Path), help="Where the source clip is now, if it moved.")
 @click.option("-o", "--output", type=click.Path(file_okay=False, path_type=Path),
               help="Folder for the outputs (default: LOOP_DIR itself).")

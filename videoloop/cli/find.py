@@ -118,7 +118,7 @@ def _export_hook(text: str):
               help="Diagonal filter over 2m neighbouring frames (keeps dynamics); 0 = off.")
 @click.option("--feature-size", type=click.IntRange(16, 256), default=80, show_default=True,
               help="Longer side of the per-frame feature image, px.")
-@click.option("--analysis-size", type=click.IntRange(64, 8192), default=480, show_default=True,
+@click.option("--analysis-size", type=click.IntRange(64, 8192), default=400, show_default=True,
               help="Longer side at which frames are matted and tracked, px.")
 @click.option("--align", type=click.Choice(["feet", "floor"]), default="feet", show_default=True,
               help="Crop alignment: feet on the ground line (walks) or the floor fixed (hops, jumps).")
@@ -126,7 +126,7 @@ def _export_hook(text: str):
               help="Crop margin around the largest box, fraction of its height.")
 @click.option("--export", "exports", metavar="LIST", default="",
               help="Also export right away: a comma list of plate, gif, movie, frames, rotoscope "
-                   "(gif and frames are always written; see `videoloop export --help` for the options).")
+                   "(default settings; gif and frames are always written; use `videoloop export` for its options).")
 @click.option("--compound", type=click.IntRange(min=2), metavar="FRAMES",
               help="Also build a compound loop of this many frames (several loops played as one; "
                    "Video Textures); the exports then play it.")

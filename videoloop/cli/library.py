@@ -69,7 +69,7 @@ Examples:
 
 @library.command(epilog=ADD_EPILOG)
 @click.argument("source", type=click.Path(path_type=Path))
-@click.option("--subject", help="Subject class: male, female, child, animal, other ... (required for clips).")
+@click.option("--subject", help="Subject class: male, female, child, animal, other ... (required for clips and find folders).")
 @click.option("--motion", required=True, help="walk, run, hop, jump, carry ...")
 @click.option("--title", help="Title (default: subject, motion and the source's name); the id is made from it.")
 @click.option("--tag", "tags", multiple=True, help="A tag (repeatable).")
@@ -118,13 +118,19 @@ def add(ctx, source, subject, motion, title, tags, notes, style, actor, fps, sta
         elif is_loop:
             entry = add_loop_folder(lib, source, meta, progress=progress)
         else:
+            from ..pipeline import FindConfig
             from .find import build_config
 
             try:
+                # the same defaults as `videoloop find`
+                defaults = FindConfig()
                 config = build_config(fps=fps, start=start, end=end, matte=matte, key=key,
-                                      background=background, min_length=None, max_length=None, cycles=1,
-                                      gait="biped", max_seam=2.0, sigma=None, filter_m=2, feature_size=80,
-                                      analysis_size=640, align="feet", margin=0.08)
+                                      background=background, min_length=None, max_length=None,
+                                      cycles=defaults.loop.cycles, gait=defaults.loop.gait,
+                                      max_seam=defaults.loop.max_seam, sigma=None, filter_m=defaults.filter_m,
+                                      feature_size=defaults.features.size,
+                                      analysis_size=defaults.analysis_size, align=defaults.align,
+                                      margin=defaults.margin_frac)
             except ValueError as err:
                 raise click.BadParameter(str(err)) from err
             entry = add_clip(lib, str(source), meta, config=config, progress=progress)

@@ -7,7 +7,8 @@ suffix        codec                       pixel format       alpha
 ============  ==========================  =================  =============
 ``.mp4``      H.264 (libx264), CRF 18     yuv420p            no
 ``.webm``     VP9 (libvpx-vp9)            yuva420p/yuv420p   yes
-``.mov``      ProRes 4444 (prores_ks)     yuva444p10le       yes
+``.mov``      ProRes (prores_ks)          yuva444p10le /     4444 when
+                                          yuv422p10le        transparent
 ============  ==========================  =================  =============
 
 MP4 is what QuickTime, browsers and editors play; its frames are padded to
