@@ -98,3 +98,27 @@ def test_sample_frames_are_spread_and_readable_again():
             np.testing.assert_array_equal(again[k], got[i])
     with open_source(SAMPLES / "walker_green.mp4", start=20, end=40) as src:
         assert all(20 <= i <= 40 for i in src.sample_frames(10))
+
+
+def test_rereads_across_long_gaps_seek_again(tmp_path):
+    import av
+
+    rng = np.random.default_rng(1)
+    frames = rng.integers(0, 256, (900, 32, 48, 3), dtype=np.uint8)
+    with av.open(str(tmp_path / "long.mp4"), "w") as c:
+        s = c.add_stream("libx264", rate=25)
+        s.width, s.height, s.pix_fmt = 48, 32, "yuv420p"
+        s.options = {"g": "50"}  # a keyframe every 50 frames
+        for f in frames:
+            for p in s.encode(av.VideoFrame.from_ndarray(f, format="rgb24")):
+                c.mux(p)
+        for p in s.encode():
+            c.mux(p)
+    with open_source(tmp_path / "long.mp4") as src:
+        decoded = dict(src.iter_frames())
+        wanted = [880, 3, 450, 451, 452, 899, 0, 700]
+        again = src.read_frames(wanted)
+        for k, i in enumerate(wanted):
+            np.testing.assert_array_equal(again[k], decoded[i])
+        keys = src.keyframe_samples(12)
+        assert len(keys) >= 8 and all(np.array_equal(f, decoded[i]) for i, f in keys.items())
