@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import os
 import re
 import shutil
 import signal
@@ -361,7 +360,7 @@ def test_reindex_cleans_what_a_killed_add_left(mixed_library):
         assert (mixed_library / "entries" / killed).is_dir()
         # list ignores both while they exist
         assert _ids(run(*lib_args(mixed_library, "list", "--json"))) == ["child-walk-walker-green", "female-walk-walker-green", "run"]
-        still = subprocess.run([sys.executable, "-c", f"from videoloop.cli import main; main()"] +
+        still = subprocess.run([sys.executable, "-c", "from videoloop.cli import main; main()"] +
                                lib_args(mixed_library, "reindex", "--json"), capture_output=True, text=True, cwd=ROOT)
         assert killed not in json.loads(still.stdout)["removed"]  # its owner is alive: kept
         proc.send_signal(signal.SIGKILL)

@@ -6,7 +6,6 @@ import sys
 
 import av
 import numpy as np
-import pytest
 
 GIB = 1 << 30
 
