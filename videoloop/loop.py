@@ -322,7 +322,7 @@ def estimate_period(dp_lags: np.ndarray, *, min_length: int, max_length: int,
 
 
 def _window_candidates(dp_lags: np.ndarray, lag1: np.ndarray, lags: range, kind: str) -> list[LoopCandidate]:
-    """Every valid loop with a length in ``lags``, as (seam ratio, start, length) arrays."""
+    """The best valid loops (up to 50 per length) with a length in ``lags``, best seam ratio first."""
     from numpy.lib.stride_tricks import sliding_window_view
 
     out: list[LoopCandidate] = []

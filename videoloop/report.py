@@ -187,7 +187,7 @@ def mocap_report_dict(result, *, files: dict | None = None) -> dict:
         "usable": [[0, n - 1]],
         "track": [],
         "crop": {"width": MOCAP_RENDER.width, "height": MOCAP_RENDER.height,
-                 "ground_line": mocap_ground_line(result.path), "margin": 0, "align": "feet", "floor_y": None},
+                 "ground_line": mocap_ground_line(result.motion), "margin": 0, "align": "feet", "floor_y": None},
         "matte": {"method": "none", "picked": "mocap: the figure is drawn, not matted"},
         "params": {"loop": dataclasses.asdict(result.config), "render": dataclasses.asdict(MOCAP_RENDER)},
         "timings_s": {},

@@ -395,8 +395,7 @@ class _VideoSource(Source):
         try:
             for frame in container.decode(stream):
                 yield frame
-        except Exception as err:  # a damaged tail: stop where decoding stops
-            self._decode_error = _short(err)
+        except Exception:  # a damaged tail: stop where decoding stops (decoded_frames tells)
             return
 
     def _read_sorted(self, indices, size):

@@ -15,10 +15,10 @@ from typing import Iterator
 
 import numpy as np
 
-from ..loop import LoopCandidate, LoopConfig, Selection, best_loop_from_features
+from ..loop import LoopCandidate, LoopConfig, Selection
 from ..similarity import distance_matrix, filter_diagonals
 from .bvh import read_bvh
-from .gait import analyse_gait
+from .gait import analyse_gait, walk_cycle
 from .motion import Motion
 from .pose import pose_features
 from .render import RenderConfig, render_layout, render_rgba
@@ -82,14 +82,10 @@ def find_mocap_loop(path, config: LoopConfig = LoopConfig(), *, filter_m: int = 
     """
     motion = read_bvh(path)
     gait = analyse_gait(motion)
+    sel = walk_cycle(motion, gait=gait, config=config, m=filter_m)
+    cfg = dataclasses.replace(config, gait="any", min_length=sel.length_limits[0], max_length=sel.length_limits[1])
+    dp = filter_diagonals(distance_matrix(pose_features(motion)), m=filter_m)
     stride = float(gait.stride_frames)
-    lo, hi = config.min_length, config.max_length
-    if lo is None and hi is None and np.isfinite(stride):
-        lo, hi = max(2, int(np.floor(0.8 * stride))), int(np.ceil(1.25 * stride))
-    cfg = dataclasses.replace(config, gait="any", min_length=lo, max_length=hi)
-    features = pose_features(motion)
-    sel = best_loop_from_features(features, fps=motion.fps, m=filter_m, config=cfg)
-    dp = filter_diagonals(distance_matrix(features), m=filter_m)
     return MocapLoopResult(str(Path(path).resolve()), motion, sel.best, sel.good, sel, dp, stride, cfg)
 
 
@@ -108,7 +104,7 @@ def iter_mocap_rgba(path, frames) -> Iterator[tuple[int, np.ndarray]]:
         yield index, images[index]
 
 
-def mocap_ground_line(path) -> int:
-    motion = read_bvh(path)
+def mocap_ground_line(motion: Motion) -> int:
+    """The image row the rendered figure's feet stand on."""
     return int(render_layout(motion, config=MOCAP_RENDER).ground_line)
 

@@ -13,6 +13,8 @@ video, :func:`videoloop.loop.best_loop_from_features`, on
 
 from __future__ import annotations
 
+import dataclasses
+
 from dataclasses import dataclass
 
 import numpy as np
@@ -235,7 +237,7 @@ def analyse_gait(motion: Motion, *, config: GaitConfig = GaitConfig(), body: Bod
 
 
 def walk_cycle(motion: Motion, *, min_length: int | None = None, max_length: int | None = None,
-               gait: Gait | None = None):
+               gait: Gait | None = None, config=None, m: int = 2):
     """The walk's seamless cycle, chosen by the video-looping selection on pose features.
 
     When no limits are given and steps are found, the cycle is held to
@@ -243,6 +245,9 @@ def walk_cycle(motion: Motion, *, min_length: int | None = None, max_length: int
     legs swapped at the seam) cannot win. The selection runs with
     ``LoopConfig(gait='any')``: unlike silhouettes, pose features tell the
     legs apart, so the first repeat of the features is the stride itself.
+
+    ``config`` (a :class:`~videoloop.loop.LoopConfig`) carries the user's
+    seam threshold, cycles and length limits; its gait is always ``'any'``.
 
     Returns
     -------
@@ -257,6 +262,9 @@ def walk_cycle(motion: Motion, *, min_length: int | None = None, max_length: int
     """
     from ..loop import LoopConfig, best_loop_from_features
 
+    config = config or LoopConfig()
+    if min_length is None and max_length is None:
+        min_length, max_length = config.min_length, config.max_length
     if min_length is None and max_length is None:
         gait = gait or analyse_gait(motion)
         if np.isfinite(gait.stride_frames):
@@ -265,6 +273,6 @@ def walk_cycle(motion: Motion, *, min_length: int | None = None, max_length: int
     # pose features tell the left leg from the right, so the first repeat already is the
     # stride: the selection must not double it as it does for silhouettes (gait='biped')
     return best_loop_from_features(
-        pose_features(motion), fps=motion.fps, min_length=min_length, max_length=max_length,
-        config=LoopConfig(gait="any"),
+        pose_features(motion), fps=motion.fps, min_length=min_length, max_length=max_length, m=m,
+        config=dataclasses.replace(config, gait="any"),
     )
