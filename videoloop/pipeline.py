@@ -19,7 +19,10 @@ Exports re-read just the loop's frames at full resolution
 
 from __future__ import annotations
 
+import concurrent.futures
 import dataclasses
+import os
+import threading
 import time
 from typing import Callable, Iterator
 
@@ -58,6 +61,25 @@ Progress = Callable[[str, int, int], None]
 
 #: Pixels around the subject's box that spill removal looks at.
 _UNSPILL_PAD = 8
+
+#: The streaming pass mattes a window around the last box, grown by this
+#: fraction of the box's longer side (at least ``_ROI_MIN_PAD`` pixels) ...
+_ROI_PAD_FRAC = 0.2
+_ROI_MIN_PAD = 12
+#: ... the whole frame every this many frames (a subject entering elsewhere
+#: is found within that many) ...
+_ROI_FULL_EVERY = 15
+#: ... and the whole frame whenever the window would cover more than this
+#: fraction of it.
+_ROI_MAX_AREA = 0.6
+
+#: A clip with too few keyframes to reach the pilot frames cheaply is
+#: decoded once and kept at the analysis size when it fits in this many bytes.
+_BUFFER_BYTES = 192 * 1024 * 1024
+#: Threads that analyse a kept clip side by side, each given at least
+#: ``_MIN_PART`` consecutive frames.
+_SCAN_THREADS = 4
+_MIN_PART = 30
 
 #: Exports re-read at most this many bytes of full-resolution frames at once.
 _READ_CHUNK_BYTES = 96 * 1024 * 1024
@@ -269,9 +291,9 @@ def find_loop(source, config: FindConfig = FindConfig(), *, progress: Progress |
     with open_source(source, fps=config.fps, start=config.start, end=config.end) as src:
         info = src.info
         a_w, a_h = src.size_for(config.analysis_size)
-        model, pilot_idx, scale = _fit_on_pilot(src, config)
+        model, pilot_idx, scale, buffered = _fit_on_pilot(src, config)
         timings["pilot_and_fit"] = time.perf_counter() - t0
-        scan = _scan(src, model, scale, config, progress, timings)
+        scan = _scan(src, model, scale, config, progress, timings, buffered)
     if not scan.frames:
         raise InputUnreadable(info.path, "no frame could be decoded")
     decoded = len(scan.frames)
@@ -321,9 +343,14 @@ def find_loop(source, config: FindConfig = FindConfig(), *, progress: Progress |
 
 
 def _fit_on_pilot(src, config: FindConfig):
-    """Fit the matte on pilot frames; pick the feature scale from their largest subject."""
+    """Fit the matte on pilot frames; pick the feature scale from their largest subject.
+
+    Returns the model, the pilot indices, the feature scale, and the whole
+    clip at the analysis size when reaching the pilots meant decoding all of
+    it anyway (see :func:`_pilot_frames`), else None.
+    """
     a_w, a_h = src.size_for(config.analysis_size)
-    got = src.sample_frames(config.pilot_frames, max_side=config.analysis_size)
+    got, buffered = _pilot_frames(src, config)
     if not got:
         raise InputUnreadable(src.info.path, "no frame could be decoded")
     pilot_idx = sorted(got)
@@ -336,7 +363,27 @@ def _fit_on_pilot(src, config: FindConfig):
     grow = 1 + 2 * config.margin_frac
     est = max(max(s[0] for s in sizes), max(s[1] for s in sizes)) * grow if sizes else max(a_w, a_h)
     # never upscale: tiny frames give tiny features
-    return model, pilot_idx, min(1.0, config.features.size / max(est, 1.0))
+    return model, pilot_idx, min(1.0, config.features.size / max(est, 1.0)), buffered
+
+
+def _pilot_frames(src, config: FindConfig):
+    """The pilot frames, and the decoded clip when that was the way to them.
+
+    Keyframes near evenly spaced positions cost one keyframe decode each. A
+    clip with too few keyframes has to be decoded up to each pilot; when the
+    whole clip fits in ``_BUFFER_BYTES`` at the analysis size it is decoded
+    once and kept, so the analysis does not decode it a second time.
+    """
+    k, size = config.pilot_frames, config.analysis_size
+    got = src.keyframe_samples(k, max_side=size)
+    if len(got) >= src.enough_samples(k):
+        return got, None
+    a_w, a_h = src.size_for(size)
+    if len(src.indices) * a_w * a_h * 3 > _BUFFER_BYTES:
+        return src.read_available(src.spread_indices(k), max_side=size), None
+    buffered = list(src.iter_frames(max_side=size, prefetch=8))
+    wanted = set(src.spread_indices(k))
+    return {i: f for i, f in buffered if i in wanted}, buffered
 
 
 @dataclasses.dataclass
@@ -345,31 +392,80 @@ class _Scan:
     boxes: list
     areas: list
     thumbs: list
+    full_frames: int = 0
 
 
-def _scan(src, model, scale: float, config: FindConfig, progress, timings) -> _Scan:
-    """The streaming pass: matte, box and a small premultiplied thumbnail per frame."""
+class _Analyser:
+    """Matte, box and thumbnail of consecutive frames, one after another.
+
+    The matte looks only at a window around where the subject was (see
+    :func:`_next_window`). It looks at the whole frame every
+    ``_ROI_FULL_EVERY`` frames, after a frame with no subject, whenever the
+    subject reaches the window's edge, and whenever a coarse look at the
+    whole frame sees something outside the window: so the boxes are those a
+    whole-frame matte gives.
+    """
+
+    _TO_BYTES = np.array([1, 1, 1, 255], np.float32)
+
+    def __init__(self, model, scale: float, config: FindConfig):
+        self.model, self.scale = model, scale
+        self.threshold = config.track.alpha_threshold
+        self.window: Box | None = None
+        self.previous: Box | None = None
+        self.since_full = 0
+        self.full_frames = 0
+
+    def __call__(self, frame: np.ndarray):
+        """``(box, area, thumbnail)`` of the next frame; box and thumbnail None without a subject."""
+        model = self.model
+        h, w = frame.shape[:2]
+        window, alpha = self.window, None
+        if (window is not None and self.since_full < _ROI_FULL_EVERY
+                and not model.anything_outside(frame, window)):
+            alpha = model.alpha_in(frame, window)
+            if not model.window_is_clear(alpha, window, (h, w)):
+                alpha = None
+        if alpha is None:
+            window, self.since_full = Box(0, 0, h, w), 0
+            alpha = model.alpha(frame)
+            self.full_frames += 1
+        self.since_full += 1
+        sub_box, area = box_from_alpha(alpha, threshold=self.threshold)
+        box = thumb = None
+        if sub_box is not None:
+            box = Box(sub_box.top + window.top, sub_box.left + window.left,
+                      sub_box.bottom + window.top, sub_box.right + window.left)
+            inner = (slice(sub_box.top, sub_box.bottom), slice(sub_box.left, sub_box.right))
+            sub_alpha = alpha[inner]
+            colour = model.premultiplied(frame[box.top:box.bottom, box.left:box.right], sub_alpha)
+            t = thumbnail(colour, sub_alpha, Box(0, 0, box.height, box.width), scale=self.scale,
+                          premultiplied=True)
+            thumb = np.clip(t * self._TO_BYTES + 0.5, 0, 255).astype(np.uint8)
+        self.window = _next_window(box, self.previous, (h, w))
+        self.previous = box
+        return box, area, thumb
+
+
+def _scan(src, model, scale: float, config: FindConfig, progress, timings, buffered=None) -> _Scan:
+    """The analysis pass: matte, box and a small premultiplied thumbnail per frame.
+
+    Streams the clip, decoding ahead in a thread; or, given the clip already
+    decoded (`buffered`), analyses contiguous parts of it in parallel.
+    """
     scan = _Scan([], [], [], [])
-    total = len(src.indices)
+    total = len(src.indices) if buffered is None else len(buffered)
     t1 = time.perf_counter()
+    if buffered is not None:
+        _scan_buffered(buffered, model, scale, config, progress, scan)
+        timings["decode_wait"] = 0.0
+        timings["matte_track_thumbnails"] = time.perf_counter() - t1
+        return scan
     busy = 0.0
-    to_bytes = np.array([1, 1, 1, 255], np.float32)
+    analyse = _Analyser(model, scale, config)
     for index, frame in src.iter_frames(max_side=config.analysis_size, prefetch=8):
         tm = time.perf_counter()
-        alpha = model.alpha(frame)
-        box, area = box_from_alpha(alpha, threshold=config.track.alpha_threshold)
-        thumb = None
-        if box is not None:
-            # spill is removed around the subject only (the rest of the frame is
-            # screen), with a margin so edge pixels see their neighbourhood
-            top, left = max(0, box.top - _UNSPILL_PAD), max(0, box.left - _UNSPILL_PAD)
-            bottom = min(frame.shape[0], box.bottom + _UNSPILL_PAD)
-            right = min(frame.shape[1], box.right + _UNSPILL_PAD)
-            sub_alpha = alpha[top:bottom, left:right]
-            colour = model.unspill(frame[top:bottom, left:right], sub_alpha)
-            inner = Box(box.top - top, box.left - left, box.bottom - top, box.right - left)
-            t = thumbnail(colour, sub_alpha, inner, scale=scale)
-            thumb = np.clip(t * to_bytes + 0.5, 0, 255).astype(np.uint8)
+        box, area, thumb = analyse(frame)
         busy += time.perf_counter() - tm
         scan.frames.append(index)
         scan.boxes.append(box)
@@ -377,9 +473,75 @@ def _scan(src, model, scale: float, config: FindConfig, progress, timings) -> _S
         scan.thumbs.append(thumb)
         if progress is not None and (len(scan.frames) % 25 == 0 or len(scan.frames) == total):
             progress("analysing", len(scan.frames), total)
+    scan.full_frames = analyse.full_frames
     timings["decode_wait"] = time.perf_counter() - t1 - busy
     timings["matte_track_thumbnails"] = busy
     return scan
+
+
+def _scan_buffered(buffered: list, model, scale: float, config: FindConfig, progress, scan: _Scan) -> None:
+    """:func:`_scan` of decoded frames: one :class:`_Analyser` per contiguous part, in threads.
+
+    OpenCV and numpy release the GIL, so the parts run side by side; each
+    part starts with a whole-frame matte. Frees the frames as it goes.
+    """
+    n = len(buffered)
+    workers = max(1, min(_SCAN_THREADS, os.cpu_count() or 1, n // _MIN_PART))
+    bounds = np.linspace(0, n, workers + 1).round().astype(int)
+    results: list = [None] * n
+    done = [0]
+    lock = threading.Lock()
+    stop = threading.Event()
+
+    def part(lo: int, hi: int) -> int:
+        analyse = _Analyser(model, scale, config)
+        for k in range(lo, hi):
+            if stop.is_set():
+                break
+            results[k] = analyse(buffered[k][1])
+            buffered[k] = (buffered[k][0], None)
+            with lock:
+                done[0] += 1
+        return analyse.full_frames
+
+    with concurrent.futures.ThreadPoolExecutor(workers, thread_name_prefix="videoloop-matte") as pool:
+        futures = [pool.submit(part, int(lo), int(hi)) for lo, hi in zip(bounds[:-1], bounds[1:])]
+        try:
+            pending = set(futures)
+            while pending:
+                _, pending = concurrent.futures.wait(pending, timeout=0.2)
+                if progress is not None:
+                    progress("analysing", done[0], n)
+        except BaseException:  # Ctrl-C: the parts stop at their next frame
+            stop.set()
+            raise
+        scan.full_frames = sum(f.result() for f in futures)
+    for (index, _), (box, area, thumb) in zip(buffered, results):
+        scan.frames.append(index)
+        scan.boxes.append(box)
+        scan.areas.append(area)
+        scan.thumbs.append(thumb)
+    buffered.clear()
+
+
+def _next_window(box: Box | None, previous: Box | None, shape: tuple[int, int]) -> Box | None:
+    """Where to matte the next frame: around `box`, grown by a margin and the last motion.
+
+    None (the whole frame) when there is no subject, or when the window
+    would cover most of the frame anyway.
+    """
+    if box is None:
+        return None
+    h, w = shape
+    pad = max(_ROI_MIN_PAD, int(_ROI_PAD_FRAC * max(box.height, box.width)))
+    moved = (0, 0, 0, 0) if previous is None else (
+        abs(box.top - previous.top), abs(box.left - previous.left),
+        abs(box.bottom - previous.bottom), abs(box.right - previous.right))
+    win = Box(max(0, box.top - pad - 2 * moved[0]), max(0, box.left - pad - 2 * moved[1]),
+              min(h, box.bottom + pad + 2 * moved[2]), min(w, box.right + pad + 2 * moved[3]))
+    if win.height * win.width > _ROI_MAX_AREA * h * w:
+        return None
+    return win
 
 
 def _require_subject(track: Track, decoded: int) -> None:

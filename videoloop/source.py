@@ -288,11 +288,14 @@ class _VideoSource(Source):
                 raise InputUnreadable(path, "contains no video stream")
             stream = container.streams.video[0]
             pts: list[int] = []
+            key_pts: list[int] = []
             try:
                 for packet in container.demux(stream):
                     if packet.size == 0:
                         continue
                     pts.append(packet.pts if packet.pts is not None else (packet.dts or 0))
+                    if packet.is_keyframe:
+                        key_pts.append(pts[-1])
             except Exception as err:
                 if not pts:
                     raise InputUnreadable(path, f"cannot be demuxed ({_short(err)})") from err
@@ -305,6 +308,7 @@ class _VideoSource(Source):
         if not pts or not width or not height:
             raise InputUnreadable(path, "has no video frames")
         self._pts = np.array(sorted(pts), dtype=np.int64)
+        self._key_pts = np.array(sorted(key_pts), dtype=np.int64)
         n = len(self._pts)
         delays = None
         if is_gif:
@@ -325,15 +329,17 @@ class _VideoSource(Source):
         super().__init__(info, start=s, end=e)
         self._time_base = time_base
 
-    def _open_stream(self):
+    def _open_stream(self, *, single: bool = False):
         import av
 
         container = av.open(str(self._path))
         stream = container.streams.video[0]
         # frame threading keeps several decoded frames in flight: fine up to
-        # 4K, too much memory beyond (an 8K frame is 50 MB); slices otherwise
+        # 4K, too much memory beyond (an 8K frame is 50 MB); slices otherwise.
+        # Single frames after a seek: frame threading would decode several
+        # before handing out the first.
         big = self.info.width * self.info.height > _FRAME_THREADING_MAX_PIXELS
-        stream.thread_type = "SLICE" if big else "AUTO"
+        stream.thread_type = "SLICE" if big or single else "AUTO"
         return container, stream
 
     def _to_rgb(self, frame, size: tuple[int, int]) -> np.ndarray:
@@ -370,10 +376,17 @@ class _VideoSource(Source):
         got: dict[int, np.ndarray] = {}
         if len(targets) < 2:
             return got
-        container, stream = self._open_stream()
+        # a backward seek lands on the keyframe at or before the target: seek
+        # to each such keyframe once (a clip with few keyframes has many
+        # targets per keyframe)
+        seeks = [int(self._pts[t]) for t in targets]
+        if len(self._key_pts):
+            at = np.searchsorted(self._key_pts, seeks, side="right") - 1
+            seeks = sorted({int(self._key_pts[max(k, 0)]) if k >= 0 else s for k, s in zip(at, seeks)})
+        container, stream = self._open_stream(single=True)
         try:
-            for t in targets:
-                container.seek(int(self._pts[t]), stream=stream, backward=True, any_frame=False)
+            for pts in seeks:
+                container.seek(pts, stream=stream, backward=True, any_frame=False)
                 for frame in self._decode(container, stream):
                     i = self._index_of(frame.pts)
                     if i is not None and self.start <= i <= self.end and i not in got:

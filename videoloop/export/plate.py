@@ -441,9 +441,11 @@ def write_plate(
     plate, layout = _render(frames_rgba, source_frames=source_frames, caption=caption,
                             ground_line=ground_line, pivot_x=pivot_x, background=background, config=config)
     image = Image.fromarray(plate)
-    with atomic_file(dest_png, force=force) as tmp:
-        image.save(tmp, format="PNG", dpi=(config.dpi, config.dpi), optimize=False)
-    if dest_pdf is not None:
-        with atomic_file(dest_pdf, force=force) as tmp:
-            image.save(tmp, format="PDF", resolution=float(config.dpi))
+    # PNG and PDF are one output: both are written to temporaries before either replaces an
+    # earlier file, so an interrupt or a failure while writing the PDF keeps the earlier PNG too.
+    with atomic_file(dest_png, force=force) as tmp_png:
+        image.save(tmp_png, format="PNG", dpi=(config.dpi, config.dpi), optimize=False)
+        if dest_pdf is not None:
+            with atomic_file(dest_pdf, force=force) as tmp_pdf:
+                image.save(tmp_pdf, format="PDF", resolution=float(config.dpi))
     return PlateInfo(dest_png, dest_pdf, layout.width, layout.height, layout.cols, layout.rows, len(layout.cells))

@@ -126,6 +126,7 @@ def subject_mask(
     garbage: np.ndarray | None = None,
     min_area_frac: float,
     max_hole_frac: float,
+    frame_shape: tuple[int, int] | None = None,
 ) -> np.ndarray:
     """The subject's large pieces, with their small holes filled.
 
@@ -143,6 +144,10 @@ def subject_mask(
     max_hole_frac : float, keyword-only
         Enclosed holes (4-connected, at full resolution) smaller than this
         fraction of the frame are filled.
+    frame_shape : (int, int), keyword-only, optional
+        ``(H, W)`` of the whole frame when `alpha` is a window of it: the
+        fractions above are of the whole frame's area (default: `alpha`'s
+        own shape).
 
     Returns
     -------
@@ -157,11 +162,11 @@ def subject_mask(
     >>> int(m[2, 2]), int(m[20, 20]), int(m.sum())
     (0, 1, 400)
     """
-    h, w = alpha.shape
+    h, w = alpha.shape if frame_shape is None else frame_shape[:2]
     core = (alpha >= 0.5).astype(np.uint8)
     if garbage is not None:
         core[garbage] = 0
-    kept = _large_pieces(core, min_area_frac)
+    kept = _large_pieces(core, min_area_frac, (h, w))
     rows = np.flatnonzero(kept.any(axis=1))
     if rows.size == 0:
         return kept
@@ -171,15 +176,15 @@ def subject_mask(
     return kept
 
 
-def _large_pieces(core: np.ndarray, min_area_frac: float) -> np.ndarray:
+def _large_pieces(core: np.ndarray, min_area_frac: float, frame_shape: tuple[int, int]) -> np.ndarray:
     h, w = core.shape
-    factor = max(1, int(round(max(h, w) / LABEL_SIDE)))
+    factor = max(1, int(round(max(frame_shape) / LABEL_SIDE)))
     small = core
     if factor > 1:
         size = (-(-w // factor), -(-h // factor))
         small = (cv2.resize(core, size, interpolation=cv2.INTER_AREA) > 0).astype(np.uint8)
     n, labels, stats, _ = cv2.connectedComponentsWithStats(small, connectivity=8)
-    min_area = max(1.0, min_area_frac * small.shape[0] * small.shape[1])
+    min_area = max(1.0, min_area_frac * -(-frame_shape[0] // factor) * -(-frame_shape[1] // factor))
     big = np.flatnonzero(stats[1:, cv2.CC_STAT_AREA] >= min_area) + 1
     if big.size == n - 1:
         keep = small

@@ -137,13 +137,15 @@ class DifferenceBackground:
     def shape(self) -> tuple[int, int]:
         return self.image.shape[:2]
 
-    def score(self, frame: np.ndarray) -> np.ndarray:
+    def score(self, frame: np.ndarray, *, window: tuple[slice, slice] | None = None) -> np.ndarray:
         """Difference of a frame from the background, shadows discounted.
 
         Parameters
         ----------
         frame : (H, W, 3) ndarray of uint8
-            Same size as the background.
+            Same size as the background, or as `window` of it.
+        window : (slice, slice), keyword-only, optional
+            Rows and columns of the background that `frame` covers.
 
         Returns
         -------
@@ -151,11 +153,13 @@ class DifferenceBackground:
             In noise units: 0 where the frame is the background or a shadow
             on it.
         """
-        iw = cv2.multiply(_prepare(frame), self._inv_sigma_img)
-        ib = cv2.transform(cv2.multiply(iw, self._bw), _SUM)
+        win = (slice(None), slice(None)) if window is None else window
+        bw, bb = self._bw[win], self._bb[win]
+        iw = cv2.multiply(_prepare(frame), self._inv_sigma_img[win])
+        ib = cv2.transform(cv2.multiply(iw, bw), _SUM)
         ii = cv2.transform(cv2.multiply(iw, iw), _SUM)
-        beta = ib / self._bb
+        beta = ib / bb
         chroma2 = np.maximum(ii - beta * ib, 0.0)
         out_of_range = np.maximum(np.float32(self.shadow_floor) - beta, 0.0) + np.maximum(beta - 1.0, 0.0)
-        bright = self._bnorm * out_of_range
+        bright = self._bnorm[win] * out_of_range
         return np.sqrt(chroma2 + bright * bright).astype(np.float32, copy=False)

@@ -22,6 +22,9 @@ AUTO_MIN_SATURATION = 0.4
 AUTO_MIN_MATCH = 0.7
 #: A plate (or frame) whose aspect ratio differs by more than this is refused.
 MAX_ASPECT_MISMATCH = 0.02
+#: :meth:`MatteModel.anything_outside` looks at about this many pixels
+#: along the frame's longer side.
+COARSE_SIDE = 100
 
 
 class MatteModel:
@@ -87,6 +90,127 @@ class MatteModel:
         if self.method == "chroma":
             return self._chroma_alpha(frame)
         return self._difference_alpha(frame)
+
+    def alpha_in(self, frame: np.ndarray, window) -> np.ndarray:
+        """The subject's alpha inside `window` of a frame, matting that region alone.
+
+        Much cheaper than :meth:`alpha` when the window is small. Every rule
+        that depends on the frame's size (the speck and hole areas, the edge
+        band's width) is that of the whole frame, so where the subject and
+        everything near it lie well inside the window the result equals
+        ``alpha(frame)`` there. A piece cut by the window's edge is judged by
+        its part inside, and a piece outside is not seen: callers check both
+        (:meth:`window_is_clear`, :meth:`anything_outside`) and fall back to
+        :meth:`alpha`.
+
+        Parameters
+        ----------
+        frame : (H, W, 3) ndarray of uint8
+            The whole frame, at the fitted (analysis) resolution for the
+            difference method.
+        window : Box
+            Inside the frame.
+
+        Returns
+        -------
+        (window.height, window.width) ndarray of float32
+        """
+        frame = _check_frame(frame, "frame")
+        h, w = frame.shape[:2]
+        if not (0 <= window.top < window.bottom <= h and 0 <= window.left < window.right <= w):
+            raise ValueError(f"window: {window} is not inside the {w}x{h} frame")
+        win = (slice(window.top, window.bottom), slice(window.left, window.right))
+        if self.method == "none":
+            return np.ones((window.height, window.width), dtype=np.float32)
+        _check_aspect(frame.shape, self._fit_shape, what="frame")
+        if self.method == "difference" and frame.shape[:2] != self._background.shape:
+            return self._difference_alpha(frame)[win]
+        sub = frame[win]
+        garbage = self._garbage_at((h, w))
+        garbage = None if garbage is None else garbage[win]
+        if self.method == "chroma":
+            raw = soft_ramp(self._axes.distance(sub), *self._tol)
+            background = None
+        else:
+            raw = soft_ramp(self._background.score(sub, window=win), *self._tol)
+            background = self._background.image[win]
+        cfg = self.config
+        mask = subject_mask(raw, garbage=garbage, min_area_frac=cfg.min_area_frac,
+                            max_hole_frac=cfg.max_hole_frac, frame_shape=(h, w))
+        return refine_edges(sub, raw, mask, edge_px=edge_radius((h, w), cfg.edge_frac),
+                            background=background, garbage=garbage)
+
+    def anything_outside(self, frame: np.ndarray, window) -> bool:
+        """Whether a coarse look at the whole frame finds subject-like pixels outside `window`.
+
+        The raw matte of every ``COARSE_STEP``-th pixel in each direction (a
+        few thousand pixels), thresholded at 0.5 as :meth:`alpha`'s pieces
+        are: a new piece anywhere in the frame shows up here, so
+        :meth:`alpha_in` can be trusted when this is False and
+        :meth:`window_is_clear` is True.
+
+        Parameters
+        ----------
+        frame : (H, W, 3) ndarray of uint8
+            At the fitted resolution for the difference method (else True).
+        window : Box
+        """
+        if self.method == "none":
+            return False
+        h, w = frame.shape[:2]
+        step = max(1, max(h, w) // COARSE_SIDE)
+        sub = np.ascontiguousarray(frame[::step, ::step])
+        if self.method == "chroma":
+            raw = self._axes.distance(sub)
+        elif (h, w) == self._background.shape:
+            raw = self._coarse_background(step).score(sub)
+        else:
+            return True
+        core = soft_ramp(raw, *self._tol) >= 0.5
+        garbage = self._garbage_at((h, w))
+        if garbage is not None:
+            core &= ~garbage[::step, ::step]
+        # a coarse pixel on or next to a side inside the frame counts as
+        # outside: a piece cut by that side must be seen whole
+        top = -(-window.top // step) + 1 if window.top > 0 else 0
+        left = -(-window.left // step) + 1 if window.left > 0 else 0
+        bottom = window.bottom // step - 1 if window.bottom < h else core.shape[0]
+        right = window.right // step - 1 if window.right < w else core.shape[1]
+        inside = core[top:max(top, bottom), left:max(left, right)]
+        return bool(np.count_nonzero(core) > np.count_nonzero(inside))
+
+    def _coarse_background(self, step: int):
+        key = ("coarse", step)
+        if key not in self._background_cache:
+            bg = self._background
+            self._background_cache[key] = DifferenceBackground(
+                np.ascontiguousarray(bg.image[::step, ::step]), bg.sigma, shadow_floor=bg.shadow_floor)
+        return self._background_cache[key]
+
+    def window_is_clear(self, alpha: np.ndarray, window, frame_shape: tuple[int, int]) -> bool:
+        """Whether :meth:`alpha_in`'s result stands for the whole frame's.
+
+        True when no subject pixel lies within reach of a window side that
+        is inside the frame (a side on the frame's own border cannot cut
+        anything); the reach is what edge refinement looks across: the edge
+        band and the neighbourhood its colours are taken from.
+
+        Parameters
+        ----------
+        alpha : (h, w) ndarray of float32
+            ``alpha_in(frame, window)``.
+        window : Box
+        frame_shape : (int, int)
+            ``(H, W)`` of the whole frame.
+        """
+        h, w = frame_shape[:2]
+        reach = 2 * edge_radius((h, w), self.config.edge_frac) + 3
+        if 2 * reach >= min(alpha.shape):
+            return False
+        solid = alpha > 0
+        sides = ((window.top > 0, solid[:reach]), (window.bottom < h, solid[-reach:]),
+                 (window.left > 0, solid[:, :reach]), (window.right < w, solid[:, -reach:]))
+        return not any(inside and band.any() for inside, band in sides)
 
     def alpha_batch(self, frames: np.ndarray) -> np.ndarray:
         """:meth:`alpha` of each frame of a ``(T, H, W, 3)`` uint8 stack.
@@ -191,6 +315,40 @@ class MatteModel:
         if self.method != "chroma" or not self.config.despill:
             return frame.copy()
         return unspill(frame, alpha, self._axes)
+
+    def premultiplied(self, frame: np.ndarray, alpha: np.ndarray) -> np.ndarray:
+        """The subject's colours premultiplied by alpha, cheaply (for features).
+
+        An edge pixel is a mix ``I = a F + (1 - a) B``, so its premultiplied
+        colour is ``a F = I - (1 - a) B``. Chroma with ``despill=True`` takes
+        ``B`` as the key colour (where :meth:`unspill` uses the local
+        screen), clamps to ``[0, 255 a]`` and removes spill, which commutes
+        with premultiplying; otherwise it is ``a I``. Several times cheaper
+        than :meth:`unspill` followed by premultiplying, and the same on
+        opaque pixels.
+
+        Parameters
+        ----------
+        frame : (H, W, 3) ndarray of uint8
+        alpha : (H, W) ndarray of float32
+
+        Returns
+        -------
+        (H, W, 3) ndarray of float32
+            In ``0..255 * alpha``.
+        """
+        frame = _check_frame(frame, "frame")
+        alpha = np.asarray(alpha, dtype=np.float32)
+        if alpha.shape != frame.shape[:2]:
+            raise ValueError(f"alpha: shape {alpha.shape} does not match the frame's {frame.shape[:2]}")
+        f = frame.astype(np.float32)
+        a = alpha[..., None]
+        if self.method != "chroma" or not self.config.despill:
+            return f * a
+        f -= (1.0 - a) * self._axes.rgb.astype(np.float32)
+        np.clip(f, 0.0, 255.0 * a, out=f)
+        f -= self._axes.spill(f)[..., None] * self._axes.spill_dir.astype(np.float32)
+        return np.maximum(f, 0.0, out=f)
 
     # -- report --------------------------------------------------------------
 

@@ -43,26 +43,31 @@ def feature_scale(crop_width: int, crop_height: int, *, size: int) -> float:
     return size / float(max(crop_width, crop_height))
 
 
-def thumbnail(frame: np.ndarray, alpha: np.ndarray, box, *, scale: float) -> np.ndarray:
+def thumbnail(frame: np.ndarray, alpha: np.ndarray, box, *, scale: float,
+              premultiplied: bool = False) -> np.ndarray:
     """The box region of a frame as a small premultiplied RGBA float32 patch.
 
     Parameters
     ----------
     frame : (H, W, 3) ndarray of uint8
+        Or float32 colours already premultiplied by `alpha`, with
+        ``premultiplied=True``.
     alpha : (H, W) ndarray of float32
     box : Box
         In the frame's coordinates.
     scale : float
         Resize factor (the feature scale in these coordinates).
+    premultiplied : bool, keyword-only
+        Whether `frame` is premultiplied colour.
 
     Returns
     -------
     (h, w, 4) ndarray of float32
         Colour premultiplied by alpha (values 0..255) and alpha (0..1).
     """
-    rgb = frame[box.top:box.bottom, box.left:box.right].astype(np.float32)
-    a = alpha[box.top:box.bottom, box.left:box.right].astype(np.float32)
-    patch = np.dstack([rgb * a[..., None], a])
+    rgb = frame[box.top:box.bottom, box.left:box.right].astype(np.float32, copy=False)
+    a = alpha[box.top:box.bottom, box.left:box.right].astype(np.float32, copy=False)
+    patch = np.dstack([rgb if premultiplied else rgb * a[..., None], a])
     w = max(1, int(round(box.width * scale)))
     h = max(1, int(round(box.height * scale)))
     return cv2.resize(patch, (w, h), interpolation=cv2.INTER_AREA)
