@@ -419,3 +419,78 @@ def test_real_casia_difference(plate):
         assert 125 <= height <= 160                    # head to feet, about 145 px
         assert stats[biggest, cv2.CC_STAT_AREA] >= 0.85 * (alpha >= 0.5).sum()
         assert (alpha >= 0.5).mean() < 0.06
+
+
+# --- a window of the frame (the analysis pass) -----------------------------
+
+
+def _window_around(alpha, pad):
+    from videoloop.track import Box, box_from_alpha
+
+    box, _ = box_from_alpha(alpha)
+    h, w = alpha.shape
+    return Box(max(0, box.top - pad), max(0, box.left - pad), min(h, box.bottom + pad), min(w, box.right + pad))
+
+
+@pytest.mark.parametrize("background,method", [("green", "chroma"), ("textured", "difference")])
+def test_alpha_in_a_window_equals_the_whole_frames(background, method):
+    c = clip(background)
+    model = fit_matte(c.frames[::2], MatteConfig(method=method))
+    for t in (2, 9, 17, 30):
+        frame = c.frames[t]
+        whole = model.alpha(frame)
+        win = _window_around(whole, 12)
+        sub = model.alpha_in(frame, win)
+        assert sub.shape == (win.height, win.width)
+        assert model.window_is_clear(sub, win, frame.shape[:2])
+        if method == "chroma":  # the textured plate's noise leaves specks anywhere
+            assert not model.anything_outside(frame, win)
+        assert np.array_equal(sub, whole[win.top:win.bottom, win.left:win.right])
+        # a window that cuts through the subject is not clear
+        cut = dataclasses.replace(win, right=win.left + win.width // 2)
+        assert not model.window_is_clear(model.alpha_in(frame, cut), cut, frame.shape[:2])
+
+
+@pytest.mark.parametrize("background,method", [("green", "chroma"), ("textured", "difference")])
+def test_anything_outside_sees_a_new_piece_far_from_the_window(background, method):
+    c = clip(background)
+    model = fit_matte(c.frames[::2], MatteConfig(method=method))
+    frame = c.frames[4].copy()
+    win = _window_around(model.alpha(frame), 12)
+    # a 10x10 red square where the window is not (a ball thrown into view)
+    far_left = win.left > frame.shape[1] // 2
+    cols = slice(5, 15) if far_left else slice(frame.shape[1] - 15, frame.shape[1] - 5)
+    frame[20:30, cols] = (220, 30, 30)
+    assert model.anything_outside(frame, win)
+    assert model.alpha(frame)[20:30, cols].min() > 0.5  # and the whole-frame matte keeps it
+
+
+def test_premultiplied_matches_unspill_on_the_subject():
+    c = clip("green", shadow=False, flicker=0.0)
+    model = fit_matte(c.frames[::2], MatteConfig())
+    frame = c.frames[7]
+    alpha = model.alpha(frame)
+    pm = model.premultiplied(frame, alpha)
+    assert pm.dtype == np.float32 and pm.shape == frame.shape
+    assert np.all(pm >= 0) and np.all(pm <= 255.0 * alpha[..., None] + 1e-3)
+    opaque = alpha >= 1.0
+    ref = model.unspill(frame, alpha).astype(np.float32)
+    assert np.abs(pm[opaque] - ref[opaque]).max() <= 1.0
+    assert np.all(pm[alpha <= 0] == 0)
+    # the screen is gone from the edges: composited on grey they match the
+    # same walker filmed on grey (as in the unspill test above)
+    grey = clip("plain", shadow=False, flicker=0.0).frames[7].astype(np.float32)
+    edge = (c.alpha[7] > 0.05) & (c.alpha[7] < 0.95)
+    a = alpha[..., None]
+
+    def cast_and_error(comp):
+        cast = comp[..., 1] - np.maximum(comp[..., 0], comp[..., 2])
+        cast_ref = grey[..., 1] - np.maximum(grey[..., 0], grey[..., 2])
+        return float((cast - cast_ref)[edge].mean()), float(np.abs(comp - grey)[edge].mean())
+
+    raw_cast, raw_err = cast_and_error(frame * a + 128.0 * (1 - a))
+    cast, err = cast_and_error(pm + 128.0 * (1 - a))
+    assert raw_cast > 10 and abs(cast) < 3
+    assert err < raw_err / 2 and err < 6
+    off = fit_matte(c.frames[::2], MatteConfig(despill=False))
+    assert np.allclose(off.premultiplied(frame, alpha), frame * alpha[..., None])

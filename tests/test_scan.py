@@ -1,0 +1,91 @@
+"""The analysis pass: the windowed matte and the kept short clip give what a plain whole-frame pass gives.
+
+``find`` mattes a window around the last box and looks at the whole frame
+only now and then (``videoloop.pipeline._Analyser``); a short clip with few
+keyframes is decoded once and analysed in threads. Both are checked against
+the plain pass (every frame matted whole, streamed) on synthetic clips with
+a second object flying in far from the walker, where a window that never
+looked outside would miss it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import videoloop.pipeline as pipeline
+from samples.synthetic import WalkerSpec, render_walker
+from tests.conftest import SAMPLES, write_sequence
+from videoloop.pipeline import FindConfig, find_loop
+from videoloop.source import open_source
+
+
+def _with_ball(frames, frames_with_ball, *, left: bool):
+    """A red ball (12 px) crossing the top of the frame during `frames_with_ball`."""
+    out = frames.copy()
+    h, w = out.shape[1:3]
+    yy, xx = np.mgrid[:h, :w]
+    for k, t in enumerate(frames_with_ball):
+        cx = (10 + 3 * k) if left else (w - 10 - 3 * k)
+        out[t][(yy - 16) ** 2 + (xx - cx) ** 2 <= 36] = (220, 30, 30)
+    return out
+
+
+@pytest.fixture(scope="module", params=["green", "textured"])
+def clip_with_ball(request, tmp_path_factory):
+    spec = WalkerSpec(width=320, height=180, n_frames=64, period_frames=16, background=request.param,
+                      mode="in_place", start_x_frac=0.5)
+    frames = _with_ball(render_walker(spec).frames, range(20, 29), left=True)
+    return write_sequence(tmp_path_factory.mktemp(f"ball-{request.param}"), frames)
+
+
+def _scan(path, *, full_every: int, buffer_bytes: int, monkeypatch):
+    monkeypatch.setattr(pipeline, "_ROI_FULL_EVERY", full_every)
+    monkeypatch.setattr(pipeline, "_BUFFER_BYTES", buffer_bytes)
+    cfg = FindConfig()
+    with open_source(path) as src:
+        model, _, scale, buffered = pipeline._fit_on_pilot(src, cfg)
+        return pipeline._scan(src, model, scale, cfg, None, {}, buffered)
+
+
+def _same(a, b):
+    assert a.frames == b.frames
+    assert a.boxes == b.boxes
+    assert a.areas == b.areas
+    for x, y in zip(a.thumbs, b.thumbs):
+        assert (x is None) == (y is None)
+        if x is not None:
+            assert np.array_equal(x, y)
+
+
+def test_windowed_matte_gives_the_whole_frame_boxes(clip_with_ball, monkeypatch):
+    plain = _scan(clip_with_ball, full_every=0, buffer_bytes=0, monkeypatch=monkeypatch)
+    assert plain.full_frames == 64
+    # the ball is in the boxes of the frames it flies through
+    assert all(plain.boxes[t].top <= 12 for t in range(20, 29))
+    assert all(plain.boxes[t].top > 40 for t in (5, 15, 40))
+    windowed = _scan(clip_with_ball, full_every=15, buffer_bytes=0, monkeypatch=monkeypatch)
+    _same(plain, windowed)
+    assert windowed.full_frames < 40  # the window did most of the work
+
+
+def test_a_kept_short_clip_analysed_in_threads_gives_the_streamed_result(monkeypatch):
+    clip = SAMPLES / "walker_green.mp4"
+    with open_source(clip) as src:  # few keyframes: the pilots cost a full decode
+        assert len(src.keyframe_samples(40)) < src.enough_samples(40)
+    streamed = _scan(clip, full_every=0, buffer_bytes=0, monkeypatch=monkeypatch)
+    kept = _scan(clip, full_every=15, buffer_bytes=1 << 30, monkeypatch=monkeypatch)
+    _same(streamed, kept)
+    assert kept.full_frames >= 2  # each thread's part starts on a whole frame
+
+
+def test_find_loop_is_the_same_either_way(monkeypatch):
+    clip = SAMPLES / "walker_inplace.mp4"
+    monkeypatch.setattr(pipeline, "_ROI_FULL_EVERY", 0)
+    monkeypatch.setattr(pipeline, "_BUFFER_BYTES", 0)
+    plain = find_loop(clip)
+    monkeypatch.undo()
+    fast = find_loop(clip)
+    assert fast.loop == plain.loop and fast.loop.length == 30
+    assert np.array_equal(fast.dp_lags, plain.dp_lags, equal_nan=True)
+    assert fast.pilot_frames == plain.pilot_frames
