@@ -212,6 +212,10 @@ class LoopResult:
         Filtered distances in lag form.
     sigma : float
     timings_s : dict
+        Seconds per stage: ``pilot_and_fit``, ``decode_kept`` (a short clip
+        decoded once for its pilots and kept), ``decode_wait`` (the analysis
+        waiting on the decoder), ``matte_track_thumbnails``, ``features``,
+        ``distances``, ``selection`` and ``total``.
     config : FindConfig
     pilot_frames : tuple of int
         The frames the matte was fitted on (exports refit it from them).
@@ -291,8 +295,8 @@ def find_loop(source, config: FindConfig = FindConfig(), *, progress: Progress |
     with open_source(source, fps=config.fps, start=config.start, end=config.end) as src:
         info = src.info
         a_w, a_h = src.size_for(config.analysis_size)
-        model, pilot_idx, scale, buffered = _fit_on_pilot(src, config)
-        timings["pilot_and_fit"] = time.perf_counter() - t0
+        model, pilot_idx, scale, buffered = _fit_on_pilot(src, config, timings)
+        timings["pilot_and_fit"] = time.perf_counter() - t0 - timings.get("decode_kept", 0.0)
         scan = _scan(src, model, scale, config, progress, timings, buffered)
     if not scan.frames:
         raise InputUnreadable(info.path, "no frame could be decoded")
@@ -342,7 +346,7 @@ def find_loop(source, config: FindConfig = FindConfig(), *, progress: Progress |
     )
 
 
-def _fit_on_pilot(src, config: FindConfig):
+def _fit_on_pilot(src, config: FindConfig, timings: dict | None = None):
     """Fit the matte on pilot frames; pick the feature scale from their largest subject.
 
     Returns the model, the pilot indices, the feature scale, and the whole
@@ -350,7 +354,7 @@ def _fit_on_pilot(src, config: FindConfig):
     it anyway (see :func:`_pilot_frames`), else None.
     """
     a_w, a_h = src.size_for(config.analysis_size)
-    got, buffered = _pilot_frames(src, config)
+    got, buffered = _pilot_frames(src, config, {} if timings is None else timings)
     if not got:
         raise InputUnreadable(src.info.path, "no frame could be decoded")
     pilot_idx = sorted(got)
@@ -366,7 +370,7 @@ def _fit_on_pilot(src, config: FindConfig):
     return model, pilot_idx, min(1.0, config.features.size / max(est, 1.0)), buffered
 
 
-def _pilot_frames(src, config: FindConfig):
+def _pilot_frames(src, config: FindConfig, timings: dict):
     """The pilot frames, and the decoded clip when that was the way to them.
 
     Keyframes near evenly spaced positions cost one keyframe decode each. A
@@ -381,7 +385,9 @@ def _pilot_frames(src, config: FindConfig):
     a_w, a_h = src.size_for(size)
     if len(src.indices) * a_w * a_h * 3 > _BUFFER_BYTES:
         return src.read_available(src.spread_indices(k), max_side=size), None
+    t0 = time.perf_counter()
     buffered = list(src.iter_frames(max_side=size, prefetch=8))
+    timings["decode_kept"] = time.perf_counter() - t0
     wanted = set(src.spread_indices(k))
     return {i: f for i, f in buffered if i in wanted}, buffered
 
