@@ -41,7 +41,7 @@ def _env() -> dict:
 
 def _videoloop(*args, cwd) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, "-m", "videoloop", *map(str, args)], cwd=cwd, env=_env(),
-                          capture_output=True, text=True, timeout=120)
+                          capture_output=True, text=True, timeout=120, check=False)
 
 
 def snapshot(folder: Path) -> dict:
