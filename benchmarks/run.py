@@ -45,6 +45,13 @@ def _timed(fn) -> float:
     return time.perf_counter() - t0
 
 
+def _timed_cpu(fn):
+    """``(wall seconds, CPU seconds of this process (all threads), result)`` of ``fn()``."""
+    t0, c0 = time.perf_counter(), time.process_time()
+    out = fn()
+    return time.perf_counter() - t0, time.process_time() - c0, out
+
+
 def is_true_cycle(length: int | None, period: float = PERIOD_FRAMES, tol: float = 1.0) -> bool:
     """Whether a loop of ``length`` frames is a whole number of gait periods (+- ``tol``).
 
@@ -249,40 +256,48 @@ def case_end_to_end(*, quick: bool) -> list[dict]:
 
     cfg = FindConfig()
     lengths = (10,) if quick else (10, 60, 180)
+    specs = [ClipSpec(height, secs) for height in (720, 1080) for secs in lengths]
+    # a clip with two keyframes: its pilots cost a whole decode, so it is
+    # decoded once and kept (the other path through the pipeline)
+    specs.append(ClipSpec(1080, 10, "cross"))
     rows = []
-    for height in (720, 1080):
-        for secs in lengths:
-            spec = ClipSpec(height, secs)
-            path = ensure_clip(spec, log=_log)
-            repeats = {10: 3, 60: 1, 180: 1}[secs]
-            a_size = _scaled_size(spec.width, spec.height, cfg.analysis_size)
-            dec_full, dec_small, find_t, results = [], [], [], []
-            for r in range(repeats):
-                dec_full.append(_timed(lambda: _decode(path, None)))
-                dec_small.append(_timed(lambda: _decode(path, a_size)))
-                t0 = time.perf_counter()
-                res = find_loop(str(path), cfg)
-                find_t.append(time.perf_counter() - t0)
-                results.append(res)
-            med = sorted(range(repeats), key=lambda k: find_t[k])[repeats // 2]
-            timings = dict(results[med].timings_s)
-            total = timings.get("total", find_t[med])
-            loop = results[med].loop
-            row = {
-                "clip": spec.label, "frames": spec.n_frames, "size": [spec.width, spec.height],
-                "decode_rgb24_s": stats(dec_full), "decode_at_analysis_size_s": stats(dec_small),
-                "find_s": stats(find_t),
-                "ratio_to_decode": stats([a / b for a, b in zip(find_t, dec_full)]),
-                "ratio_to_decode_at_analysis_size": stats([a / b for a, b in zip(find_t, dec_small)]),
-                "timings_s": timings,
-                "share": {k: v / total for k, v in timings.items() if k != "total"},
-                "loop_length": None if loop is None else loop.length,
-                "true_cycle": is_true_cycle(None if loop is None else loop.length),
-            }
-            _log(f"  e2e {spec.label}: find {row['find_s']['median']:.1f} s, decode {row['decode_rgb24_s']['median']:.1f} s"
-                 f" -> x{row['ratio_to_decode']['median']:.2f}")
-            rows.append(row)
-            del results
+    for spec in specs:
+        secs = spec.seconds
+        path = ensure_clip(spec, log=_log)
+        repeats = {10: 3, 60: 2, 180: 2}[secs]
+        a_size = _scaled_size(spec.width, spec.height, cfg.analysis_size)
+        dec_full, dec_small, find_t, dec_cpu, find_cpu, results = [], [], [], [], [], []
+        for r in range(repeats):
+            wall, cpu, _ = _timed_cpu(lambda: _decode(path, None))
+            dec_full.append(wall)
+            dec_cpu.append(cpu)
+            dec_small.append(_timed(lambda: _decode(path, a_size)))
+            wall, cpu, res = _timed_cpu(lambda: find_loop(str(path), cfg))
+            find_t.append(wall)
+            find_cpu.append(cpu)
+            results.append(res)
+        med = sorted(range(repeats), key=lambda k: find_t[k])[repeats // 2]
+        timings = dict(results[med].timings_s)
+        total = timings.get("total", find_t[med])
+        loop = results[med].loop
+        row = {
+            "clip": spec.label, "frames": spec.n_frames, "size": [spec.width, spec.height],
+            "analysis_size": list(a_size),
+            "decode_rgb24_s": stats(dec_full), "decode_at_analysis_size_s": stats(dec_small),
+            "find_s": stats(find_t),
+            "decode_cpu_s": stats(dec_cpu), "find_cpu_s": stats(find_cpu),
+            "ratio_to_decode": stats([a / b for a, b in zip(find_t, dec_full)]),
+            "ratio_to_decode_at_analysis_size": stats([a / b for a, b in zip(find_t, dec_small)]),
+            "cpu_ratio_to_decode": stats([a / b for a, b in zip(find_cpu, dec_cpu)]),
+            "timings_s": timings,
+            "share": {k: v / total for k, v in timings.items() if k != "total"},
+            "loop_length": None if loop is None else loop.length,
+            "true_cycle": is_true_cycle(None if loop is None else loop.length),
+        }
+        _log(f"  e2e {spec.label}: find {row['find_s']['median']:.1f} s, decode {row['decode_rgb24_s']['median']:.1f} s"
+             f" -> x{row['ratio_to_decode']['median']:.2f}")
+        rows.append(row)
+        del results
     return rows
 
 
@@ -411,12 +426,16 @@ def print_table(res: dict) -> None:
                 p(f"  {r['n']:>6}  {r['floor_s']['median'] * 1e3:>9.0f}  {r['subject']:<34} {_fmt(r['ratio_to_floor'])}")
     if res.get("end_to_end"):
         p("\n2. end to end: find_loop vs decode-only (PyAV, thread_type AUTO, rgb24)")
-        p(f"  {'clip':<12} {'decode s':>9} {'find s':>8}  {'ratio':<28} {'vs decode@640':<14} stage shares")
+        first = res["end_to_end"][0]
+        at = "x".join(str(v) for v in first.get("analysis_size", [])) or "analysis size"
+        p(f"  {'clip':<16} {'decode s':>9} {'find s':>8}  {'ratio':<28} {'vs decode@' + at:<17} {'CPU ratio':<10} stage shares")
         for r in res["end_to_end"]:
             shares = ", ".join(f"{k} {v:.0%}" for k, v in r["share"].items())
-            p(f"  {r['clip']:<12} {r['decode_rgb24_s']['median']:>9.2f} {r['find_s']['median']:>8.2f}  "
+            cpu = r.get("cpu_ratio_to_decode")
+            p(f"  {r['clip']:<16} {r['decode_rgb24_s']['median']:>9.2f} {r['find_s']['median']:>8.2f}  "
               f"{_fmt(r['ratio_to_decode']):<28} {r['ratio_to_decode_at_analysis_size']['median']:>6.2f}x"
-              f"        {shares}; loop {r['loop_length']} ({'true cycle' if r['true_cycle'] else 'WRONG'})")
+              f"{'':11}{cpu['median'] if cpu else float('nan'):>5.2f}x     "
+              f"{shares}; loop {r['loop_length']} ({'true cycle' if r['true_cycle'] else 'WRONG'})")
     mem = res.get("memory")
     if mem:
         p(f"\n3. memory: peak of {mem.get('job', 'videoloop find')}: whole process tree, sampled PSS (import-only {mem['import_only_rss_bytes'] / MIB:.0f} MiB)")

@@ -80,7 +80,7 @@ def interrupt(args, *, watch: Path, pattern: str, sig, cwd: Path, timeout: float
 
 def check_message(err: str, word: str) -> None:
     assert "Traceback" not in err, err
-    lines = [line for line in err.splitlines() if line.strip()]
+    lines = err.splitlines()
     assert len(lines) == 1 and lines[0].startswith("videoloop: ") and word in lines[0], err
 
 

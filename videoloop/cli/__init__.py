@@ -50,13 +50,23 @@ class _Terminated(BaseException):
     pass
 
 
+class _CtrlC(BaseException):
+    """Ctrl-C, raised by our handler rather than as KeyboardInterrupt: click
+    would print an empty line before turning that into Abort."""
+
+
 def _on_sigterm(signum, frame):  # pragma: no cover - exercised in a subprocess test
     raise _Terminated()
+
+
+def _on_sigint(signum, frame):  # pragma: no cover - exercised in a subprocess test
+    raise _CtrlC()
 
 
 def main(argv: list[str] | None = None) -> None:
     """Entry point of the ``videoloop`` console script."""
     previous = signal.signal(signal.SIGTERM, _on_sigterm)
+    previous_int = signal.signal(signal.SIGINT, _on_sigint)
     try:
         code = cli.main(args=argv, standalone_mode=False) or 0
     except click.exceptions.Abort:
@@ -73,7 +83,7 @@ def main(argv: list[str] | None = None) -> None:
     except VideoloopError as err:
         click.echo(f"videoloop: error: {err}", err=True)
         code = err.exit_code
-    except KeyboardInterrupt:
+    except (KeyboardInterrupt, _CtrlC):
         click.echo("videoloop: interrupted; temporary files removed, earlier outputs untouched", err=True)
         code = EXIT_INTERRUPTED
     except _Terminated:
@@ -81,4 +91,5 @@ def main(argv: list[str] | None = None) -> None:
         code = EXIT_TERMINATED
     finally:
         signal.signal(signal.SIGTERM, previous)
+        signal.signal(signal.SIGINT, previous_int)
     sys.exit(code)
