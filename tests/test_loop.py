@@ -137,3 +137,24 @@ def test_compound_loop_from_find(tmp_path):
     assert result.compound is not None and result.compound.length == 60
     assert len(result.compound.frames) == 60
     assert result.compound.worst_seam_ratio <= 1.2
+
+
+def test_lengths_the_usable_frames_cannot_hold_are_explained():
+    from videoloop.loop import select_loop
+
+    # 200 frames, a clean 20-frame cycle, but only frames 50..129 usable:
+    # loops of 90-100 frames cannot fit, and the verdict says how long one can be
+    n, lags = 200, 101
+    i = np.arange(n)[:, None]
+    lag = np.arange(lags)[None, :]
+    dp = (1.0 + 4.0 * np.abs(np.sin(np.pi * lag / 20.0))).astype(np.float32) * np.ones((n, 1), np.float32)
+    dp[:, 0] = 0
+    dp[(i < 50) | (i + lag > 129)] = np.nan
+    sel = select_loop(dp, fps=25, config=LoopConfig(min_length=90, max_length=100, gait="any"))
+    assert sel.best is None and not sel.good
+    assert sel.verdict == ("no loop of 90-100 frames fits the usable frames: the longest stretch of "
+                           "usable frames holds loops of at most 79 frames")
+    # with room for it, the same lengths are found
+    ok = select_loop(np.where(np.isnan(dp) & (i >= 20) & (i + lag <= 180), 1.0 + 4.0 * np.abs(np.sin(np.pi * lag / 20.0)), dp)
+                     .astype(np.float32), fps=25, config=LoopConfig(min_length=90, max_length=100, gait="any"))
+    assert ok.best is not None and ok.best.length == 100

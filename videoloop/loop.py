@@ -346,6 +346,16 @@ def _window_candidates(dp_lags: np.ndarray, lag1: np.ndarray, lags: range, kind:
     return out
 
 
+def _room(lag1: np.ndarray) -> str:
+    """How long a loop the usable frames can hold: the longest run of valid steps."""
+    ok = np.concatenate([[False], np.isfinite(lag1), [False]])
+    edges = np.flatnonzero(np.diff(ok.astype(np.int8)))
+    longest = int((edges[1::2] - edges[::2]).max()) if edges.size else 0
+    if longest < 2:
+        return "no stretch of usable frames is long enough for any loop"
+    return f"the longest stretch of usable frames holds loops of at most {longest} frames"
+
+
 def _window(target: float, tol: float, lo: int, hi: int) -> range:
     a = max(lo, int(math.floor(target - max(2.0, tol * target))))
     b = min(hi, int(math.ceil(target + max(2.0, tol * target))))
@@ -376,7 +386,7 @@ def select_loop(dp_lags: np.ndarray, *, fps: float, config: LoopConfig = LoopCon
                              tolerance=config.period_tolerance) if hi >= lo else None
     if period is None:
         return Selection(None, False, (), None, (lo, hi), config.max_seam,
-                         "the clip is too short for the length limits")
+                         f"no loop of {lo}-{hi} frames fits the usable frames: {_room(lag1)}")
     tol = config.period_tolerance
     p = period.period_frames
     k = config.cycles
@@ -401,7 +411,7 @@ def select_loop(dp_lags: np.ndarray, *, fps: float, config: LoopConfig = LoopCon
         pool["best of any length"] = anyc[1:]
     if best is None:
         return Selection(None, False, (), period, (lo, hi), config.max_seam,
-                         "no candidate loop fits the length limits and the usable frames")
+                         f"no loop of {lo}-{hi} frames fits the usable frames: {_room(lag1)}")
     if note:
         period = dataclasses.replace(period, choice=period.choice + "; " + note)
     alts: list[LoopCandidate] = []
