@@ -222,3 +222,18 @@ def test_real_muybridge_gallop_is_its_own_cycle(tmp_path):
     report = json.loads((tmp_path / "h.loop" / "report.json").read_text())
     assert report["loop"]["length"] == 11 and report["summary"] == "Total frames: 11, best frames: 10-0, range: 10"
     assert (tmp_path / "h.loop" / "plate.png").exists()
+
+
+def test_real_newtons_cradle_hints_at_matte_none(tmp_path):
+    gif = shared("video/classic/newtonscradle.gif")
+    # the auto matte keys out the backdrop, the swinging balls touch the frame
+    # edge in about half the frames, and no stretch of whole frames holds a loop
+    code, out, err = run(["find", str(gif), "-o", "c.loop"], tmp_path)
+    assert code == 3
+    assert "touches the frame edge in 17 of 36 frames" in err and "--matte none" in err
+    assert len(err.strip().splitlines()) == 1
+    # as told: the whole frame is the subject and the GIF is its own 36-frame cycle
+    code, out, err = run(["find", str(gif), "--matte", "none", "-o", "c.loop", "--force"], tmp_path)
+    assert code == 0, err
+    report = json.loads((tmp_path / "c.loop" / "report.json").read_text())
+    assert report["loop"]["length"] == 36 and report["loop"]["kind"].startswith("the whole clip")

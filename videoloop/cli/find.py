@@ -190,9 +190,22 @@ def find(source, output, force, as_json, quiet, fps, start, end, matte, key, bac
         worst = compound.worst_seam_ratio if compound is not None else (
             result.loop.seam_ratio if result.loop else None)
         verdict = "" if compound is not None else result.selection.verdict
+        verdict += _edge_hint(result)
         err = NoLoopFound(worst, result.selection.max_seam, verdict)
         if not quiet:
             click.echo(f"videoloop: {err}", err=True)
         return EXIT_NO_LOOP
     return 0
+
+
+def _edge_hint(result) -> str:
+    """A hint when a third of the frames or more are unusable because the subject touches the frame edge."""
+    track = getattr(result, "track", None)
+    if track is None or not track.reasons or getattr(result.matte, "method", "none") == "none":
+        return ""
+    edge = sum(r == "edge" for r in track.reasons)
+    if edge * 3 <= len(track.reasons):
+        return ""
+    return (f" (the subject touches the frame edge in {edge} of {len(track.reasons)} frames; "
+            "if the whole frame is the subject, as in many GIFs, use --matte none)")
 
