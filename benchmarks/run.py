@@ -266,7 +266,7 @@ def case_end_to_end(*, quick: bool) -> list[dict]:
         path = ensure_clip(spec, log=_log)
         repeats = {10: 3, 60: 2, 180: 2}[secs]
         a_size = _scaled_size(spec.width, spec.height, cfg.analysis_size)
-        dec_full, dec_small, find_t, dec_cpu, find_cpu, results = [], [], [], [], [], []
+        dec_full, dec_small, find_t, dec_cpu, find_cpu, results, cli_t = [], [], [], [], [], [], []
         for r in range(repeats):
             wall, cpu, _ = _timed_cpu(lambda: _decode(path, None))
             dec_full.append(wall)
@@ -276,6 +276,7 @@ def case_end_to_end(*, quick: bool) -> list[dict]:
             find_t.append(wall)
             find_cpu.append(cpu)
             results.append(res)
+            cli_t.append(_cli_find(path))
         med = sorted(range(repeats), key=lambda k: find_t[k])[repeats // 2]
         timings = dict(results[med].timings_s)
         total = timings.get("total", find_t[med])
@@ -289,6 +290,11 @@ def case_end_to_end(*, quick: bool) -> list[dict]:
             "ratio_to_decode": stats([a / b for a, b in zip(find_t, dec_full)]),
             "ratio_to_decode_at_analysis_size": stats([a / b for a, b in zip(find_t, dec_small)]),
             "cpu_ratio_to_decode": stats([a / b for a, b in zip(find_cpu, dec_cpu)]),
+            # the command line: the analysis, then the loop folder (report,
+            # heat map, the loop's full-resolution RGBA frames, GIF preview)
+            "cli_s": stats([c["wall_s"] for c in cli_t]),
+            "cli_ratio_to_decode": stats([c["wall_s"] / b for c, b in zip(cli_t, dec_full)]),
+            "cli_parts_s": cli_t[sorted(range(repeats), key=lambda k: cli_t[k]["wall_s"])[repeats // 2]],
             "timings_s": timings,
             "share": {k: v / total for k, v in timings.items() if k != "total"},
             "loop_length": None if loop is None else loop.length,
@@ -299,6 +305,25 @@ def case_end_to_end(*, quick: bool) -> list[dict]:
         rows.append(row)
         del results
     return rows
+
+
+def _cli_find(path: Path) -> dict:
+    """``videoloop find CLIP -o DIR --force -q`` in a fresh process: wall time and its parts.
+
+    ``analysis`` and ``export`` come from the report's ``timings_s``; the
+    rest of the wall time (``startup``: interpreter, imports, opening and
+    checking the clip) is what is left.
+    """
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "clip.loop"
+        t0 = time.perf_counter()
+        subprocess.run([sys.executable, "-m", "videoloop", "find", str(path), "-o", str(out), "--force", "-q"],
+                       check=True, stdout=subprocess.DEVNULL)
+        wall = time.perf_counter() - t0
+        timings = json.loads((out / "report.json").read_text())["timings_s"]
+    analysis, export = timings.get("total", 0.0), timings.get("export", 0.0)
+    return {"wall_s": wall, "analysis_s": analysis, "export_s": export,
+            "startup_s": max(0.0, wall - analysis - export)}
 
 
 # ----------------------------------------------------------- case 3: memory
@@ -391,6 +416,10 @@ def targets(res: dict) -> list[dict]:
         if row["size"][1] == 1080:
             r = row["ratio_to_decode"]["median"]
             out.append({"target": f"1080p end to end <= 2x decode-only ({row['clip']})", "value": r, "pass": r <= 2.0})
+            if "cli_ratio_to_decode" in row:
+                r = row["cli_ratio_to_decode"]["median"]
+                out.append({"target": f"1080p command line with its exports <= 2x decode-only ({row['clip']})",
+                            "value": r, "pass": r <= 2.0})
     mem = res.get("memory")
     if mem:
         big = [p for p in mem["points"] if p["clip"] == "1080p-180s" and "peak_rss_bytes" in p]
@@ -436,6 +465,17 @@ def print_table(res: dict) -> None:
               f"{_fmt(r['ratio_to_decode']):<28} {r['ratio_to_decode_at_analysis_size']['median']:>6.2f}x"
               f"{'':11}{cpu['median'] if cpu else float('nan'):>5.2f}x     "
               f"{shares}; loop {r['loop_length']} ({'true cycle' if r['true_cycle'] else 'WRONG'})")
+        if any("cli_s" in r for r in res["end_to_end"]):
+            p("\n   the command line, videoloop find CLIP -o DIR (analysis + loop folder: report, heat map,"
+              " full-resolution RGBA frames, GIF)")
+            p(f"  {'clip':<16} {'find s':>8}  {'ratio to decode':<28} parts (s)")
+            for r in res["end_to_end"]:
+                if "cli_s" not in r:
+                    continue
+                parts = r["cli_parts_s"]
+                p(f"  {r['clip']:<16} {r['cli_s']['median']:>8.2f}  {_fmt(r['cli_ratio_to_decode']):<28} "
+                  f"startup {parts['startup_s']:.2f}, analysis {parts['analysis_s']:.2f}, "
+                  f"export {parts['export_s']:.2f}")
     mem = res.get("memory")
     if mem:
         p(f"\n3. memory: peak of {mem.get('job', 'videoloop find')}: whole process tree, sampled PSS (import-only {mem['import_only_rss_bytes'] / MIB:.0f} MiB)")

@@ -122,3 +122,24 @@ def test_rereads_across_long_gaps_seek_again(tmp_path):
             np.testing.assert_array_equal(again[k], decoded[i])
         keys = src.keyframe_samples(12)
         assert len(keys) >= 8 and all(np.array_equal(f, decoded[i]) for i, f in keys.items())
+        # streamed in the order given (a compound loop plays ranges out of order)
+        order = [300, 301, 301, 302, 40, 41, 899, 0]
+        streamed = list(src.iter_selected(order))
+        assert [i for i, _ in streamed] == order
+        assert all(np.array_equal(f, decoded[i]) for i, f in streamed)
+        # across a gap with a keyframe in it, reading seeks instead of decoding
+        # on: to read 5 and 280 it decodes up to 5, then from the keyframe at
+        # 250, not the 275 frames between
+        decodes = []
+        original = src._decode
+
+        def counting(container, stream):
+            for frame in original(container, stream):
+                decodes.append(frame.pts)
+                yield frame
+
+        src._decode = counting
+        assert [i for i, _ in src.iter_selected([5, 280])] == [5, 280]
+        assert len(decodes) < 100, len(decodes)
+        with pytest.raises(ValueError, match="outside"):
+            list(src.iter_selected([3, 900]))

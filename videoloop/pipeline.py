@@ -40,6 +40,7 @@ from .loop import (
     select_loop,
 )
 from .matte import MatteConfig, fit_matte
+from .matte.cleanup import edge_radius
 from .similarity import (
     FeatureConfig,
     assemble_features,
@@ -52,7 +53,7 @@ from .similarity import (
     transition_probabilities,
     default_sigma,
 )
-from .source import VideoInfo, open_source
+from .source import VideoInfo, open_source, prefetched
 from .track import Box, CropPlan, Track, TrackConfig, box_from_alpha, crop_rgba, crop_window, make_track, plan_crop
 
 __all__ = ["FindConfig", "LoopResult", "find_loop", "iter_loop_rgba", "Progress"]
@@ -81,8 +82,9 @@ _BUFFER_BYTES = 192 * 1024 * 1024
 _SCAN_THREADS = 4
 _MIN_PART = 30
 
-#: Exports re-read at most this many bytes of full-resolution frames at once.
-_READ_CHUNK_BYTES = 96 * 1024 * 1024
+#: Exports matte the crop window grown by this many pixels (and the edge
+#: band's reach), not the whole frame.
+_EXPORT_PAD = 16
 
 #: Features larger than this are stored as float16 (distances still in float32).
 _FLOAT16_ABOVE_BYTES = 256 * 1024 * 1024
@@ -692,23 +694,47 @@ def iter_loop_rgba(report, *, frames=None, source=None, model=None, progress: Pr
     plan = report.crop_plan()
     wanted = list(report.loop_frames() if frames is None else frames)
     boxes = report.boxes()
-    with open_source(path, fps=report.source.get("fps")) as src:
-        # read a few at a time so a long loop never sits in memory at full
-        # resolution (8K frames: one at a time)
-        per_chunk = int(max(1, min(16, _READ_CHUNK_BYTES // (3 * src.info.width * src.info.height))))
-        done = 0
-        for chunk_start in range(0, len(wanted), per_chunk):
-            chunk = wanted[chunk_start:chunk_start + per_chunk]
-            images = src.read_frames(chunk)
-            for index, frame in zip(chunk, images):
-                box = boxes.get(index)
-                if box is None:
-                    raise InputUnreadable(report.path, f"frame {index} has no subject box in the report")
-                alpha = model.alpha(frame)
-                yield index, _unspilled_crop(model, frame, alpha, crop_window(box, plan))
-                done += 1
-                if progress is not None:
-                    progress("reading loop frames", done, len(wanted))
+    for index in wanted:
+        if boxes.get(index) is None:
+            raise InputUnreadable(report.path, f"frame {index} has no subject box in the report")
+
+    def crops():
+        with open_source(path, fps=report.source.get("fps")) as src:
+            # one frame at a time, each run of the loop decoded in one pass: a
+            # long loop never sits in memory at full resolution
+            for index, frame in src.iter_selected(wanted):
+                yield index, _export_crop(model, frame, crop_window(boxes[index], plan))
+
+    # decoding and matting run a frame or two ahead of the caller (who is
+    # usually encoding the previous frame: both release the GIL)
+    for done, item in enumerate(prefetched(crops(), 2), start=1):
+        yield item
+        if progress is not None:
+            progress("reading loop frames", done, len(wanted))
+
+
+def _export_crop(model, frame: np.ndarray, window: Box) -> np.ndarray:
+    """``crop_rgba`` of `window` (which may reach past the frame): matted and spill-free.
+
+    The matte looks at the window grown by ``_EXPORT_PAD`` pixels and by what
+    edge refinement reaches across, unless that is most of the frame or the
+    subject reaches its edge; then at the whole frame.
+    """
+    h, w = frame.shape[:2]
+    grow = _EXPORT_PAD + 2 * edge_radius((h, w), model.config.edge_frac) + 3
+    region = Box(max(0, window.top - grow), max(0, window.left - grow),
+                 min(h, window.bottom + grow), min(w, window.right + grow))
+    alpha = None
+    if region.height > 0 and region.width > 0 and region.height * region.width <= _ROI_MAX_AREA * h * w:
+        alpha = model.alpha_in(frame, region)
+        if not model.window_is_clear(alpha, region, (h, w)):
+            alpha = None
+    if alpha is None:
+        region, alpha = Box(0, 0, h, w), model.alpha(frame)
+    sub = frame[region.top:region.bottom, region.left:region.right]
+    moved = Box(window.top - region.top, window.left - region.left,
+                window.bottom - region.top, window.right - region.left)
+    return _unspilled_crop(model, sub, alpha, moved)
 
 
 def _unspilled_crop(model, frame: np.ndarray, alpha: np.ndarray, window: Box) -> np.ndarray:

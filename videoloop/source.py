@@ -33,6 +33,9 @@ from .errors import InputUnreadable
 __all__ = ["VideoInfo", "Source", "open_source", "load_plate", "IMAGE_SUFFIXES", "DEFAULT_IMAGE_FPS"]
 
 _FRAME_THREADING_MAX_PIXELS = 3840 * 2160
+#: Re-reading skips ahead by seeking when that saves decoding more than this
+#: many frames (a seek flushes the decoder and its frame threads).
+_SEEK_SAVES = 12
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".tif", ".tiff", ".bmp", ".exr", ".webp")
 DEFAULT_IMAGE_FPS = 24.0
 
@@ -97,12 +100,16 @@ class Source:
         self.end = end  # inclusive
         self.decoded_frames: int | None = None
 
-    # -- subclasses provide _iter_all and _read_sorted ---------------------
+    # -- subclasses provide _iter_all and _iter_sorted ---------------------
     def _iter_all(self, size: tuple[int, int]) -> Iterator[tuple[int, np.ndarray]]:
         raise NotImplementedError
 
-    def _read_sorted(self, indices: list[int], size: tuple[int, int]) -> dict[int, np.ndarray]:
+    def _iter_sorted(self, indices: list[int], size: tuple[int, int]) -> Iterator[tuple[int, np.ndarray]]:
+        """The decodable frames among sorted `indices`, in order (a frame that cannot be decoded is skipped)."""
         raise NotImplementedError
+
+    def _read_sorted(self, indices: list[int], size: tuple[int, int]) -> dict[int, np.ndarray]:
+        return dict(self._iter_sorted(indices, size))
 
     def close(self) -> None:
         pass
@@ -142,7 +149,7 @@ class Source:
         """
         size = self.size_for(max_side)
         count = 0
-        frames = self._iter_all(size) if prefetch <= 0 else _prefetched(self._iter_all(size), prefetch)
+        frames = self._iter_all(size) if prefetch <= 0 else prefetched(self._iter_all(size), prefetch)
         for index, frame in frames:
             count += 1
             if index < self.start:
@@ -223,7 +230,54 @@ class Source:
         return np.stack([got[i] for i in wanted])
 
 
-def _prefetched(iterator, depth: int):
+    def iter_selected(self, indices: Iterable[int], *, max_side: int | None = None
+                      ) -> Iterator[tuple[int, np.ndarray]]:
+        """Read chosen frames again one at a time, in the order given.
+
+        Each ascending run of `indices` is decoded in one pass (one seek, and
+        another wherever a keyframe lets it skip a gap), so a loop's frames
+        stream without sitting in memory together; a run that goes backwards
+        starts a new pass.
+
+        Yields
+        ------
+        index : int
+        frame : (H, W, 3) ndarray of uint8
+
+        Raises
+        ------
+        ValueError
+            An index outside the clip.
+        InputUnreadable
+            A frame that cannot be decoded again (a damaged file).
+        """
+        wanted = [int(i) for i in indices]
+        for i in wanted:
+            if not 0 <= i < self.info.n_frames:
+                raise ValueError(f"frame index {i!r} outside 0..{self.info.n_frames - 1}")
+        size = self.size_for(max_side)
+        k = 0
+        while k < len(wanted):
+            end = k + 1
+            while end < len(wanted) and wanted[end] >= wanted[end - 1]:
+                end += 1
+            run = wanted[k:end]  # ascending; a frame may be asked for twice in a row
+            pos = 0
+            for index, frame in self._iter_sorted(sorted(set(run)), size):
+                if index != run[pos]:
+                    break  # run[pos] was skipped: it cannot be decoded
+                while pos < len(run) and run[pos] == index:
+                    yield index, frame
+                    pos += 1
+                if pos == len(run):
+                    break
+            if pos < len(run):
+                raise InputUnreadable(
+                    self.info.path, f"frame {run[pos]} could not be decoded again; is the file damaged?")
+            k = end
+
+
+def prefetched(iterator, depth: int):
     """Run ``iterator`` in a daemon thread, ``depth`` items ahead; errors re-raised here."""
     import queue
     import threading
@@ -309,6 +363,7 @@ class _VideoSource(Source):
             raise InputUnreadable(path, "has no video frames")
         self._pts = np.array(sorted(pts), dtype=np.int64)
         self._key_pts = np.array(sorted(key_pts), dtype=np.int64)
+        self._key_index = np.searchsorted(self._pts, self._key_pts)  # keyframes as frame indices
         n = len(self._pts)
         delays = None
         if is_gif:
@@ -396,6 +451,19 @@ class _VideoSource(Source):
             container.close()
         return got
 
+    def _seek_is_shorter(self, at: int, target: int) -> bool:
+        """Whether seeking beats decoding on from frame `at` to frame `target`.
+
+        A seek lands on the keyframe at or before `target`; it wins when that
+        keyframe is more than ``_SEEK_SAVES`` frames past `at` (a seek flushes
+        the decoder, which costs about that many frames). Without keyframe
+        flags, gaps over 300 frames seek.
+        """
+        if not len(self._key_index):
+            return target - at > 300
+        k = int(np.searchsorted(self._key_index, target, side="right")) - 1
+        return k >= 0 and int(self._key_index[k]) - at > _SEEK_SAVES
+
     def _index_of(self, pts) -> int | None:
         if pts is None:
             return None
@@ -411,17 +479,16 @@ class _VideoSource(Source):
         except Exception:  # a damaged tail: stop where decoding stops (decoded_frames tells)
             return
 
-    def _read_sorted(self, indices, size):
-        got: dict[int, np.ndarray] = {}
+    def _iter_sorted(self, indices, size):
         if not indices:
-            return got
+            return
         pending = list(indices)  # sorted; consumed from the front
         container, stream = self._open_stream()
         try:
             while pending:
                 first = pending[0]
-                # one seek per run: a contiguous loop is read in one go; a gap of
-                # more than a few hundred frames seeks again
+                # one seek per run: a contiguous loop is read in one go; across a
+                # gap it seeks again when a keyframe in the gap makes that shorter
                 container.seek(int(self._pts[first]), stream=stream, backward=True, any_frame=False)
                 for frame in self._decode(container, stream):
                     i = self._index_of(frame.pts)
@@ -430,9 +497,9 @@ class _VideoSource(Source):
                     while pending and pending[0] < i:
                         pending.pop(0)  # passed without a match: not decodable
                     if pending and pending[0] == i:
-                        got[i] = self._to_rgb(frame, size)
                         pending.pop(0)
-                    if not pending or pending[0] - i > 300:
+                        yield i, self._to_rgb(frame, size)
+                    if not pending or self._seek_is_shorter(i, pending[0]):
                         break
                 else:
                     break  # the stream ended
@@ -440,7 +507,6 @@ class _VideoSource(Source):
                     break  # seeking did not reach it
         finally:
             container.close()
-        return got
 
 
 # ------------------------------------------------------------ image sequences
@@ -492,8 +558,9 @@ class _ImageSource(Source):
                 continue
             yield i, self._frame(i, size)
 
-    def _read_sorted(self, indices, size):
-        return {i: self._frame(i, size) for i in indices}
+    def _iter_sorted(self, indices, size):
+        for i in indices:
+            yield i, self._frame(i, size)
 
 
 def _natural_key(path: Path):

@@ -146,7 +146,6 @@ def find(source, output, force, as_json, quiet, fps, start, end, matte, key, bac
     still written, the loop marked not good).
     """
     from ..export.loop_folder import write_loop_folder
-    from ..mocap.find import find_mocap_loop, is_bvh
     from ..pipeline import find_loop
 
     dest = output or default_output(source, ".loop")
@@ -163,7 +162,9 @@ def find(source, output, force, as_json, quiet, fps, start, end, matte, key, bac
     extra = _export_hook(exports)
     progress = Progress(quiet=quiet or as_json)
     try:
-        if is_bvh(source):
+        if str(source).lower().endswith(".bvh"):  # mocap (and scipy) only when needed: 0.5 s
+            from ..mocap.find import find_mocap_loop
+
             result = find_mocap_loop(source, config.loop, filter_m=config.filter_m)
         else:
             result = find_loop(source, config, progress=progress)

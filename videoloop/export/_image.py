@@ -45,8 +45,9 @@ def resize_rgba(rgba: np.ndarray, height: int, width: int) -> np.ndarray:
     if (h, w) == (height, width):
         return rgba
     interp = cv2.INTER_AREA if height < h or width < w else cv2.INTER_LINEAR
-    f = rgba.astype(np.float32)
-    f[..., :3] *= f[..., 3:] * (1.0 / 255.0)
+    a = rgba[..., 3]
+    # colour x alpha / 255 and alpha x 255 / 255, in one OpenCV pass
+    f = cv2.multiply(rgba, cv2.merge([a, a, a, np.full_like(a, 255)]), scale=1.0 / 255.0, dtype=cv2.CV_32F)
     small = cv2.resize(f, (width, height), interpolation=interp)
     a = small[..., 3:]
     rgb = np.where(a > 1e-3, small[..., :3] * 255.0 / np.maximum(a, 1e-3), 0.0)

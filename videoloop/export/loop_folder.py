@@ -6,6 +6,7 @@ complete (:func:`videoloop.fsutil.atomic_dir`).
 
 from __future__ import annotations
 
+import time
 from pathlib import Path
 
 import cv2
@@ -54,10 +55,12 @@ def write_loop_folder(result, dest, *, force: bool = False, progress=None, after
     from ..pipeline import iter_loop_rgba
 
     dest = Path(dest)
+    t0 = time.perf_counter()
     with atomic_dir(dest, force=force) as tmp:
         files = {"report": "report.json", "similarity": "similarity.png"}
         mocap = not hasattr(result, "track")
         report = mocap_report_dict(result, files=files) if mocap else report_dict(result, files=files)
+        report["timings_s"] = dict(report.get("timings_s") or {})
         _write_png(tmp / "similarity.png", render_similarity_map(result))
         if result.loop is not None and result.good:
             files["gif"] = "loop.gif"
@@ -82,6 +85,8 @@ def write_loop_folder(result, dest, *, force: bool = False, progress=None, after
             gif = write_gif(previews, tmp / "loop.gif", fps=loaded.fps, background=PREVIEW_BACKGROUND)
             report["gif"] = {"size_bytes": gif.size_bytes, "width": gif.width, "height": gif.height,
                              "duration_s": round(gif.duration_s, 4)}
+        # the heat map, the loop's frames and the GIF
+        report["timings_s"]["export"] = round(time.perf_counter() - t0, 4)
         write_report(report, tmp / "report.json")
         if after is not None:
             after(LoopReport(path=tmp / "report.json", data=report), tmp)

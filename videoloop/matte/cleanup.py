@@ -181,8 +181,12 @@ def _large_pieces(core: np.ndarray, min_area_frac: float, frame_shape: tuple[int
     factor = max(1, int(round(max(frame_shape) / LABEL_SIDE)))
     small = core
     if factor > 1:
-        size = (-(-w // factor), -(-h // factor))
-        small = (cv2.resize(core, size, interpolation=cv2.INTER_AREA) > 0).astype(np.uint8)
+        # exact factor x factor blocks (the last ones padded with background),
+        # so a window that starts on a block boundary sees the frame's blocks
+        ph, pw = -(-h // factor) * factor, -(-w // factor) * factor
+        padded = cv2.copyMakeBorder(core, 0, ph - h, 0, pw - w, cv2.BORDER_CONSTANT, value=0)
+        small = (cv2.resize(padded, (pw // factor, ph // factor), interpolation=cv2.INTER_AREA) > 0)
+        small = small.astype(np.uint8)
     n, labels, stats, _ = cv2.connectedComponentsWithStats(small, connectivity=8)
     min_area = max(1.0, min_area_frac * -(-frame_shape[0] // factor) * -(-frame_shape[1] // factor))
     big = np.flatnonzero(stats[1:, cv2.CC_STAT_AREA] >= min_area) + 1
@@ -199,7 +203,7 @@ def _large_pieces(core: np.ndarray, min_area_frac: float, frame_shape: tuple[int
         lut[big] = 1
         keep = lut[labels]
     if factor > 1:
-        keep = cv2.resize(keep, (w, h), interpolation=cv2.INTER_NEAREST)
+        keep = np.repeat(np.repeat(keep, factor, axis=0), factor, axis=1)[:h, :w]
     return keep & core
 
 

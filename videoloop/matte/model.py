@@ -9,7 +9,7 @@ import numpy as np
 
 from ..errors import InputUnreadable
 from .chroma import INSET_FRAC, KeyEstimate, border_pixels, estimate_key, unspill
-from .cleanup import edge_radius, refine_edges, soft_ramp, static_garbage, subject_mask
+from .cleanup import LABEL_SIDE, edge_radius, refine_edges, soft_ramp, static_garbage, subject_mask
 from .colour import KeyAxes
 from .config import MatteConfig
 from .difference import DifferenceBackground, match_exposure, median_background, noise_sigma
@@ -119,9 +119,19 @@ class MatteModel:
         h, w = frame.shape[:2]
         if not (0 <= window.top < window.bottom <= h and 0 <= window.left < window.right <= w):
             raise ValueError(f"window: {window} is not inside the {w}x{h} frame")
-        win = (slice(window.top, window.bottom), slice(window.left, window.right))
         if self.method == "none":
             return np.ones((window.height, window.width), dtype=np.float32)
+        # pieces are labelled on blocks of the frame (see subject_mask): put
+        # the window's sides on block boundaries so its blocks are the frame's
+        block = max(1, int(round(max(h, w) / LABEL_SIDE)))
+        top, left = window.top - window.top % block, window.left - window.left % block
+        bottom = min(h, -(-window.bottom // block) * block)
+        right = min(w, -(-window.right // block) * block)
+        if (top, left, bottom, right) != (window.top, window.left, window.bottom, window.right):
+            grown = type(window)(top, left, bottom, right)
+            return self.alpha_in(frame, grown)[window.top - top:window.bottom - top,
+                                               window.left - left:window.right - left]
+        win = (slice(window.top, window.bottom), slice(window.left, window.right))
         _check_aspect(frame.shape, self._fit_shape, what="frame")
         if self.method == "difference" and frame.shape[:2] != self._background.shape:
             return self._difference_alpha(frame)[win]
