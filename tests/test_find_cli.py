@@ -43,6 +43,8 @@ def test_find_writes_the_loop_folder(walker_loop):
     for key in ("version", "source", "loop", "alternatives", "usable", "track", "crop", "matte", "params"):
         assert key in report.data
     assert len(report.data["track"]) == 100 and report.data["track"][0]["usable"] is False
+    timings = report.data["timings_s"]
+    assert 0 < timings["export"] and 0 < timings["matte_track_thumbnails"] < timings["total"]
 
 
 def test_json_output_and_refusal_without_force(walker_loop):

@@ -89,3 +89,24 @@ def test_find_loop_is_the_same_either_way(monkeypatch):
     assert fast.loop == plain.loop and fast.loop.length == 30
     assert np.array_equal(fast.dp_lags, plain.dp_lags, equal_nan=True)
     assert fast.pilot_frames == plain.pilot_frames
+
+
+def test_exports_matte_the_crop_window_with_the_whole_frames_result(tmp_path, monkeypatch):
+    """At 960x540 pieces are labelled on 2x2 blocks: the window must sit on them."""
+    import cv2
+
+    from videoloop.report import LoopReport, report_dict
+
+    spec = WalkerSpec(width=320, height=180, n_frames=48, period_frames=16, background="green", mode="cross")
+    frames = [cv2.resize(f, (960, 540), interpolation=cv2.INTER_LINEAR) for f in render_walker(spec).frames]
+    folder = write_sequence(tmp_path / "big", frames)
+    result = find_loop(folder)
+    assert result.good and result.loop.length == 16
+    report = LoopReport(path=tmp_path / "report.json", data=report_dict(result, files={}))
+    windowed = dict(pipeline.iter_loop_rgba(report, model=result.matte))
+    monkeypatch.setattr(pipeline, "_ROI_MAX_AREA", -1.0)  # every window too big: whole frames
+    whole = dict(pipeline.iter_loop_rgba(report, model=result.matte))
+    assert sorted(windowed) == sorted(whole) == result.loop_frames()
+    for k in whole:
+        assert np.array_equal(windowed[k], whole[k]), k
+        assert windowed[k][..., 3].max() == 255  # the subject is there

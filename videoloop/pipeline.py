@@ -661,7 +661,7 @@ def iter_loop_rgba(report, *, frames=None, source=None, model=None, progress: Pr
     Parameters
     ----------
     report : LoopReport
-        From :func:`videoloop.report.load_report` (or ``LoopReport.from_result``).
+        From :func:`videoloop.report.load_report` (or ``LoopReport(path=..., data=report_dict(result))``).
     frames : sequence of int, optional
         Source frames to yield, in order; default the loop's.
     source : str or Path, optional
