@@ -19,6 +19,7 @@ Exports re-read just the loop's frames at full resolution
 
 from __future__ import annotations
 
+import collections
 import concurrent.futures
 import dataclasses
 import os
@@ -83,8 +84,9 @@ _SCAN_THREADS = 4
 _MIN_PART = 30
 
 #: Exports matte the crop window grown by this many pixels (and the edge
-#: band's reach), not the whole frame.
+#: band's reach), not the whole frame, in this many threads.
 _EXPORT_PAD = 16
+_EXPORT_THREADS = 2
 
 #: Features larger than this are stored as float16 (distances still in float32).
 _FLOAT16_ABOVE_BYTES = 256 * 1024 * 1024
@@ -699,14 +701,25 @@ def iter_loop_rgba(report, *, frames=None, source=None, model=None, progress: Pr
             raise InputUnreadable(report.path, f"frame {index} has no subject box in the report")
 
     def crops():
-        with open_source(path, fps=report.source.get("fps")) as src:
-            # one frame at a time, each run of the loop decoded in one pass: a
-            # long loop never sits in memory at full resolution
+        # each run of the loop is decoded in one pass, a frame at a time, and
+        # the frames are matted by a few threads side by side (OpenCV and
+        # numpy release the GIL): at most a few full-resolution frames are
+        # in memory at once
+        workers = max(1, min(_EXPORT_THREADS, os.cpu_count() or 1))
+        with open_source(path, fps=report.source.get("fps")) as src, \
+                concurrent.futures.ThreadPoolExecutor(workers, thread_name_prefix="videoloop-export") as pool:
+            pending: collections.deque = collections.deque()
             for index, frame in src.iter_selected(wanted):
-                yield index, _export_crop(model, frame, crop_window(boxes[index], plan))
+                pending.append((index, pool.submit(_export_crop, model, frame, crop_window(boxes[index], plan))))
+                if len(pending) > workers:
+                    index, job = pending.popleft()
+                    yield index, job.result()
+            while pending:
+                index, job = pending.popleft()
+                yield index, job.result()
 
-    # decoding and matting run a frame or two ahead of the caller (who is
-    # usually encoding the previous frame: both release the GIL)
+    # all that runs a frame or two ahead of the caller (who is usually
+    # encoding the previous frame)
     for done, item in enumerate(prefetched(crops(), 2), start=1):
         yield item
         if progress is not None:

@@ -49,7 +49,9 @@ def resize_rgba(rgba: np.ndarray, height: int, width: int) -> np.ndarray:
     # colour x alpha / 255 and alpha x 255 / 255, in one OpenCV pass
     f = cv2.multiply(rgba, cv2.merge([a, a, a, np.full_like(a, 255)]), scale=1.0 / 255.0, dtype=cv2.CV_32F)
     small = cv2.resize(f, (width, height), interpolation=interp)
-    a = small[..., 3:]
-    rgb = np.where(a > 1e-3, small[..., :3] * 255.0 / np.maximum(a, 1e-3), 0.0)
-    out = np.concatenate([rgb, a], axis=2)
-    return np.clip(out + 0.5, 0, 255).astype(np.uint8)
+    a = small[..., 3]
+    # un-premultiply: colour x 255 / alpha where there is any alpha, 0 elsewhere
+    inv = np.float32(255.0) / np.maximum(a, np.float32(1e-3))
+    inv[a <= 1e-3] = 0.0
+    out = cv2.multiply(small, cv2.merge([inv, inv, inv, np.ones_like(a)]))
+    return cv2.convertScaleAbs(out)  # rounded and saturated to uint8

@@ -22,6 +22,8 @@ from ._image import check_rgba
 
 __all__ = ["write_frames", "write_sequence_into", "frame_filename", "SIDECAR_VERSION"]
 
+_PNG_PARAMS = [cv2.IMWRITE_PNG_COMPRESSION, 3, cv2.IMWRITE_PNG_FILTER, cv2.IMWRITE_PNG_FILTER_UP]
+
 SIDECAR_VERSION = 1
 
 
@@ -159,7 +161,9 @@ def write_sequence_into(
             raise ValueError(f"source_frames: {len(source_frames)} given for more frames than that")
         fname = frame_filename(name, start_number + k)
         bgra = cv2.cvtColor(rgba, cv2.COLOR_RGBA2BGRA)
-        ok, buf = cv2.imencode(".png", bgra, [cv2.IMWRITE_PNG_COMPRESSION, 3])
+        # the "up" filter alone: half the time of libpng's adaptive choice and
+        # the same size on these crops (measured: 10.8 vs 20.8 ms, 125 KB at 470x748)
+        ok, buf = cv2.imencode(".png", bgra, _PNG_PARAMS)
         if not ok:
             raise ValueError(f"frames_rgba: frame {k} could not be encoded as PNG")
         # Python's own write, so a full disk raises OSError(ENOSPC) rather than
