@@ -2,10 +2,14 @@
 
 The clip is read twice at most, and never held at full resolution:
 
-1. a few *pilot* frames spread over the clip fit the matte (key colour or
-   background) and estimate the subject's size;
-2. one streaming pass at the analysis resolution (``analysis_size``, the
-   longer side) mattes each frame, finds the subject's box and keeps a small
+1. a few *pilot* frames spread over the clip (keyframes, each decoded once)
+   fit the matte (key colour or background) and estimate the subject's size;
+   a short clip with too few keyframes for that is decoded once instead and
+   kept at the analysis size;
+2. one pass at the analysis resolution (``analysis_size``, the longer side),
+   streamed with the decoder a few frames ahead in a thread, mattes each
+   frame in a window around the subject's last box (the whole frame when
+   anything may lie outside it), finds the subject's box and keeps a small
    premultiplied thumbnail of it (a few KB per frame);
 3. after the pass, one crop plan aligns every thumbnail (feet on the ground
    line, centre line fixed) into feature vectors; distances, the diagonal
@@ -13,8 +17,8 @@ The clip is read twice at most, and never held at full resolution:
 
 Memory grows with the clip's length only through the thumbnails, the
 features and the banded distance matrix (``N * max_length`` floats).
-Exports re-read just the loop's frames at full resolution
-(:func:`iter_loop_rgba`).
+Exports re-read just the loop's frames at full resolution, one at a time,
+matting each in its crop window (:func:`iter_loop_rgba`).
 """
 
 from __future__ import annotations

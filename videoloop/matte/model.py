@@ -59,6 +59,7 @@ class MatteModel:
         self._tol = config.tolerances(method) if method != "none" else None
         self._garbage_cache: dict[tuple[int, int], np.ndarray | None] = {}
         self._background_cache: dict[tuple[int, int], np.ndarray] = {}
+        self._coarse_cache: dict[int, DifferenceBackground] = {}
         self._plate_gain = np.asarray(plate_gain, dtype=np.float32)
 
     # -- alpha ---------------------------------------------------------------
@@ -153,9 +154,9 @@ class MatteModel:
     def anything_outside(self, frame: np.ndarray, window) -> bool:
         """Whether a coarse look at the whole frame finds subject-like pixels outside `window`.
 
-        The raw matte of every ``COARSE_STEP``-th pixel in each direction (a
-        few thousand pixels), thresholded at 0.5 as :meth:`alpha`'s pieces
-        are: a new piece anywhere in the frame shows up here, so
+        The raw matte of a grid of pixels about ``COARSE_SIDE`` wide (every
+        4th pixel of a 400-px frame), thresholded at 0.5 as :meth:`alpha`'s
+        pieces are: a new piece anywhere in the frame shows up here, so
         :meth:`alpha_in` can be trusted when this is False and
         :meth:`window_is_clear` is True.
 
@@ -190,12 +191,11 @@ class MatteModel:
         return bool(np.count_nonzero(core) > np.count_nonzero(inside))
 
     def _coarse_background(self, step: int):
-        key = ("coarse", step)
-        if key not in self._background_cache:
+        if step not in self._coarse_cache:
             bg = self._background
-            self._background_cache[key] = DifferenceBackground(
+            self._coarse_cache[step] = DifferenceBackground(
                 np.ascontiguousarray(bg.image[::step, ::step]), bg.sigma, shadow_floor=bg.shadow_floor)
-        return self._background_cache[key]
+        return self._coarse_cache[step]
 
     def window_is_clear(self, alpha: np.ndarray, window, frame_shape: tuple[int, int]) -> bool:
         """Whether :meth:`alpha_in`'s result stands for the whole frame's.
@@ -333,9 +333,9 @@ class MatteModel:
         colour is ``a F = I - (1 - a) B``. Chroma with ``despill=True`` takes
         ``B`` as the key colour (where :meth:`unspill` uses the local
         screen), clamps to ``[0, 255 a]`` and removes spill, which commutes
-        with premultiplying; otherwise it is ``a I``. Several times cheaper
-        than :meth:`unspill` followed by premultiplying, and the same on
-        opaque pixels.
+        with premultiplying; otherwise it is ``a I``. About half the cost of
+        :meth:`unspill` followed by premultiplying (0.5 against 1.2 ms for a
+        130x75 box), and the same on opaque pixels.
 
         Parameters
         ----------
