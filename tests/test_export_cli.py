@@ -215,3 +215,27 @@ def test_composite_walker_crosses_at_its_ground_speed(walk, tmp_path):
     slope, intercept = np.polyfit(np.arange(50), xs, 1)
     assert slope == pytest.approx(-3.25, abs=0.15)
     assert intercept == pytest.approx(400, abs=12)
+
+
+def test_a_loop_folder_moved_with_its_clip_finds_it(tmp_path):
+    from pathlib import Path
+
+    shot = tmp_path / "shoot"
+    (shot / "footage").mkdir(parents=True)
+    shutil.copy(SAMPLES / "walker_green.mp4", shot / "footage" / "walk.mp4")
+    res = run("find", shot / "footage" / "walk.mp4", "-o", shot / "walk.loop", "-q")
+    assert res.exit_code == 0
+    report = json.loads((shot / "walk.loop" / "report.json").read_text())
+    assert report["source"]["relative_path"] == "footage/walk.mp4"
+    # the whole shoot folder moves (another disk, another machine)
+    moved = shutil.move(str(shot), str(tmp_path / "elsewhere"))
+    res = run("export", Path(moved) / "walk.loop", "--gif", "-o", tmp_path / "out", "-q")
+    assert res.exit_code == 0, res.output
+    assert (tmp_path / "out" / "loop.gif").exists()
+    # a different clip under that name is not taken for it
+    from videoloop.errors import InputUnreadable
+
+    shutil.copy(SAMPLES / "walker_inplace.mp4", Path(moved) / "footage" / "walk.mp4")
+    with pytest.raises(InputUnreadable, match="not there"):
+        run("export", Path(moved) / "walk.loop", "--gif", "-o", tmp_path / "out2", "-q")
+    assert not (tmp_path / "out2").exists()

@@ -26,6 +26,7 @@ __all__ = [
     "load_report",
     "write_report",
     "source_fingerprint",
+    "relative_source",
     "check_source",
 ]
 
@@ -316,8 +317,26 @@ def load_report(location) -> LoopReport:
     return LoopReport(path=path, data=data)
 
 
+def relative_source(path: str, folder) -> str | None:
+    """The source's path from beside the loop `folder` (its parent), if it lies there or below.
+
+    Written to the report as ``source.relative_path``, so that a loop folder
+    moved together with its clip still finds it. None for image patterns and
+    for sources elsewhere.
+    """
+    if "%" in path or "*" in path:
+        return None
+    rel = os.path.relpath(Path(path).resolve(), Path(folder).resolve().parent)
+    return None if rel == os.pardir or rel.startswith(os.pardir + os.sep) else Path(rel).as_posix()
+
+
 def check_source(report: LoopReport, source=None) -> str:
     """The path to read frames from, after checking it is the report's source.
+
+    Without `source`, a clip no longer at the report's path is looked for
+    where it would be had it moved together with the loop folder
+    (``source.relative_path``) and beside the folder under its own name; it
+    is taken only if its size and fingerprint match.
 
     Raises
     ------
@@ -328,6 +347,10 @@ def check_source(report: LoopReport, source=None) -> str:
     path = str(source) if source is not None else src["path"]
     pattern = "%" in path or "*" in path
     target = Path(path)
+    if not pattern and not target.exists() and source is None:
+        found = _moved_with_the_folder(report)
+        if found is not None:
+            return found
     if not pattern and not target.exists():
         raise InputUnreadable(path, "the report's source clip is not there (moved?); give its new place with --source")
     probe = target.parent if pattern else target
@@ -338,3 +361,22 @@ def check_source(report: LoopReport, source=None) -> str:
             raise InputUnreadable(
                 path, "has changed since the report was made; run `videoloop find` again")
     return path
+
+
+def _moved_with_the_folder(report: LoopReport) -> str | None:
+    src = report.source
+    beside = report.folder.parent
+    names = [src.get("relative_path"), src.get("name")]
+    want = (src.get("size_bytes"), src.get("sha256_head_tail"))
+    if want[1] is None:
+        return None  # nothing to recognise the clip by
+    for name in names:
+        if not isinstance(name, str) or not name:
+            continue
+        candidate = beside / name
+        if candidate.exists():
+            got = source_fingerprint(candidate)
+            if (got["size_bytes"], got["sha256_head_tail"]) == want:
+                return str(candidate)
+    return None
+

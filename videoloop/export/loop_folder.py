@@ -13,7 +13,7 @@ import cv2
 import numpy as np
 
 from ..fsutil import atomic_dir
-from ..report import LoopReport, mocap_report_dict, report_dict, write_report
+from ..report import LoopReport, mocap_report_dict, relative_source, report_dict, write_report
 from ._image import capped_size, resize_rgba
 from .frames import write_frames
 from .gif import write_gif
@@ -61,6 +61,9 @@ def write_loop_folder(result, dest, *, force: bool = False, progress=None, after
         mocap = not hasattr(result, "track")
         report = mocap_report_dict(result, files=files) if mocap else report_dict(result, files=files)
         report["timings_s"] = dict(report.get("timings_s") or {})
+        rel = relative_source(report["source"]["path"], dest)
+        if rel is not None:
+            report["source"]["relative_path"] = rel
         _write_png(tmp / "similarity.png", render_similarity_map(result))
         if result.loop is not None and result.good:
             files["gif"] = "loop.gif"
