@@ -88,9 +88,11 @@ _SCAN_THREADS = 4
 _MIN_PART = 30
 
 #: Exports matte the crop window grown by this many pixels (and the edge
-#: band's reach), not the whole frame, in this many threads.
+#: band's reach), not the whole frame, in this many threads ...
 _EXPORT_PAD = 16
 _EXPORT_THREADS = 2
+#: ... one thread for frames larger than this (above 4K).
+_EXPORT_ONE_AT_A_TIME_BYTES = 3 * 3840 * 2160
 
 #: Features larger than this are stored as float16 (distances still in float32).
 _FLOAT16_ABOVE_BYTES = 256 * 1024 * 1024
@@ -708,19 +710,11 @@ def iter_loop_rgba(report, *, frames=None, source=None, model=None, progress: Pr
         # each run of the loop is decoded in one pass, a frame at a time, and
         # the frames are matted by a few threads side by side (OpenCV and
         # numpy release the GIL): at most a few full-resolution frames are
-        # in memory at once
-        workers = max(1, min(_EXPORT_THREADS, os.cpu_count() or 1))
-        with open_source(path, fps=report.source.get("fps")) as src, \
-                concurrent.futures.ThreadPoolExecutor(workers, thread_name_prefix="videoloop-export") as pool:
-            pending: collections.deque = collections.deque()
-            for index, frame in src.iter_selected(wanted):
-                pending.append((index, pool.submit(_export_crop, model, frame, crop_window(boxes[index], plan))))
-                if len(pending) > workers:
-                    index, job = pending.popleft()
-                    yield index, job.result()
-            while pending:
-                index, job = pending.popleft()
-                yield index, job.result()
+        # in memory at once, and one or two above 4K
+        with open_source(path, fps=report.source.get("fps")) as src:
+            big = 3 * src.info.width * src.info.height > _EXPORT_ONE_AT_A_TIME_BYTES
+            workers = 1 if big else max(1, min(_EXPORT_THREADS, os.cpu_count() or 1))
+            yield from _matted_crops(src, wanted, boxes, plan, model, workers)
 
     # all that runs a frame or two ahead of the caller (who is usually
     # encoding the previous frame)
@@ -728,6 +722,20 @@ def iter_loop_rgba(report, *, frames=None, source=None, model=None, progress: Pr
         yield item
         if progress is not None:
             progress("reading loop frames", done, len(wanted))
+
+
+def _matted_crops(src, wanted, boxes, plan, model, workers: int):
+    """``(index, rgba)`` of each wanted frame, matted by `workers` threads, in order."""
+    with concurrent.futures.ThreadPoolExecutor(workers, thread_name_prefix="videoloop-export") as pool:
+        pending: collections.deque = collections.deque()
+        for index, frame in src.iter_selected(wanted):
+            pending.append((index, pool.submit(_export_crop, model, frame, crop_window(boxes[index], plan))))
+            if len(pending) > workers:
+                index, job = pending.popleft()
+                yield index, job.result()
+        while pending:
+            index, job = pending.popleft()
+            yield index, job.result()
 
 
 def _export_crop(model, frame: np.ndarray, window: Box) -> np.ndarray:
