@@ -16,6 +16,7 @@ import dataclasses
 import cv2
 import numpy as np
 
+from .cleanup import box_sums_at
 from .colour import KeyAxes, chroma, hue_deg, hue_name
 
 __all__ = [
@@ -221,8 +222,9 @@ def unspill(frame: np.ndarray, alpha: np.ndarray, axes: KeyAxes) -> np.ndarray:
         flat = f.reshape(-1, 3)
         a = a_roi.reshape(-1)[edge][:, None]
         colour = flat[edge]
-        screen = _local_mean(f, a_roi <= 0.0, edge, default=axes.rgb)
-        inside = _local_mean(f, a_roi >= 1.0, edge, default=None)
+        pixels = np.ascontiguousarray(frame[roi])  # uint8: the sums are exact integers, and fast
+        screen = _local_mean(pixels, a_roi <= 0.0, edge, default=axes.rgb)
+        inside = _local_mean(pixels, a_roi >= 1.0, edge, default=None)
         unmixed = (colour - (1.0 - a) * screen) / np.maximum(a, MIN_UNMIX_ALPHA)
         if inside is not None:
             trust = np.clip((a - MIN_UNMIX_ALPHA) / (0.5 - MIN_UNMIX_ALPHA), 0.0, 1.0)
@@ -241,12 +243,9 @@ def _local_mean(img, where, flat_idx, *, default):
 
     Rows with no such pixel get `default` (NaN rows when `default` is None).
     """
-    k = (2 * UNMIX_RADIUS + 1,) * 2
     mask = where.astype(np.uint8)
-    total = cv2.boxFilter(cv2.bitwise_and(img, img, mask=mask), -1, k, normalize=False,
-                          borderType=cv2.BORDER_CONSTANT).reshape(-1, 3)[flat_idx]
-    count = cv2.boxFilter(mask.astype(np.float32), -1, k, normalize=False,
-                          borderType=cv2.BORDER_CONSTANT).reshape(-1)[flat_idx]
+    total = box_sums_at(img, flat_idx, UNMIX_RADIUS, mask)
+    count = box_sums_at(mask, flat_idx, UNMIX_RADIUS)[:, 0]
     mean = total / np.maximum(count, 1.0)[:, None]
     fill = np.full(3, np.nan) if default is None else np.asarray(default, np.float32)
     return np.where((count > 0)[:, None], mean, fill).astype(np.float32)

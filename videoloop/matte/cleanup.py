@@ -293,30 +293,54 @@ def refine_edges(
     return _drop(out, garbage)
 
 
+def box_sums_at(image: np.ndarray, flat_idx: np.ndarray, radius: int, mask=None) -> np.ndarray:
+    """Sums over the ``(2 radius + 1)``-square around each indexed pixel (zero outside the image).
+
+    Parameters
+    ----------
+    image : (H, W) or (H, W, C) ndarray of uint8 or float32
+        uint8 is summed in integers: exact, and several times faster than
+        float (the same sums, since float32 holds these integers exactly).
+    flat_idx : (N,) ndarray of int
+        Flat pixel indices.
+    radius : int
+    mask : (H, W) ndarray of uint8, optional
+        Only pixels where it is nonzero count.
+
+    Returns
+    -------
+    (N, C) ndarray of float32
+    """
+    if mask is not None:
+        image = cv2.bitwise_and(image, image, mask=mask)
+    k = (2 * radius + 1, 2 * radius + 1)
+    depth = -1
+    if image.dtype == np.uint8:
+        depth = cv2.CV_16U if k[0] * k[1] * 255 < 1 << 16 else cv2.CV_32S
+    summed = cv2.boxFilter(image, depth, k, normalize=False, borderType=cv2.BORDER_CONSTANT)
+    return summed.reshape(-1, summed.shape[2] if summed.ndim == 3 else 1)[flat_idx].astype(np.float32)
+
+
 def _mixing_alpha(frame, alpha, fg, near, band, radius, background) -> np.ndarray:
     """Alpha of the `band` pixels (flat indices) from the local subject and background colours."""
-    img = frame.astype(np.float32)
-    k = (2 * radius + 1, 2 * radius + 1)
+    frame = np.ascontiguousarray(frame)
 
     def local_sum(x, mask=None):
-        if mask is not None:
-            x = cv2.bitwise_and(x, x, mask=mask)
-        summed = cv2.boxFilter(x, -1, k, normalize=False, borderType=cv2.BORDER_CONSTANT)
-        return summed.reshape(-1, summed.shape[2] if summed.ndim == 3 else 1)[band]
+        return box_sums_at(x, band, radius, mask)
 
     bg = cv2.bitwise_and(cv2.compare(alpha, 0.02, cv2.CMP_LE), cv2.compare(near, 0, cv2.CMP_EQ))
-    f_w = local_sum(fg.astype(np.float32))
-    fg_col = local_sum(img, fg) / np.maximum(f_w, 1.0)
-    colour = img.reshape(-1, 3)[band]
+    f_w = local_sum((fg > 0).astype(np.uint8))
+    fg_col = local_sum(frame, fg) / np.maximum(f_w, 1.0)
+    colour = frame.reshape(-1, 3)[band].astype(np.float32)
     if background is None:
-        b_w = local_sum((bg > 0).astype(np.float32))
-        bg_col = local_sum(img, bg) / np.maximum(b_w, 1.0)
+        b_w = local_sum((bg > 0).astype(np.uint8))
+        bg_col = local_sum(frame, bg) / np.maximum(b_w, 1.0)
         usable = (f_w[:, 0] > 0) & (b_w[:, 0] > 0)
     else:
-        plate = background.astype(np.float32)
-        num, den = local_sum(img, bg), local_sum(plate, bg)
+        plate = np.ascontiguousarray(background)
+        num, den = local_sum(frame, bg), local_sum(plate, bg)
         gain = np.where(den > 1.0, num / np.maximum(den, 1.0), 1.0)
-        bg_col = plate.reshape(-1, 3)[band] * np.clip(gain, 0.0, 1.5)
+        bg_col = plate.reshape(-1, 3)[band].astype(np.float32) * np.clip(gain, 0.0, 1.5)
         usable = f_w[:, 0] > 0
     d = fg_col - bg_col
     dd = np.einsum("nc,nc->n", d, d)
