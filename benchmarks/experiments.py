@@ -8,17 +8,16 @@ may make, not features:
 
 - ``yuv_area``: scale in swscale as yuv420p -> yuv420p (AREA) and only then
   convert to rgb24, instead of scaling and converting in one rgb24 step;
-- ``analysis_size=N``: match and track at a smaller size than the default
-  640 (a FindConfig setting, no patch);
-- ``keyframe_pilots``: pick the matte's pilot frames at and just after
-  keyframes and seek to each group, instead of spreading them evenly (which
-  decodes the whole clip once more before the main pass).
+- ``analysis_size=N``: match and track at another size than the default
+  400 (a FindConfig setting, no patch).
+
+(``keyframe_pilots``, measured in the first session, is now how the
+pipeline picks its pilots, so it is no longer an experiment.)
 """
 
 from __future__ import annotations
 
 import argparse
-import bisect
 import json
 import statistics
 import sys
@@ -46,65 +45,9 @@ def _to_rgb_yuv_area(self, frame, size):
     return small.to_ndarray(format="rgb24")
 
 
-def _keyframes(path) -> list[int]:
-    """Indices (display order) of keyframes, from one demux pass."""
-    import av
-
-    with av.open(str(path)) as c:
-        s = c.streams.video[0]
-        pts, key = [], set()
-        for p in c.demux(s):
-            if p.size == 0:
-                continue
-            v = p.pts if p.pts is not None else (p.dts or 0)
-            pts.append(v)
-            if p.is_keyframe:
-                key.add(v)
-    order = sorted(pts)
-    return [i for i, v in enumerate(order) if v in key]
-
-
-def _keyframe_pilot_indices(src, k):
-    kf = [i for i in _keyframes(src._path) if src.start <= i <= src.end]
-    src._bench_keyframes = kf or [src.start]
-    if len(kf) >= k:
-        pick = [kf[round(j * (len(kf) - 1) / (k - 1))] for j in range(k)]
-        return sorted(set(pick))
-    per = -(-k // max(1, len(kf)))  # frames per keyframe group
-    out = []
-    for a in kf:
-        out += [i for i in range(a, a + per) if i <= src.end]
-    return sorted(set(out))[:k] if out else list(src.indices)[:k]
-
-
-def _read_sorted_by_keyframe(self, indices, size):
-    kf = getattr(self, "_bench_keyframes", None) or [0]
-    groups: dict[int, list[int]] = {}
-    for i in indices:
-        groups.setdefault(kf[max(0, bisect.bisect_right(kf, i) - 1)], []).append(i)
-    got = {}
-    container, stream = self._open_stream()
-    try:
-        for k, idxs in sorted(groups.items()):
-            container.seek(self._pts[k], stream=stream, backward=True, any_frame=False)
-            want, last = set(idxs), max(idxs)
-            for frame in self._decode(container, stream):
-                i = self._index_of(frame.pts)
-                if i is None:
-                    break
-                if i in want:
-                    got[i] = self._to_rgb(frame, size)
-                if i >= last:
-                    break
-    finally:
-        container.close()
-    return got
-
-
 @contextmanager
 def experiment(name: str):
     """Apply one experiment (or several, joined by '+') for the duration of the block."""
-    import videoloop.pipeline as pipeline
     import videoloop.source as source
 
     with ExitStack() as stack:
@@ -113,11 +56,6 @@ def experiment(name: str):
                 continue
             if part == "yuv_area":
                 stack.enter_context(_patched(source._VideoSource, "_to_rgb", _to_rgb_yuv_area))
-            elif part == "keyframe_pilots":
-                if not hasattr(pipeline, "_pilot_indices"):
-                    raise LookupError("this pipeline no longer has _pilot_indices to replace")
-                stack.enter_context(_patched(pipeline, "_pilot_indices", _keyframe_pilot_indices))
-                stack.enter_context(_patched(source._VideoSource, "_read_sorted", _read_sorted_by_keyframe))
             else:
                 raise ValueError(f"unknown experiment {part!r}")
         yield
@@ -176,8 +114,7 @@ def conversions(path: str, *, size=(640, 360), n: int = 90, repeats: int = 3) ->
     return rows
 
 
-NAMES = ("baseline", "yuv_area", "keyframe_pilots", "analysis_size=480", "analysis_size=320",
-         "yuv_area+keyframe_pilots+analysis_size=320")
+NAMES = ("baseline", "yuv_area", "analysis_size=480", "analysis_size=320", "yuv_area+analysis_size=320")
 
 
 def main(argv=None) -> int:

@@ -45,7 +45,9 @@ def _scan(path, *, full_every: int, buffer_bytes: int, monkeypatch):
     cfg = FindConfig()
     with open_source(path) as src:
         model, _, scale, buffered = pipeline._fit_on_pilot(src, cfg)
-        return pipeline._scan(src, model, scale, cfg, None, {}, buffered)
+        scan = pipeline._scan(src, model, scale, cfg, None, {}, buffered)
+        scan.kept = buffered is not None
+        return scan
 
 
 def _same(a, b):
@@ -75,6 +77,7 @@ def test_a_kept_short_clip_analysed_in_threads_gives_the_streamed_result(monkeyp
         assert len(src.keyframe_samples(40)) < src.enough_samples(40)
     streamed = _scan(clip, full_every=0, buffer_bytes=0, monkeypatch=monkeypatch)
     kept = _scan(clip, full_every=15, buffer_bytes=1 << 30, monkeypatch=monkeypatch)
+    assert kept.kept and not streamed.kept
     _same(streamed, kept)
     assert kept.full_frames >= 2  # each thread's part starts on a whole frame
 

@@ -89,15 +89,18 @@ def test_load_plate_from_image_and_clip(tmp_path):
     assert plate.shape == (240, 320, 3)
 
 
-def test_sample_frames_are_spread_and_readable_again():
+def test_spread_samples_are_spread_and_readable_again():
     with open_source(SAMPLES / "walker_green.mp4") as src:
-        got = src.sample_frames(10, max_side=160)
-        assert len(got) >= 8 and min(got) <= 10 and max(got) >= 90
+        spread = src.spread_indices(10)
+        assert len(spread) == 10 and spread[0] == 0 and spread[-1] == 99
+        got = src.read_available(spread, max_side=160)
+        assert sorted(got) == spread
         again = src.read_frames(sorted(got), max_side=160)
         for k, i in enumerate(sorted(got)):
             np.testing.assert_array_equal(again[k], got[i])
     with open_source(SAMPLES / "walker_green.mp4", start=20, end=40) as src:
-        assert all(20 <= i <= 40 for i in src.sample_frames(10))
+        assert all(20 <= i <= 40 for i in src.spread_indices(10))
+        assert all(20 <= i <= 40 for i in src.keyframe_samples(10))
 
 
 def test_rereads_across_long_gaps_seek_again(tmp_path):

@@ -347,11 +347,10 @@ def check_source(report: LoopReport, source=None) -> str:
     path = str(source) if source is not None else src["path"]
     pattern = "%" in path or "*" in path
     target = Path(path)
-    if not pattern and not target.exists() and source is None:
-        found = _moved_with_the_folder(report)
-        if found is not None:
-            return found
     if not pattern and not target.exists():
+        found = _moved_with_the_folder(report) if source is None else None
+        if found is not None:
+            return found  # its fingerprint was checked there
         raise InputUnreadable(path, "the report's source clip is not there (moved?); give its new place with --source")
     probe = target.parent if pattern else target
     want = src.get("sha256_head_tail")

@@ -160,24 +160,6 @@ class Source:
         else:
             self.decoded_frames = count
 
-    def sample_frames(self, k: int, *, max_side: int | None = None) -> dict[int, np.ndarray]:
-        """About ``k`` frames spread over the trim range, cheaply.
-
-        For a video these are the keyframes nearest ``k`` evenly spaced
-        positions (each costs one keyframe decode, not the frames before it);
-        when the clip has too few keyframes for that, the exact positions are
-        decoded instead. Which frames were taken is in the keys, so they can be
-        read again exactly.
-
-        Returns
-        -------
-        dict of int to (H, W, 3) ndarray of uint8
-        """
-        got = self.keyframe_samples(k, max_side=max_side)
-        if len(got) >= self.enough_samples(k):
-            return got
-        return self.read_available(self.spread_indices(k), max_side=max_side)
-
     def spread_indices(self, k: int) -> list[int]:
         """``k`` (or fewer) evenly spaced frame indices of the trim range."""
         idx = np.array(list(self.indices))
@@ -437,7 +419,7 @@ class _VideoSource(Source):
         seeks = [int(self._pts[t]) for t in targets]
         if len(self._key_pts):
             at = np.searchsorted(self._key_pts, seeks, side="right") - 1
-            seeks = sorted({int(self._key_pts[max(k, 0)]) if k >= 0 else s for k, s in zip(at, seeks)})
+            seeks = sorted({int(self._key_pts[k]) if k >= 0 else s for k, s in zip(at, seeks)})
         container, stream = self._open_stream(single=True)
         try:
             for pts in seeks:

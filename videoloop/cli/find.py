@@ -8,7 +8,8 @@ from pathlib import Path
 import click
 
 from ..errors import EXIT_NO_LOOP, NoLoopFound
-from .options import InputPath, Progress, default_output, force_option, json_option, length_type, quiet_option
+from .options import (InputPath, Progress, default_output, force_option, is_bvh, json_option, length_type,
+                      quiet_option)
 
 __all__ = ["find", "build_config"]
 
@@ -162,7 +163,7 @@ def find(source, output, force, as_json, quiet, fps, start, end, matte, key, bac
     extra = _export_hook(exports)
     progress = Progress(quiet=quiet or as_json)
     try:
-        if str(source).lower().endswith(".bvh"):  # mocap (and scipy) only when needed: 0.5 s
+        if is_bvh(source):
             from ..mocap.find import find_mocap_loop
 
             result = find_mocap_loop(source, config.loop, filter_m=config.filter_m)

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import click
 
-from .options import InputPath, Progress, force_option, json_option, quiet_option
+from .options import InputPath, Progress, force_option, is_bvh, json_option, quiet_option
 
 __all__ = ["library"]
 
@@ -100,11 +100,11 @@ def add(ctx, source, subject, motion, title, tags, notes, style, actor, fps, sta
         from ..errors import InputUnreadable
 
         raise InputUnreadable(source, "no such file or folder")
-    is_bvh = source.is_file() and source.suffix.lower() == ".bvh"
+    bvh = source.is_file() and is_bvh(source)
     is_loop = source.is_dir() and (source / "report.json").is_file()
-    if not is_bvh and subject is None:
+    if not bvh and subject is None:
         raise click.UsageError("--subject is required for a clip or a find folder (male, female, child, animal ...)")
-    if not is_bvh and (style or actor):
+    if not bvh and (style or actor):
         raise click.UsageError("--style and --actor are for BVH clips")
     try:
         meta = EntryMeta(subject=subject or "other", motion=motion, title=title, tags=tags, notes=notes,
@@ -113,7 +113,7 @@ def add(ctx, source, subject, motion, title, tags, notes, style, actor, fps, sta
         raise click.BadParameter(str(err)) from err
     progress = Progress(quiet=quiet or as_json)
     try:
-        if is_bvh:
+        if bvh:
             entry = add_bvh(lib, source, meta)
         elif is_loop:
             entry = add_loop_folder(lib, source, meta, progress=progress)

@@ -89,6 +89,12 @@ class Progress:
             self._last = ""
 
 
+def is_bvh(path) -> bool:
+    """Whether a source names a BVH motion capture file (the mocap package, and scipy, are
+    imported only then: half a second)."""
+    return str(path).lower().endswith(".bvh")
+
+
 def default_output(source: str, suffix: str) -> Path:
     """``clip.mp4`` -> ``./clip.loop`` (in the current folder: sources may be read-only)."""
     name = Path(source.rstrip("/")).name

@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import dataclasses
 
-import cv2
 import numpy as np
 
 from .cleanup import box_sums_at

@@ -23,14 +23,10 @@ from .motion import Motion
 from .pose import pose_features
 from .render import RenderConfig, render_layout, render_rgba
 
-__all__ = ["MocapLoopResult", "find_mocap_loop", "iter_mocap_rgba", "mocap_ground_line", "MOCAP_RENDER", "is_bvh"]
+__all__ = ["MocapLoopResult", "find_mocap_loop", "iter_mocap_rgba", "mocap_ground_line", "MOCAP_RENDER"]
 
 #: How mocap loops are drawn for previews and exports: walking in place.
 MOCAP_RENDER = RenderConfig(width=360, height=480, camera="follow")
-
-
-def is_bvh(path) -> bool:
-    return str(path).lower().endswith(".bvh")
 
 
 @dataclasses.dataclass(frozen=True)
