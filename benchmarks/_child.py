@@ -56,10 +56,15 @@ def _find(path: str) -> dict:
     res = find_loop(path, FindConfig())
     dt = time.perf_counter() - t0
     loop = res.loop
-    return {"seconds": dt, "rss_after_import": rss0, "fps": res.info.fps,
-            "best": None if loop is None else {"start": loop.start, "stop": loop.stop, "length": loop.length,
-                                               "seam_ratio": loop.seam_ratio},
-            "timings_s": res.timings_s}
+    return {
+        "seconds": dt,
+        "rss_after_import": rss0,
+        "fps": res.info.fps,
+        "best": None
+        if loop is None
+        else {"start": loop.start, "stop": loop.stop, "length": loop.length, "seam_ratio": loop.seam_ratio},
+        "timings_s": res.timings_s,
+    }
 
 
 def _moviepy(path: str, window: float, threshold: float, min_span: float) -> dict:
@@ -77,10 +82,20 @@ def _moviepy(path: str, window: float, threshold: float, min_span: float) -> dic
     best = None
     if len(long_enough):
         m = long_enough.best()
-        best = {"start": round(m.start_time * fps), "stop": round(m.end_time * fps),
-                "length": round(m.time_span * fps), "distance": float(m.max_distance)}
-    return {"seconds": dt, "rss_after_import": rss0, "fps": fps, "n_matches": len(matches),
-            "n_long_matches": len(long_enough), "best": best}
+        best = {
+            "start": round(m.start_time * fps),
+            "stop": round(m.end_time * fps),
+            "length": round(m.time_span * fps),
+            "distance": float(m.max_distance),
+        }
+    return {
+        "seconds": dt,
+        "rss_after_import": rss0,
+        "fps": fps,
+        "n_matches": len(matches),
+        "n_long_matches": len(long_enough),
+        "best": best,
+    }
 
 
 def main() -> None:
@@ -92,7 +107,7 @@ def main() -> None:
     ap.add_argument("--min-span", type=float, default=0.25)
     a, rest = ap.parse_known_args()
     if a.job == "cli":  # everything after 'cli' goes to the videoloop command line
-        out = _cli(sys.argv[sys.argv.index("cli") + 1:])
+        out = _cli(sys.argv[sys.argv.index("cli") + 1 :])
     elif a.job == "import":
         import videoloop.cli  # noqa: F401
         import videoloop.export  # noqa: F401

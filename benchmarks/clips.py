@@ -58,9 +58,16 @@ class ClipSpec:
         if self.mode == "cross":
             # stride ~ 0.12 * height px per cycle: 10 s at 720p travels ~840 px
             extra = dict(figure_height_frac=0.35, stride_frac=0.35)
-        return WalkerSpec(width=self.width, height=self.height, n_frames=self.n_frames,
-                          period_frames=PERIOD_FRAMES, mode=self.mode, background="green",
-                          seed=1, **extra)
+        return WalkerSpec(
+            width=self.width,
+            height=self.height,
+            n_frames=self.n_frames,
+            period_frames=PERIOD_FRAMES,
+            mode=self.mode,
+            background="green",
+            seed=1,
+            **extra,
+        )
 
     @property
     def label(self) -> str:
@@ -68,8 +75,15 @@ class ClipSpec:
         return f"{self.height}p-{secs}" + ("" if self.mode == "in_place" else f"-{self.mode}")
 
     def key(self) -> str:
-        payload = json.dumps({"walker": dataclasses.asdict(self.walker()), "fps": FPS,
-                              "encoder": _ENCODER, "v": GENERATOR_VERSION}, sort_keys=True)
+        payload = json.dumps(
+            {
+                "walker": dataclasses.asdict(self.walker()),
+                "fps": FPS,
+                "encoder": _ENCODER,
+                "v": GENERATOR_VERSION,
+            },
+            sort_keys=True,
+        )
         return hashlib.sha1(payload.encode()).hexdigest()[:12]
 
 
@@ -86,7 +100,7 @@ def _wait_for_other_writer(path: Path, log) -> None:
     while not path.exists():
         writers = []
         for tmp in path.parent.glob(path.name + ".tmp*.mp4"):
-            pid = tmp.name[len(path.name) + 4:-4]
+            pid = tmp.name[len(path.name) + 4 : -4]
             if pid.isdigit() and int(pid) != os.getpid() and Path(f"/proc/{pid}").exists():
                 writers.append(pid)
         if not writers:

@@ -82,21 +82,27 @@ def conversions(path: str, *, size=(640, 360), n: int = 90, repeats: int = 3) ->
                 break
     w, h = size
     ways = {
-        "sws rgb24 AREA (videoloop today)":
-            lambda f: f.to_ndarray(format="rgb24", width=w, height=h, interpolation="AREA"),
-        "sws yuv420p AREA, then sws rgb24":
-            lambda f: f.reformat(format="yuv420p", width=w, height=h, interpolation="AREA").to_ndarray(format="rgb24"),
-        "sws yuv420p AREA, then cv2 I420->RGB":
-            lambda f: cv2.cvtColor(f.to_ndarray(format="yuv420p", width=w, height=h, interpolation="AREA"),
-                                   cv2.COLOR_YUV2RGB_I420),
-        "sws rgb24 full, then cv2.resize AREA":
-            lambda f: cv2.resize(f.to_ndarray(format="rgb24"), (w, h), interpolation=cv2.INTER_AREA),
-        "sws rgb24 FAST_BILINEAR":
-            lambda f: f.to_ndarray(format="rgb24", width=w, height=h, interpolation="FAST_BILINEAR"),
+        "sws rgb24 AREA (videoloop today)": lambda f: f.to_ndarray(
+            format="rgb24", width=w, height=h, interpolation="AREA"
+        ),
+        "sws yuv420p AREA, then sws rgb24": lambda f: f.reformat(
+            format="yuv420p", width=w, height=h, interpolation="AREA"
+        ).to_ndarray(format="rgb24"),
+        "sws yuv420p AREA, then cv2 I420->RGB": lambda f: cv2.cvtColor(
+            f.to_ndarray(format="yuv420p", width=w, height=h, interpolation="AREA"), cv2.COLOR_YUV2RGB_I420
+        ),
+        "sws rgb24 full, then cv2.resize AREA": lambda f: cv2.resize(
+            f.to_ndarray(format="rgb24"), (w, h), interpolation=cv2.INTER_AREA
+        ),
+        "sws rgb24 FAST_BILINEAR": lambda f: f.to_ndarray(
+            format="rgb24", width=w, height=h, interpolation="FAST_BILINEAR"
+        ),
         "sws rgb24 full size (no scaling)": lambda f: f.to_ndarray(format="rgb24"),
     }
-    ref = [cv2.resize(f.to_ndarray(format="rgb24"), (w, h), interpolation=cv2.INTER_AREA).astype(np.int16)
-           for f in frames[:10]]
+    ref = [
+        cv2.resize(f.to_ndarray(format="rgb24"), (w, h), interpolation=cv2.INTER_AREA).astype(np.int16)
+        for f in frames[:10]
+    ]
     rows = []
     for name, fn in ways.items():
         fn(frames[0])
@@ -123,18 +129,29 @@ def main(argv=None) -> int:
     ap.add_argument("--seconds", type=float, default=10)
     ap.add_argument("--repeats", type=int, default=2)
     ap.add_argument("--out", help="write the figures as JSON here")
-    ap.add_argument("--conversions", action="store_true",
-                    help="only time the ways to convert decoded frames to RGB at the analysis size")
+    ap.add_argument(
+        "--conversions",
+        action="store_true",
+        help="only time the ways to convert decoded frames to RGB at the analysis size",
+    )
     a = ap.parse_args(argv)
     if a.conversions:
         spec = ClipSpec(a.height, a.seconds)
         path = str(ensure_clip(spec, log=lambda m: print(m, file=sys.stderr)))
         rows = conversions(path)
-        print(f"{spec.label}: decoded frame -> RGB 640x360, ms/frame (median, min of {len(rows[0]['ms_per_frame'])}),"
-              " vs full rgb24 + cv2 AREA")
+        print(
+            f"{spec.label}: decoded frame -> RGB 640x360, ms/frame (median, min of {len(rows[0]['ms_per_frame'])}),"
+            " vs full rgb24 + cv2 AREA"
+        )
         for r in rows:
-            diff = f"mean |diff| {r['mean_abs_diff']:.2f}, max {r['max_abs_diff']}" if "mean_abs_diff" in r else ""
-            print(f"  {r['way']:<40} {statistics.median(r['ms_per_frame']):6.2f} {min(r['ms_per_frame']):6.2f}  {diff}")
+            diff = (
+                f"mean |diff| {r['mean_abs_diff']:.2f}, max {r['max_abs_diff']}"
+                if "mean_abs_diff" in r
+                else ""
+            )
+            print(
+                f"  {r['way']:<40} {statistics.median(r['ms_per_frame']):6.2f} {min(r['ms_per_frame']):6.2f}  {diff}"
+            )
         if a.out:
             with open(a.out, "w") as fh:
                 json.dump({"clip": spec.label, "conversions": rows}, fh, indent=1)
@@ -168,19 +185,32 @@ def main(argv=None) -> int:
                 t0 = time.perf_counter()
                 res = find_loop(path, cfg)
                 times.setdefault(n, []).append(time.perf_counter() - t0)
-            info[n] = {"timings_s": res.timings_s, "loop": None if res.loop is None else
-                       [res.loop.start, res.loop.stop, res.loop.length], "pilots": len(res.pilot_frames),
-                       "true_cycle": is_true_cycle(None if res.loop is None else res.loop.length)}
+            info[n] = {
+                "timings_s": res.timings_s,
+                "loop": None if res.loop is None else [res.loop.start, res.loop.stop, res.loop.length],
+                "pilots": len(res.pilot_frames),
+                "true_cycle": is_true_cycle(None if res.loop is None else res.loop.length),
+            }
     base = times["baseline"]
     print(f"{spec.label}: decode-only {statistics.median(decode):.2f} s (n={len(decode)})")
-    print(f"  {'experiment':<36} {'find s (median, min)':>20} {'vs baseline':>11} {'vs decode':>9}  loop, pilots, stage timings")
+    print(
+        f"  {'experiment':<36} {'find s (median, min)':>20} {'vs baseline':>11} {'vs decode':>9}"
+        "  loop, pilots, stage timings"
+    )
     out = {"clip": spec.label, "decode_s": decode, "experiments": {}}
     for n in names:
         rel = statistics.median(t / b for t, b in zip(times[n], base))
         dec = statistics.median(t / d for t, d in zip(times[n], decode))
-        print(f"  {n:<36} {statistics.median(times[n]):>7.2f} (min {min(times[n]):5.2f}) {rel:>10.2f}x {dec:>8.2f}x  "
-              f"{info[n]['loop']} {'ok' if info[n]['true_cycle'] else 'WRONG'}, {info[n]['pilots']}, {info[n]['timings_s']}")
-        out["experiments"][n] = {"find_s": times[n], "ratio_to_baseline": rel, "ratio_to_decode": dec, **info[n]}
+        print(
+            f"  {n:<36} {statistics.median(times[n]):>7.2f} (min {min(times[n]):5.2f}) {rel:>10.2f}x {dec:>8.2f}x  "
+            f"{info[n]['loop']} {'ok' if info[n]['true_cycle'] else 'WRONG'}, {info[n]['pilots']}, {info[n]['timings_s']}"
+        )
+        out["experiments"][n] = {
+            "find_s": times[n],
+            "ratio_to_baseline": rel,
+            "ratio_to_decode": dec,
+            **info[n],
+        }
     if a.out:
         with open(a.out, "w") as fh:
             json.dump(out, fh, indent=1)

@@ -90,8 +90,10 @@ def machine_facts() -> dict:
         "opencv": cv2.__version__,
         "cv2_threads": cv2.getNumThreads(),
         "av": av.__version__,
-        "ffmpeg_libs": {k: ".".join(map(str, v)) if isinstance(v, tuple) else str(v)
-                        for k, v in getattr(av, "library_versions", {}).items()},
+        "ffmpeg_libs": {
+            k: ".".join(map(str, v)) if isinstance(v, tuple) else str(v)
+            for k, v in getattr(av, "library_versions", {}).items()
+        },
         "moviepy": _version("moviepy"),
         "psutil": _version("psutil"),
         "videoloop": _version("videoloop"),

@@ -16,7 +16,9 @@ from .clips import ClipSpec, ensure_clip
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m benchmarks.profile_find", description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(
+        prog="python -m benchmarks.profile_find", description=__doc__.splitlines()[0]
+    )
     ap.add_argument("--height", type=int, default=1080)
     ap.add_argument("--seconds", type=float, default=10)
     ap.add_argument("--mode", default="in_place", choices=["in_place", "cross"])
@@ -24,7 +26,9 @@ def main(argv=None) -> int:
     ap.add_argument("--top", type=int, default=25)
     ap.add_argument("--out", help="also save the raw profile here (for snakeviz / pstats)")
     a = ap.parse_args(argv)
-    path = a.clip or str(ensure_clip(ClipSpec(a.height, a.seconds, a.mode), log=lambda m: print(m, file=sys.stderr)))
+    path = a.clip or str(
+        ensure_clip(ClipSpec(a.height, a.seconds, a.mode), log=lambda m: print(m, file=sys.stderr))
+    )
 
     from videoloop.pipeline import FindConfig, find_loop
 
@@ -41,7 +45,7 @@ def main(argv=None) -> int:
         pstats.Stats(prof, stream=buf).strip_dirs().sort_stats(key).print_stats(a.top)
         text = buf.getvalue()
         print(f"\n=== top {a.top} by {key} ===")
-        print(text[text.find("ncalls"):])
+        print(text[text.find("ncalls") :])
     return 0
 
 

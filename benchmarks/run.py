@@ -24,8 +24,8 @@ from .machine import machine_facts
 
 __all__ = ["main", "all_clip_specs", "is_true_cycle"]
 
-GIB = 1024 ** 3
-MIB = 1024 ** 2
+GIB = 1024**3
+MIB = 1024**2
 
 
 # ------------------------------------------------------------------ helpers
@@ -73,7 +73,9 @@ def _run_child(args: list[str]) -> tuple[dict | None, int, int, float]:
     return _run_measured([sys.executable, "-m", "benchmarks._child", *args], parse_json=True)
 
 
-def _run_child_tree(args: list[str], *, every_s: float = 0.1, hang_s: float = 60.0) -> tuple[dict | None, dict]:
+def _run_child_tree(
+    args: list[str], *, every_s: float = 0.1, hang_s: float = 60.0
+) -> tuple[dict | None, dict]:
     """Run ``python -m benchmarks._child ARGS`` and sample its whole process tree.
 
     ``find`` may analyse in worker processes, whose memory the child's own
@@ -119,7 +121,9 @@ def _run_child_tree(args: list[str], *, every_s: float = 0.1, hang_s: float = 60
                 elif time.monotonic() - last_progress > hang_s:
                     # no CPU used by the whole tree for hang_s: a deadlock; kill exactly this tree
                     peak["hung"] = True
-                    _log(f"  ! no progress for {hang_s:.0f} s (deadlock?): killing process tree {[q.pid for q in procs]}")
+                    _log(
+                        f"  ! no progress for {hang_s:.0f} s (deadlock?): killing process tree {[q.pid for q in procs]}"
+                    )
                     for q in reversed(procs):
                         try:
                             q.kill()
@@ -174,7 +178,7 @@ def _broadcast(f: np.ndarray, *, block_bytes: int = GIB) -> np.ndarray:
     rows = max(1, block_bytes // (n * d * 4))
     out = np.empty((n, n), np.float32)
     for i in range(0, n, rows):
-        out[i:i + rows] = np.sqrt(((f[i:i + rows, None, :] - f[None, :, :]) ** 2).sum(-1))
+        out[i : i + rows] = np.sqrt(((f[i : i + rows, None, :] - f[None, :, :]) ** 2).sum(-1))
     return out
 
 
@@ -214,11 +218,25 @@ def case_distance(*, quick: bool, d: int = 80 * 50 * 3, max_lag: int = 120) -> l
                 sub_t[k].append(_timed(fn))
         _log(f"  distance N={n}: floor {statistics.median(floor_t) * 1e3:.0f} ms")
         for k in subjects:
-            rows.append({"n": n, "d": d, "subject": k, "floor_s": stats(floor_t), "subject_s": stats(sub_t[k]),
-                         "ratio_to_floor": stats([s / b for s, b in zip(sub_t[k], floor_t)])})
+            rows.append(
+                {
+                    "n": n,
+                    "d": d,
+                    "subject": k,
+                    "floor_s": stats(floor_t),
+                    "subject_s": stats(sub_t[k]),
+                    "ratio_to_floor": stats([s / b for s, b in zip(sub_t[k], floor_t)]),
+                }
+            )
         if "numpy broadcast" not in subjects:
-            rows.append({"n": n, "d": d, "subject": "numpy broadcast", "skipped":
-                         f"n*n*d = {n * n * d:.1e} elements (> 5e9; minutes, >> 4 GB unblocked)"})
+            rows.append(
+                {
+                    "n": n,
+                    "d": d,
+                    "subject": "numpy broadcast",
+                    "skipped": f"n*n*d = {n * n * d:.1e} elements (> 5e9; minutes, >> 4 GB unblocked)",
+                }
+            )
         # correctness spot check: the band equals the dense matrix on the band
         if n <= 2000:
             dense = distance_matrix(f)
@@ -282,11 +300,15 @@ def case_end_to_end(*, quick: bool) -> list[dict]:
         total = timings.get("total", find_t[med])
         loop = results[med].loop
         row = {
-            "clip": spec.label, "frames": spec.n_frames, "size": [spec.width, spec.height],
+            "clip": spec.label,
+            "frames": spec.n_frames,
+            "size": [spec.width, spec.height],
             "analysis_size": list(a_size),
-            "decode_rgb24_s": stats(dec_full), "decode_at_analysis_size_s": stats(dec_small),
+            "decode_rgb24_s": stats(dec_full),
+            "decode_at_analysis_size_s": stats(dec_small),
             "find_s": stats(find_t),
-            "decode_cpu_s": stats(dec_cpu), "find_cpu_s": stats(find_cpu),
+            "decode_cpu_s": stats(dec_cpu),
+            "find_cpu_s": stats(find_cpu),
             "ratio_to_decode": stats([a / b for a, b in zip(find_t, dec_full)]),
             "ratio_to_decode_at_analysis_size": stats([a / b for a, b in zip(find_t, dec_small)]),
             "cpu_ratio_to_decode": stats([a / b for a, b in zip(find_cpu, dec_cpu)]),
@@ -300,8 +322,10 @@ def case_end_to_end(*, quick: bool) -> list[dict]:
             "loop_length": None if loop is None else loop.length,
             "true_cycle": is_true_cycle(None if loop is None else loop.length),
         }
-        _log(f"  e2e {spec.label}: find {row['find_s']['median']:.1f} s, decode {row['decode_rgb24_s']['median']:.1f} s"
-             f" -> x{row['ratio_to_decode']['median']:.2f}")
+        _log(
+            f"  e2e {spec.label}: find {row['find_s']['median']:.1f} s, decode {row['decode_rgb24_s']['median']:.1f} s"
+            f" -> x{row['ratio_to_decode']['median']:.2f}"
+        )
         rows.append(row)
         del results
     return rows
@@ -317,13 +341,20 @@ def _cli_find(path: Path) -> dict:
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "clip.loop"
         t0 = time.perf_counter()
-        subprocess.run([sys.executable, "-m", "videoloop", "find", str(path), "-o", str(out), "--force", "-q"],
-                       check=True, stdout=subprocess.DEVNULL)
+        subprocess.run(
+            [sys.executable, "-m", "videoloop", "find", str(path), "-o", str(out), "--force", "-q"],
+            check=True,
+            stdout=subprocess.DEVNULL,
+        )
         wall = time.perf_counter() - t0
         timings = json.loads((out / "report.json").read_text())["timings_s"]
     analysis, export = timings.get("total", 0.0), timings.get("export", 0.0)
-    return {"wall_s": wall, "analysis_s": analysis, "export_s": export,
-            "startup_s": max(0.0, wall - analysis - export)}
+    return {
+        "wall_s": wall,
+        "analysis_s": analysis,
+        "export_s": export,
+        "startup_s": max(0.0, wall - analysis - export),
+    }
 
 
 # ----------------------------------------------------------- case 3: memory
@@ -342,33 +373,61 @@ def case_memory(*, quick: bool) -> dict:
             spec = ClipSpec(height, base * mult)
             path = ensure_clip(spec, log=_log)
             t0 = time.perf_counter()
-            args = (["cli", "find", str(path), "-o", os.path.join(tmp, f"out{mult}.loop"), "--force", "-q"]
-                    if job == "cli" else ["find", str(path)])
+            args = (
+                ["cli", "find", str(path), "-o", os.path.join(tmp, f"out{mult}.loop"), "--force", "-q"]
+                if job == "cli"
+                else ["find", str(path)]
+            )
             data, tree = _run_child_tree(args)
             data = None if data is None else {"exit": 0, **data}
             wall = time.perf_counter() - t0
             if data is None:
-                points.append({"clip": spec.label, "multiple": mult, "frames": spec.n_frames, "exit": None,
-                               "failed": "hung (killed)" if tree["hung"] else "no result", **tree, "wall_s": wall})
+                points.append(
+                    {
+                        "clip": spec.label,
+                        "multiple": mult,
+                        "frames": spec.n_frames,
+                        "exit": None,
+                        "failed": "hung (killed)" if tree["hung"] else "no result",
+                        **tree,
+                        "wall_s": wall,
+                    }
+                )
                 _log(f"  memory {spec.label}: FAILED ({points[-1]['failed']})")
                 continue
             # the headline: the whole tree's sampled PSS, never below the main process's own VmHWM
             rss = max(tree["tree_pss_bytes"], data["peak_rss_bytes"])
-            points.append({"clip": spec.label, "multiple": mult, "frames": spec.n_frames, "exit": data["exit"],
-                           "peak_rss_bytes": rss, "main_process_vmhwm_bytes": data["peak_rss_bytes"], **tree,
-                           "ratio_to_import_rss": rss / rss_import, "wall_s": wall})
-            _log(f"  memory {spec.label}: peak {rss / MIB:.0f} MiB (main process {data['peak_rss_bytes'] / MIB:.0f} MiB,"
-                 f" {tree['max_processes']} processes; exit {data['exit']})")
+            points.append(
+                {
+                    "clip": spec.label,
+                    "multiple": mult,
+                    "frames": spec.n_frames,
+                    "exit": data["exit"],
+                    "peak_rss_bytes": rss,
+                    "main_process_vmhwm_bytes": data["peak_rss_bytes"],
+                    **tree,
+                    "ratio_to_import_rss": rss / rss_import,
+                    "wall_s": wall,
+                }
+            )
+            _log(
+                f"  memory {spec.label}: peak {rss / MIB:.0f} MiB (main process {data['peak_rss_bytes'] / MIB:.0f} MiB,"
+                f" {tree['max_processes']} processes; exit {data['exit']})"
+            )
     ok = [p for p in points if "peak_rss_bytes" in p]
     n = np.array([p["frames"] for p in ok], float)
     m = np.array([p["peak_rss_bytes"] for p in ok], float)
     slope, icpt = np.polyfit(n, m, 1) if len(ok) >= 2 else (float("nan"), float("nan"))
     w = ClipSpec(height, base).width
-    return {"job": "videoloop find CLIP -o DIR --force -q" if job == "cli" else "find_loop(CLIP) (no exports)",
-            "points": points, "import_only_rss_bytes": rss_import,
-            "growth_bytes_per_frame": float(slope), "intercept_bytes": float(icpt),
-            "frame_bytes_full_res": w * height * 3,
-            "growth_in_full_frames_per_frame": float(slope / (w * height * 3))}
+    return {
+        "job": "videoloop find CLIP -o DIR --force -q" if job == "cli" else "find_loop(CLIP) (no exports)",
+        "points": points,
+        "import_only_rss_bytes": rss_import,
+        "growth_bytes_per_frame": float(slope),
+        "intercept_bytes": float(icpt),
+        "frame_bytes_full_res": w * height * 3,
+        "growth_in_full_frames_per_frame": float(slope / (w * height * 3)),
+    }
 
 
 # ------------------------------------------------------------- case 4: peer
@@ -386,19 +445,38 @@ def case_peer(*, quick: bool) -> list[dict]:
             ours, _, _, _ = _run_child(["find", str(path)])
             ours_rss = ours["peak_rss_bytes"] if ours else None
             _log(f"  peer {spec.label}: ours {ours and ours['seconds']:.1f} s; running moviepy ...")
-            theirs, _, _, _ = _run_child(["moviepy", str(path), "--window", str(window),
-                                          "--threshold", "10", "--min-span", str(lc.min_seconds)])
+            theirs, _, _, _ = _run_child(
+                [
+                    "moviepy",
+                    str(path),
+                    "--window",
+                    str(window),
+                    "--threshold",
+                    "10",
+                    "--min-span",
+                    str(lc.min_seconds),
+                ]
+            )
             their_rss = theirs["peak_rss_bytes"] if theirs else None
-            row = {"clip": spec.label, "mode": mode, "window_s": window, "distance_threshold": 10.0,
-                   "ours": ours, "ours_peak_rss_bytes": ours_rss,
-                   "moviepy": theirs, "moviepy_peak_rss_bytes": their_rss}
+            row = {
+                "clip": spec.label,
+                "mode": mode,
+                "window_s": window,
+                "distance_threshold": 10.0,
+                "ours": ours,
+                "ours_peak_rss_bytes": ours_rss,
+                "moviepy": theirs,
+                "moviepy_peak_rss_bytes": their_rss,
+            }
             if ours and theirs:
                 row["speedup"] = stats([theirs["seconds"] / ours["seconds"]])
                 row["memory_ratio"] = their_rss / ours_rss
                 row["ours_true_cycle"] = is_true_cycle((ours.get("best") or {}).get("length"))
                 row["moviepy_true_cycle"] = is_true_cycle((theirs.get("best") or {}).get("length"))
-                _log(f"  peer {spec.label}: moviepy {theirs['seconds']:.1f} s -> x{row['speedup']['median']:.1f};"
-                     f" cycle ours={row['ours_true_cycle']} moviepy={row['moviepy_true_cycle']}")
+                _log(
+                    f"  peer {spec.label}: moviepy {theirs['seconds']:.1f} s -> x{row['speedup']['median']:.1f};"
+                    f" cycle ours={row['ours_true_cycle']} moviepy={row['moviepy_true_cycle']}"
+                )
             rows.append(row)
     return rows
 
@@ -415,11 +493,22 @@ def targets(res: dict) -> list[dict]:
     for row in res.get("end_to_end", []):
         if row["size"][1] == 1080:
             r = row["ratio_to_decode"]["median"]
-            out.append({"target": f"1080p end to end <= 2x decode-only ({row['clip']})", "value": r, "pass": r <= 2.0})
+            out.append(
+                {
+                    "target": f"1080p end to end <= 2x decode-only ({row['clip']})",
+                    "value": r,
+                    "pass": r <= 2.0,
+                }
+            )
             if "cli_ratio_to_decode" in row:
                 r = row["cli_ratio_to_decode"]["median"]
-                out.append({"target": f"1080p command line with its exports <= 2x decode-only ({row['clip']})",
-                            "value": r, "pass": r <= 2.0})
+                out.append(
+                    {
+                        "target": f"1080p command line with its exports <= 2x decode-only ({row['clip']})",
+                        "value": r,
+                        "pass": r <= 2.0,
+                    }
+                )
     mem = res.get("memory")
     if mem:
         big = [p for p in mem["points"] if p["clip"] == "1080p-180s" and "peak_rss_bytes" in p]
@@ -427,8 +516,14 @@ def targets(res: dict) -> list[dict]:
             v = big[0]["peak_rss_bytes"] / GIB
             out.append({"target": "peak memory, 3-minute 1080p < 1 GiB", "value": v, "pass": v < 1.0})
         else:
-            out.append({"target": "peak memory, 3-minute 1080p < 1 GiB", "value": None, "pass": None,
-                        "note": "not measured (--quick)"})
+            out.append(
+                {
+                    "target": "peak memory, 3-minute 1080p < 1 GiB",
+                    "value": None,
+                    "pass": None,
+                    "note": "not measured (--quick)",
+                }
+            )
     for row in res.get("peer", []):
         if "speedup" in row:
             v = row["speedup"]["median"]
@@ -436,68 +531,103 @@ def targets(res: dict) -> list[dict]:
     for row in res.get("distance", []):
         if row["subject"] == "dense distance_matrix":
             v = row["ratio_to_floor"]["median"]
-            out.append({"target": f"distance matrix <= 1.5x matmul floor (N={row['n']})", "value": v, "pass": v <= 1.5})
+            out.append(
+                {
+                    "target": f"distance matrix <= 1.5x matmul floor (N={row['n']})",
+                    "value": v,
+                    "pass": v <= 1.5,
+                }
+            )
     return out
 
 
 def print_table(res: dict) -> None:
     p = print
     m = res["machine"]
-    p(f"machine: {m['cpu']}, {m['usable_cpus']} cpus, {m['memory_bytes'] / GIB:.1f} GiB; numpy {m['numpy']} "
-      f"({m['blas']}), opencv {m['opencv']}, av {m['av']}, moviepy {m['moviepy']}")
+    p(
+        f"machine: {m['cpu']}, {m['usable_cpus']} cpus, {m['memory_bytes'] / GIB:.1f} GiB; numpy {m['numpy']} "
+        f"({m['blas']}), opencv {m['opencv']}, av {m['av']}, moviepy {m['moviepy']}"
+    )
     if res.get("distance"):
-        p("\n1. distance matrix (ratio to f @ f.T, float32, d=%d): median (min-max, n)" % res["distance"][0]["d"])
+        p(
+            f"\n1. distance matrix (ratio to f @ f.T, float32, d={res['distance'][0]['d']}): median (min-max, n)"
+        )
         p(f"  {'N':>6}  {'floor ms':>9}  {'subject':<34} ratio")
         for r in res["distance"]:
             if "skipped" in r:
                 p(f"  {r['n']:>6}  {'':>9}  {r['subject']:<34} skipped: {r['skipped']}")
             else:
-                p(f"  {r['n']:>6}  {r['floor_s']['median'] * 1e3:>9.0f}  {r['subject']:<34} {_fmt(r['ratio_to_floor'])}")
+                p(
+                    f"  {r['n']:>6}  {r['floor_s']['median'] * 1e3:>9.0f}  {r['subject']:<34} {_fmt(r['ratio_to_floor'])}"
+                )
     if res.get("end_to_end"):
         p("\n2. end to end: find_loop vs decode-only (PyAV, thread_type AUTO, rgb24)")
         first = res["end_to_end"][0]
         at = "x".join(str(v) for v in first.get("analysis_size", [])) or "analysis size"
-        p(f"  {'clip':<16} {'decode s':>9} {'find s':>8}  {'ratio':<28} {'vs decode@' + at:<17} {'CPU ratio':<10} stage shares")
+        p(
+            f"  {'clip':<16} {'decode s':>9} {'find s':>8}  {'ratio':<28} {'vs decode@' + at:<17}"
+            f" {'CPU ratio':<10} stage shares"
+        )
         for r in res["end_to_end"]:
             shares = ", ".join(f"{k} {v:.0%}" for k, v in r["share"].items())
             cpu = r.get("cpu_ratio_to_decode")
-            p(f"  {r['clip']:<16} {r['decode_rgb24_s']['median']:>9.2f} {r['find_s']['median']:>8.2f}  "
-              f"{_fmt(r['ratio_to_decode']):<28} {r['ratio_to_decode_at_analysis_size']['median']:>6.2f}x"
-              f"{'':11}{cpu['median'] if cpu else float('nan'):>5.2f}x     "
-              f"{shares}; loop {r['loop_length']} ({'true cycle' if r['true_cycle'] else 'WRONG'})")
+            p(
+                f"  {r['clip']:<16} {r['decode_rgb24_s']['median']:>9.2f} {r['find_s']['median']:>8.2f}  "
+                f"{_fmt(r['ratio_to_decode']):<28} {r['ratio_to_decode_at_analysis_size']['median']:>6.2f}x"
+                f"{'':11}{cpu['median'] if cpu else float('nan'):>5.2f}x     "
+                f"{shares}; loop {r['loop_length']} ({'true cycle' if r['true_cycle'] else 'WRONG'})"
+            )
         if any("cli_s" in r for r in res["end_to_end"]):
-            p("\n   the command line, videoloop find CLIP -o DIR (analysis + loop folder: report, heat map,"
-              " full-resolution RGBA frames, GIF)")
+            p(
+                "\n   the command line, videoloop find CLIP -o DIR (analysis + loop folder: report, heat map,"
+                " full-resolution RGBA frames, GIF)"
+            )
             p(f"  {'clip':<16} {'find s':>8}  {'ratio to decode':<28} parts (s)")
             for r in res["end_to_end"]:
                 if "cli_s" not in r:
                     continue
                 parts = r["cli_parts_s"]
-                p(f"  {r['clip']:<16} {r['cli_s']['median']:>8.2f}  {_fmt(r['cli_ratio_to_decode']):<28} "
-                  f"startup {parts['startup_s']:.2f}, analysis {parts['analysis_s']:.2f}, "
-                  f"export {parts['export_s']:.2f}")
+                p(
+                    f"  {r['clip']:<16} {r['cli_s']['median']:>8.2f}  {_fmt(r['cli_ratio_to_decode']):<28} "
+                    f"startup {parts['startup_s']:.2f}, analysis {parts['analysis_s']:.2f}, "
+                    f"export {parts['export_s']:.2f}"
+                )
     mem = res.get("memory")
     if mem:
-        p(f"\n3. memory: peak of {mem.get('job', 'videoloop find')}: whole process tree, sampled PSS (import-only {mem['import_only_rss_bytes'] / MIB:.0f} MiB)")
+        p(
+            f"\n3. memory: peak of {mem.get('job', 'videoloop find')}: whole process tree, sampled PSS"
+            f" (import-only {mem['import_only_rss_bytes'] / MIB:.0f} MiB)"
+        )
         for pt in mem["points"]:
             if "peak_rss_bytes" not in pt:
-                p(f"  {pt['clip']:<12} {pt['multiple']:>3}x {pt['frames']:>6} frames  FAILED: {pt.get('failed')}")
+                p(
+                    f"  {pt['clip']:<12} {pt['multiple']:>3}x {pt['frames']:>6} frames  FAILED: {pt.get('failed')}"
+                )
                 continue
-            p(f"  {pt['clip']:<12} {pt['multiple']:>3}x {pt['frames']:>6} frames  {pt['peak_rss_bytes'] / MIB:>7.0f} MiB"
-              f"  ({pt['ratio_to_import_rss']:.1f}x import-only; main process {pt.get('main_process_vmhwm_bytes', 0) / MIB:.0f}"
-              f" MiB, {pt.get('max_processes', 1)} processes)  exit {pt['exit']}")
-        p(f"  growth {mem['growth_bytes_per_frame'] / 1024:.1f} KiB/frame "
-          f"(= {mem['growth_in_full_frames_per_frame']:.4f} full-resolution frames per frame)")
+            p(
+                f"  {pt['clip']:<12} {pt['multiple']:>3}x {pt['frames']:>6} frames  {pt['peak_rss_bytes'] / MIB:>7.0f} MiB"
+                f"  ({pt['ratio_to_import_rss']:.1f}x import-only;"
+                f" main process {pt.get('main_process_vmhwm_bytes', 0) / MIB:.0f}"
+                f" MiB, {pt.get('max_processes', 1)} processes)  exit {pt['exit']}"
+            )
+        p(
+            f"  growth {mem['growth_bytes_per_frame'] / 1024:.1f} KiB/frame "
+            f"(= {mem['growth_in_full_frames_per_frame']:.4f} full-resolution frames per frame)"
+        )
     if res.get("peer"):
-        p("\n4. peer: moviepy FramesMatches.from_clip (window 4 s, threshold 10) vs ours (find_loop), 10 s clips")
+        p(
+            "\n4. peer: moviepy FramesMatches.from_clip (window 4 s, threshold 10) vs ours (find_loop), 10 s clips"
+        )
         for r in res["peer"]:
             o, t = r.get("ours") or {}, r.get("moviepy") or {}
             ob, tb = o.get("best") or {}, t.get("best") or {}
-            p(f"  {r['clip']:<18} ours {o.get('seconds', float('nan')):6.1f} s {r['ours_peak_rss_bytes'] / MIB:5.0f} MiB "
-              f"loop {ob.get('length')} ({'cycle' if r.get('ours_true_cycle') else 'not the cycle'}) | moviepy "
-              f"{t.get('seconds', float('nan')):6.1f} s {r['moviepy_peak_rss_bytes'] / MIB:5.0f} MiB "
-              f"best {tb.get('length')} ({'cycle' if r.get('moviepy_true_cycle') else 'not the cycle'}) "
-              f"| speedup x{r.get('speedup', {}).get('median', float('nan')):.1f}")
+            p(
+                f"  {r['clip']:<18} ours {o.get('seconds', float('nan')):6.1f} s {r['ours_peak_rss_bytes'] / MIB:5.0f} MiB "
+                f"loop {ob.get('length')} ({'cycle' if r.get('ours_true_cycle') else 'not the cycle'}) | moviepy "
+                f"{t.get('seconds', float('nan')):6.1f} s {r['moviepy_peak_rss_bytes'] / MIB:5.0f} MiB "
+                f"best {tb.get('length')} ({'cycle' if r.get('moviepy_true_cycle') else 'not the cycle'}) "
+                f"| speedup x{r.get('speedup', {}).get('median', float('nan')):.1f}"
+            )
     p("\ntargets:")
     for t in res["targets"]:
         verdict = "n/a " if t["pass"] is None else ("PASS" if t["pass"] else "FAIL")
@@ -520,26 +650,43 @@ CASES = {"distance": case_distance, "end_to_end": case_end_to_end, "memory": cas
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m benchmarks.run", description=__doc__.splitlines()[0])
-    ap.add_argument("--quick", action="store_true", help="small sizes and 10 s clips only (minutes, not an hour)")
-    ap.add_argument("--out", default="benchmarks/results.json", help="JSON file to write (default benchmarks/results.json)")
+    ap.add_argument(
+        "--quick", action="store_true", help="small sizes and 10 s clips only (minutes, not an hour)"
+    )
+    ap.add_argument(
+        "--out",
+        default="benchmarks/results.json",
+        help="JSON file to write (default benchmarks/results.json)",
+    )
     ap.add_argument("--cases", default=",".join(CASES), help=f"comma-separated subset of {','.join(CASES)}")
-    ap.add_argument("--keep", action="store_true",
-                    help="keep the cases already in --out that this run does not redo (one table from runs in parts)")
+    ap.add_argument(
+        "--keep",
+        action="store_true",
+        help="keep the cases already in --out that this run does not redo (one table from runs in parts)",
+    )
     a = ap.parse_args(argv)
     chosen = [c.strip() for c in a.cases.split(",") if c.strip()]
     for c in chosen:
         if c not in CASES:
             ap.error(f"--cases: unknown case {c!r}")
-    res = {"command": " ".join(["python -m benchmarks.run", *(argv if argv is not None else sys.argv[1:])]),
-           "quick": a.quick, "started": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
-           "machine": machine_facts(), "clip": {"fps": FPS, "period_frames": PERIOD_FRAMES}}
+    res = {
+        "command": " ".join(["python -m benchmarks.run", *(argv if argv is not None else sys.argv[1:])]),
+        "quick": a.quick,
+        "started": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+        "machine": machine_facts(),
+        "clip": {"fps": FPS, "period_frames": PERIOD_FRAMES},
+    }
     if a.keep and Path(a.out).exists():
         old = json.loads(Path(a.out).read_text())
         kept = [c for c in CASES if c in old and c not in chosen]
         for c in kept:
             res[c] = old[c]
         if kept:
-            res["kept_from_earlier_run"] = {"cases": kept, "command": old.get("command"), "started": old.get("started")}
+            res["kept_from_earlier_run"] = {
+                "cases": kept,
+                "command": old.get("command"),
+                "started": old.get("started"),
+            }
     for c in chosen:
         _log(f"case {c} ...")
         t0 = time.perf_counter()

@@ -37,7 +37,7 @@ DATA = ROOT / ".." / "shared" / "data" / "mocap" / "bandai-namco-1"
 
 
 def _over_green(rgba):
-    g = np.array([int(GREEN_SCREEN[i:i + 2], 16) for i in (1, 3, 5)], np.float32)
+    g = np.array([int(GREEN_SCREEN[i : i + 2], 16) for i in (1, 3, 5)], np.float32)
     a = rgba[..., 3:] / 255.0
     return (rgba[..., :3] * a + g * (1 - a) + 0.5).astype(np.uint8)
 
@@ -63,9 +63,11 @@ def main(argv=None) -> int:
         pick = [int(round(mid.contact + k * stride / args.cells)) for k in range(args.cells)]
         frames = list(render_rgba(m, config=cfg))
         cells = []
-        for k, f in zip(range(args.cells), pick):
+        for f in pick[: args.cells]:
             im = Image.fromarray(_over_green(frames[f]))
-            ImageDraw.Draw(im).text((6, 6), f"{m.name.replace('dataset-1_walk_', '')}  frame {f}", fill=(255, 255, 255))
+            ImageDraw.Draw(im).text(
+                (6, 6), f"{m.name.replace('dataset-1_walk_', '')}  frame {f}", fill=(255, 255, 255)
+            )
             cells.append(np.asarray(im))
         rows.append(np.concatenate(cells, axis=1))
         rendered.append(frames)

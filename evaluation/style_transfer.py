@@ -43,8 +43,22 @@ from videoloop.mocap.pose import mean_posture, posture_gap  # noqa: E402
 from videoloop.style import embed, learn  # noqa: E402
 
 DATA = ROOT / ".." / "shared" / "data" / "mocap" / "bandai-namco-1"
-STYLES = ("active", "angry", "childish", "chimpira", "feminine", "giant", "happy", "masculinity",
-          "musical", "not-confident", "old", "proud", "sad", "tired")
+STYLES = (
+    "active",
+    "angry",
+    "childish",
+    "chimpira",
+    "feminine",
+    "giant",
+    "happy",
+    "masculinity",
+    "musical",
+    "not-confident",
+    "old",
+    "proud",
+    "sad",
+    "tired",
+)
 HEADLINE = ("old", "tired", "sad", "active")
 
 
@@ -71,29 +85,35 @@ def evaluate(data: Path, styles, *, filter_strength: float, strength: float) -> 
         p1, p2, pe = posture(s1), posture(s2), posture(out)
         g0, ge, gc = gap(pn, p2), gap(pe, p2), gap(p1, p2)
         closed, ceiling = g0 - ge, g0 - gc
-        rows.append({
-            "style": style,
-            "gap_neutral_cm": round(g0, 2),
-            "gap_embedded_cm": round(ge, 2),
-            "gap_take1_cm": round(gc, 2),
-            "self_closure": round(1 - gap(pe, p1) / gap(pn, p1), 3),
-            "closed_cm": round(closed, 2),
-            "ceiling_cm": round(ceiling, 2),
-            "ratio": round(closed / ceiling, 3) if ceiling > 1e-9 else None,
-            "timing_ratio": round(preset.timing_ratio, 3),
-            "pairs": preset.source["pairs"],
-            "frames": {"neutral": neutral.n_frames, "embedded": out.n_frames},
-            "step_frames": {
-                "neutral": step_n, "embedded": analyse_gait(out).step_frames,
-                "take1": analyse_gait(s1).step_frames, "take2": analyse_gait(s2).step_frames,
-            },
-        })
+        rows.append(
+            {
+                "style": style,
+                "gap_neutral_cm": round(g0, 2),
+                "gap_embedded_cm": round(ge, 2),
+                "gap_take1_cm": round(gc, 2),
+                "self_closure": round(1 - gap(pe, p1) / gap(pn, p1), 3),
+                "closed_cm": round(closed, 2),
+                "ceiling_cm": round(ceiling, 2),
+                "ratio": round(closed / ceiling, 3) if ceiling > 1e-9 else None,
+                "timing_ratio": round(preset.timing_ratio, 3),
+                "pairs": preset.source["pairs"],
+                "frames": {"neutral": neutral.n_frames, "embedded": out.n_frames},
+                "step_frames": {
+                    "neutral": step_n,
+                    "embedded": analyse_gait(out).step_frames,
+                    "take1": analyse_gait(s1).step_frames,
+                    "take2": analyse_gait(s2).step_frames,
+                },
+            }
+        )
     return rows
 
 
 def _table(rows) -> str:
-    head = (f"{'style':<14}{'gap n1':>8}{'gap emb':>8}{'gap s1':>8}{'closed':>8}{'ceiling':>8}{'ratio':>7}"
-            f"  {'self':>5}  {'timing':>6}{'pairs':>6}   step frames n1 / emb / s1 / s2")
+    head = (
+        f"{'style':<14}{'gap n1':>8}{'gap emb':>8}{'gap s1':>8}{'closed':>8}{'ceiling':>8}{'ratio':>7}"
+        f"  {'self':>5}  {'timing':>6}{'pairs':>6}   step frames n1 / emb / s1 / s2"
+    )
     lines = [head, "-" * len(head)]
     for r in rows:
         sf = r["step_frames"]
@@ -101,11 +121,14 @@ def _table(rows) -> str:
         mark = " *" if r["style"] in HEADLINE else ""
         lines.append(
             f"{r['style'] + mark:<14}{r['gap_neutral_cm']:8.2f}{r['gap_embedded_cm']:8.2f}{r['gap_take1_cm']:8.2f}"
-            f"{r['closed_cm']:8.2f}{r['ceiling_cm']:8.2f}{ratio}  {r['self_closure']:5.2f}  {r['timing_ratio']:6.3f}{r['pairs']:6d}"
+            f"{r['closed_cm']:8.2f}{r['ceiling_cm']:8.2f}{ratio}  {r['self_closure']:5.2f}"
+            f"  {r['timing_ratio']:6.3f}{r['pairs']:6d}"
             f"   {sf['neutral']:.0f} / {sf['embedded']:.0f} / {sf['take1']:.0f} / {sf['take2']:.0f}"
         )
     lines.append("gaps in cm; ratio = closed / ceiling; * = the issue's headline styles (need >= 0.5);")
-    lines.append("self = 1 - gap(embedded, s1) / gap(n1, s1): how much of the take learned from is reproduced")
+    lines.append(
+        "self = 1 - gap(embedded, s1) / gap(n1, s1): how much of the take learned from is reproduced"
+    )
     return "\n".join(lines)
 
 
@@ -113,8 +136,13 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--data", type=Path, default=DATA, help="folder of the Bandai Namco BVH files")
     ap.add_argument("--styles", nargs="*", default=list(STYLES))
-    ap.add_argument("--filter", type=float, default=0.5, dest="filter_strength",
-                    help="mean-filter strength used to learn (0 none .. 1 complete average)")
+    ap.add_argument(
+        "--filter",
+        type=float,
+        default=0.5,
+        dest="filter_strength",
+        help="mean-filter strength used to learn (0 none .. 1 complete average)",
+    )
     ap.add_argument("--strength", type=float, default=1.0, help="embedding strength")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args(argv)
@@ -127,7 +155,9 @@ def main(argv=None) -> int:
         print(json.dumps({"filter": args.filter_strength, "strength": args.strength, "rows": rows}, indent=1))
     else:
         print(_table(rows))
-        print(f"({time.time() - t0:.1f} s; learn filter {args.filter_strength}, embed strength {args.strength})")
+        print(
+            f"({time.time() - t0:.1f} s; learn filter {args.filter_strength}, embed strength {args.strength})"
+        )
     return 0
 
 

@@ -15,9 +15,9 @@ import argparse
 import dataclasses
 import sys
 import tempfile
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Iterable, Iterator
 
 import av
 import numpy as np
@@ -27,14 +27,32 @@ from videoloop.fsutil import atomic_file
 
 from .synthetic import WalkerSpec, iter_walker, render_background, render_nonperiodic
 
-__all__ = ["Sample", "SAMPLES", "SAMPLES_DIR", "write_h264", "sample_frames", "make_samples",
-           "check_samples", "read_video_info", "main"]
+__all__ = [
+    "Sample",
+    "SAMPLES",
+    "SAMPLES_DIR",
+    "write_h264",
+    "sample_frames",
+    "make_samples",
+    "check_samples",
+    "read_video_info",
+    "main",
+]
 
 SAMPLES_DIR = Path(__file__).resolve().parent
 
 _CROSSING = WalkerSpec(
-    width=320, height=240, n_frames=100, period_frames=24, mode="cross", direction=-1,
-    background="green", figure_height_frac=0.45, stride_frac=0.72, start_x_frac=1.0, seed=1,
+    width=320,
+    height=240,
+    n_frames=100,
+    period_frames=24,
+    mode="cross",
+    direction=-1,
+    background="green",
+    figure_height_frac=0.45,
+    stride_frac=0.72,
+    start_x_frac=1.0,
+    seed=1,
 )
 
 
@@ -71,17 +89,32 @@ class Sample:
 
 
 def _walker_sample(name: str, spec: WalkerSpec, fps: int, plate: str | None = None) -> Sample:
-    return Sample(name, fps, spec.n_frames, spec.width, spec.height, float(spec.period_frames),
-                  spec, plate)
+    return Sample(name, fps, spec.n_frames, spec.width, spec.height, float(spec.period_frames), spec, plate)
 
 
 SAMPLES: tuple[Sample, ...] = (
     _walker_sample("walker_green.mp4", _CROSSING, 25),
-    _walker_sample("walker_textured.mp4", dataclasses.replace(_CROSSING, background="textured"),
-                   25, plate="walker_textured_plate.png"),
-    _walker_sample("walker_inplace.mp4", WalkerSpec(
-        width=320, height=240, n_frames=96, period_frames=30, mode="in_place", direction=1,
-        background="green", figure_height_frac=0.6, seed=2), 30),
+    _walker_sample(
+        "walker_textured.mp4",
+        dataclasses.replace(_CROSSING, background="textured"),
+        25,
+        plate="walker_textured_plate.png",
+    ),
+    _walker_sample(
+        "walker_inplace.mp4",
+        WalkerSpec(
+            width=320,
+            height=240,
+            n_frames=96,
+            period_frames=30,
+            mode="in_place",
+            direction=1,
+            background="green",
+            figure_height_frac=0.6,
+            seed=2,
+        ),
+        30,
+    ),
     Sample("noise.mp4", 25, 80, 320, 240, None, None, nonperiodic_seed=3),
 )
 
@@ -92,8 +125,7 @@ def sample_frames(sample: Sample) -> Iterator[np.ndarray]:
         for item in iter_walker(sample.spec):
             yield item.frame
     else:
-        yield from render_nonperiodic(sample.width, sample.height, sample.n_frames,
-                                      sample.nonperiodic_seed)
+        yield from render_nonperiodic(sample.width, sample.height, sample.n_frames, sample.nonperiodic_seed)
 
 
 def write_h264(path: Path, frames: Iterable[np.ndarray], *, fps: int, crf: int = 18) -> int:
@@ -185,15 +217,19 @@ def check_samples(samples_dir: Path = SAMPLES_DIR) -> list[str]:
                 continue
             n, w, h, fps = read_video_info(committed)
             if (n, w, h) != (sample.n_frames, sample.width, sample.height) or round(fps) != sample.fps:
-                problems.append(f"{sample.name}: {n} frames {w}x{h} @ {fps:g} fps, expected "
-                                f"{sample.n_frames} frames {sample.width}x{sample.height} @ {sample.fps}")
+                problems.append(
+                    f"{sample.name}: {n} frames {w}x{h} @ {fps:g} fps, expected "
+                    f"{sample.n_frames} frames {sample.width}x{sample.height} @ {sample.fps}"
+                )
                 continue
             fresh = Path(tmp) / sample.name
             if fresh.read_bytes() != committed.read_bytes():
                 diff = float(np.abs(_decode(fresh).astype(np.int16) - _decode(committed)).mean())
                 if diff > 1.0:
-                    problems.append(f"{sample.name}: differs from a fresh render "
-                                    f"(mean |diff| {diff:.2f} grey levels); regenerate it")
+                    problems.append(
+                        f"{sample.name}: differs from a fresh render "
+                        f"(mean |diff| {diff:.2f} grey levels); regenerate it"
+                    )
             if sample.plate is not None:
                 plate = np.asarray(Image.open(Path(samples_dir) / sample.plate).convert("RGB"))
                 if not np.array_equal(plate, render_background(sample.spec)):
@@ -202,9 +238,15 @@ def check_samples(samples_dir: Path = SAMPLES_DIR) -> list[str]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m samples.make_samples", description=__doc__.splitlines()[0])
-    parser.add_argument("--check", action="store_true", help="verify the committed samples instead of writing")
-    parser.add_argument("--out", type=Path, default=SAMPLES_DIR, help="folder to write into (default: samples/)")
+    parser = argparse.ArgumentParser(
+        prog="python -m samples.make_samples", description=__doc__.splitlines()[0]
+    )
+    parser.add_argument(
+        "--check", action="store_true", help="verify the committed samples instead of writing"
+    )
+    parser.add_argument(
+        "--out", type=Path, default=SAMPLES_DIR, help="folder to write into (default: samples/)"
+    )
     args = parser.parse_args(argv)
     if args.check:
         problems = check_samples(args.out)

@@ -37,8 +37,8 @@ from __future__ import annotations
 import dataclasses
 import math
 import statistics
+from collections.abc import Iterator
 from dataclasses import dataclass
-from typing import Iterator
 
 import cv2
 import numpy as np
@@ -87,15 +87,21 @@ _SHADOW_STRENGTH = 0.45
 # (near, far) colours per body part; 'light' tells the sides apart, 'dark' barely.
 _PALETTES = {
     "light": {
-        "torso": (204, 84, 62), "arm": ((242, 150, 108), (128, 46, 38)),
-        "leg": ((228, 196, 128), (104, 72, 42)), "shoe": ((92, 70, 62), (34, 26, 24)),
-        "hand": ((232, 186, 156), (168, 124, 100)), "head": (232, 186, 156),
+        "torso": (204, 84, 62),
+        "arm": ((242, 150, 108), (128, 46, 38)),
+        "leg": ((228, 196, 128), (104, 72, 42)),
+        "shoe": ((92, 70, 62), (34, 26, 24)),
+        "hand": ((232, 186, 156), (168, 124, 100)),
+        "head": (232, 186, 156),
         "hair": (62, 40, 30),
     },
     "dark": {
-        "torso": (60, 54, 58), "arm": ((66, 60, 64), (56, 50, 54)),
-        "leg": ((52, 50, 54), (46, 44, 48)), "shoe": ((32, 30, 30), (28, 26, 26)),
-        "hand": ((226, 182, 152), (214, 170, 142)), "head": (226, 182, 152),
+        "torso": (60, 54, 58),
+        "arm": ((66, 60, 64), (56, 50, 54)),
+        "leg": ((52, 50, 54), (46, 44, 48)),
+        "shoe": ((32, 30, 30), (28, 26, 26)),
+        "hand": ((226, 182, 152), (214, 170, 142)),
+        "head": (226, 182, 152),
         "hair": (40, 30, 26),
     },
 }
@@ -179,9 +185,7 @@ class WalkerSpec:
         if self.direction not in (-1, 1):
             raise ValueError(f"direction must be -1 or +1, got {self.direction!r}")
         if not 0.05 <= self.figure_height_frac <= 1.0:
-            raise ValueError(
-                f"figure_height_frac must be in [0.05, 1], got {self.figure_height_frac!r}"
-            )
+            raise ValueError(f"figure_height_frac must be in [0.05, 1], got {self.figure_height_frac!r}")
         if not 0.2 <= self.stride_frac <= 1.5:
             raise ValueError(f"stride_frac must be in [0.2, 1.5], got {self.stride_frac!r}")
         if not 0.3 <= self.floor_frac <= 1.0:
@@ -381,7 +385,7 @@ def _hip_coefficients(stride: float, n: int = 480, harmonics: int = 8) -> np.nda
             heights.append(y + math.sqrt(max(reach * reach - x * x, 0.0)))
         raw[i] = min(heights)
     spectrum = np.fft.rfft(raw)
-    spectrum[harmonics + 1:] = 0
+    spectrum[harmonics + 1 :] = 0
     smooth = np.fft.irfft(spectrum, n)
     spectrum[0] -= n * max(0.0, float(np.max(smooth - raw)))  # stay below the reach
     return spectrum[: harmonics + 1] / n
@@ -440,6 +444,7 @@ def _parts(palette: dict) -> list:
     Radii are in units of the figure height; index 0 of a palette pair is the
     near side, 1 the far side.
     """
+
     def arm(side, i):
         return [
             ("seg", ("shoulder", f"{side}_elbow"), (0.033, 0.027), palette["arm"][i]),
@@ -501,7 +506,7 @@ def _render_patch(parts: list, origin, shape, forward):
         y1 = min(int(math.ceil(max(p0[1], p1[1]) + pad)) - top, h)
         if x1 <= x0 or y1 <= y0:
             continue
-        ys, xs = np.mgrid[y0 + top:y1 + top, x0 + left:x1 + left].astype(np.float32)
+        ys, xs = np.mgrid[y0 + top : y1 + top, x0 + left : x1 + left].astype(np.float32)
         xs += 0.5
         ys += 0.5
         if kind == "hair":
@@ -552,8 +557,10 @@ def _figure(spec: WalkerSpec, geom: _Geometry, index: int) -> _Patch:
     top = int(math.floor(min(y for _, y in px.values()) - 0.1 * fig - 3))
     right = int(math.ceil(max(x for x, _ in px.values()) + 0.1 * fig + 3))
     bottom = int(math.ceil(geom.floor_y + 0.05 * fig + 3))
-    parts = [(kind, (px[a], px[b]), (r0 * fig, r1 * fig), colour)
-             for kind, (a, b), (r0, r1), colour in _parts(_PALETTES[spec.clothes])]
+    parts = [
+        (kind, (px[a], px[b]), (r0 * fig, r1 * fig), colour)
+        for kind, (a, b), (r0, r1), colour in _parts(_PALETTES[spec.clothes])
+    ]
     rgb, alpha = _render_patch(parts, (top, left), (bottom - top, right - left), spec.direction)
     return _Patch(rgb, alpha, top, left + shift, base_x - left, geom.floor_y - top)
 
@@ -575,17 +582,25 @@ def _shadow(patch: _Patch, spec: WalkerSpec, geom: _Geometry) -> tuple[np.ndarra
     out_w = patch.alpha.shape[1] + 2 * extra
     # inverse map, shadow patch (x', y') -> alpha patch (x, y), from the
     # projection y' = fy - (fy - y) * squash, x' = x + (fy - y) * skew
-    m = np.array([
-        [1.0, skew / squash, -extra - skew * (fy - oy) / squash],
-        [0.0, 1.0 / squash, fy - (fy - oy) / squash],
-    ])
-    cast = cv2.warpAffine(patch.alpha, m, (out_w, out_h), flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
-                          borderMode=cv2.BORDER_CONSTANT, borderValue=0)
+    m = np.array(
+        [
+            [1.0, skew / squash, -extra - skew * (fy - oy) / squash],
+            [0.0, 1.0 / squash, fy - (fy - oy) / squash],
+        ]
+    )
+    cast = cv2.warpAffine(
+        patch.alpha,
+        m,
+        (out_w, out_h),
+        flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
+        borderMode=cv2.BORDER_CONSTANT,
+        borderValue=0,
+    )
     cast = cv2.GaussianBlur(cast, (0, 0), sigma)
     ys, xs = np.mgrid[0:out_h, 0:out_w].astype(np.float32) + 0.5
     cx = patch.pelvis_x + extra - spec.direction * 0.04 * fig
     cy = fy - oy - 0.012 * fig
-    pool = np.exp(-((xs - cx) / (0.2 * fig)) ** 2 - ((ys - cy) / (0.02 * fig)) ** 2)
+    pool = np.exp(-(((xs - cx) / (0.2 * fig)) ** 2) - ((ys - cy) / (0.02 * fig)) ** 2)
     mask = np.clip(np.maximum(cast, 0.75 * pool), 0.0, 1.0) * np.float32(_SHADOW_STRENGTH)
     return mask.astype(np.float32), patch.top + oy, patch.left - extra
 
@@ -639,8 +654,18 @@ def _textured(rng, u, v, floor, horizon) -> np.ndarray:
     h, w = u.shape
     wall = np.stack([150 + 40 * v, 170 + 20 * u, 190 - 30 * v], axis=-1)
     wall += 14 * _smooth_noise(rng, (h, w), 9)[..., None]
-    colours = np.array([[70, 110, 170], [90, 160, 150], [150, 110, 170], [170, 180, 110],
-                        [60, 140, 90], [120, 130, 200], [40, 90, 110]], np.float32)
+    colours = np.array(
+        [
+            [70, 110, 170],
+            [90, 160, 150],
+            [150, 110, 170],
+            [170, 180, 110],
+            [60, 140, 90],
+            [120, 130, 200],
+            [40, 90, 110],
+        ],
+        np.float32,
+    )
     for _ in range(6):  # posters / doors / shelves
         cu, cv_ = rng.uniform(0.05, 0.95), rng.uniform(0.08, horizon - 0.08)
         hu, hv = rng.uniform(0.04, 0.12), rng.uniform(0.05, 0.16)
@@ -653,7 +678,7 @@ def _textured(rng, u, v, floor, horizon) -> np.ndarray:
         wall[inside] = colours[rng.integers(len(colours))]
     # a cool grey tiled floor, tiles foreshortened toward the horizon
     depth = np.maximum(v - horizon, 0.0) + 0.02
-    tiles = ((np.floor((u - 0.5) / depth * 0.08 * 6) + np.floor(1.0 / depth)) % 2)
+    tiles = (np.floor((u - 0.5) / depth * 0.08 * 6) + np.floor(1.0 / depth)) % 2
     stone = np.stack([140 + 30 * tiles, 150 + 25 * tiles, 165 + 20 * tiles], axis=-1)
     stone += 8 * _smooth_noise(rng, (h, w), 24)[..., None]
     plate = (wall * (1 - floor) + stone * floor).astype(np.float32)
@@ -684,8 +709,9 @@ def _compose(spec: WalkerSpec, geom: _Geometry, plate_f: np.ndarray, index: int)
         (fy0, fy1, fx0, fx1), (py0, py1, px0, px1) = region
         a = patch.alpha[py0:py1, px0:px1]
         alpha[fy0:fy1, fx0:fx1] = a
-        out[fy0:fy1, fx0:fx1] = (patch.rgb[py0:py1, px0:px1] * gain
-                                 + out[fy0:fy1, fx0:fx1] * (1.0 - a[..., None]))
+        out[fy0:fy1, fx0:fx1] = patch.rgb[py0:py1, px0:px1] * gain + out[fy0:fy1, fx0:fx1] * (
+            1.0 - a[..., None]
+        )
     if spec.noise_sigma > 0:
         out += _gaussian_noise(rng, (h, w, 3), spec.noise_sigma)
     np.rint(out, out=out)
@@ -693,8 +719,7 @@ def _compose(spec: WalkerSpec, geom: _Geometry, plate_f: np.ndarray, index: int)
     return WalkerFrame(index=index, frame=out.astype(np.uint8), alpha=alpha, box=_box(alpha))
 
 
-_NORMAL_LEVELS = np.array([statistics.NormalDist().inv_cdf((k + 0.5) / 256) for k in range(256)],
-                          np.float32)
+_NORMAL_LEVELS = np.array([statistics.NormalDist().inv_cdf((k + 0.5) / 256) for k in range(256)], np.float32)
 
 
 def _gaussian_noise(rng: np.random.Generator, shape, sigma: float) -> np.ndarray:
@@ -813,8 +838,14 @@ def render_nonperiodic(
     """
     if background not in ("green", "textured"):
         raise ValueError(f"background must be 'green' or 'textured', got {background!r}")
-    spec = WalkerSpec(width=width, height=height, n_frames=n_frames, background=background,
-                      seed=seed, noise_sigma=noise_sigma)
+    spec = WalkerSpec(
+        width=width,
+        height=height,
+        n_frames=n_frames,
+        background=background,
+        seed=seed,
+        noise_sigma=noise_sigma,
+    )
     rng = np.random.default_rng([seed, 104729])
     margin = max(4, round(0.04 * max(width, height)))
     big = dataclasses.replace(spec, width=width + 2 * margin, height=height + 2 * margin)
@@ -825,18 +856,25 @@ def render_nonperiodic(
     shake = _smooth_walk(rng, n_frames, 2, step=0.03 * margin, memory=0.9, pull=0.01, limit=0.9 * margin)
     n_blobs = 5
     centre = _smooth_walk(rng, n_frames, 2, step=0.004 * width, pull=0.002, limit=0.3 * width)
-    offsets = _smooth_walk(rng, n_frames, 2 * n_blobs, step=0.004 * height, pull=0.004, limit=0.2 * height,
-                           spread=0.07 * height)
+    offsets = _smooth_walk(
+        rng, n_frames, 2 * n_blobs, step=0.004 * height, pull=0.004, limit=0.2 * height, spread=0.07 * height
+    )
     sizes = np.exp(_smooth_walk(rng, n_frames, 2 * n_blobs, step=0.012, pull=0.004, limit=0.6, spread=0.2))
     angles = _smooth_walk(rng, n_frames, n_blobs, step=0.012, pull=0.0, limit=np.inf, spread=1.5)
-    colours = np.array([[210, 90, 70], [230, 190, 120], [120, 70, 50], [200, 120, 160], [240, 230, 210]],
-                       np.float32)
+    colours = np.array(
+        [[210, 90, 70], [230, 190, 120], [120, 70, 50], [200, 120, 160], [240, 230, 210]], np.float32
+    )
     ys, xs = np.mgrid[0:height, 0:width].astype(np.float32) + 0.5
     frames = np.empty((n_frames, height, width, 3), np.uint8)
     for t in range(n_frames):
         m = np.array([[1.0, 0.0, margin + shake[t, 0]], [0.0, 1.0, margin + shake[t, 1]]])
-        frame = cv2.warpAffine(plate, m, (width, height), flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
-                               borderMode=cv2.BORDER_REFLECT)
+        frame = cv2.warpAffine(
+            plate,
+            m,
+            (width, height),
+            flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
+            borderMode=cv2.BORDER_REFLECT,
+        )
         for b in range(n_blobs):
             cx = width / 2 + centre[t, 0] + offsets[t, 2 * b] - shake[t, 0]
             cy = height * 0.55 + centre[t, 1] * 0.3 + offsets[t, 2 * b + 1] - shake[t, 1]
@@ -856,8 +894,17 @@ def render_nonperiodic(
     return frames
 
 
-def _smooth_walk(rng, n: int, dims: int, *, step: float, pull: float, limit: float,
-                 memory: float = 0.95, spread: float = 0.0) -> np.ndarray:
+def _smooth_walk(
+    rng,
+    n: int,
+    dims: int,
+    *,
+    step: float,
+    pull: float,
+    limit: float,
+    memory: float = 0.95,
+    spread: float = 0.0,
+) -> np.ndarray:
     """Integrated random walk (random velocity) pulled weakly toward 0 and bounded.
 
     Starts at a random position (standard deviation ``spread``), already moving.

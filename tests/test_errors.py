@@ -15,8 +15,9 @@ from videoloop.errors import EXIT_INPUT, EXIT_OK, EXIT_OUTPUT
 
 
 def run(args, cwd):
-    proc = subprocess.run([sys.executable, "-m", "videoloop", *args], cwd=cwd, capture_output=True,
-                          text=True, timeout=300)
+    proc = subprocess.run(
+        [sys.executable, "-m", "videoloop", *args], cwd=cwd, capture_output=True, text=True, timeout=300
+    )
     return proc.returncode, proc.stdout, proc.stderr
 
 
@@ -76,19 +77,23 @@ def test_export_notices_a_changed_or_moved_source(loop_dir, tmp_path):
     (folder / "report.json").write_text(json.dumps(data))
     code, out, err = run(["export", str(folder), "--gif", "-o", str(tmp_path / "a")], tmp_path)
     assert code == EXIT_INPUT and one_line(err) and "--source" in err
-    code, out, err = run(["export", str(folder), "--gif", "-o", str(tmp_path / "a"), "--source", str(moved)],
-                         tmp_path)
+    code, out, err = run(
+        ["export", str(folder), "--gif", "-o", str(tmp_path / "a"), "--source", str(moved)], tmp_path
+    )
     assert code == EXIT_OK, err
     # changed: another clip in its place
     shutil.copy(SAMPLES / "walker_green.mp4", moved)
-    code, out, err = run(["export", str(folder), "--gif", "-o", str(tmp_path / "b"), "--source", str(moved)],
-                         tmp_path)
+    code, out, err = run(
+        ["export", str(folder), "--gif", "-o", str(tmp_path / "b"), "--source", str(moved)], tmp_path
+    )
     assert code == EXIT_INPUT and one_line(err) and "changed" in err
     assert not (tmp_path / "b").exists()
 
 
 def test_output_not_writable(tmp_path):
-    code, out, err = run(["find", str(SAMPLES / "walker_green.mp4"), "-o", "/sys/videoloop-test.loop"], tmp_path)
+    code, out, err = run(
+        ["find", str(SAMPLES / "walker_green.mp4"), "-o", "/sys/videoloop-test.loop"], tmp_path
+    )
     assert code == EXIT_OUTPUT and one_line(err)
     blocker = tmp_path / "afile"
     blocker.write_text("x")
@@ -114,25 +119,42 @@ def test_disk_filling_up_during_a_write(tiny_disk):
     earlier = tiny_disk / "w.loop"
     earlier.mkdir()
     (earlier / "report.json").write_text("{}")
-    code, out, err = run(["find", str(SAMPLES / "walker_green.mp4"), "-o", str(earlier), "--force"], tiny_disk)
+    code, out, err = run(
+        ["find", str(SAMPLES / "walker_green.mp4"), "-o", str(earlier), "--force"], tiny_disk
+    )
     assert code == EXIT_OUTPUT and one_line(err) and "disk full" in err
     assert sorted(p.name for p in tiny_disk.iterdir()) == ["w.loop"]
     assert (earlier / "report.json").read_text() == "{}"
 
 
 # --- every command: a missing input is one line and exit 4 ----------------
-@pytest.mark.parametrize("args", [
-    ["find", "nope.mp4"],
-    ["find", "nope.bvh"],
-    ["export", "nope.loop", "--gif"],
-    ["splice", "a.loop", "b.loop", "-o", "ab.loop"],
-    ["composite", "--background", "nope.png", "nope.loop", "--at", "1,1", "-o", "s.mp4", "--duration", "1"],
-    ["library", "add", "nope.mp4", "--subject", "male", "--motion", "walk"],
-    ["library", "show", "nope"],
-    ["mocap", "info", "nope.bvh"],
-    ["mocap", "render", "nope.bvh", "-o", "x.mp4"],
-    ["style", "learn", "a.bvh", "b.bvh", "--name", "x", "-o", "p.json"],
-], ids=lambda a: " ".join(a[:2]))
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["find", "nope.mp4"],
+        ["find", "nope.bvh"],
+        ["export", "nope.loop", "--gif"],
+        ["splice", "a.loop", "b.loop", "-o", "ab.loop"],
+        [
+            "composite",
+            "--background",
+            "nope.png",
+            "nope.loop",
+            "--at",
+            "1,1",
+            "-o",
+            "s.mp4",
+            "--duration",
+            "1",
+        ],
+        ["library", "add", "nope.mp4", "--subject", "male", "--motion", "walk"],
+        ["library", "show", "nope"],
+        ["mocap", "info", "nope.bvh"],
+        ["mocap", "render", "nope.bvh", "-o", "x.mp4"],
+        ["style", "learn", "a.bvh", "b.bvh", "--name", "x", "-o", "p.json"],
+    ],
+    ids=lambda a: " ".join(a[:2]),
+)
 def test_missing_input_everywhere(tmp_path, args):
     code, out, err = run(args, tmp_path)
     assert code == EXIT_INPUT and one_line(err), err
@@ -170,7 +192,7 @@ def test_cut_off_and_undecodable_videos(tmp_path):
     # a container whose frame data is garbage: nothing decodes
     blob = bytearray(data)
     start = data.find(b"mdat") + 8
-    blob[start:start + (len(data) - start) // 1] = bytes(len(blob) - start)
+    blob[start : start + (len(data) - start) // 1] = bytes(len(blob) - start)
     (tmp_path / "zeros.mp4").write_bytes(bytes(blob))
     code, out, err = run(["find", "zeros.mp4"], tmp_path)
     assert code == EXIT_INPUT and one_line(err), err
@@ -219,14 +241,29 @@ def test_malformed_bvh_and_damaged_preset(tmp_path):
 
     write_bvh(synthetic_walk(n_strides=2).motion, tmp_path / "walk.bvh")
     (tmp_path / "broken.json").write_text('{"name": "old", "channels": [1, 2')
-    code, out, err = run(["style", "embed", "walk.bvh", "--style", "broken.json", "--start", "0", "--end", "20",
-                          "-o", "out.bvh"], tmp_path)
+    code, out, err = run(
+        [
+            "style",
+            "embed",
+            "walk.bvh",
+            "--style",
+            "broken.json",
+            "--start",
+            "0",
+            "--end",
+            "20",
+            "-o",
+            "out.bvh",
+        ],
+        tmp_path,
+    )
     assert code == EXIT_INPUT and one_line(err), err
     assert not (tmp_path / "out.bvh").exists()
 
 
 # --- fuzzing: the report loader and the image-pattern parser -----------------
-from hypothesis import HealthCheck, given, settings, strategies as st  # noqa: E402
+from hypothesis import HealthCheck, given, settings  # noqa: E402  (the fuzzing section starts here)
+from hypothesis import strategies as st  # noqa: E402
 
 _json = st.recursive(
     st.none() | st.booleans() | st.integers(-5, 10**6) | st.floats(allow_nan=False) | st.text(max_size=8),
@@ -235,14 +272,37 @@ _json = st.recursive(
 )
 
 
-@settings(derandomize=True, max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
-@given(key=st.sampled_from(["version", "source", "loop", "alternatives", "usable", "track", "crop", "matte",
-                            "params", "compound"]), value=_json, drop=st.booleans())
+@settings(
+    derandomize=True,
+    max_examples=150,
+    deadline=None,
+    suppress_health_check=[HealthCheck.function_scoped_fixture],
+)
+@given(
+    key=st.sampled_from(
+        [
+            "version",
+            "source",
+            "loop",
+            "alternatives",
+            "usable",
+            "track",
+            "crop",
+            "matte",
+            "params",
+            "compound",
+        ]
+    ),
+    value=_json,
+    drop=st.booleans(),
+)
 def test_fuzz_report_loader(tmp_path, key, value, drop):
     from videoloop.errors import VideoloopError
     from videoloop.report import load_report
 
-    base = json.loads((SAMPLES.parent / "library" / "entries" / "walker-on-a-green-screen" / "report.json").read_text())
+    base = json.loads(
+        (SAMPLES.parent / "library" / "entries" / "walker-on-a-green-screen" / "report.json").read_text()
+    )
     if drop:
         base.pop(key, None)
     else:
@@ -258,7 +318,12 @@ def test_fuzz_report_loader(tmp_path, key, value, drop):
         pass
 
 
-@settings(derandomize=True, max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(
+    derandomize=True,
+    max_examples=150,
+    deadline=None,
+    suppress_health_check=[HealthCheck.function_scoped_fixture],
+)
 @given(pattern=st.text(alphabet="%0123456789dsx*?[]./-_ab", min_size=1, max_size=16))
 def test_fuzz_image_pattern(tmp_path, pattern):
     from videoloop.errors import VideoloopError
@@ -283,11 +348,21 @@ def walk_bvh(tmp_path_factory):
     return root / "walk.bvh"
 
 
-@pytest.mark.parametrize("case", ["find", "export", "mocap-render", "style-embed", "library-gallery",
-                                  "library-export"])
+@pytest.mark.parametrize(
+    "case", ["find", "export", "mocap-render", "style-embed", "library-gallery", "library-export"]
+)
 def test_existing_output_refused_without_force(loop_dir, walk_bvh, tmp_path, case):
-    taken = tmp_path / {"find": "out.loop", "export": "out", "mocap-render": "w.mp4", "style-embed": "o.bvh",
-                        "library-gallery": "site", "library-export": "dest"}[case]
+    taken = (
+        tmp_path
+        / {
+            "find": "out.loop",
+            "export": "out",
+            "mocap-render": "w.mp4",
+            "style-embed": "o.bvh",
+            "library-gallery": "site",
+            "library-export": "dest",
+        }[case]
+    )
     if taken.suffix:
         taken.write_bytes(b"mine")
     else:
@@ -301,10 +376,28 @@ def test_existing_output_refused_without_force(loop_dir, walk_bvh, tmp_path, cas
         "find": ["find", str(SAMPLES / "walker_inplace.mp4"), "-o", str(taken)],
         "export": ["export", str(loop_dir / "walk.loop"), "--plate", "-o", str(taken)],
         "mocap-render": ["mocap", "render", str(walk_bvh), "-o", str(taken)],
-        "style-embed": ["style", "embed", str(walk_bvh), "--style",
-                        str(library / "styles" / "stooped.json"), "--start", "0", "--end", "20", "-o", str(taken)],
+        "style-embed": [
+            "style",
+            "embed",
+            str(walk_bvh),
+            "--style",
+            str(library / "styles" / "stooped.json"),
+            "--start",
+            "0",
+            "--end",
+            "20",
+            "-o",
+            str(taken),
+        ],
         "library-gallery": ["library", "--library", str(library), "gallery", "-o", str(taken)],
-        "library-export": ["library", "--library", str(library), "export", "walker-on-a-green-screen", str(taken)],
+        "library-export": [
+            "library",
+            "--library",
+            str(library),
+            "export",
+            "walker-on-a-green-screen",
+            str(taken),
+        ],
     }[case]
     before = sorted((p.name, p.read_bytes()) for p in ([taken] if taken.is_file() else taken.iterdir()))
     code, out, err = run(args, tmp_path)

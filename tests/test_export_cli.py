@@ -12,13 +12,12 @@ import pytest
 from click.testing import CliRunner
 from PIL import Image
 
+from tests.conftest import SAMPLES, write_sequence
 from videoloop.cli import cli
 from videoloop.export import inspect_gif
 from videoloop.export.composite import Sprite, render_composite, sprite_position
 from videoloop.export.run import LoopFrames
 from videoloop.export.splice import splice_loops
-
-from tests.conftest import SAMPLES, write_sequence
 
 WALKER = SAMPLES / "walker_green.mp4"  # 25 fps, period 24, walks left at 3.25 px/frame
 
@@ -46,9 +45,28 @@ def decode(path):
 
 def test_export_everything_thinned_from_contact(walk, tmp_path):
     out = tmp_path / "out"
-    res = run("export", walk, "--plate", "--gif", "--movie", "--frames", "--rotoscope", "--every", "2",
-              "--start-at", "contact", "--repeat", "2", "--style", "clean", "--cell-height", "120", "-o", out,
-              "--json")
+    res = run(
+        "export",
+        walk,
+        "--plate",
+        "--gif",
+        "--movie",
+        "--frames",
+        "--rotoscope",
+        "--every",
+        "2",
+        "--start-at",
+        "contact",
+        "--repeat",
+        "2",
+        "--style",
+        "clean",
+        "--cell-height",
+        "120",
+        "-o",
+        out,
+        "--json",
+    )
     assert res.exit_code == 0, res.output
     doc = json.loads(res.output)
     report = json.loads((walk / "report.json").read_text())
@@ -123,6 +141,7 @@ def test_export_transparent_movie_is_webm_with_alpha(walk, tmp_path):
 
 # ---- splice -------------------------------------------------------------------------------------
 
+
 def _figure(t, n, *, h=90, w=60, g=84):
     """A pole with a hand circling once per cycle: every phase looks different."""
     f = np.zeros((h, w, 4), np.uint8)
@@ -176,6 +195,7 @@ def test_splice_command_reports_both_seams(walk, second_take, tmp_path):
 
 # ---- composite ----------------------------------------------------------------------------------
 
+
 def test_render_composite_moves_sprites_and_orders_by_depth():
     bg = np.full((60, 200, 3), 50, np.uint8)
     red = np.zeros((20, 10, 4), np.uint8)
@@ -198,8 +218,21 @@ def test_composite_walker_crosses_at_its_ground_speed(walk, tmp_path):
     bg = np.zeros((240, 480, 3), np.uint8)
     bg[:] = (70, 110, 160)
     Image.fromarray(bg).save(tmp_path / "bg.png")
-    res = run("composite", "--background", tmp_path / "bg.png", walk, "--at", "400,220", "--travel", "auto",
-              "-o", tmp_path / "scene.mp4", "--duration", "2", "--json")
+    res = run(
+        "composite",
+        "--background",
+        tmp_path / "bg.png",
+        walk,
+        "--at",
+        "400,220",
+        "--travel",
+        "auto",
+        "-o",
+        tmp_path / "scene.mp4",
+        "--duration",
+        "2",
+        "--json",
+    )
     assert res.exit_code == 0, res.output
     doc = json.loads(res.output)
     assert doc["frames"] == 50 and (doc["width"], doc["height"]) == (480, 240)

@@ -112,7 +112,11 @@ def test_high_fps_warns(tmp_path):
 def test_write_frames_streams_numbered_rgba_with_sidecar(tmp_path):
     frames = walker(5)
     out = write_frames(
-        (f for f in frames), tmp_path / "frames", fps=30, ground_line=GROUND, pivot_x=20,
+        (f for f in frames),
+        tmp_path / "frames",
+        fps=30,
+        ground_line=GROUND,
+        pivot_x=20,
         source_frames=[40, 41, 42, 43, 44],
     )
     names = sorted(p.name for p in out.iterdir())
@@ -131,11 +135,16 @@ def test_write_frames_streams_numbered_rgba_with_sidecar(tmp_path):
 
 def test_write_frames_rejects_changing_size_and_leaves_nothing(tmp_path):
     with pytest.raises(ValueError, match="same size"):
-        write_frames(walker(2) + walker(1, w=30), tmp_path / "f", fps=30, ground_line=GROUND,
-                     pivot_x=20, source_frames=[0, 1, 2])
+        write_frames(
+            walker(2) + walker(1, w=30),
+            tmp_path / "f",
+            fps=30,
+            ground_line=GROUND,
+            pivot_x=20,
+            source_frames=[0, 1, 2],
+        )
     with pytest.raises(ValueError, match="source_frames"):
-        write_frames(walker(2), tmp_path / "f", fps=30, ground_line=GROUND, pivot_x=20,
-                     source_frames=[0])
+        write_frames(walker(2), tmp_path / "f", fps=30, ground_line=GROUND, pivot_x=20, source_frames=[0])
     assert list(tmp_path.iterdir()) == []
 
 

@@ -33,8 +33,7 @@ def test_plate_size_cells_and_labels():
     cfg = PlateConfig(cell_height=120, cols=5)
     caption = plate_caption("stick", total_frames=200, start=30, length=20, fps=25)
     assert caption[1] == "Total frames: 200, best frames: 49-30, range: 19"
-    plate = render_plate(frames, source_frames=range(30, 50), caption=caption, ground_line=GROUND,
-                         config=cfg)
+    plate = render_plate(frames, source_frames=range(30, 50), caption=caption, ground_line=GROUND, config=cfg)
     layout = plate_layout(20, H, W, config=cfg, caption_lines=3)
     assert plate.shape == (layout.height, layout.width, 3)
     assert (layout.cols, layout.rows, len(layout.cells)) == (5, 4, 20)
@@ -53,7 +52,10 @@ def test_plate_size_cells_and_labels():
     numbers_only = render_plate(frames, caption=caption, ground_line=GROUND, config=cfg)
     box = layout.labels[0]
     right = slice(box.left + box.width // 2, box.right)
-    ink = lambda img: (np.abs(img[box.top : box.bottom, right].astype(int) - paper).sum(axis=2) > 150).sum()
+
+    def ink(img):
+        return (np.abs(img[box.top : box.bottom, right].astype(int) - paper).sum(axis=2) > 150).sum()
+
     assert ink(plate) > ink(numbers_only) + 30
     cap = layout.caption
     assert np.ptp(plate[cap.top : cap.bottom, cap.left : cap.right]) > 100
@@ -69,15 +71,22 @@ def test_muybridge_grid_behind_subject_and_clean_is_white():
     ground_row = cell[GROUND - 1 : GROUND + 2].max(axis=0).max(axis=1)
     assert (ground_row > 90).mean() > 0.5  # the ground rule runs across the cell...
     assert tuple(cell[30, 25]) == (200, 80, 40)  # ...behind the opaque subject
-    clean = render_plate(frames, ground_line=GROUND, config=PlateConfig(style="clean", cell_height=90, cols=4,
-                                                                      labels=False))
+    clean = render_plate(
+        frames, ground_line=GROUND, config=PlateConfig(style="clean", cell_height=90, cols=4, labels=False)
+    )
     cell = clean[box.top : box.bottom, box.left : box.right]
     assert np.median(cell) == 255 and tuple(cell[30, 25]) == (200, 80, 40)
 
 
 def test_write_plate_png_and_pdf(tmp_path):
-    info = write_plate(loop(6), tmp_path / "p.png", tmp_path / "p.pdf", source_frames=range(6),
-                       caption=["x"], config=PlateConfig(cell_height=60))
+    info = write_plate(
+        loop(6),
+        tmp_path / "p.png",
+        tmp_path / "p.pdf",
+        source_frames=range(6),
+        caption=["x"],
+        config=PlateConfig(cell_height=60),
+    )
     assert info.n_cells == 6 and info.cols * info.rows >= 6
     with Image.open(info.png) as im:
         assert im.size == (info.width, info.height)
@@ -91,7 +100,9 @@ def test_auto_cols_is_landscape():
 
 def test_contact_is_the_widest_stance_and_order():
     frames = loop(20)
-    assert feet_spread(frames[5][..., 3], ground_line=GROUND) > feet_spread(frames[0][..., 3], ground_line=GROUND)
+    assert feet_spread(frames[5][..., 3], ground_line=GROUND) > feet_spread(
+        frames[0][..., 3], ground_line=GROUND
+    )
     assert contact_position([f[..., 3] for f in frames], ground_line=GROUND) in (5, 15)
     assert loop_order(20, start=15, every=3) == [15, 18, 1, 4, 7, 10, 13]
 
@@ -104,8 +115,12 @@ def decode(path, *, alpha=False):
         for packet in c.demux(st):
             for f in ctx.decode(packet):
                 frames.append(f.to_ndarray(format="rgba" if alpha else "rgb24"))
-        info = {"codec": st.codec_context.name, "pix_fmt": st.codec_context.pix_fmt,
-                "rate": st.average_rate, "metadata": dict(st.metadata)}
+        info = {
+            "codec": st.codec_context.name,
+            "pix_fmt": st.codec_context.pix_fmt,
+            "rate": st.average_rate,
+            "metadata": dict(st.metadata),
+        }
         return info, frames
 
 

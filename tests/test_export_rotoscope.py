@@ -31,14 +31,23 @@ def frames(n=N):
 
 @pytest.fixture
 def kit(tmp_path):
-    return write_rotoscope(frames(), tmp_path / "rotoscope", fps=29.97, ground_line=GROUND, pivot_x=24,
-                           source_frames=range(100, 100 + N), clip="bars")
+    return write_rotoscope(
+        frames(),
+        tmp_path / "rotoscope",
+        fps=29.97,
+        ground_line=GROUND,
+        pivot_x=24,
+        source_frames=range(100, 100 + N),
+        clip="bars",
+    )
 
 
 def test_kit_has_sequence_sidecar_and_scripts(kit):
     names = sorted(p.name for p in kit.folder.iterdir())
-    assert names == sorted([f"loop.{k:04d}.png" for k in range(1, N + 1)]
-                           + ["loop.json", "import_loop.py", "import_loop_maya.py"])
+    assert names == sorted(
+        [f"loop.{k:04d}.png" for k in range(1, N + 1)]
+        + ["loop.json", "import_loop.py", "import_loop_maya.py"]
+    )
     meta = json.loads(kit.sidecar.read_text())
     assert meta["clip"] == "bars" and meta["source_frames"] == list(range(100, 100 + N))
     img = cv2.imread(str(kit.folder / "loop.0003.png"), cv2.IMREAD_UNCHANGED)
@@ -94,9 +103,24 @@ def test_blender_script_builds_cyclic_plane_in_real_blender(kit, tmp_path):
     # an empty scene without a camera: the script adds an orthographic one framing the plane
     clear = "import bpy; [bpy.data.objects.remove(o) for o in list(bpy.data.objects)]"
     proc = subprocess.run(
-        ["blender", "-b", "--factory-startup", "--python-exit-code", "1", "--python-expr", clear,
-         "--python", str(kit.blender_script), "--python", str(inspect), "--", str(renders)],
-        capture_output=True, text=True, timeout=120,
+        [
+            "blender",
+            "-b",
+            "--factory-startup",
+            "--python-exit-code",
+            "1",
+            "--python-expr",
+            clear,
+            "--python",
+            str(kit.blender_script),
+            "--python",
+            str(inspect),
+            "--",
+            str(renders),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
     )
     assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
     info = json.loads(proc.stdout.split("VLJSON", 1)[1].splitlines()[0])
@@ -134,8 +158,11 @@ class _Cmds(types.ModuleType):
 
         def call(*args, **kwargs):
             self.calls.append((name, args, kwargs))
-            return {"imagePlane": ["loop_plate", "loop_plateShape"], "listConnections": ["expression1"],
-                    "nodeType": "expression"}.get(name)
+            return {
+                "imagePlane": ["loop_plate", "loop_plateShape"],
+                "listConnections": ["expression1"],
+                "nodeType": "expression",
+            }.get(name)
 
         return call
 
@@ -147,7 +174,10 @@ def test_maya_script_cycles_the_sequence(kit, monkeypatch):
     monkeypatch.setitem(sys.modules, "maya", maya)
     monkeypatch.setitem(sys.modules, "maya.cmds", cmds)
     code = kit.maya_script.read_text()
-    exec(compile(code, str(kit.maya_script), "exec"), {"__name__": "__main__", "__file__": str(kit.maya_script)})
+    exec(
+        compile(code, str(kit.maya_script), "exec"),
+        {"__name__": "__main__", "__file__": str(kit.maya_script)},
+    )
     by_name = {}
     for name, args, kwargs in cmds.calls:
         by_name.setdefault(name, []).append((args, kwargs))

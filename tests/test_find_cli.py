@@ -14,8 +14,9 @@ from videoloop.report import load_report
 
 def run(args, cwd):
     """Run the CLI in a subprocess-free way and return (exit code, stdout, stderr)."""
-    proc = subprocess.run([sys.executable, "-m", "videoloop", *args], cwd=cwd, capture_output=True, text=True,
-                          timeout=300)
+    proc = subprocess.run(
+        [sys.executable, "-m", "videoloop", *args], cwd=cwd, capture_output=True, text=True, timeout=300
+    )
     return proc.returncode, proc.stdout, proc.stderr
 
 
@@ -31,7 +32,9 @@ def test_find_writes_the_loop_folder(walker_loop):
     assert code == 0, err
     folder = cwd / "walker_green.loop"
     assert sorted(p.name for p in folder.iterdir()) == ["frames", "loop.gif", "report.json", "similarity.png"]
-    assert "Total frames: 100, best frames:" in out and "range: 23" in out and "wrote walker_green.loop/" in out
+    assert (
+        "Total frames: 100, best frames:" in out and "range: 23" in out and "wrote walker_green.loop/" in out
+    )
     report = load_report(folder)
     loop = report.loop
     assert loop["length"] == 24 and loop["good"] and loop["seam_ratio"] <= 1.2
@@ -60,8 +63,16 @@ def test_json_output_and_refusal_without_force(walker_loop):
 
 @pytest.mark.parametrize("case", ["missing", "empty", "random", "text", "emptydir"])
 def test_unreadable_input_is_one_line_exit_4(tmp_path, case):
-    target = tmp_path / {"missing": "nope.mp4", "empty": "empty.mp4", "random": "random.mp4",
-                         "text": "notes.avi", "emptydir": "frames"}[case]
+    target = (
+        tmp_path
+        / {
+            "missing": "nope.mp4",
+            "empty": "empty.mp4",
+            "random": "random.mp4",
+            "text": "notes.avi",
+            "emptydir": "frames",
+        }[case]
+    )
     if case == "empty":
         target.write_bytes(b"")
     elif case == "random":
@@ -80,7 +91,9 @@ def test_no_subject_exit_5(tmp_path):
     frames = np.zeros((30, 120, 160, 3), np.uint8)
     frames[..., 1] = 190
     frames[..., 0] = 30
-    code, out, err = run(["find", str(write_sequence(tmp_path / "empty_screen", frames)), "--fps", "25"], tmp_path)
+    code, out, err = run(
+        ["find", str(write_sequence(tmp_path / "empty_screen", frames)), "--fps", "25"], tmp_path
+    )
     assert code == EXIT_NO_SUBJECT and "no subject" in err
 
 
@@ -104,8 +117,10 @@ def test_trim_and_pattern(tmp_path):
 
     clip = render_walker(WalkerSpec(period_frames=20, n_frames=90, mode="in_place"))
     write_sequence(tmp_path / "seq", clip.frames)
-    code, out, err = run(["find", str(tmp_path / "seq" / "%04d.png"), "--fps", "24", "--start", "10",
-                          "--end", "80", "--json"], tmp_path)
+    code, out, err = run(
+        ["find", str(tmp_path / "seq" / "%04d.png"), "--fps", "24", "--start", "10", "--end", "80", "--json"],
+        tmp_path,
+    )
     assert code == 0, err
     report = json.loads(out)
     assert report["loop"]["length"] == 20
@@ -156,13 +171,24 @@ def test_real_cockatoo_no_good_loop(tmp_path):
 
 
 def test_find_with_exports(tmp_path):
-    code, out, err = run(["find", str(SAMPLES / "walker_inplace.mp4"), "-o", "w.loop", "--export",
-                          "plate,movie,rotoscope", "-q"], tmp_path)
+    code, out, err = run(
+        [
+            "find",
+            str(SAMPLES / "walker_inplace.mp4"),
+            "-o",
+            "w.loop",
+            "--export",
+            "plate,movie,rotoscope",
+            "-q",
+        ],
+        tmp_path,
+    )
     assert code == 0, err
     names = {p.name for p in (tmp_path / "w.loop").iterdir()}
     assert {"plate.png", "plate.pdf", "loop.mp4", "rotoscope", "loop.gif", "frames", "report.json"} <= names
-    code, out, err = run(["find", str(SAMPLES / "walker_inplace.mp4"), "-o", "x.loop", "--export", "poster"],
-                         tmp_path)
+    code, out, err = run(
+        ["find", str(SAMPLES / "walker_inplace.mp4"), "-o", "x.loop", "--export", "poster"], tmp_path
+    )
     assert code == EXIT_USAGE and "poster" in err
     assert not (tmp_path / "x.loop").exists()
 
@@ -222,7 +248,10 @@ def test_real_muybridge_gallop_is_its_own_cycle(tmp_path):
     code, out, err = run(["find", str(gif), "--matte", "none", "-o", "h.loop", "--export", "plate"], tmp_path)
     assert code == 0, err
     report = json.loads((tmp_path / "h.loop" / "report.json").read_text())
-    assert report["loop"]["length"] == 11 and report["summary"] == "Total frames: 11, best frames: 10-0, range: 10"
+    assert (
+        report["loop"]["length"] == 11
+        and report["summary"] == "Total frames: 11, best frames: 10-0, range: 10"
+    )
     assert (tmp_path / "h.loop" / "plate.png").exists()
 
 

@@ -42,9 +42,25 @@ def test_interrupt_leaves_nothing_behind(tmp_path, long_clip, sig, code):
     out = tmp_path / "walk.loop"
     out.mkdir()
     (out / "report.json").write_text('{"earlier": true}')
-    proc = subprocess.Popen([sys.executable, "-m", "videoloop", "find", str(long_clip), "-o", str(out),
-                             "--force", "--analysis-size", "2000"],
-                            cwd=tmp_path, env=_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "videoloop",
+            "find",
+            str(long_clip),
+            "-o",
+            str(out),
+            "--force",
+            "--analysis-size",
+            "2000",
+        ],
+        cwd=tmp_path,
+        env=_env(),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     time.sleep(2.5)
     assert proc.poll() is None, "finished before it could be interrupted"
     proc.send_signal(sig)

@@ -40,14 +40,23 @@ def _env() -> dict:
 
 
 def _videoloop(*args, cwd) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "videoloop", *map(str, args)], cwd=cwd, env=_env(),
-                          capture_output=True, text=True, timeout=120, check=False)
+    return subprocess.run(
+        [sys.executable, "-m", "videoloop", *map(str, args)],
+        cwd=cwd,
+        env=_env(),
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=False,
+    )
 
 
 def snapshot(folder: Path) -> dict:
     """Every path under ``folder`` (hidden ones included) -> its bytes (None for folders)."""
-    return {str(p.relative_to(folder)): (None if p.is_dir() else p.read_bytes())
-            for p in sorted(folder.rglob("*"))}
+    return {
+        str(p.relative_to(folder)): (None if p.is_dir() else p.read_bytes())
+        for p in sorted(folder.rglob("*"))
+    }
 
 
 def interrupt(args, *, watch: Path, pattern: str, sig, cwd: Path, timeout: float = 90.0) -> tuple[int, str]:
@@ -57,8 +66,14 @@ def interrupt(args, *, watch: Path, pattern: str, sig, cwd: Path, timeout: float
     writing started (the run was too short to interrupt) or never starts writing.
     """
     before = set(watch.glob(pattern))
-    proc = subprocess.Popen([sys.executable, "-m", "videoloop", *map(str, args)], cwd=cwd, env=_env(),
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "videoloop", *map(str, args)],
+        cwd=cwd,
+        env=_env(),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     try:
         deadline = time.monotonic() + timeout
         while not (set(watch.glob(pattern)) - before):
@@ -130,8 +145,15 @@ EXPORTS = {
 }
 EXPORT_CASES = [
     pytest.param(kind, *SIGNALS[k], id=f"{kind}-{SIGNAL_IDS[k]}")
-    for kind, k in [("movie", 0), ("movie", 1), ("rotoscope", 0), ("rotoscope", 1),
-                    ("frames", 1), ("gif", 0), ("plate", 1)]
+    for kind, k in [
+        ("movie", 0),
+        ("movie", 1),
+        ("rotoscope", 0),
+        ("rotoscope", 1),
+        ("frames", 1),
+        ("gif", 0),
+        ("plate", 1),
+    ]
 ]
 
 
@@ -141,8 +163,13 @@ def test_export_interrupted(work, tmp_path, kind, sig, code, word):
     out = tmp_path / "out"
     _earlier(out, names)
     before = snapshot(out)
-    rc, err = interrupt(["export", work / "walk.loop", *options, "-o", out, "--force"],
-                        watch=out, pattern=temporary, sig=sig, cwd=tmp_path)
+    rc, err = interrupt(
+        ["export", work / "walk.loop", *options, "-o", out, "--force"],
+        watch=out,
+        pattern=temporary,
+        sig=sig,
+        cwd=tmp_path,
+    )
     assert rc == code, err
     check_message(err, word)
     assert snapshot(out) == before  # the earlier output byte for byte, and no temporaries
@@ -151,14 +178,19 @@ def test_export_interrupted(work, tmp_path, kind, sig, code, word):
 
 # ---- splice and composite ---------------------------------------------------------------------------
 
+
 def test_splice_interrupted(work, tmp_path):
     dest = tmp_path / "ab.loop"
     dest.mkdir()
     (dest / "splice.json").write_bytes(EARLIER)
     before = snapshot(tmp_path)
-    rc, err = interrupt(["splice", work / "walk.loop", work / "walk.loop", "-o", dest, "--force"],
-                        watch=tmp_path, pattern=".ab.loop.tmp-*/frames/loop.0001.png", sig=signal.SIGTERM,
-                        cwd=tmp_path)
+    rc, err = interrupt(
+        ["splice", work / "walk.loop", work / "walk.loop", "-o", dest, "--force"],
+        watch=tmp_path,
+        pattern=".ab.loop.tmp-*/frames/loop.0001.png",
+        sig=signal.SIGTERM,
+        cwd=tmp_path,
+    )
     assert rc == 143, err
     check_message(err, "terminated")
     assert snapshot(tmp_path) == before
@@ -168,9 +200,27 @@ def test_composite_interrupted(work, tmp_path):
     dest = tmp_path / "scene.mp4"
     dest.write_bytes(EARLIER)
     before = snapshot(tmp_path)
-    rc, err = interrupt(["composite", "--background", work / "street.png", work / "walk.loop", "--at", "640,700",
-                         "--travel", "auto", "-o", dest, "--duration", "20", "--force"],
-                        watch=tmp_path, pattern=".scene.tmp-*.mp4", sig=signal.SIGINT, cwd=tmp_path)
+    rc, err = interrupt(
+        [
+            "composite",
+            "--background",
+            work / "street.png",
+            work / "walk.loop",
+            "--at",
+            "640,700",
+            "--travel",
+            "auto",
+            "-o",
+            dest,
+            "--duration",
+            "20",
+            "--force",
+        ],
+        watch=tmp_path,
+        pattern=".scene.tmp-*.mp4",
+        sig=signal.SIGINT,
+        cwd=tmp_path,
+    )
     assert rc == 130, err
     check_message(err, "interrupted")
     assert snapshot(tmp_path) == before
@@ -178,12 +228,24 @@ def test_composite_interrupted(work, tmp_path):
 
 # ---- videoloop library ------------------------------------------------------------------------------
 
+
 @pytest.fixture(scope="module")
 def library(work):
     """A library with one entry (the find folder filed once)."""
     lib = work / "lib"
-    res = _videoloop("library", "--library", lib, "add", work / "walk.loop", "--subject", "female",
-                     "--motion", "walk", "-q", cwd=work)
+    res = _videoloop(
+        "library",
+        "--library",
+        lib,
+        "add",
+        work / "walk.loop",
+        "--subject",
+        "female",
+        "--motion",
+        "walk",
+        "-q",
+        cwd=work,
+    )
     assert res.returncode == 0, res.stderr
     return lib
 
@@ -192,10 +254,13 @@ def library(work):
 def test_library_add_interrupted(work, library, tmp_path, sig, code, word):
     """Interrupted while it writes the entry's movie in its staging folder: the library is unchanged."""
     before = snapshot(library)
-    rc, err = interrupt(["library", "--library", library, "add", work / "walk.loop", "--subject", "male",
-                         "--motion", "walk"],
-                        watch=library / "entries", pattern=".staging-*/entry/.loop.tmp-*.mp4", sig=sig,
-                        cwd=tmp_path)
+    rc, err = interrupt(
+        ["library", "--library", library, "add", work / "walk.loop", "--subject", "male", "--motion", "walk"],
+        watch=library / "entries",
+        pattern=".staging-*/entry/.loop.tmp-*.mp4",
+        sig=sig,
+        cwd=tmp_path,
+    )
     assert rc == code, err
     check_message(err, word)
     assert snapshot(library) == before
@@ -206,9 +271,13 @@ def test_library_gallery_interrupted(library, tmp_path):
     site.mkdir()
     (site / "index.html").write_bytes(EARLIER)
     before = snapshot(tmp_path)
-    rc, err = interrupt(["library", "--library", library, "gallery", "-o", site, "--force"],
-                        watch=tmp_path, pattern=".site.tmp-*/assets/gallery.css", sig=signal.SIGINT,
-                        cwd=tmp_path)
+    rc, err = interrupt(
+        ["library", "--library", library, "gallery", "-o", site, "--force"],
+        watch=tmp_path,
+        pattern=".site.tmp-*/assets/gallery.css",
+        sig=signal.SIGINT,
+        cwd=tmp_path,
+    )
     assert rc == 130, err
     check_message(err, "interrupted")
     assert snapshot(tmp_path) == before

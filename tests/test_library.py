@@ -15,7 +15,8 @@ from pathlib import Path
 import click
 import pytest
 from click.testing import CliRunner
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from videoloop.cli import main
 from videoloop.library import EntryMeta, Library, add_bvh, check_id, slugify
@@ -50,8 +51,23 @@ def work(tmp_path_factory):
 def clip_library(work):
     """One library made by ``library add clip.mp4`` (find + exports), shared by the module."""
     lib = work / "clips"
-    res = run(*lib_args(lib, "add", SAMPLE, "--subject", "female", "--motion", "walk", "--tag", "Side View",
-                        "--title", "Female walk", "--notes", "green screen"))
+    res = run(
+        *lib_args(
+            lib,
+            "add",
+            SAMPLE,
+            "--subject",
+            "female",
+            "--motion",
+            "walk",
+            "--tag",
+            "Side View",
+            "--title",
+            "Female walk",
+            "--notes",
+            "green screen",
+        )
+    )
     assert res.exit_code == 0, res.output
     return lib
 
@@ -122,7 +138,12 @@ def test_add_clip_runs_find_and_the_exports(clip_library):
     entry = load_entry(clip_library / "entries" / "female-walk")
     d = entry.data
     assert d["version"] == ENTRY_VERSION and d["kind"] == "loop"
-    assert (d["subject"], d["motion"], d["tags"], d["notes"]) == ("female", "walk", ["side-view"], "green screen")
+    assert (d["subject"], d["motion"], d["tags"], d["notes"]) == (
+        "female",
+        "walk",
+        ["side-view"],
+        "green screen",
+    )
     assert d["source"]["total_frames"] == 100 and d["source"]["fps"] == 25.0
     # the sample's true period is 24 frames: the loop is a whole stride
     assert d["loop"]["length"] == 24 and d["loop"]["good"]
@@ -147,8 +168,11 @@ def test_add_loop_folder_and_id_clashes(loop_dir, tmp_path):
     lib = tmp_path / "lib"
     ids = []
     for _ in range(2):
-        res = run(*lib_args(lib, "add", loop_dir, "--subject", "child", "--motion", "walk",
-                            "--title", "../../Child Walk!"))
+        res = run(
+            *lib_args(
+                lib, "add", loop_dir, "--subject", "child", "--motion", "walk", "--title", "../../Child Walk!"
+            )
+        )
         assert res.exit_code == 0, res.output
         ids.append(res.stdout.strip())
     assert ids == ["child-walk", "child-walk-2"]
@@ -156,7 +180,9 @@ def test_add_loop_folder_and_id_clashes(loop_dir, tmp_path):
         e = load_entry(lib / "entries" / i)
         assert e.title == "../../Child Walk!" and e.subject == "child"
         assert (e.folder / e.files["plate"]).is_file()
-    assert (loop_dir / "frames").is_dir() and not (loop_dir / "plate.png").exists()  # the original is untouched
+    assert (loop_dir / "frames").is_dir() and not (
+        loop_dir / "plate.png"
+    ).exists()  # the original is untouched
     assert not (tmp_path / "Child Walk!").exists()
 
 
@@ -191,7 +217,11 @@ def test_add_bvh_records_its_facts(bvh_file, tmp_path):
     motion = read_bvh(bvh_file)
     src = entry.data["source"]
     assert entry.kind == "mocap" and entry.data["style"] == "neutral" and entry.data["actor"] == "Ann"
-    assert (src["total_frames"], src["fps"], src["joints"]) == (motion.n_frames, motion.fps, motion.skeleton.n_joints)
+    assert (src["total_frames"], src["fps"], src["joints"]) == (
+        motion.n_frames,
+        motion.fps,
+        motion.skeleton.n_joints,
+    )
     assert src["joint_names"] == list(motion.skeleton.names)
     assert entry.data["mocap"]["style_preset"] == "styles/neutral.json"
     stored = entry.folder / entry.files["bvh"]
@@ -257,8 +287,15 @@ def _ids(res):
 
 def test_list_filters(mixed_library):
     lib = mixed_library
-    assert _ids(run(*lib_args(lib, "list", "--json"))) == ["child-walk-walker-green", "female-walk-walker-green", "run"]
-    assert _ids(run(*lib_args(lib, "list", "--json", "--motion", "walk"))) == ["child-walk-walker-green", "female-walk-walker-green"]
+    assert _ids(run(*lib_args(lib, "list", "--json"))) == [
+        "child-walk-walker-green",
+        "female-walk-walker-green",
+        "run",
+    ]
+    assert _ids(run(*lib_args(lib, "list", "--json", "--motion", "walk"))) == [
+        "child-walk-walker-green",
+        "female-walk-walker-green",
+    ]
     assert _ids(run(*lib_args(lib, "list", "--json", "--subject", "child"))) == ["child-walk-walker-green"]
     assert _ids(run(*lib_args(lib, "list", "--json", "--tag", "slow"))) == ["female-walk-walker-green"]
     assert _ids(run(*lib_args(lib, "list", "--json", "--kind", "mocap"))) == ["run"]
@@ -271,8 +308,11 @@ def test_damaged_entries_are_reported_and_skipped(mixed_library):
     (lib / "entries" / "child-walk-walker-green" / "entry.json").write_text("{ not json")
     (lib / "entries" / "run" / "entry.json").write_text(json.dumps({"schema": "videoloop.library.entry"}))
     female = lib / "entries" / "female-walk-walker-green"
-    for role, rel, why in (("report", "/etc/hostname", "unsafe path"), ("report", "../run/entry.json", "unsafe path"),
-                           ("secret", "link.txt", "leads outside")):
+    for role, rel, why in (
+        ("report", "/etc/hostname", "unsafe path"),
+        ("report", "../run/entry.json", "unsafe path"),
+        ("secret", "link.txt", "leads outside"),
+    ):
         data = json.loads((female / "entry.json").read_text())
         data["files"][role] = rel
         (female / "link.txt").unlink(missing_ok=True)
@@ -311,7 +351,10 @@ def test_remove(mixed_library):
     assert not (lib / "entries" / "run").exists()
     assert [p.name for p in (lib / "entries").iterdir() if p.name.startswith(".")] == []
     index = json.loads((lib / "index.json").read_text())
-    assert sorted(e["id"] for e in index["entries"]) == ["child-walk-walker-green", "female-walk-walker-green"]
+    assert sorted(e["id"] for e in index["entries"]) == [
+        "child-walk-walker-green",
+        "female-walk-walker-green",
+    ]
     assert run(*lib_args(lib, "remove", "run")).exit_code == 4
     assert run(*lib_args(lib, "remove", "../mixed")).exit_code == 4
     assert lib.is_dir()
@@ -332,8 +375,14 @@ def test_export(mixed_library, tmp_path):
 def test_library_from_environment(mixed_library, tmp_path):
     res = run("library", "list", "--json", env={"VIDEOLOOP_LIBRARY": str(mixed_library)})
     assert len(json.loads(res.stdout)["entries"]) == 3
-    res = run("library", "--library", str(tmp_path / "empty"), "list", "--json",
-              env={"VIDEOLOOP_LIBRARY": str(mixed_library)})
+    res = run(
+        "library",
+        "--library",
+        str(tmp_path / "empty"),
+        "list",
+        "--json",
+        env={"VIDEOLOOP_LIBRARY": str(mixed_library)},
+    )
     assert json.loads(res.stdout)["entries"] == []
 
 
@@ -359,9 +408,18 @@ def test_reindex_cleans_what_a_killed_add_left(mixed_library):
     try:
         assert (mixed_library / "entries" / killed).is_dir()
         # list ignores both while they exist
-        assert _ids(run(*lib_args(mixed_library, "list", "--json"))) == ["child-walk-walker-green", "female-walk-walker-green", "run"]
-        still = subprocess.run([sys.executable, "-c", "from videoloop.cli import main; main()"] +
-                               lib_args(mixed_library, "reindex", "--json"), capture_output=True, text=True, cwd=ROOT)
+        assert _ids(run(*lib_args(mixed_library, "list", "--json"))) == [
+            "child-walk-walker-green",
+            "female-walk-walker-green",
+            "run",
+        ]
+        still = subprocess.run(
+            [sys.executable, "-c", "from videoloop.cli import main; main()"]
+            + lib_args(mixed_library, "reindex", "--json"),
+            capture_output=True,
+            text=True,
+            cwd=ROOT,
+        )
         assert killed not in json.loads(still.stdout)["removed"]  # its owner is alive: kept
         proc.send_signal(signal.SIGKILL)
         proc.wait()
@@ -374,7 +432,11 @@ def test_reindex_cleans_what_a_killed_add_left(mixed_library):
         assert not (mixed_library / "entries" / killed).exists()
         assert live.is_dir()  # the live staging folder is kept
         index = json.loads((mixed_library / "index.json").read_text())
-        assert sorted(e["id"] for e in index["entries"]) == ["child-walk-walker-green", "female-walk-walker-green", "run"]
+        assert sorted(e["id"] for e in index["entries"]) == [
+            "child-walk-walker-green",
+            "female-walk-walker-green",
+            "run",
+        ]
     finally:
         live_ctx.__exit__(None, None, None)
         if proc.poll() is None:
@@ -403,19 +465,34 @@ _SLOW_ADD = textwrap.dedent("""
 def test_concurrent_adds_all_succeed(loop_dir, tmp_path):
     lib = tmp_path / "shared"
     procs = [
-        subprocess.Popen([sys.executable, "-c", _SLOW_ADD] + lib_args(lib, "add", loop_dir, "--subject", "male",
-                         "--motion", "walk", "--title", "Same title", "-q"),
-                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT)
+        subprocess.Popen(
+            [sys.executable, "-c", _SLOW_ADD]
+            + lib_args(
+                lib, "add", loop_dir, "--subject", "male", "--motion", "walk", "--title", "Same title", "-q"
+            ),
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+            cwd=ROOT,
+        )
         for _ in range(3)
     ]
     reindexer = subprocess.Popen(
-        [sys.executable, "-c", "import sys, time\nfrom videoloop.library import Library\n"
-         "lib = Library(sys.argv[1])\nend = time.time() + 4\n"
-         "while time.time() < end:\n    lib.reindex(); time.sleep(0.05)\n", str(lib)],
-        stderr=subprocess.PIPE, text=True, cwd=ROOT)
+        [
+            sys.executable,
+            "-c",
+            "import sys, time\nfrom videoloop.library import Library\n"
+            "lib = Library(sys.argv[1])\nend = time.time() + 4\n"
+            "while time.time() < end:\n    lib.reindex(); time.sleep(0.05)\n",
+            str(lib),
+        ],
+        stderr=subprocess.PIPE,
+        text=True,
+        cwd=ROOT,
+    )
     outs = [p.communicate(timeout=120) for p in procs]
     reindexer.communicate(timeout=60)
-    for p, (out, err) in zip(procs, outs):
+    for p, (_out, err) in zip(procs, outs):
         assert p.returncode == 0, err
     assert reindexer.returncode == 0
     scan = Library(lib).scan()
@@ -434,7 +511,11 @@ def test_sigterm_during_add_leaves_the_library_as_it_was(mixed_library):
     proc = subprocess.Popen(
         [sys.executable, "-c", "from videoloop.cli import main; main()"]
         + lib_args(mixed_library, "add", SAMPLE, "--subject", "male", "--motion", "walk", "-q"),
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT)
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        cwd=ROOT,
+    )
     deadline = time.time() + 60
     staging = []
     while time.time() < deadline and not staging and proc.poll() is None:

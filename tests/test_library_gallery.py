@@ -94,7 +94,7 @@ IDS = {"female-walk-quotes", "child-walk", "mocap-run"}
 def _local_refs(page: Path):
     """Every src/href of a page, with the file it points to."""
     tags = Tags(page.read_text())
-    for tag, attrs in tags.tags:
+    for _tag, attrs in tags.tags:
         for key in ("src", "href"):
             if key in attrs:
                 yield attrs[key], page.parent / unquote(urlsplit(attrs[key]).path)
@@ -119,7 +119,7 @@ def test_index_lists_entries_styles_and_problems(site):
     assert {a["data-id"] for a in tags.find("li") if "data-id" in a} == IDS
     assert "Female &lt;walk&gt; &amp; &quot;quotes&quot;" in text and TITLE not in text  # escaped
     assert "broken-one" in text and "Skipped (damaged) entries" in text
-    styles = text[text.index("Style presets"):]
+    styles = text[text.index("Style presets") :]
     assert "<strong>stooped</strong>" in styles and "channel maps" in styles
     assert "<strong>broken-style</strong>" in styles and "damaged" in styles
     assert tags.find("meta", name="viewport")
@@ -129,12 +129,23 @@ def test_entry_page_files(site):
     entry = json.loads((site / "entries" / "child-walk" / "entry.json").read_text())
     page = (site / "entries" / "child-walk" / "index.html").read_text()
     links = {a["href"] for a in Tags(page).find("a") if "download" in a}
-    assert {"loop.gif", "loop.mp4", "child-walk-frames.zip", "import_loop.py", "import_loop_maya.py",
-            "report.json", "plate.png"} <= links
-    for label, value in (("Total frames", "100"), ("Best frames", entry["loop"]["best_frames"]),
-                         ("Range", str(entry["loop"]["range"])), ("Frame rate", "25 fps"),
-                         ("Seconds", f"{entry['loop']['seconds']:.2f} s per cycle"),
-                         ("Seam ratio", f"{entry['loop']['seam_ratio']:.2f}")):
+    assert {
+        "loop.gif",
+        "loop.mp4",
+        "child-walk-frames.zip",
+        "import_loop.py",
+        "import_loop_maya.py",
+        "report.json",
+        "plate.png",
+    } <= links
+    for label, value in (
+        ("Total frames", "100"),
+        ("Best frames", entry["loop"]["best_frames"]),
+        ("Range", str(entry["loop"]["range"])),
+        ("Frame rate", "25 fps"),
+        ("Seconds", f"{entry['loop']['seconds']:.2f} s per cycle"),
+        ("Seam ratio", f"{entry['loop']['seam_ratio']:.2f}"),
+    ):
         assert f'<th scope="row">{label}</th><td>{value}</td>' in page, label
     with zipfile.ZipFile(site / "entries" / "child-walk" / "child-walk-frames.zip") as zf:
         names = zf.namelist()
@@ -153,10 +164,24 @@ def chromium_dom(url: str) -> Tags:
         pytest.skip("chromium is not installed")
     with tempfile.TemporaryDirectory() as profile:
         res = subprocess.run(
-            [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
-             "--disable-component-update", "--disable-sync", "--no-first-run", "--disable-extensions",
-             f"--user-data-dir={profile}", "--virtual-time-budget=2000", "--dump-dom", url],
-            capture_output=True, text=True, timeout=90,
+            [
+                CHROMIUM,
+                "--headless",
+                "--no-sandbox",
+                "--disable-gpu",
+                "--disable-background-networking",
+                "--disable-component-update",
+                "--disable-sync",
+                "--no-first-run",
+                "--disable-extensions",
+                f"--user-data-dir={profile}",
+                "--virtual-time-budget=2000",
+                "--dump-dom",
+                url,
+            ],
+            capture_output=True,
+            text=True,
+            timeout=90,
         )
     assert res.returncode == 0, res.stderr[-2000:]
     assert "<body" in res.stdout, res.stderr[-2000:]
@@ -176,8 +201,12 @@ def test_gallery_in_chromium_shows_and_filters(site):
     imgs = [a for a in dom.find("img")]
     assert len(imgs) == 3 and all(a.get("data-ok") == "1" for a in imgs)
     assert "3 of 3 entries shown" in "".join(dom.text)
-    cases = {"motion=walk": {"female-walk-quotes", "child-walk"}, "subject=child": {"child-walk"},
-             "motion=walk&tag=slow": {"female-walk-quotes"}, "motion=run&subject=child": set()}
+    cases = {
+        "motion=walk": {"female-walk-quotes", "child-walk"},
+        "subject=child": {"child-walk"},
+        "motion=walk&tag=slow": {"female-walk-quotes"},
+        "motion=run&subject=child": set(),
+    }
     for fragment, want in cases.items():
         dom = chromium_dom(f"{index}#{fragment}")
         assert _shown(dom) == want, fragment
@@ -188,10 +217,12 @@ def test_gallery_in_chromium_shows_and_filters(site):
 def test_filter_menus_in_chromium(site, tmp_path):
     """Choosing in the menus (a change event, as a user's click makes) filters and updates the hash."""
     page = site / "index-menu-test.html"
-    script = ('<script>window.addEventListener("load", function () {'
-              'var s = document.getElementById("f-subject"); s.value = "female";'
-              's.dispatchEvent(new Event("change"));'
-              'document.body.setAttribute("data-hash", window.location.hash); });</script>')
+    script = (
+        '<script>window.addEventListener("load", function () {'
+        'var s = document.getElementById("f-subject"); s.value = "female";'
+        's.dispatchEvent(new Event("change"));'
+        'document.body.setAttribute("data-hash", window.location.hash); });</script>'
+    )
     page.write_text((site / "index.html").read_text().replace("</body>", script + "</body>"))
     try:
         dom = chromium_dom(page.resolve().as_uri())
@@ -213,7 +244,11 @@ def test_entry_page_in_chromium(site):
     assert dom.find("video", src="loop.mp4")
     text = "".join(dom.text)
     assert "Child walk" in text and "Total frames" in text and "Seam ratio" in text
-    back = [a["href"] for a in dom.find("a") if "All entries" in a.get("href", "") or a.get("href") == "../../index.html"]
+    back = [
+        a["href"]
+        for a in dom.find("a")
+        if "All entries" in a.get("href", "") or a.get("href") == "../../index.html"
+    ]
     assert back and (page.parent / back[0]).resolve() == (site / "index.html").resolve()
 
 

@@ -58,8 +58,13 @@ def _peak_child_rss_after(args, cwd):
     ru_maxrss, which a fork from this large test process would inflate).
     """
     out = cwd / "peak.txt"
-    proc = subprocess.run([sys.executable, "-c", _WRAPPER, str(out), *args], cwd=cwd, capture_output=True,
-                          text=True, timeout=900)
+    proc = subprocess.run(
+        [sys.executable, "-c", _WRAPPER, str(out), *args],
+        cwd=cwd,
+        capture_output=True,
+        text=True,
+        timeout=900,
+    )
     return proc, (int(out.read_text()) * 1024 if out.exists() else None)
 
 
@@ -83,7 +88,7 @@ def test_8k_frames_are_streamed_not_held(tmp_path):
     def frames():
         for t in range(10):
             f = base.copy()
-            f[1500:3500, 1000 + 400 * t:1600 + 400 * t] = (200, 80, 60)
+            f[1500:3500, 1000 + 400 * t : 1600 + 400 * t] = (200, 80, 60)
             yield f
 
     clip = tmp_path / "8k.mp4"

@@ -35,7 +35,10 @@ def test_loop_is_one_whole_stride(tmp_path, spec):
     assert result.period.step_frames == spec["period_frames"] // 2
     # the half cycle (legs swapped) is considered and reported, never chosen
     assert result.loop.kind == "cycle"
-    assert all(a.length != spec["period_frames"] // 2 or a.kind.startswith("half") for a in result.selection.alternatives)
+    assert all(
+        a.length != spec["period_frames"] // 2 or a.kind.startswith("half")
+        for a in result.selection.alternatives
+    )
 
 
 def test_banded_and_dense_give_the_same_loop(tmp_path):
@@ -63,7 +66,10 @@ def test_difference_matte_with_plate_and_median(tmp_path):
     folder, clip = _clip(tmp_path, "walk", period_frames=24, n_frames=100, background="textured")
     from videoloop.matte import MatteConfig
 
-    for cfg in (MatteConfig(method="difference"), MatteConfig(method="difference", background=clip.background_plate)):
+    for cfg in (
+        MatteConfig(method="difference"),
+        MatteConfig(method="difference", background=clip.background_plate),
+    ):
         result = find_loop(folder, FindConfig(fps=25, matte=cfg))
         assert result.matte.method == "difference"
         assert result.loop.length == 24 and result.loop.seam_ratio <= 1.2
@@ -152,9 +158,16 @@ def test_lengths_the_usable_frames_cannot_hold_are_explained():
     dp[(i < 50) | (i + lag > 129)] = np.nan
     sel = select_loop(dp, fps=25, config=LoopConfig(min_length=90, max_length=100, gait="any"))
     assert sel.best is None and not sel.good
-    assert sel.verdict == ("no loop of 90-100 frames fits the usable frames: the longest stretch of "
-                           "usable frames holds loops of at most 79 frames")
+    assert sel.verdict == (
+        "no loop of 90-100 frames fits the usable frames: the longest stretch of "
+        "usable frames holds loops of at most 79 frames"
+    )
     # with room for it, the same lengths are found
-    ok = select_loop(np.where(np.isnan(dp) & (i >= 20) & (i + lag <= 180), 1.0 + 4.0 * np.abs(np.sin(np.pi * lag / 20.0)), dp)
-                     .astype(np.float32), fps=25, config=LoopConfig(min_length=90, max_length=100, gait="any"))
+    ok = select_loop(
+        np.where(
+            np.isnan(dp) & (i >= 20) & (i + lag <= 180), 1.0 + 4.0 * np.abs(np.sin(np.pi * lag / 20.0)), dp
+        ).astype(np.float32),
+        fps=25,
+        config=LoopConfig(min_length=90, max_length=100, gait="any"),
+    )
     assert ok.best is not None and ok.best.length == 100

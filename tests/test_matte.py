@@ -33,11 +33,18 @@ DIFF_SAD, DIFF_MSE = 0.07, 4e-4
 N_FRAMES = 32
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def clip(background="green", clothes="light", **extra):
     """A 240x180 walker crossing the frame in two 16-frame cycles."""
-    spec = WalkerSpec(width=240, height=180, n_frames=N_FRAMES, period_frames=16,
-                      background=background, clothes=clothes, **extra)
+    spec = WalkerSpec(
+        width=240,
+        height=180,
+        n_frames=N_FRAMES,
+        period_frames=16,
+        background=background,
+        clothes=clothes,
+        **extra,
+    )
     return render_walker(spec)
 
 
@@ -61,7 +68,7 @@ def test_matte_error_definitions():
     truth = np.zeros((20, 50), np.float32)
     truth[5:15, 10:30] = 1.0
     est = truth.copy()
-    est[5:15, 10:20] = 0.5                      # 100 pixels off by 0.5
+    est[5:15, 10:20] = 0.5  # 100 pixels off by 0.5
     err = matte_error(est, truth)
     assert err.sad == pytest.approx(100 * 0.5 / 1000)
     assert err.mse == pytest.approx(100 * 0.25 / 1000)
@@ -77,11 +84,22 @@ def test_matte_error_definitions():
 @pytest.mark.parametrize(
     "field, value",
     [
-        ("method", "magic"), ("key", "purple"), ("key", (0, 300, 0)), ("key", "#12345"),
-        ("key", "#808080"), ("key", True),
-        ("inner", -1.0), ("outer", float("nan")), ("min_area_frac", 0.9), ("max_hole_frac", -0.1),
-        ("margin_frac", 0.5), ("edge_frac", "wide"), ("shadow_floor", 1.5), ("despill", "yes"),
-        ("background", np.zeros((4, 4), np.uint8)), ("background", np.zeros((4, 4, 3), np.float32)),
+        ("method", "magic"),
+        ("key", "purple"),
+        ("key", (0, 300, 0)),
+        ("key", "#12345"),
+        ("key", "#808080"),
+        ("key", True),
+        ("inner", -1.0),
+        ("outer", float("nan")),
+        ("min_area_frac", 0.9),
+        ("max_hole_frac", -0.1),
+        ("margin_frac", 0.5),
+        ("edge_frac", "wide"),
+        ("shadow_floor", 1.5),
+        ("despill", "yes"),
+        ("background", np.zeros((4, 4), np.uint8)),
+        ("background", np.zeros((4, 4, 3), np.float32)),
     ],
 )
 def test_config_rejects_bad_values_naming_the_field(field, value):
@@ -96,9 +114,9 @@ def test_config_normalises_keys_and_orders_tolerances():
     with pytest.raises(ValueError, match="outer"):
         MatteConfig(inner=0.5, outer=0.4)
     with pytest.raises(ValueError, match="outer"):
-        MatteConfig(inner=0.6).tolerances("chroma")    # default outer 0.55
+        MatteConfig(inner=0.6).tolerances("chroma")  # default outer 0.55
     cfg = MatteConfig(background=np.zeros((8, 8, 3), np.uint8))
-    assert cfg == MatteConfig()                        # the plate is not compared
+    assert cfg == MatteConfig()  # the plate is not compared
     assert not cfg.background.flags.writeable
 
 
@@ -134,7 +152,7 @@ def test_chroma_matte_within_bounds(background, clothes):
 def test_chroma_shadow_is_background():
     c = clip("green")
     shadow = shadow_region(c)
-    assert shadow.sum() > 500                     # the clip has a real shadow
+    assert shadow.sum() > 500  # the clip has a real shadow
     alpha = fit_matte(c.frames[::2], MatteConfig()).alpha_batch(c.frames)
     assert alpha[shadow].max() < 0.05
     # the box bottom is at the feet, not below them on the shadow
@@ -148,7 +166,7 @@ def test_key_is_estimated_from_the_borders(background):
     c = clip(background)
     truth = np.median(border_pixels(c.background_plate[None]), axis=0)
     samples = c.frames[::2].copy()
-    samples[::2, :12, 100:160] = (200, 40, 40)    # a red subject crossing the top border
+    samples[::2, :12, 100:160] = (200, 40, 40)  # a red subject crossing the top border
     model = fit_matte(samples, MatteConfig())
     key = np.array(model.key.rgb, float)
     assert np.abs(key - truth).max() <= 4
@@ -173,8 +191,12 @@ def test_named_key_restricts_the_hue():
 
 @pytest.mark.parametrize(
     "background, method, words",
-    [("green", "chroma", "saturated green"), ("blue", "chroma", "saturated blue"),
-     ("textured", "difference", "not a uniform"), ("plain", "difference", "not a uniform")],
+    [
+        ("green", "chroma", "saturated green"),
+        ("blue", "chroma", "saturated blue"),
+        ("textured", "difference", "not a uniform"),
+        ("plain", "difference", "not a uniform"),
+    ],
 )
 def test_auto_picks_and_says_why(background, method, words):
     model = fit_matte(clip(background).frames[::2], MatteConfig(method="auto"))
@@ -229,8 +251,9 @@ def test_unspill_removes_the_screen_from_edges():
 @pytest.mark.parametrize("clothes", ["light", "dark"])
 def test_difference_matte_within_bounds(plate, clothes):
     c = clip("textured", clothes)
-    cfg = MatteConfig(method="difference", background=c.background_plate if plate else None,
-                      background_name="plate.png")
+    cfg = MatteConfig(
+        method="difference", background=c.background_plate if plate else None, background_name="plate.png"
+    )
     model = fit_matte(c.frames[::2], cfg)
     desc = model.describe()
     assert desc["background"] == ("plate" if plate else "median of 16 frames")
@@ -263,27 +286,27 @@ def test_specks_removed_and_small_holes_filled():
     frames = c.frames.copy()
     rng = np.random.default_rng(1)
     ys, xs = rng.integers(5, 170, 40), rng.integers(5, 230, 40)
-    frames[:, ys, xs] = (200, 60, 150)                     # one-pixel specks
+    frames[:, ys, xs] = (200, 60, 150)  # one-pixel specks
     t = 8
     box = c.boxes[t]
     cy, cx = box.top + box.height // 3, (box.left + box.right) // 2
-    frames[t, cy:cy + 2, cx:cx + 2] = SCREEN_RGB["green"]   # a key-coloured fleck on the torso
+    frames[t, cy : cy + 2, cx : cx + 2] = SCREEN_RGB["green"]  # a key-coloured fleck on the torso
     model = fit_matte(frames[::2], MatteConfig())
     alpha = model.alpha(frames[t])
     far = cv2.dilate((c.alpha[t] > 0).astype(np.uint8), np.ones((9, 9), np.uint8)) == 0
     assert alpha[ys, xs][far[ys, xs]].max() == 0.0
-    assert alpha[cy:cy + 2, cx:cx + 2].min() == 1.0
+    assert alpha[cy : cy + 2, cx : cx + 2].min() == 1.0
     # without cleanup both would stay
     raw = fit_matte(frames[::2], MatteConfig(min_area_frac=0.0, max_hole_frac=0.0)).alpha(frames[t])
     assert raw[ys, xs][far[ys, xs]].max() > 0.5
-    assert raw[cy:cy + 2, cx:cx + 2].min() < 0.5
+    assert raw[cy : cy + 2, cx : cx + 2].min() < 0.5
 
 
 def test_fringe_where_the_screen_ends_is_discarded_but_the_subject_at_the_edge_is_kept():
-    c = clip("green", start_x_frac=1.02)          # enters at the right edge, walking left
+    c = clip("green", start_x_frac=1.02)  # enters at the right edge, walking left
     frames = c.frames.copy()
-    frames[:, :, :6] = (120, 110, 100)            # the studio beyond the screen, left edge
-    frames[:, :3, :] = (90, 90, 95)               # and a lamp bar along the top
+    frames[:, :, :6] = (120, 110, 100)  # the studio beyond the screen, left edge
+    frames[:, :3, :] = (90, 90, 95)  # and a lamp bar along the top
     model = fit_matte(frames[::2], MatteConfig())
     assert model.method == "chroma"
     assert model.describe()["garbage_frac"] > 0.02
@@ -292,7 +315,7 @@ def test_fringe_where_the_screen_ends_is_discarded_but_the_subject_at_the_edge_i
     cut = [t for t in range(N_FRAMES) if c.alpha[t, :, -1].max() > 0.9]
     assert cut, "the walker should be cut by the right edge in some frames"
     for t in cut:
-        assert alpha[t, :, -1].max() > 0.9        # kept where it touches the edge
+        assert alpha[t, :, -1].max() > 0.9  # kept where it touches the edge
     assert per_frame(alpha, c.alpha).sad <= CHROMA_SAD
     # with no margin the off-screen strips are subject
     off = fit_matte(frames[::2], MatteConfig(margin_frac=0.0)).alpha(frames[0])
@@ -316,7 +339,9 @@ def test_fit_small_apply_large(background):
         upscaled = cv2.resize(a_small, (480, 360), interpolation=cv2.INTER_LINEAR)
         assert np.abs(a_big - upscaled).mean() < 0.01
         # twice the outline of the small frame: twice the per-frame bound
-        assert matte_error(a_big, big.alpha[t]).sad <= 2 * (DIFF_SAD if background == "textured" else CHROMA_SAD)
+        assert matte_error(a_big, big.alpha[t]).sad <= 2 * (
+            DIFF_SAD if background == "textured" else CHROMA_SAD
+        )
     with pytest.raises(ValueError, match="aspect"):
         model.alpha(np.zeros((100, 300, 3), np.uint8))
 
@@ -376,18 +401,19 @@ def test_real_izzy90_shadow_beside_the_feet_is_background():
     cols = np.flatnonzero(alpha.max(axis=0) >= 0.5)
     feet = rows[-1] + 1
     # the shadow: a band of darkened screen right of the feet, down to below them
-    band = frame[feet - 20: feet + 15, cols[-1] + 20:]
+    band = frame[feet - 20 : feet + 15, cols[-1] + 20 :]
     shadow = band[..., 1] < 200
     assert shadow.sum() > 2000
-    assert alpha[feet - 20: feet + 15, cols[-1] + 20:][shadow].max() < 0.05
-    assert 640 <= feet <= 662                     # the soles, not the shadow's lower edge
-    assert cols[-1] - cols[0] <= 300              # a walking man, not man and shadow
-    assert 260 <= rows[-1] - rows[0] <= 560       # a whole man, not a strip of floor
+    assert alpha[feet - 20 : feet + 15, cols[-1] + 20 :][shadow].max() < 0.05
+    assert 640 <= feet <= 662  # the soles, not the shadow's lower edge
+    assert cols[-1] - cols[0] <= 300  # a walking man, not man and shadow
+    assert 260 <= rows[-1] - rows[0] <= 560  # a whole man, not a strip of floor
 
 
 def test_real_frostofree_silhouette_against_its_mixing_truth():
-    frames, full = read_video(shared("video/greenscreen/frostofree_greenscreen.mp4"), every=12,
-                              max_side=640, keep=(40, 200))
+    frames, full = read_video(
+        shared("video/greenscreen/frostofree_greenscreen.mp4"), every=12, max_side=640, keep=(40, 200)
+    )
     model = fit_matte(frames, MatteConfig())
     assert model.method == "chroma"
     # a pure black figure on a flat screen: alpha = 1 - G / G_screen exactly
@@ -416,7 +442,7 @@ def test_real_casia_difference(plate):
         n, labels, stats, _ = cv2.connectedComponentsWithStats((alpha >= 0.5).astype(np.uint8))
         biggest = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
         height = stats[biggest, cv2.CC_STAT_HEIGHT]
-        assert 125 <= height <= 160                    # head to feet, about 145 px
+        assert 125 <= height <= 160  # head to feet, about 145 px
         assert stats[biggest, cv2.CC_STAT_AREA] >= 0.85 * (alpha >= 0.5).sum()
         assert (alpha >= 0.5).mean() < 0.06
 
@@ -429,7 +455,9 @@ def _window_around(alpha, pad):
 
     box, _ = box_from_alpha(alpha)
     h, w = alpha.shape
-    return Box(max(0, box.top - pad), max(0, box.left - pad), min(h, box.bottom + pad), min(w, box.right + pad))
+    return Box(
+        max(0, box.top - pad), max(0, box.left - pad), min(h, box.bottom + pad), min(w, box.right + pad)
+    )
 
 
 @pytest.mark.parametrize("background,method", [("green", "chroma"), ("textured", "difference")])
@@ -445,7 +473,7 @@ def test_alpha_in_a_window_equals_the_whole_frames(background, method):
         assert model.window_is_clear(sub, win, frame.shape[:2])
         if method == "chroma":  # the textured plate's noise leaves specks anywhere
             assert not model.anything_outside(frame, win)
-        assert np.array_equal(sub, whole[win.top:win.bottom, win.left:win.right])
+        assert np.array_equal(sub, whole[win.top : win.bottom, win.left : win.right])
         # a window that cuts through the subject is not clear
         cut = dataclasses.replace(win, right=win.left + win.width // 2)
         assert not model.window_is_clear(model.alpha_in(frame, cut), cut, frame.shape[:2])

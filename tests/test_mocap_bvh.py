@@ -10,7 +10,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from videoloop.errors import InputUnreadable, OutputRefused
-from videoloop.mocap import Motion, Skeleton, forward_kinematics, format_bvh, parse_bvh, read_bvh, write_bvh
+from videoloop.mocap import Motion, Skeleton, format_bvh, forward_kinematics, parse_bvh, read_bvh, write_bvh
 from videoloop.mocap.synth import synthetic_walk, turning_joint
 
 DATA = Path(__file__).parent / "data"
@@ -63,14 +63,15 @@ def test_round_trip_walk_to_written_precision():
     m = synthetic_walk(n_strides=2).motion
     for precision in (6, 3):
         back = parse_bvh(format_bvh(m, precision=precision))
-        assert np.abs(back.values - m.values).max() <= 0.5 * 10.0 ** -precision + 1e-12
+        assert np.abs(back.values - m.values).max() <= 0.5 * 10.0**-precision + 1e-12
         again = parse_bvh(format_bvh(back, precision=precision))
         np.testing.assert_array_equal(again.values, back.values)
 
 
 _CHANNEL_SETS = st.lists(
     st.sampled_from(["Xposition", "Yposition", "Zposition", "Xrotation", "Yrotation", "Zrotation"]),
-    unique=True, max_size=6,
+    unique=True,
+    max_size=6,
 )
 
 
@@ -83,13 +84,21 @@ def motions(draw):
         while parents[chain[-1]] >= 0:
             chain.append(parents[chain[-1]])
         parents.append(draw(st.sampled_from(chain + [-1])))
-    offsets = draw(st.lists(st.lists(st.floats(-100, 100, allow_nan=False), min_size=3, max_size=3),
-                            min_size=n, max_size=n))
+    offsets = draw(
+        st.lists(
+            st.lists(st.floats(-100, 100, allow_nan=False), min_size=3, max_size=3), min_size=n, max_size=n
+        )
+    )
     channels = [tuple(draw(_CHANNEL_SETS)) for _ in range(n)]
     leaf = [j not in parents for j in range(n)]
     ends = [np.array([0.0, 1.0, 2.0]) if leaf[j] and draw(st.booleans()) else None for j in range(n)]
-    sk = Skeleton(names=tuple(f"j{j}" for j in range(n)), parents=tuple(parents),
-                  offsets=np.array(offsets), channels=tuple(channels), end_sites=tuple(ends))
+    sk = Skeleton(
+        names=tuple(f"j{j}" for j in range(n)),
+        parents=tuple(parents),
+        offsets=np.array(offsets),
+        channels=tuple(channels),
+        end_sites=tuple(ends),
+    )
     T = draw(st.integers(0, 4))
     seed = draw(st.integers(0, 2**16))
     vals = np.random.default_rng(seed).uniform(-400, 400, size=(T, sk.n_channels))
@@ -106,8 +115,9 @@ def test_round_trip_any_layout(m):
     assert back.frame_time_s == m.frame_time_s
     assert np.abs(back.values - m.values).max(initial=0) <= 5e-7 + 1e-9
     if m.n_frames:
-        np.testing.assert_allclose(forward_kinematics(back).positions, forward_kinematics(m).positions,
-                                   atol=1e-4)
+        np.testing.assert_allclose(
+            forward_kinematics(back).positions, forward_kinematics(m).positions, atol=1e-4
+        )
 
 
 _GOOD = format_bvh(turning_joint(n_frames=3))
@@ -129,10 +139,35 @@ def _mutate(text: str, edits) -> str:
 
 
 @settings(derandomize=True, max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(st.lists(st.tuples(st.integers(0, 2), st.integers(0, 10_000),
-                          st.sampled_from(["{", "}", "nan", "x", "-1", "1e999", "JOINT", "MOTION", "\n", "7",
-                                           "CHANNELS", "Frames:", "End", "0.5", ""])),
-                min_size=1, max_size=4))
+@given(
+    st.lists(
+        st.tuples(
+            st.integers(0, 2),
+            st.integers(0, 10_000),
+            st.sampled_from(
+                [
+                    "{",
+                    "}",
+                    "nan",
+                    "x",
+                    "-1",
+                    "1e999",
+                    "JOINT",
+                    "MOTION",
+                    "\n",
+                    "7",
+                    "CHANNELS",
+                    "Frames:",
+                    "End",
+                    "0.5",
+                    "",
+                ]
+            ),
+        ),
+        min_size=1,
+        max_size=4,
+    )
+)
 def test_reader_succeeds_or_raises_input_unreadable(edits):
     text = _mutate(_GOOD, edits)
     try:
@@ -155,9 +190,21 @@ def test_reader_succeeds_or_raises_input_unreadable(edits):
         (lambda t: t.replace("Frames: 3", "Frames: 1000000000000"), 27, "not in 0.."),
         (lambda t: t.replace("CHANNELS 3", "CHANNELS 1000000", 1), 9, "not in 0..6"),
         (lambda t: t.replace("CHANNELS 3 Zrotation", "CHANNELS 3 Wrotation", 1), 9, "unknown channel"),
-        (lambda t: t.rstrip("\n").rsplit("\n", 1)[0] + "\n0 0 0 0 0 0 2 0 0 0 0 0 0 0\n", 31, "has 14 values"),
-        (lambda t: t.rstrip("\n").rsplit("\n", 1)[0] + "\n0 0 0 0 0 0 2 0 0 0 0 0 0 0 zero\n", 31, "'zero' is not"),
-        (lambda t: t.rstrip("\n").rsplit("\n", 1)[0] + "\n0 0 0 0 0 0 2 0 0 0 0 0 0 0 nan\n", 31, "not finite"),
+        (
+            lambda t: t.rstrip("\n").rsplit("\n", 1)[0] + "\n0 0 0 0 0 0 2 0 0 0 0 0 0 0\n",
+            31,
+            "has 14 values",
+        ),
+        (
+            lambda t: t.rstrip("\n").rsplit("\n", 1)[0] + "\n0 0 0 0 0 0 2 0 0 0 0 0 0 0 zero\n",
+            31,
+            "'zero' is not",
+        ),
+        (
+            lambda t: t.rstrip("\n").rsplit("\n", 1)[0] + "\n0 0 0 0 0 0 2 0 0 0 0 0 0 0 nan\n",
+            31,
+            "not finite",
+        ),
         (lambda t: t.replace("Frame Time: ", "Frame Time: -"), 28, "must be in (0, 3600]"),
         (lambda t: t.replace("OFFSET 0 10 0", "OFFSET 0 ten 0", 1), 8, "not a number"),
         (lambda t: t.replace("\t}\n", "\n", 1), None, "not closed"),

@@ -34,7 +34,9 @@ def test_info_and_gait(walks):
     r = _run(["mocap", "info", n, "--json"])
     assert r.exit_code == 0, r.output
     d = json.loads(r.output)
-    assert d["frames"] == 180 and d["fps"] == 30.0 and d["measurements_units"]["leg_length"] == pytest.approx(88)
+    assert (
+        d["frames"] == 180 and d["fps"] == 30.0 and d["measurements_units"]["leg_length"] == pytest.approx(88)
+    )
     r = _run(["mocap", "gait", n, "--json", "--no-cycle"])
     d = json.loads(r.output)
     assert [s["foot"] for s in d["steps"][:2]] == ["right", "left"] and d["step_frames"] == 18
@@ -52,10 +54,20 @@ def test_render_mp4_webm_and_frames(walks, tmp_path):
     corner = frames[0][:4, :4].reshape(-1, 3).mean(axis=0)
     assert corner[1] > 150 and corner[0] < 40  # green screen
     webm = tmp_path / "w.webm"
-    assert _run(["mocap", "render", n, "-o", webm, "--size", "64x64", "--background", "transparent", "-q"]).exit_code == 0
+    assert (
+        _run(
+            ["mocap", "render", n, "-o", webm, "--size", "64x64", "--background", "transparent", "-q"]
+        ).exit_code
+        == 0
+    )
     assert webm.stat().st_size > 0
     out = tmp_path / "frames"
-    assert _run(["mocap", "render", n, "-o", out, "--size", "64x48", "--background", "transparent", "-q"]).exit_code == 0
+    assert (
+        _run(
+            ["mocap", "render", n, "-o", out, "--size", "64x48", "--background", "transparent", "-q"]
+        ).exit_code
+        == 0
+    )
     pngs = sorted(out.glob("*.png"))
     assert len(pngs) == 180
     rgba = np.asarray(Image.open(pngs[0]))
@@ -77,18 +89,62 @@ def test_learn_list_embed(walks, tmp_path):
     r = _run(["style", "list", "--library", lib])
     assert "elderly" in r.output and "x1.111" in r.output
     out = tmp_path / "old_walk.bvh"
-    r = _run(["style", "embed", n, "--style", "elderly", "--start", "0", "--end", "44", "-o", out,
-              "--library", lib, "--json"])
+    r = _run(
+        [
+            "style",
+            "embed",
+            n,
+            "--style",
+            "elderly",
+            "--start",
+            "0",
+            "--end",
+            "44",
+            "-o",
+            out,
+            "--library",
+            lib,
+            "--json",
+        ]
+    )
     assert r.exit_code == 0, r.output
     d = json.loads(r.output)
     assert d["frames_out"] - d["frames_in"] == round(43 * 40 / 36) - 43
     assert read_bvh(out).n_frames == d["frames_out"]
     mix = tmp_path / "mix.bvh"
-    r = _run(["style", "embed", n, "--style", "elderly=0.6", "--style", str(lib / "styles" / "elderly.json") + "=0.4",
-              "--parts", "arms,legs", "-o", mix, "--library", lib])
+    r = _run(
+        [
+            "style",
+            "embed",
+            n,
+            "--style",
+            "elderly=0.6",
+            "--style",
+            str(lib / "styles" / "elderly.json") + "=0.4",
+            "--parts",
+            "arms,legs",
+            "-o",
+            mix,
+            "--library",
+            lib,
+        ]
+    )
     assert r.exit_code == 0, r.output
-    r = _run(["style", "embed", n, "--style", "elderly", "--parts", "tail", "-o", tmp_path / "x.bvh",
-              "--library", lib])
+    r = _run(
+        [
+            "style",
+            "embed",
+            n,
+            "--style",
+            "elderly",
+            "--parts",
+            "tail",
+            "-o",
+            tmp_path / "x.bvh",
+            "--library",
+            lib,
+        ]
+    )
     assert r.exit_code == 2
     env_lib = {"VIDEOLOOP_LIBRARY": str(lib)}
     assert "elderly" in _run(["style", "list"], env=env_lib).output
@@ -98,13 +154,26 @@ def test_unreadable_inputs_exit_4(tmp_path):
     from videoloop.cli import main
 
     bad = tmp_path / "bad.bvh"
-    bad.write_text("HIERARCHY\nROOT a\n{\n OFFSET 0 0 0\n CHANNELS 1 Xposition\n}\nMOTION\nFrames: 3\nFrame Time: 0.1\n1\n")
+    bad.write_text(
+        "HIERARCHY\nROOT a\n{\n OFFSET 0 0 0\n CHANNELS 1 Xposition\n}\nMOTION\nFrames: 3\nFrame Time: 0.1\n1\n"
+    )
     with pytest.raises(SystemExit) as e:
         main(["mocap", "info", str(bad)])
     assert e.value.code == 4
     (tmp_path / "lib" / "styles").mkdir(parents=True)
     (tmp_path / "lib" / "styles" / "broken.json").write_text("{")
     with pytest.raises(SystemExit) as e:
-        main(["style", "embed", str(bad), "--style", "broken", "--library", str(tmp_path / "lib"),
-              "-o", str(tmp_path / "o.bvh")])
+        main(
+            [
+                "style",
+                "embed",
+                str(bad),
+                "--style",
+                "broken",
+                "--library",
+                str(tmp_path / "lib"),
+                "-o",
+                str(tmp_path / "o.bvh"),
+            ]
+        )
     assert e.value.code == 4

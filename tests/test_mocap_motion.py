@@ -7,8 +7,16 @@ import pytest
 from scipy.spatial.transform import Rotation, Slerp
 
 from videoloop.mocap import (
-    Motion, Skeleton, cut, forward_kinematics, join, local_rotations, local_translations, resample,
-    unwrap_euler, with_local_rotations,
+    Motion,
+    Skeleton,
+    cut,
+    forward_kinematics,
+    join,
+    local_rotations,
+    local_translations,
+    resample,
+    unwrap_euler,
+    with_local_rotations,
 )
 from videoloop.mocap.body import find_body, measure, side_of
 from videoloop.mocap.motion import euler_nearest, from_rotvecs, quat_slerp, resample_at, to_rotvecs
@@ -20,10 +28,14 @@ ZXY = ("Zrotation", "Xrotation", "Yrotation")
 def _random_motion(T=20, seed=0):
     rng = np.random.default_rng(seed)
     sk = Skeleton(
-        names=("a", "b", "c"), parents=(-1, 0, 1),
+        names=("a", "b", "c"),
+        parents=(-1, 0, 1),
         offsets=np.array([[0, 0, 0], [0, 5, 0], [3, 0, 1]], dtype=float),
-        channels=(("Xposition", "Yposition", "Zposition") + ZXY, ("Yrotation", "Xrotation", "Zrotation"),
-                  ("Xrotation", "Zrotation", "Yrotation")),
+        channels=(
+            ("Xposition", "Yposition", "Zposition") + ZXY,
+            ("Yrotation", "Xrotation", "Zrotation"),
+            ("Xrotation", "Zrotation", "Yrotation"),
+        ),
         end_sites=(None, None, np.array([0.0, 1.0, 0.0])),
     )
     vals = rng.uniform(-170, 170, size=(T, sk.n_channels))
@@ -76,8 +88,9 @@ def test_fk_vectorised_matches_per_frame_chain():
         p2 = p1 + R1.apply(tr[2])
         np.testing.assert_allclose(fk.positions[t, 1], p1, atol=1e-9)
         np.testing.assert_allclose(fk.positions[t, 2], p2, atol=1e-9)
-        np.testing.assert_allclose(fk.end_sites[t, 2], p2 + (R1 * Rotation.from_quat(q[2])).apply([0, 1, 0]),
-                                   atol=1e-9)
+        np.testing.assert_allclose(
+            fk.end_sites[t, 2], p2 + (R1 * Rotation.from_quat(q[2])).apply([0, 1, 0]), atol=1e-9
+        )
 
 
 def test_slerp_matches_scipy():
@@ -143,14 +156,37 @@ def test_bone_lengths_constant_and_measurements():
 
 
 def test_body_map_cmu_style_names():
-    names = ("Hips", "LHipJoint", "LeftUpLeg", "LeftLeg", "LeftFoot", "LeftToeBase",
-             "RHipJoint", "RightUpLeg", "RightLeg", "RightFoot", "RightToeBase",
-             "LowerBack", "Spine", "Spine1", "Neck", "Neck1", "Head",
-             "LeftShoulder", "LeftArm", "LeftForeArm", "LeftHand",
-             "RightShoulder", "RightArm", "RightForeArm", "RightHand")
+    names = (
+        "Hips",
+        "LHipJoint",
+        "LeftUpLeg",
+        "LeftLeg",
+        "LeftFoot",
+        "LeftToeBase",
+        "RHipJoint",
+        "RightUpLeg",
+        "RightLeg",
+        "RightFoot",
+        "RightToeBase",
+        "LowerBack",
+        "Spine",
+        "Spine1",
+        "Neck",
+        "Neck1",
+        "Head",
+        "LeftShoulder",
+        "LeftArm",
+        "LeftForeArm",
+        "LeftHand",
+        "RightShoulder",
+        "RightArm",
+        "RightForeArm",
+        "RightHand",
+    )
     parents = (-1, 0, 1, 2, 3, 4, 0, 6, 7, 8, 9, 0, 11, 12, 13, 14, 15, 13, 17, 18, 19, 13, 21, 22, 23)
-    sk = Skeleton(names=names, parents=parents, offsets=np.ones((25, 3)),
-                  channels=(ZXY,) * 25, end_sites=(None,) * 25)
+    sk = Skeleton(
+        names=names, parents=parents, offsets=np.ones((25, 3)), channels=(ZXY,) * 25, end_sites=(None,) * 25
+    )
     b = find_body(sk)
     nm = lambda js: [names[j] for j in js]  # noqa: E731
     assert names[b.left_leg.upper] == "LeftUpLeg" and names[b.right_arm.clavicle] == "RightShoulder"

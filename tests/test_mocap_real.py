@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from videoloop.mocap import forward_kinematics, format_bvh, parse_bvh, read_bvh
+from videoloop.mocap import format_bvh, forward_kinematics, parse_bvh, read_bvh
 from videoloop.mocap.gait import analyse_gait
 from videoloop.mocap.motion import local_translations
 

@@ -9,16 +9,30 @@ import av
 import numpy as np
 import pytest
 
-from samples import WalkerSpec, iter_walker, render_background, render_nonperiodic, render_walker
-from samples import walker_geometry
+from samples import (
+    WalkerSpec,
+    iter_walker,
+    render_background,
+    render_nonperiodic,
+    render_walker,
+    walker_geometry,
+)
 from samples.make_samples import SAMPLES, SAMPLES_DIR, read_video_info
 from videoloop.track import Box
 
 CLEAN = dict(noise_sigma=0.0, flicker=0.0)
 SMALL = WalkerSpec(width=160, height=120, n_frames=32, period_frames=16, mode="in_place", **CLEAN)
 # wide enough that the walker stays whole for two cycles
-CROSS = WalkerSpec(width=400, height=120, n_frames=40, period_frames=16, mode="cross",
-                   direction=-1, start_x_frac=0.8, **CLEAN)
+CROSS = WalkerSpec(
+    width=400,
+    height=120,
+    n_frames=40,
+    period_frames=16,
+    mode="cross",
+    direction=-1,
+    start_x_frac=0.8,
+    **CLEAN,
+)
 
 
 @pytest.fixture(scope="module")
@@ -107,7 +121,7 @@ def test_cross_feet_do_not_slide(cross):
     """While the near foot is flat (phase 0.2-0.4, the other foot in the air),
     the floor contact pixels stay put although the body advances."""
     floor = int(walker_geometry(CROSS).floor_y)
-    contact = [cross.alpha[t, floor - 2:floor].max(axis=0) > 0.5 for t in (4, 5, 6)]  # phases 0.25-0.375
+    contact = [cross.alpha[t, floor - 2 : floor].max(axis=0) > 0.5 for t in (4, 5, 6)]  # phases 0.25-0.375
     for band in contact[1:]:
         np.testing.assert_array_equal(band, contact[0])
     assert contact[0].sum() >= 5
@@ -211,8 +225,14 @@ def test_same_seed_same_bytes_other_seed_other_noise():
 
 
 def test_bad_arguments_name_the_parameter():
-    for field, value in [("mode", "run"), ("period_frames", 4), ("direction", 0),
-                         ("background", "red"), ("clothes", "green"), ("width", 8)]:
+    for field, value in [
+        ("mode", "run"),
+        ("period_frames", 4),
+        ("direction", 0),
+        ("background", "red"),
+        ("clothes", "green"),
+        ("width", 8),
+    ]:
         with pytest.raises(ValueError, match=field):
             WalkerSpec(**{field: value})
     with pytest.raises(ValueError, match="background"):

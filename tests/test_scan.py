@@ -33,8 +33,15 @@ def _with_ball(frames, frames_with_ball, *, left: bool):
 
 @pytest.fixture(scope="module", params=["green", "textured"])
 def clip_with_ball(request, tmp_path_factory):
-    spec = WalkerSpec(width=320, height=180, n_frames=64, period_frames=16, background=request.param,
-                      mode="in_place", start_x_frac=0.5)
+    spec = WalkerSpec(
+        width=320,
+        height=180,
+        n_frames=64,
+        period_frames=16,
+        background=request.param,
+        mode="in_place",
+        start_x_frac=0.5,
+    )
     frames = _with_ball(render_walker(spec).frames, range(20, 29), left=True)
     return write_sequence(tmp_path_factory.mktemp(f"ball-{request.param}"), frames)
 

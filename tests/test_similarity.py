@@ -1,10 +1,18 @@
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from videoloop.similarity import (
-    banded_distances, binomial_weights, dense_to_lags, distance_matrix, filter_diagonals,
-    filter_lags, future_cost, prune_transitions, transition_probabilities,
+    banded_distances,
+    binomial_weights,
+    dense_to_lags,
+    distance_matrix,
+    filter_diagonals,
+    filter_lags,
+    future_cost,
+    prune_transitions,
+    transition_probabilities,
 )
 
 
@@ -54,8 +62,12 @@ def test_filter_is_a_weighted_diagonal_sum_and_ends_are_invalid():
     assert np.isnan(dp[0, 5]) and np.isnan(dp[1, 7]) and np.isnan(dp[39, 20])
     assert np.isfinite(dp[2, 7])
     # lag form gives the same numbers
-    np.testing.assert_allclose(filter_lags(dense_to_lags(d, max_lag=15), m=2),
-                               dense_to_lags(dp, max_lag=15), rtol=1e-5, equal_nan=True)
+    np.testing.assert_allclose(
+        filter_lags(dense_to_lags(d, max_lag=15), m=2),
+        dense_to_lags(dp, max_lag=15),
+        rtol=1e-5,
+        equal_nan=True,
+    )
 
 
 def test_filter_keeps_dynamics_of_a_pendulum():

@@ -67,7 +67,9 @@ def test_image_sequence_errors(tmp_path):
 def test_gif_delays_and_fps(tmp_path):
     frames = _frames(6)
     ims = [Image.fromarray(f) for f in frames]
-    ims[0].save(tmp_path / "v.gif", save_all=True, append_images=ims[1:], duration=[40, 40, 80, 40, 40, 60], loop=0)
+    ims[0].save(
+        tmp_path / "v.gif", save_all=True, append_images=ims[1:], duration=[40, 40, 80, 40, 40, 60], loop=0
+    )
     with open_source(tmp_path / "v.gif") as src:
         assert src.info.kind == "gif" and src.info.n_frames == 6
         assert src.info.frame_delays_s == pytest.approx((0.04, 0.04, 0.08, 0.04, 0.04, 0.06))

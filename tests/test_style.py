@@ -14,7 +14,14 @@ from videoloop.mocap.motion import turned
 from videoloop.mocap.pose import body_positions
 from videoloop.mocap.synth import synthetic_walk
 from videoloop.style import (
-    TransferFunction, embed, learn, list_presets, load_preset, mix_ratio, resolve_style, save_preset,
+    TransferFunction,
+    embed,
+    learn,
+    list_presets,
+    load_preset,
+    mix_ratio,
+    resolve_style,
+    save_preset,
 )
 
 HEAD, HAND = 4, 8  # joint indices in the synthetic walker
@@ -30,7 +37,7 @@ def _walks(**styled):
 def _posture(m):
     B = body_positions(m, forward="travel")
     T = len(B)
-    return B[int(0.2 * T):int(0.8 * T)].mean(axis=0)
+    return B[int(0.2 * T) : int(0.8 * T)].mean(axis=0)
 
 
 @pytest.fixture(scope="module")
@@ -40,6 +47,7 @@ def elderly():
 
 
 # ------------------------------------------------------------------ transfer functions
+
 
 def test_transfer_function_sorts_drops_repeats_and_interpolates():
     f = TransferFunction.from_pairs([1.0, 1.0, 1.2, 0.7], [1.0, 1.0, 1.05, 0.9])
@@ -69,6 +77,7 @@ def test_mean_filter_from_none_to_complete_average():
 
 
 # ------------------------------------------------------------------ learn and embed
+
 
 def test_learn_records_timing_and_provenance(elderly):
     n, old, p = elderly
@@ -107,7 +116,7 @@ def test_embed_range_hands_over_smoothly(elderly):
     # after the range: the same frames, moved along the walk
     Pn, Po = forward_kinematics(n).positions, forward_kinematics(out).positions
     rel_n = Pn[end:] - Pn[end:, :1]
-    rel_o = Po[end + extra:] - Po[end + extra:, :1]
+    rel_o = Po[end + extra :] - Po[end + extra :, :1]
     np.testing.assert_allclose(rel_o, rel_n, atol=1e-6)
     # no jump at the edges: frame-to-frame joint motion stays within the walk's own
     speed = np.linalg.norm(np.diff(Po - Po[:, :1], axis=0), axis=-1).max(axis=1)
@@ -126,14 +135,23 @@ def test_strength_weights_mixes_and_parts(elderly):
     assert lean(embed(n, [(p, 0.5)], retime=False)) == pytest.approx(half, abs=1e-6)
     back = learn(n, synthetic_walk(n_strides=6, lean_deg=-10).motion, name="proud")
     mixed = lean(embed(n, [(p, 0.5), (back, 0.5)], retime=False))
-    assert mixed == pytest.approx(none_ + 0.5 * (full - none_) + 0.5 * (lean(embed(n, back, retime=False)) - none_),
-                                  abs=0.6)
+    assert mixed == pytest.approx(
+        none_ + 0.5 * (full - none_) + 0.5 * (lean(embed(n, back, retime=False)) - none_), abs=0.6
+    )
     assert mix_ratio([(p, 0.5), (back, 0.5)]) == pytest.approx(np.sqrt(p.timing_ratio * back.timing_ratio))
     arms = embed(n, p, parts=["arms"], retime=False)
     changed = np.flatnonzero(np.abs(arms.values - n.values).max(axis=0) > 1e-6)
     names = {arms.skeleton.channel_names()[c].split(".")[0] for c in changed}
-    assert names and names <= {"Shoulder_L", "UpperArm_L", "LowerArm_L", "Hand_L",
-                               "Shoulder_R", "UpperArm_R", "LowerArm_R", "Hand_R"}
+    assert names and names <= {
+        "Shoulder_L",
+        "UpperArm_L",
+        "LowerArm_L",
+        "Hand_L",
+        "Shoulder_R",
+        "UpperArm_R",
+        "LowerArm_R",
+        "Hand_R",
+    }
     with pytest.raises(ValueError, match="parts"):
         embed(n, p, parts=["tail"])
 
@@ -141,8 +159,10 @@ def test_strength_weights_mixes_and_parts(elderly):
 def test_walks_heading_across_180_degrees_map_sanely():
     # walking toward -Z: the hips' yaw channel sits at +-180 and wraps every few frames
     n = turned(synthetic_walk(n_strides=6, pelvis_yaw_deg=5).motion, 180.0)
-    old = turned(synthetic_walk(n_strides=6, stride_frames=40, lean_deg=20, step_length=24, pelvis_yaw_deg=5).motion,
-                 180.0)
+    old = turned(
+        synthetic_walk(n_strides=6, stride_frames=40, lean_deg=20, step_length=24, pelvis_yaw_deg=5).motion,
+        180.0,
+    )
     for m in (n, old):
         yaw = (m.channel("Hips", "Yrotation") + 180.0) % 360.0 - 180.0  # as a file would write it
         assert yaw.max() > 170 and yaw.min() < -170  # it crosses +-180
@@ -159,6 +179,7 @@ def test_walks_heading_across_180_degrees_map_sanely():
 
 # ------------------------------------------------------------------ presets
 
+
 def test_preset_round_trip_and_library(tmp_path, elderly):
     n, _, p = elderly
     path = save_preset(p, tmp_path / "styles" / "elderly.json")
@@ -174,16 +195,30 @@ def test_preset_round_trip_and_library(tmp_path, elderly):
     assert [i.name for i in infos] == ["elderly"] and infos[0].error is None
 
 
-@pytest.mark.parametrize("damage, words", [
-    (lambda t: t[: len(t) // 2], "not valid JSON"),
-    (lambda t: t.replace('"videoloop-style-preset"', '"something-else"'), "not a style preset"),
-    (lambda t: t.replace('"ratio": ', '"ratio": -'), "ratio"),
-    (lambda t: json.dumps({**json.loads(t), "channels": [{**json.loads(t)["channels"][0], "x": [2.0, 1.0],
-                                                           "y": [0.0, 0.0]}]}), "strictly increasing"),
-    (lambda t: json.dumps({**json.loads(t), "channels": [{**json.loads(t)["channels"][0], "x": ["a"]}]}),
-     "finite numbers"),
-    (lambda t: json.dumps({k: v for k, v in json.loads(t).items() if k != "reference"}), "reference"),
-])
+@pytest.mark.parametrize(
+    "damage, words",
+    [
+        (lambda t: t[: len(t) // 2], "not valid JSON"),
+        (lambda t: t.replace('"videoloop-style-preset"', '"something-else"'), "not a style preset"),
+        (lambda t: t.replace('"ratio": ', '"ratio": -'), "ratio"),
+        (
+            lambda t: json.dumps(
+                {
+                    **json.loads(t),
+                    "channels": [{**json.loads(t)["channels"][0], "x": [2.0, 1.0], "y": [0.0, 0.0]}],
+                }
+            ),
+            "strictly increasing",
+        ),
+        (
+            lambda t: json.dumps(
+                {**json.loads(t), "channels": [{**json.loads(t)["channels"][0], "x": ["a"]}]}
+            ),
+            "finite numbers",
+        ),
+        (lambda t: json.dumps({k: v for k, v in json.loads(t).items() if k != "reference"}), "reference"),
+    ],
+)
 def test_damaged_presets_are_input_unreadable(tmp_path, elderly, damage, words):
     _, _, p = elderly
     path = save_preset(p, tmp_path / "styles" / "p.json")

@@ -12,8 +12,10 @@ from videoloop.mocap.pose import mean_posture, posture_gap
 from videoloop.style import embed, learn
 
 BANDAI = Path(__file__).resolve().parents[1] / ".." / "shared" / "data" / "mocap" / "bandai-namco-1"
-pytestmark = pytest.mark.skipif(not (BANDAI / "dataset-1_walk_normal_001.bvh").exists(),
-                                reason="Bandai Namco walks not present in ../shared/data")
+pytestmark = pytest.mark.skipif(
+    not (BANDAI / "dataset-1_walk_normal_001.bvh").exists(),
+    reason="Bandai Namco walks not present in ../shared/data",
+)
 
 
 def _read(name):

@@ -122,6 +122,4 @@ class Interrupted(VideoloopError):
     def __init__(self, signal_name: str, exit_code: int):
         self.signal_name = signal_name
         self.exit_code = exit_code
-        super().__init__(
-            f"interrupted by {signal_name}; temporary files removed, earlier outputs untouched"
-        )
+        super().__init__(f"interrupted by {signal_name}; temporary files removed, earlier outputs untouched")

@@ -14,8 +14,8 @@ import errno
 import os
 import shutil
 import tempfile
+from collections.abc import Iterator
 from pathlib import Path
-from typing import Iterator
 
 from .errors import OutputRefused
 
@@ -122,7 +122,8 @@ def atomic_file(dest, *, force: bool = False, suffix: str | None = None) -> Iter
     try:
         dest.parent.mkdir(parents=True, exist_ok=True)
         fd, name = tempfile.mkstemp(
-            prefix=f".{dest.stem}.tmp-", suffix=suffix if suffix is not None else dest.suffix,
+            prefix=f".{dest.stem}.tmp-",
+            suffix=suffix if suffix is not None else dest.suffix,
             dir=dest.parent,
         )
         os.close(fd)

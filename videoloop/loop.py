@@ -92,13 +92,19 @@ class LoopConfig:
         if self.min_length and self.max_length and self.min_length > self.max_length:
             raise ValueError(f"min_length {self.min_length!r} > max_length {self.max_length!r}")
         if not 0 < self.min_seconds <= self.max_seconds:
-            raise ValueError(f"need 0 < min_seconds <= max_seconds, got {self.min_seconds!r}, {self.max_seconds!r}")
+            raise ValueError(
+                f"need 0 < min_seconds <= max_seconds, got {self.min_seconds!r}, {self.max_seconds!r}"
+            )
         if not self.max_seam > 0:
             raise ValueError(f"max_seam must be positive, got {self.max_seam!r}")
 
     def length_limits(self, fps: float, n_frames: int) -> tuple[int, int]:
         """``(min_length, max_length)`` in frames for a clip."""
-        lo = self.min_length if self.min_length is not None else max(2, int(math.floor(self.min_seconds * fps)))
+        lo = (
+            self.min_length
+            if self.min_length is not None
+            else max(2, int(math.floor(self.min_seconds * fps)))
+        )
         hi = self.max_length if self.max_length is not None else int(math.ceil(self.max_seconds * fps))
         hi = min(hi, n_frames - 1)
         return lo, hi
@@ -132,9 +138,13 @@ class LoopCandidate:
 
     def as_dict(self, fps: float) -> dict:
         return {
-            "start": self.start, "stop": self.stop, "length": self.length,
-            "seconds": round(self.seconds(fps), 4), "cost": round(float(self.cost), 6),
-            "seam_ratio": round(float(self.seam_ratio), 4), "kind": self.kind,
+            "start": self.start,
+            "stop": self.stop,
+            "length": self.length,
+            "seconds": round(self.seconds(fps), 4),
+            "cost": round(float(self.cost), 6),
+            "seam_ratio": round(float(self.seam_ratio), 4),
+            "kind": self.kind,
         }
 
 
@@ -235,7 +245,7 @@ def _prominent_minima(values: np.ndarray, min_prominence: float) -> list[int]:
 
 
 def _minima(prof: np.ndarray, lo: int, hi: int) -> list[int]:
-    seg = prof[lo:hi + 1].astype(np.float64)
+    seg = prof[lo : hi + 1].astype(np.float64)
     if seg.size < 3 or not np.isfinite(seg).any():
         return []
     fill = np.nanmax(seg)
@@ -259,9 +269,9 @@ def _dip_near_half(prof: np.ndarray, lag: int) -> int | None:
     span = float(finite.max() - finite.min())
     best = None
     for h in range(lo, hi + 1):
-        if h - q < 0 or h + q >= prof.size or not np.isfinite(prof[h - q:h + q + 1]).all():
+        if h - q < 0 or h + q >= prof.size or not np.isfinite(prof[h - q : h + q + 1]).all():
             continue
-        left, right = prof[h - q:h].max(), prof[h + 1:h + q + 1].max()
+        left, right = prof[h - q : h].max(), prof[h + 1 : h + q + 1].max()
         if prof[h] <= prof[h - 1] and prof[h] <= prof[h + 1] and min(left, right) - prof[h] > 0.08 * span:
             if best is None or prof[h] < prof[best]:
                 best = h
@@ -271,13 +281,16 @@ def _dip_near_half(prof: np.ndarray, lag: int) -> int | None:
 def _near(minima: list[int], target: float, tol: float) -> int | None:
     best = None
     for m in minima:
-        if abs(m - target) <= max(2.0, tol * target) and (best is None or abs(m - target) < abs(best - target)):
+        if abs(m - target) <= max(2.0, tol * target) and (
+            best is None or abs(m - target) < abs(best - target)
+        ):
             best = m
     return best
 
 
-def estimate_period(dp_lags: np.ndarray, *, min_length: int, max_length: int,
-                    gait: str = "biped", tolerance: float = 0.12) -> PeriodEstimate | None:
+def estimate_period(
+    dp_lags: np.ndarray, *, min_length: int, max_length: int, gait: str = "biped", tolerance: float = 0.12
+) -> PeriodEstimate | None:
     """Find the motion's cycle length from the lag profile (see module docs).
 
     Returns None when no lag in the limits has a valid pair.
@@ -285,17 +298,18 @@ def estimate_period(dp_lags: np.ndarray, *, min_length: int, max_length: int,
     prof = lag_profile(dp_lags)
     hi = min(max_length + 1, prof.size - 1)
     lo = max(2, min_length)
-    if hi < lo or not np.isfinite(prof[lo:hi + 1]).any():
+    if hi < lo or not np.isfinite(prof[lo : hi + 1]).any():
         return None
     # also look below min_length: a step may be shorter than the shortest loop
     search_lo = max(2, lo // 2)
     minima = _minima(prof, search_lo, hi)
     shown = np.full_like(prof, np.nan)
-    shown[search_lo:hi + 1] = prof[search_lo:hi + 1]
+    shown[search_lo : hi + 1] = prof[search_lo : hi + 1]
     if not minima:
-        lag = int(lo + np.nanargmin(prof[lo:hi + 1]))
-        return PeriodEstimate(lag, None, (), shown,
-                              f"the lag profile has no clear minimum; the lowest lag in range is {lag}")
+        lag = int(lo + np.nanargmin(prof[lo : hi + 1]))
+        return PeriodEstimate(
+            lag, None, (), shown, f"the lag profile has no clear minimum; the lowest lag in range is {lag}"
+        )
     first = minima[0]
     if gait == "any":
         period = first
@@ -309,13 +323,17 @@ def estimate_period(dp_lags: np.ndarray, *, min_length: int, max_length: int,
     half = _dip_near_half(prof, first)
     if half is not None and half >= 2:
         step, stride = half, first
-        choice = (f"lag profile minima at {minima} and a dip at {half}: steps of {half} frames, "
-                  f"so the stride (left and right) is {first}")
+        choice = (
+            f"lag profile minima at {minima} and a dip at {half}: steps of {half} frames, "
+            f"so the stride (left and right) is {first}"
+        )
     else:
         step = first
         stride = _near(minima, 2 * first, tolerance) or 2 * first
-        choice = (f"lag profile minima at {minima}: one step is {step} frames; a biped's cycle is a "
-                  f"whole stride (two steps), {stride} frames, not the half cycle {step} (legs swapped)")
+        choice = (
+            f"lag profile minima at {minima}: one step is {step} frames; a biped's cycle is a "
+            f"whole stride (two steps), {stride} frames, not the half cycle {step} (legs swapped)"
+        )
     if stride > hi:
         choice += f"; the stride does not fit the maximum length {max_length}"
     return PeriodEstimate(int(stride), int(step), tuple(minima), shown, choice)
@@ -341,7 +359,9 @@ def _window_candidates(dp_lags: np.ndarray, lag1: np.ndarray, lags: range, kind:
             continue
         starts = np.flatnonzero(ok)
         for s in starts[np.argsort(ratio[ok])][:50]:
-            out.append(LoopCandidate(int(s), int(s + lag - 1), int(lag), float(cost[s]), float(ratio[s]), kind))
+            out.append(
+                LoopCandidate(int(s), int(s + lag - 1), int(lag), float(cost[s]), float(ratio[s]), kind)
+            )
     out.sort(key=lambda c: (c.seam_ratio, c.cost))
     return out
 
@@ -382,11 +402,23 @@ def select_loop(dp_lags: np.ndarray, *, fps: float, config: LoopConfig = LoopCon
     lo, hi = config.length_limits(fps, n)
     hi = min(hi, dp_lags.shape[1] - 1)
     lag1 = dp_lags[:, 1] if dp_lags.shape[1] > 1 else np.full(n, np.nan, np.float32)
-    period = estimate_period(dp_lags, min_length=lo, max_length=hi, gait=config.gait,
-                             tolerance=config.period_tolerance) if hi >= lo else None
+    period = (
+        estimate_period(
+            dp_lags, min_length=lo, max_length=hi, gait=config.gait, tolerance=config.period_tolerance
+        )
+        if hi >= lo
+        else None
+    )
     if period is None:
-        return Selection(None, False, (), None, (lo, hi), config.max_seam,
-                         f"no loop of {lo}-{hi} frames fits the usable frames: {_room(lag1)}")
+        return Selection(
+            None,
+            False,
+            (),
+            None,
+            (lo, hi),
+            config.max_seam,
+            f"no loop of {lo}-{hi} frames fits the usable frames: {_room(lag1)}",
+        )
     tol = config.period_tolerance
     p = period.period_frames
     k = config.cycles
@@ -397,7 +429,8 @@ def select_loop(dp_lags: np.ndarray, *, fps: float, config: LoopConfig = LoopCon
         pool["2 cycles"] = _window_candidates(dp_lags, lag1, _window(2 * p, tol, lo, hi), "2 cycles")
     if period.step_frames:
         pool["half cycle (legs swapped)"] = _window_candidates(
-            dp_lags, lag1, _window(period.step_frames, tol, lo, hi), "half cycle (legs swapped)")
+            dp_lags, lag1, _window(period.step_frames, tol, lo, hi), "half cycle (legs swapped)"
+        )
     best = main[0] if main else None
     note = ""
     if k == 1 and pool["2 cycles"]:
@@ -410,8 +443,15 @@ def select_loop(dp_lags: np.ndarray, *, fps: float, config: LoopConfig = LoopCon
         best = anyc[0] if anyc else None
         pool["best of any length"] = anyc[1:]
     if best is None:
-        return Selection(None, False, (), period, (lo, hi), config.max_seam,
-                         f"no loop of {lo}-{hi} frames fits the usable frames: {_room(lag1)}")
+        return Selection(
+            None,
+            False,
+            (),
+            period,
+            (lo, hi),
+            config.max_seam,
+            f"no loop of {lo}-{hi} frames fits the usable frames: {_room(lag1)}",
+        )
     if note:
         period = dataclasses.replace(period, choice=period.choice + "; " + note)
     alts: list[LoopCandidate] = []
@@ -419,16 +459,20 @@ def select_loop(dp_lags: np.ndarray, *, fps: float, config: LoopConfig = LoopCon
         for c in cands:
             if len(alts) >= config.alternatives:
                 break
-            clash = any(abs(c.start - o.start) < max(3, o.length // 3) and abs(c.length - o.length) <= 2
-                        for o in [best, *alts])
+            clash = any(
+                abs(c.start - o.start) < max(3, o.length // 3) and abs(c.length - o.length) <= 2
+                for o in [best, *alts]
+            )
             if not clash:
                 alts.append(c)
                 break  # the best of each kind first
     for c in main[1:]:
         if len(alts) >= config.alternatives:
             break
-        if not any(abs(c.start - o.start) < max(3, o.length // 3) and abs(c.length - o.length) <= 2
-                   for o in [best, *alts]):
+        if not any(
+            abs(c.start - o.start) < max(3, o.length // 3) and abs(c.length - o.length) <= 2
+            for o in [best, *alts]
+        ):
             alts.append(c)
     # a loop made up of the shortest lag of footage with no repeat in it is not a
     # loop, nor the best of any length when nothing near the motion's cycle fits,
@@ -436,8 +480,10 @@ def select_loop(dp_lags: np.ndarray, *, fps: float, config: LoopConfig = LoopCon
     moves = bool(np.nanmax(period.profile) >= _MIN_MOTION) if np.isfinite(period.profile).any() else False
     if not moves:
         period = dataclasses.replace(
-            period, choice=period.choice + "; but the subject hardly changes: no lag differs from an "
-                                           "ordinary step by more than " + f"{_MIN_MOTION:g}x")
+            period,
+            choice=period.choice + "; but the subject hardly changes: no lag differs from an "
+            "ordinary step by more than " + f"{_MIN_MOTION:g}x",
+        )
     if best.seam_ratio > config.max_seam:
         verdict = f"best seam ratio {best.seam_ratio:.2f} is over the threshold {config.max_seam:.2f}"
     elif not period.minima:
@@ -452,8 +498,9 @@ def select_loop(dp_lags: np.ndarray, *, fps: float, config: LoopConfig = LoopCon
     return Selection(best, good, tuple(alts), period, (lo, hi), config.max_seam, verdict)
 
 
-def primitive_loops(dp_lags: np.ndarray, *, min_length: int, max_length: int, per_length: int = 3
-                    ) -> list[LoopCandidate]:
+def primitive_loops(
+    dp_lags: np.ndarray, *, min_length: int, max_length: int, per_length: int = 3
+) -> list[LoopCandidate]:
     """The best few primitive loops of each length in the limits (for compound loops)."""
     n = dp_lags.shape[0]
     lag1 = dp_lags[:, 1] if dp_lags.shape[1] > 1 else np.full(n, np.nan, np.float32)
@@ -470,9 +517,16 @@ def primitive_loops(dp_lags: np.ndarray, *, min_length: int, max_length: int, pe
     return out
 
 
-def best_loop_from_features(features, *, fps: float, min_length: int | None = None,
-                            max_length: int | None = None, usable=None, m: int = 2,
-                            config: LoopConfig | None = None) -> Selection:
+def best_loop_from_features(
+    features,
+    *,
+    fps: float,
+    min_length: int | None = None,
+    max_length: int | None = None,
+    usable=None,
+    m: int = 2,
+    config: LoopConfig | None = None,
+) -> Selection:
     """The whole selection on arbitrary per-frame feature vectors.
 
     Parameters
@@ -544,7 +598,7 @@ def schedule_transitions(loops) -> tuple[tuple[LoopCandidate, ...], tuple[int, .
     if not loops:
         return None
     first = max(range(len(loops)), key=lambda k: (loops[k].stop, -loops[k].start))
-    rest = loops[:first] + loops[first + 1:]
+    rest = loops[:first] + loops[first + 1 :]
     pos = loops[first].start
     order: list[LoopCandidate] = []
     frames: list[int] = []
@@ -564,8 +618,9 @@ def schedule_transitions(loops) -> tuple[tuple[LoopCandidate, ...], tuple[int, .
     return tuple(order), tuple(frames)
 
 
-def compound_loop(primitives, *, length: int, tolerance: int = 0, max_primitives: int = 24,
-                  keep: int = 6) -> CompoundLoop | None:
+def compound_loop(
+    primitives, *, length: int, tolerance: int = 0, max_primitives: int = 24, keep: int = 6
+) -> CompoundLoop | None:
     """The cheapest compound loop of a requested length, by dynamic programming.
 
     Parameters

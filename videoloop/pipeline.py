@@ -29,7 +29,7 @@ import dataclasses
 import os
 import threading
 import time
-from typing import Callable, Iterator
+from collections.abc import Callable, Iterator
 
 import numpy as np
 
@@ -50,16 +50,26 @@ from .similarity import (
     FeatureConfig,
     assemble_features,
     banded_distances,
+    default_sigma,
     dense_to_lags,
     distance_matrix,
     filter_diagonals,
     filter_lags,
     thumbnail,
     transition_probabilities,
-    default_sigma,
 )
 from .source import VideoInfo, open_source, prefetched
-from .track import Box, CropPlan, Track, TrackConfig, box_from_alpha, crop_rgba, crop_window, make_track, plan_crop
+from .track import (
+    Box,
+    CropPlan,
+    Track,
+    TrackConfig,
+    box_from_alpha,
+    crop_rgba,
+    crop_window,
+    make_track,
+    plan_crop,
+)
 
 __all__ = ["FindConfig", "LoopResult", "find_loop", "iter_loop_rgba", "Progress"]
 
@@ -168,18 +178,28 @@ class FindConfig:
 
     def params(self) -> dict:
         """JSON-able record of the settings (the plate by path only)."""
-        matte = {f.name: getattr(self.matte, f.name) for f in dataclasses.fields(self.matte)
-                 if f.name != "background"}
+        matte = {
+            f.name: getattr(self.matte, f.name)
+            for f in dataclasses.fields(self.matte)
+            if f.name != "background"
+        }
         return {
             "matte": _jsonable(matte),
             "track": dataclasses.asdict(self.track),
             "features": dataclasses.asdict(self.features),
             "loop": dataclasses.asdict(self.loop),
-            "fps": self.fps, "start": self.start, "end": self.end,
-            "analysis_size": self.analysis_size, "margin_frac": self.margin_frac,
-            "align": self.align, "filter_m": self.filter_m, "sigma": self.sigma,
-            "dense_limit": self.dense_limit, "pilot_frames": self.pilot_frames,
-            "background_path": self.background_path, "compound_length": self.compound_length,
+            "fps": self.fps,
+            "start": self.start,
+            "end": self.end,
+            "analysis_size": self.analysis_size,
+            "margin_frac": self.margin_frac,
+            "align": self.align,
+            "filter_m": self.filter_m,
+            "sigma": self.sigma,
+            "dense_limit": self.dense_limit,
+            "pilot_frames": self.pilot_frames,
+            "background_path": self.background_path,
+            "compound_length": self.compound_length,
         }
 
 
@@ -322,8 +342,10 @@ def find_loop(source, config: FindConfig = FindConfig(), *, progress: Progress |
     track = Track(
         frames=track_a.frames,
         boxes=tuple(_scale_box(b, to_full, (info.width, info.height)) for b in track_a.boxes),
-        usable=track_a.usable, reasons=track_a.reasons,
-        ground_speed_px=track_a.ground_speed_px * to_full, frame_size=(info.width, info.height),
+        usable=track_a.usable,
+        reasons=track_a.reasons,
+        ground_speed_px=track_a.ground_speed_px * to_full,
+        frame_size=(info.width, info.height),
     )
     crop = plan_crop(track, margin_frac=config.margin_frac, align=config.align)
     features = _features(scan.thumbs, track_a, scale, config)
@@ -332,8 +354,11 @@ def find_loop(source, config: FindConfig = FindConfig(), *, progress: Progress |
     t3 = time.perf_counter()
     _, hi = config.loop.length_limits(info.fps, decoded)
     dp, dp_lags = _filtered_distances(features, track.usable, max_lag=max(2, hi + 1), config=config)
-    sigma = config.sigma if config.sigma is not None else (
-        default_sigma(dp) if dp is not None else default_sigma(dp_lags[:, 1:]))
+    sigma = (
+        config.sigma
+        if config.sigma is not None
+        else (default_sigma(dp) if dp is not None else default_sigma(dp_lags[:, 1:]))
+    )
     timings["distances"] = time.perf_counter() - t3
 
     t4 = time.perf_counter()
@@ -347,11 +372,21 @@ def find_loop(source, config: FindConfig = FindConfig(), *, progress: Progress |
     timings["selection"] = time.perf_counter() - t4
     timings["total"] = time.perf_counter() - t0
     return LoopResult(
-        info=info, decoded_frames=decoded, loop=sel.best,
+        info=info,
+        decoded_frames=decoded,
+        loop=sel.best,
         good=sel.good if compound is None else bool(compound.worst_seam_ratio <= config.loop.max_seam),
-        selection=sel, compound=compound, track=track, crop=crop, matte=model,
-        frames=np.asarray(scan.frames), dp=dp, dp_lags=dp_lags, sigma=float(sigma),
-        timings_s={k: round(v, 4) for k, v in timings.items()}, config=config,
+        selection=sel,
+        compound=compound,
+        track=track,
+        crop=crop,
+        matte=model,
+        frames=np.asarray(scan.frames),
+        dp=dp,
+        dp_lags=dp_lags,
+        sigma=float(sigma),
+        timings_s={k: round(v, 4) for k, v in timings.items()},
+        config=config,
         pilot_frames=tuple(int(i) for i in pilot_idx),
     )
 
@@ -437,8 +472,11 @@ class _Analyser:
         model = self.model
         h, w = frame.shape[:2]
         window, alpha = self.window, None
-        if (window is not None and self.since_full < _ROI_FULL_EVERY
-                and not model.anything_outside(frame, window)):
+        if (
+            window is not None
+            and self.since_full < _ROI_FULL_EVERY
+            and not model.anything_outside(frame, window)
+        ):
             alpha = model.alpha_in(frame, window)
             if not model.window_is_clear(alpha, window, (h, w)):
                 alpha = None
@@ -450,13 +488,18 @@ class _Analyser:
         sub_box, area = box_from_alpha(alpha, threshold=self.threshold)
         box = thumb = None
         if sub_box is not None:
-            box = Box(sub_box.top + window.top, sub_box.left + window.left,
-                      sub_box.bottom + window.top, sub_box.right + window.left)
+            box = Box(
+                sub_box.top + window.top,
+                sub_box.left + window.left,
+                sub_box.bottom + window.top,
+                sub_box.right + window.left,
+            )
             inner = (slice(sub_box.top, sub_box.bottom), slice(sub_box.left, sub_box.right))
             sub_alpha = alpha[inner]
-            colour = model.premultiplied(frame[box.top:box.bottom, box.left:box.right], sub_alpha)
-            t = thumbnail(colour, sub_alpha, Box(0, 0, box.height, box.width), scale=self.scale,
-                          premultiplied=True)
+            colour = model.premultiplied(frame[box.top : box.bottom, box.left : box.right], sub_alpha)
+            t = thumbnail(
+                colour, sub_alpha, Box(0, 0, box.height, box.width), scale=self.scale, premultiplied=True
+            )
             thumb = np.clip(t * self._TO_BYTES + 0.5, 0, 255).astype(np.uint8)
         self.window = _next_window(box, self.previous, (h, w))
         self.previous = box
@@ -550,11 +593,22 @@ def _next_window(box: Box | None, previous: Box | None, shape: tuple[int, int]) 
         return None
     h, w = shape
     pad = max(_ROI_MIN_PAD, int(_ROI_PAD_FRAC * max(box.height, box.width)))
-    moved = (0, 0, 0, 0) if previous is None else (
-        abs(box.top - previous.top), abs(box.left - previous.left),
-        abs(box.bottom - previous.bottom), abs(box.right - previous.right))
-    win = Box(max(0, box.top - pad - 2 * moved[0]), max(0, box.left - pad - 2 * moved[1]),
-              min(h, box.bottom + pad + 2 * moved[2]), min(w, box.right + pad + 2 * moved[3]))
+    moved = (
+        (0, 0, 0, 0)
+        if previous is None
+        else (
+            abs(box.top - previous.top),
+            abs(box.left - previous.left),
+            abs(box.bottom - previous.bottom),
+            abs(box.right - previous.right),
+        )
+    )
+    win = Box(
+        max(0, box.top - pad - 2 * moved[0]),
+        max(0, box.left - pad - 2 * moved[1]),
+        min(h, box.bottom + pad + 2 * moved[2]),
+        min(w, box.right + pad + 2 * moved[3]),
+    )
     if win.height * win.width > _ROI_MAX_AREA * h * w:
         return None
     return win
@@ -581,7 +635,9 @@ def _features(thumbs: list, track_a: Track, scale: float, config: FindConfig) ->
             placements.append((0, 0))
             continue
         win = crop_window(box, plan_a)
-        placements.append((int(round((box.top - win.top) * scale)), int(round((box.left - win.left) * scale))))
+        placements.append(
+            (int(round((box.top - win.top) * scale)), int(round((box.left - win.left) * scale)))
+        )
     to_unit = np.array([1, 1, 1, 1 / 255.0], np.float32)
 
     def patches():
@@ -594,8 +650,9 @@ def _features(thumbs: list, track_a: Track, scale: float, config: FindConfig) ->
     d = canvas[0] * canvas[1] * (3 if config.features.colour else 1)
     # long clips: float16 halves the memory; distances are computed in float32 blocks
     dtype = np.float16 if len(thumbs) * d * 4 > _FLOAT16_ABOVE_BYTES else np.float32
-    return assemble_features(patches(), placements, canvas_size=canvas, config=config.features,
-                             n=len(thumbs), dtype=dtype)
+    return assemble_features(
+        patches(), placements, canvas_size=canvas, config=config.features, n=len(thumbs), dtype=dtype
+    )
 
 
 def _filtered_distances(features, usable, *, max_lag: int, config: FindConfig):
@@ -631,22 +688,40 @@ def _whole_gif_loop(features, usable, frames, sel: Selection, config: FindConfig
         return None
     period = sel.period
     if period is not None:
-        period = dataclasses.replace(period, choice=period.choice + (
-            f"; no loop inside the clip is good ({sel.verdict}), but the GIF loops as a whole: "
-            f"its last-to-first jump is {ratio:.2f} ordinary steps"))
-    return dataclasses.replace(sel, best=cand, good=True, period=period, alternatives=tuple(
-        c for c in (sel.best, *sel.alternatives) if c is not None)[: config.loop.alternatives], verdict="")
+        period = dataclasses.replace(
+            period,
+            choice=period.choice
+            + (
+                f"; no loop inside the clip is good ({sel.verdict}), but the GIF loops as a whole: "
+                f"its last-to-first jump is {ratio:.2f} ordinary steps"
+            ),
+        )
+    return dataclasses.replace(
+        sel,
+        best=cand,
+        good=True,
+        period=period,
+        alternatives=tuple(c for c in (sel.best, *sel.alternatives) if c is not None)[
+            : config.loop.alternatives
+        ],
+        verdict="",
+    )
 
 
 def _compound(dp_lags, sel: Selection, first: int, config: FindConfig) -> CompoundLoop:
     lo, hi = sel.length_limits
-    prims = [dataclasses.replace(c, start=c.start + first, stop=c.stop + first)
-             for c in primitive_loops(dp_lags, min_length=lo, max_length=hi)]
+    prims = [
+        dataclasses.replace(c, start=c.start + first, stop=c.stop + first)
+        for c in primitive_loops(dp_lags, min_length=lo, max_length=hi)
+    ]
     compound = compound_loop(prims, length=config.compound_length)
     if compound is None:
-        raise NoLoopFound(None, config.loop.max_seam,
-                          f"no compound loop of {config.compound_length} frames can be built from the "
-                          f"cheapest primitive loops")
+        raise NoLoopFound(
+            None,
+            config.loop.max_seam,
+            f"no compound loop of {config.compound_length} frames can be built from the "
+            f"cheapest primitive loops",
+        )
     return compound
 
 
@@ -659,11 +734,14 @@ def _offset_selection(sel: Selection, first: int) -> Selection:
             return None
         return dataclasses.replace(c, start=c.start + first, stop=c.stop + first)
 
-    return dataclasses.replace(sel, best=move(sel.best), alternatives=tuple(move(c) for c in sel.alternatives))
+    return dataclasses.replace(
+        sel, best=move(sel.best), alternatives=tuple(move(c) for c in sel.alternatives)
+    )
 
 
-def iter_loop_rgba(report, *, frames=None, source=None, model=None, progress: Progress | None = None
-                   ) -> Iterator[tuple[int, np.ndarray]]:
+def iter_loop_rgba(
+    report, *, frames=None, source=None, model=None, progress: Progress | None = None
+) -> Iterator[tuple[int, np.ndarray]]:
     """Re-read a loop's frames at full resolution as aligned RGBA crops.
 
     Parameters
@@ -747,8 +825,12 @@ def _export_crop(model, frame: np.ndarray, window: Box) -> np.ndarray:
     """
     h, w = frame.shape[:2]
     grow = _EXPORT_PAD + 2 * edge_radius((h, w), model.config.edge_frac) + 3
-    region = Box(max(0, window.top - grow), max(0, window.left - grow),
-                 min(h, window.bottom + grow), min(w, window.right + grow))
+    region = Box(
+        max(0, window.top - grow),
+        max(0, window.left - grow),
+        min(h, window.bottom + grow),
+        min(w, window.right + grow),
+    )
     alpha = None
     if region.height > 0 and region.width > 0 and region.height * region.width <= _ROI_MAX_AREA * h * w:
         alpha = model.alpha_in(frame, region)
@@ -756,9 +838,13 @@ def _export_crop(model, frame: np.ndarray, window: Box) -> np.ndarray:
             alpha = None
     if alpha is None:
         region, alpha = Box(0, 0, h, w), model.alpha(frame)
-    sub = frame[region.top:region.bottom, region.left:region.right]
-    moved = Box(window.top - region.top, window.left - region.left,
-                window.bottom - region.top, window.right - region.left)
+    sub = frame[region.top : region.bottom, region.left : region.right]
+    moved = Box(
+        window.top - region.top,
+        window.left - region.left,
+        window.bottom - region.top,
+        window.right - region.left,
+    )
     return _unspilled_crop(model, sub, alpha, moved)
 
 
@@ -789,8 +875,10 @@ def refit_matte(report, path):
     try:
         if isinstance(m.get("key"), list):
             m["key"] = tuple(m["key"])
-        cfg = MatteConfig(**{k: v for k, v in m.items() if k in {f.name for f in dataclasses.fields(MatteConfig)}},
-                          background=plate)
+        cfg = MatteConfig(
+            **{k: v for k, v in m.items() if k in {f.name for f in dataclasses.fields(MatteConfig)}},
+            background=plate,
+        )
         size = int(params["analysis_size"])
     except (TypeError, ValueError, KeyError) as err:
         raise InputUnreadable(report.path, f"the report's matte settings are damaged ({err})") from err
@@ -809,4 +897,3 @@ def thesis_line(total_frames: int, loop: LoopCandidate) -> str:
     'Total frames: 131, best frames: 88-55, range: 33'
     """
     return f"Total frames: {total_frames}, best frames: {loop.stop}-{loop.start}, range: {loop.stop - loop.start}"
-

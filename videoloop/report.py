@@ -83,19 +83,29 @@ def report_dict(result, *, files: dict | None = None) -> dict:
     period = sel.period
     src_path = info.path if "%" in info.path or "*" in info.path else str(Path(info.path).resolve())
     track = []
-    for f, b, u, r, s in zip(result.track.frames, result.track.boxes, result.track.usable,
-                             result.track.reasons, result.track.ground_speed_px):
-        track.append({
-            "frame": int(f), "box": b.as_list() if b is not None else None, "usable": bool(u),
-            "reason": r, "ground_speed_px": None if not math.isfinite(s) else round(float(s), 3),
-        })
+    for f, b, u, r, s in zip(
+        result.track.frames,
+        result.track.boxes,
+        result.track.usable,
+        result.track.reasons,
+        result.track.ground_speed_px,
+    ):
+        track.append(
+            {
+                "frame": int(f),
+                "box": b.as_list() if b is not None else None,
+                "usable": bool(u),
+                "reason": r,
+                "ground_speed_px": None if not math.isfinite(s) else round(float(s), 3),
+            }
+        )
     profile = None
     if period is not None:
         profile = [None if not math.isfinite(v) else round(float(v), 4) for v in period.profile]
     return {
         "version": REPORT_VERSION,
         "tool": f"videoloop {__version__}",
-        "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+        "created": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
         "source": {
             "path": src_path,
             "name": Path(info.path).name,
@@ -113,8 +123,12 @@ def report_dict(result, *, files: dict | None = None) -> dict:
         },
         "summary": thesis_line(info.n_frames, result.loop) if result.loop is not None else None,
         "loop": loop,
-        "alternatives": [_candidate(c, fps, good=bool(c.seam_ratio <= sel.max_seam)) for c in sel.alternatives],
-        "compound": None if result.compound is None else {
+        "alternatives": [
+            _candidate(c, fps, good=bool(c.seam_ratio <= sel.max_seam)) for c in sel.alternatives
+        ],
+        "compound": None
+        if result.compound is None
+        else {
             "length": result.compound.length,
             "seconds": round(result.compound.length / fps, 4),
             "cost": round(result.compound.cost, 6),
@@ -123,7 +137,9 @@ def report_dict(result, *, files: dict | None = None) -> dict:
             "transitions": [_candidate(c, fps) for c in result.compound.transitions],
             "frames": list(result.compound.frames),
         },
-        "period": None if period is None else {
+        "period": None
+        if period is None
+        else {
             "frames": period.period_frames,
             "step_frames": period.step_frames,
             "minima": list(period.minima),
@@ -131,8 +147,11 @@ def report_dict(result, *, files: dict | None = None) -> dict:
             "gait": cfg.loop.gait,
             "lag_profile": profile,
         },
-        "thresholds": {"max_seam": sel.max_seam, "min_length": sel.length_limits[0],
-                       "max_length": sel.length_limits[1]},
+        "thresholds": {
+            "max_seam": sel.max_seam,
+            "min_length": sel.length_limits[0],
+            "max_length": sel.length_limits[1],
+        },
         "verdict": sel.verdict,
         "usable": [list(r) for r in result.track.runs()],
         "track": track,
@@ -162,33 +181,60 @@ def mocap_report_dict(result, *, files: dict | None = None) -> dict:
     return {
         "version": REPORT_VERSION,
         "tool": f"videoloop {__version__}",
-        "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+        "created": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
         "source": {
-            "path": result.path, "name": Path(result.path).name, "kind": "bvh", "fps": fps,
-            "fps_assumed": False, "total_frames": n, "decoded_frames": n,
-            "width": MOCAP_RENDER.width, "height": MOCAP_RENDER.height,
-            "duration_s": round(n / fps, 4), "frame_delays_s": None, "trim": {"start": 0, "end": n - 1},
+            "path": result.path,
+            "name": Path(result.path).name,
+            "kind": "bvh",
+            "fps": fps,
+            "fps_assumed": False,
+            "total_frames": n,
+            "decoded_frames": n,
+            "width": MOCAP_RENDER.width,
+            "height": MOCAP_RENDER.height,
+            "duration_s": round(n / fps, 4),
+            "frame_delays_s": None,
+            "trim": {"start": 0, "end": n - 1},
             "joints": len(motion.skeleton.names) if hasattr(motion.skeleton, "names") else None,
             **source_fingerprint(result.path),
         },
         "summary": thesis_line(n, result.loop) if result.loop is not None else None,
         "loop": loop,
-        "alternatives": [_candidate(c, fps, good=bool(c.seam_ratio <= sel.max_seam)) for c in sel.alternatives],
+        "alternatives": [
+            _candidate(c, fps, good=bool(c.seam_ratio <= sel.max_seam)) for c in sel.alternatives
+        ],
         "compound": None,
-        "period": None if period is None else {
-            "frames": period.period_frames, "step_frames": period.step_frames, "minima": list(period.minima),
-            "choice": period.choice + ("" if not math.isfinite(result.stride_frames) else
-                                       f"; the feet measure a stride of {result.stride_frames:.1f} frames"),
+        "period": None
+        if period is None
+        else {
+            "frames": period.period_frames,
+            "step_frames": period.step_frames,
+            "minima": list(period.minima),
+            "choice": period.choice
+            + (
+                ""
+                if not math.isfinite(result.stride_frames)
+                else f"; the feet measure a stride of {result.stride_frames:.1f} frames"
+            ),
             "gait": "any (pose features tell the legs apart)",
             "lag_profile": [None if not math.isfinite(v) else round(float(v), 4) for v in period.profile],
         },
-        "thresholds": {"max_seam": sel.max_seam, "min_length": sel.length_limits[0],
-                       "max_length": sel.length_limits[1]},
+        "thresholds": {
+            "max_seam": sel.max_seam,
+            "min_length": sel.length_limits[0],
+            "max_length": sel.length_limits[1],
+        },
         "verdict": sel.verdict,
         "usable": [[0, n - 1]],
         "track": [],
-        "crop": {"width": MOCAP_RENDER.width, "height": MOCAP_RENDER.height,
-                 "ground_line": mocap_ground_line(result.motion), "margin": 0, "align": "feet", "floor_y": None},
+        "crop": {
+            "width": MOCAP_RENDER.width,
+            "height": MOCAP_RENDER.height,
+            "ground_line": mocap_ground_line(result.motion),
+            "margin": 0,
+            "align": "feet",
+            "floor_y": None,
+        },
         "matte": {"method": "none", "picked": "mocap: the figure is drawn, not matted"},
         "params": {"loop": dataclasses.asdict(result.config), "render": dataclasses.asdict(MOCAP_RENDER)},
         "timings_s": {},
@@ -202,8 +248,15 @@ def write_report(report: dict, path) -> None:
 
 
 _REQUIRED = {
-    "version": int, "source": dict, "loop": (dict, type(None)), "alternatives": list,
-    "usable": list, "track": list, "crop": dict, "matte": dict, "params": dict,
+    "version": int,
+    "source": dict,
+    "loop": (dict, type(None)),
+    "alternatives": list,
+    "usable": list,
+    "track": list,
+    "crop": dict,
+    "matte": dict,
+    "params": dict,
 }
 
 
@@ -245,7 +298,9 @@ class LoopReport:
             try:
                 return [int(i) for i in compound["frames"]]
             except (KeyError, TypeError, ValueError, AttributeError) as err:
-                raise InputUnreadable(self.path, "is damaged: 'compound.frames' is not a list of frames") from err
+                raise InputUnreadable(
+                    self.path, "is damaged: 'compound.frames' is not a list of frames"
+                ) from err
         if self.loop is None:
             raise InputUnreadable(self.path, "the report has no loop to export")
         return list(range(int(self.loop["start"]), int(self.loop["stop"]) + 1))
@@ -253,9 +308,14 @@ class LoopReport:
     def crop_plan(self) -> CropPlan:
         c = self.data["crop"]
         try:
-            return CropPlan(width=int(c["width"]), height=int(c["height"]),
-                            ground_line=int(c["ground_line"]), margin=int(c.get("margin", 0)),
-                            align=c.get("align", "feet"), floor_y=c.get("floor_y"))
+            return CropPlan(
+                width=int(c["width"]),
+                height=int(c["height"]),
+                ground_line=int(c["ground_line"]),
+                margin=int(c.get("margin", 0)),
+                align=c.get("align", "feet"),
+                floor_y=c.get("floor_y"),
+            )
         except (KeyError, TypeError, ValueError, AttributeError) as err:
             raise InputUnreadable(self.path, f"the report's crop is damaged ({err})") from err
 
@@ -301,7 +361,9 @@ def load_report(location) -> LoopReport:
         if not isinstance(data[key], kind):
             raise InputUnreadable(path, f"is damaged: '{key}' has the wrong type")
     if data["version"] != REPORT_VERSION:
-        raise InputUnreadable(path, f"has version {data['version']!r}; this videoloop reads version {REPORT_VERSION}")
+        raise InputUnreadable(
+            path, f"has version {data['version']!r}; this videoloop reads version {REPORT_VERSION}"
+        )
     src = data["source"]
     for key in ("path", "fps", "total_frames", "width", "height"):
         if key not in src:
@@ -351,14 +413,15 @@ def check_source(report: LoopReport, source=None) -> str:
         found = _moved_with_the_folder(report) if source is None else None
         if found is not None:
             return found  # its fingerprint was checked there
-        raise InputUnreadable(path, "the report's source clip is not there (moved?); give its new place with --source")
+        raise InputUnreadable(
+            path, "the report's source clip is not there (moved?); give its new place with --source"
+        )
     probe = target.parent if pattern else target
     want = src.get("sha256_head_tail")
     if want:
         got = source_fingerprint(probe)
         if got["sha256_head_tail"] != want or got["size_bytes"] != src.get("size_bytes"):
-            raise InputUnreadable(
-                path, "has changed since the report was made; run `videoloop find` again")
+            raise InputUnreadable(path, "has changed since the report was made; run `videoloop find` again")
     return path
 
 
@@ -378,4 +441,3 @@ def _moved_with_the_folder(report: LoopReport) -> str | None:
             if (got["size_bytes"], got["sha256_head_tail"]) == want:
                 return str(candidate)
     return None
-

@@ -21,9 +21,9 @@ import dataclasses
 import glob
 import os
 import re
+from collections.abc import Iterable, Iterator
 from fractions import Fraction
 from pathlib import Path
-from typing import Iterable, Iterator
 
 import cv2
 import numpy as np
@@ -114,7 +114,7 @@ class Source:
     def close(self) -> None:
         pass
 
-    def __enter__(self) -> "Source":
+    def __enter__(self) -> Source:
         return self
 
     def __exit__(self, *exc) -> None:
@@ -129,7 +129,9 @@ class Source:
         """``(width, height)`` of frames yielded with ``max_side``."""
         return _scaled_size(self.info.width, self.info.height, max_side)
 
-    def iter_frames(self, *, max_side: int | None = None, prefetch: int = 0) -> Iterator[tuple[int, np.ndarray]]:
+    def iter_frames(
+        self, *, max_side: int | None = None, prefetch: int = 0
+    ) -> Iterator[tuple[int, np.ndarray]]:
         """Yield ``(index, frame)`` for every frame in the trim range.
 
         Parameters
@@ -211,9 +213,9 @@ class Source:
             return np.zeros((0, size[1], size[0], 3), np.uint8)
         return np.stack([got[i] for i in wanted])
 
-
-    def iter_selected(self, indices: Iterable[int], *, max_side: int | None = None
-                      ) -> Iterator[tuple[int, np.ndarray]]:
+    def iter_selected(
+        self, indices: Iterable[int], *, max_side: int | None = None
+    ) -> Iterator[tuple[int, np.ndarray]]:
         """Read chosen frames again one at a time, in the order given.
 
         Each ascending run of `indices` is decoded in one pass (one seek, and
@@ -255,7 +257,8 @@ class Source:
                     break
             if pos < len(run):
                 raise InputUnreadable(
-                    self.info.path, f"frame {run[pos]} could not be decoded again; is the file damaged?")
+                    self.info.path, f"frame {run[pos]} could not be decoded again; is the file damaged?"
+                )
             k = end
 
 
@@ -358,8 +361,12 @@ class _VideoSource(Source):
         if fps is None and native_fps <= 0:
             raise InputUnreadable(path, "has no frame rate; give one with --fps")
         info = VideoInfo(
-            path=str(path), kind="gif" if is_gif else "video", n_frames=n,
-            fps=float(fps) if fps else native_fps, width=int(width), height=int(height),
+            path=str(path),
+            kind="gif" if is_gif else "video",
+            n_frames=n,
+            fps=float(fps) if fps else native_fps,
+            width=int(width),
+            height=int(height),
             frame_delays_s=delays,
         )
         s, e = _trim(info, start, end)
@@ -456,8 +463,7 @@ class _VideoSource(Source):
 
     def _decode(self, container, stream):
         try:
-            for frame in container.decode(stream):
-                yield frame
+            yield from container.decode(stream)
         except Exception:  # a damaged tail: stop where decoding stops (decoded_frames tells)
             return
 
@@ -503,8 +509,12 @@ class _ImageSource(Source):
         first = self._load(files[0])
         height, width = first.shape[:2]
         info = VideoInfo(
-            path=label, kind="images", n_frames=len(files),
-            fps=float(fps) if fps else DEFAULT_IMAGE_FPS, width=width, height=height,
+            path=label,
+            kind="images",
+            n_frames=len(files),
+            fps=float(fps) if fps else DEFAULT_IMAGE_FPS,
+            width=width,
+            height=height,
             fps_assumed=fps is None,
         )
         s, e = _trim(info, start, end)
@@ -516,7 +526,9 @@ class _ImageSource(Source):
         if img is None:
             raise InputUnreadable(path, "not a readable image")
         if img.dtype != np.uint8:
-            img = (img.astype(np.float32) * (255.0 / np.iinfo(img.dtype).max if img.dtype.kind == "u" else 255.0))
+            img = img.astype(np.float32) * (
+                255.0 / np.iinfo(img.dtype).max if img.dtype.kind == "u" else 255.0
+            )
             img = np.clip(img, 0, 255).astype(np.uint8)
         if img.ndim == 2:
             return cv2.cvtColor(img, cv2.COLOR_GRAY2RGB)
@@ -570,7 +582,7 @@ def _images_from_pattern(pattern: str) -> list[Path]:
     m = re.search(r"%0?(\d*)d", pattern)
     if not m:
         return sorted(Path(p) for p in glob.glob(pattern))
-    regex = re.escape(pattern[: m.start()]) + r"(\d+)" + re.escape(pattern[m.end():])
+    regex = re.escape(pattern[: m.start()]) + r"(\d+)" + re.escape(pattern[m.end() :])
     folder = Path(pattern).parent
     if not folder.is_dir():
         return []
@@ -616,8 +628,9 @@ def _short(err: BaseException) -> str:
     return text[:160]
 
 
-def open_source(path, *, fps: float | None = None, start: int | None = None,
-                end: int | None = None) -> Source:
+def open_source(
+    path, *, fps: float | None = None, start: int | None = None, end: int | None = None
+) -> Source:
     """Open a clip for streaming.
 
     Parameters

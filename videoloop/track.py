@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -54,18 +54,20 @@ class Box:
     def center_x(self) -> float:
         return (self.left + self.right) / 2.0
 
-    def scaled(self, factor: float) -> "Box":
+    def scaled(self, factor: float) -> Box:
         """The box in a frame ``factor`` times larger (outward rounding)."""
         return Box(
-            math.floor(self.top * factor), math.floor(self.left * factor),
-            math.ceil(self.bottom * factor), math.ceil(self.right * factor),
+            math.floor(self.top * factor),
+            math.floor(self.left * factor),
+            math.ceil(self.bottom * factor),
+            math.ceil(self.right * factor),
         )
 
     def as_list(self) -> list[int]:
         return [self.top, self.left, self.bottom, self.right]
 
     @classmethod
-    def from_list(cls, values: Sequence[int]) -> "Box":
+    def from_list(cls, values: Sequence[int]) -> Box:
         top, left, bottom, right = (int(v) for v in values)
         if bottom <= top or right <= left:
             raise ValueError(f"box {list(values)!r} is empty or inverted")
@@ -127,7 +129,7 @@ def box_from_alpha(alpha: np.ndarray, *, threshold: float = 0.3) -> tuple[Box | 
     if rows.size == 0:
         return None, 0
     cols = np.flatnonzero(mask.any(axis=0))
-    area = int(np.count_nonzero(mask[rows[0]:rows[-1] + 1, cols[0]:cols[-1] + 1]))
+    area = int(np.count_nonzero(mask[rows[0] : rows[-1] + 1, cols[0] : cols[-1] + 1]))
     return Box(int(rows[0]), int(cols[0]), int(rows[-1]) + 1, int(cols[-1]) + 1), area
 
 
@@ -173,8 +175,14 @@ def usable_runs(usable: np.ndarray) -> list[tuple[int, int]]:
     return [(int(a), int(b) - 1) for a, b in zip(edges[::2], edges[1::2])]
 
 
-def make_track(frames: Sequence[int], boxes: Sequence[Box | None], areas: Sequence[int], *,
-               frame_size: tuple[int, int], config: TrackConfig = TrackConfig()) -> Track:
+def make_track(
+    frames: Sequence[int],
+    boxes: Sequence[Box | None],
+    areas: Sequence[int],
+    *,
+    frame_size: tuple[int, int],
+    config: TrackConfig = TrackConfig(),
+) -> Track:
     """Decide which frames are usable and measure the ground speed.
 
     Parameters
@@ -198,8 +206,9 @@ def make_track(frames: Sequence[int], boxes: Sequence[Box | None], areas: Sequen
             reasons.append("missing")
         elif area < min_area:
             reasons.append("small")
-        elif config.require_inside and (box.top < e or box.left < e or box.bottom > height - e
-                                        or box.right > width - e):
+        elif config.require_inside and (
+            box.top < e or box.left < e or box.bottom > height - e or box.right > width - e
+        ):
             reasons.append("edge")
         else:
             usable[k] = True
@@ -209,16 +218,20 @@ def make_track(frames: Sequence[int], boxes: Sequence[Box | None], areas: Sequen
     for a, b in usable_runs(usable):
         if b - a < 2:
             continue
-        x = centre[a:b + 1]
+        x = centre[a : b + 1]
         # the centre line wobbles with the limbs: smooth over a few frames first
         win = min(x.size, 9) | 1
         padded = np.pad(x, win // 2, mode="edge")
         smooth = np.convolve(padded, np.ones(win) / win, mode="valid")
         local = np.gradient(smooth) if x.size > 1 else np.zeros(1)
-        speed[a:b + 1] = local
+        speed[a : b + 1] = local
     return Track(
-        frames=tuple(int(f) for f in frames), boxes=tuple(boxes), usable=usable,
-        reasons=tuple(reasons), ground_speed_px=speed, frame_size=(int(width), int(height)),
+        frames=tuple(int(f) for f in frames),
+        boxes=tuple(boxes),
+        usable=usable,
+        reasons=tuple(reasons),
+        ground_speed_px=speed,
+        frame_size=(int(width), int(height)),
     )
 
 
@@ -283,8 +296,9 @@ def plan_crop(track: Track, *, margin_frac: float = 0.08, align: str = "feet") -
     width += width % 2
     height = max_h + 2 * margin
     height += height % 2
-    return CropPlan(width=width, height=height, ground_line=height - margin, margin=margin,
-                    align=align, floor_y=floor_y)
+    return CropPlan(
+        width=width, height=height, ground_line=height - margin, margin=margin, align=align, floor_y=floor_y
+    )
 
 
 def crop_window(box: Box, plan: CropPlan) -> Box:
@@ -321,7 +335,7 @@ def crop_rgba(frame: np.ndarray, alpha: np.ndarray, window: Box) -> np.ndarray:
     bottom, right = min(window.bottom, h), min(window.right, w)
     if bottom <= top or right <= left:
         return out
-    dst = out[top - window.top:bottom - window.top, left - window.left:right - window.left]
+    dst = out[top - window.top : bottom - window.top, left - window.left : right - window.left]
     dst[..., :3] = frame[top:bottom, left:right]
     dst[..., 3] = np.clip(alpha[top:bottom, left:right] * 255.0 + 0.5, 0, 255).astype(np.uint8)
     return out

@@ -35,12 +35,20 @@ def _register() -> None:
     from . import find as _find
 
     cli.add_command(_find.find)
-    from . import export as _export; cli.add_command(_export.export)
+    from . import export as _export
+
+    cli.add_command(_export.export)
     cli.add_command(_export.splice)
     cli.add_command(_export.composite)
-    from . import library as _library; cli.add_command(_library.library)
-    from . import mocap as _mocap; cli.add_command(_mocap.mocap)
-    from . import style as _style; cli.add_command(_style.style)
+    from . import library as _library
+
+    cli.add_command(_library.library)
+    from . import mocap as _mocap
+
+    cli.add_command(_mocap.mocap)
+    from . import style as _style
+
+    cli.add_command(_style.style)
 
 
 _register()

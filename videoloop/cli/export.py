@@ -45,37 +45,104 @@ def _background_option(help_text):
 @click.argument("loop_dir", type=InputPath("folder"))
 @click.option("--plate", is_flag=True, help="Photo plate: plate.png and plate.pdf.")
 @click.option("--gif", is_flag=True, help="loop.gif: loops forever at the true rate, one palette.")
-@click.option("--movie", is_flag=True,
-              help="loop.mp4 (H.264, yuv420p, plays everywhere); with --background transparent "
-                   "loop.webm (VP9 with alpha), or ProRes 4444 loop.mov with --movie-format mov.")
-@click.option("--frames", "frames_", is_flag=True, help="frames/: numbered RGBA PNGs loop.0001.png ... + loop.json.")
-@click.option("--rotoscope", is_flag=True,
-              help="rotoscope/: the RGBA sequence plus import_loop.py (Blender) and import_loop_maya.py (Maya).")
-@click.option("--every", type=click.IntRange(min=1), default=1, show_default=True,
-              help="Keep every K-th frame (a stylised cycle, played at fps/K).")
-@_background_option("Background of the plate, GIF and movie (frames and rotoscope keep alpha). "
-                    "Default: the plate's style, white GIF and movie.")
-@click.option("--start-at", type=_StartAt(), default="first", show_default=True,
-              help="Begin the cycle at the loop's first frame, the contact frame (front foot lands), "
-                   "or loop position N (0-based).")
+@click.option(
+    "--movie",
+    is_flag=True,
+    help="loop.mp4 (H.264, yuv420p, plays everywhere); with --background transparent "
+    "loop.webm (VP9 with alpha), or ProRes 4444 loop.mov with --movie-format mov.",
+)
+@click.option(
+    "--frames", "frames_", is_flag=True, help="frames/: numbered RGBA PNGs loop.0001.png ... + loop.json."
+)
+@click.option(
+    "--rotoscope",
+    is_flag=True,
+    help="rotoscope/: the RGBA sequence plus import_loop.py (Blender) and import_loop_maya.py (Maya).",
+)
+@click.option(
+    "--every",
+    type=click.IntRange(min=1),
+    default=1,
+    show_default=True,
+    help="Keep every K-th frame (a stylised cycle, played at fps/K).",
+)
+@_background_option(
+    "Background of the plate, GIF and movie (frames and rotoscope keep alpha). "
+    "Default: the plate's style, white GIF and movie."
+)
+@click.option(
+    "--start-at",
+    type=_StartAt(),
+    default="first",
+    show_default=True,
+    help="Begin the cycle at the loop's first frame, the contact frame (front foot lands), "
+    "or loop position N (0-based).",
+)
 @click.option("--cols", type=click.IntRange(min=1), help="Plate: cells per row (default: automatic).")
-@click.option("--style", type=click.Choice(["muybridge", "clean"]), default="muybridge", show_default=True,
-              help="Plate: dark with a measuring grid, or white for printing.")
-@click.option("--cell-height", type=click.IntRange(16, 4000), default=240, show_default=True,
-              help="Plate: height of each frame in pixels (600 prints 2 inches tall at 300 dpi).")
-@click.option("--max-size", type=click.IntRange(min=2), help="GIF and movie: longer side at most this many pixels.")
+@click.option(
+    "--style",
+    type=click.Choice(["muybridge", "clean"]),
+    default="muybridge",
+    show_default=True,
+    help="Plate: dark with a measuring grid, or white for printing.",
+)
+@click.option(
+    "--cell-height",
+    type=click.IntRange(16, 4000),
+    default=240,
+    show_default=True,
+    help="Plate: height of each frame in pixels (600 prints 2 inches tall at 300 dpi).",
+)
+@click.option(
+    "--max-size", type=click.IntRange(min=2), help="GIF and movie: longer side at most this many pixels."
+)
 @click.option("--repeat", type=click.IntRange(min=1), help="Movie: play the loop N times (default 1).")
-@click.option("--duration", type=click.FloatRange(min=0, min_open=True), help="Movie: fill S seconds instead.")
-@click.option("--movie-format", type=click.Choice(["auto", "mp4", "webm", "mov"]), default="auto", show_default=True,
-              help="auto: mp4, or webm when the background is transparent; mov: ProRes (4444 with alpha when transparent, else 422 HQ).")
+@click.option(
+    "--duration", type=click.FloatRange(min=0, min_open=True), help="Movie: fill S seconds instead."
+)
+@click.option(
+    "--movie-format",
+    type=click.Choice(["auto", "mp4", "webm", "mov"]),
+    default="auto",
+    show_default=True,
+    help=(
+        "auto: mp4, or webm when the background is transparent; "
+        "mov: ProRes (4444 with alpha when transparent, else 422 HQ)."
+    ),
+)
 @click.option("--source", type=click.Path(path_type=Path), help="Where the source clip is now, if it moved.")
-@click.option("-o", "--output", type=click.Path(file_okay=False, path_type=Path),
-              help="Folder for the outputs (default: LOOP_DIR itself).")
+@click.option(
+    "-o",
+    "--output",
+    type=click.Path(file_okay=False, path_type=Path),
+    help="Folder for the outputs (default: LOOP_DIR itself).",
+)
 @force_option
 @json_option
 @quiet_option
-def export(loop_dir, plate, gif, movie, frames_, rotoscope, every, background, start_at, cols, style,
-           cell_height, max_size, repeat, duration, movie_format, source, output, force, as_json, quiet):
+def export(
+    loop_dir,
+    plate,
+    gif,
+    movie,
+    frames_,
+    rotoscope,
+    every,
+    background,
+    start_at,
+    cols,
+    style,
+    cell_height,
+    max_size,
+    repeat,
+    duration,
+    movie_format,
+    source,
+    output,
+    force,
+    as_json,
+    quiet,
+):
     """Export a found loop again from LOOP_DIR/report.json, without recomputing it.
 
     Only the loop's frames are read again from the source clip (an error says
@@ -86,23 +153,43 @@ def export(loop_dir, plate, gif, movie, frames_, rotoscope, every, background, s
     from ..export.run import ExportConfig, export_loop
     from ..report import load_report
 
-    outputs = tuple(name for name, on in (("plate", plate), ("gif", gif), ("movie", movie),
-                                          ("frames", frames_), ("rotoscope", rotoscope)) if on)
+    outputs = tuple(
+        name
+        for name, on in (
+            ("plate", plate),
+            ("gif", gif),
+            ("movie", movie),
+            ("frames", frames_),
+            ("rotoscope", rotoscope),
+        )
+        if on
+    )
     if not outputs:
-        raise click.UsageError("nothing to export: give one or more of --plate --gif --movie --frames --rotoscope")
+        raise click.UsageError(
+            "nothing to export: give one or more of --plate --gif --movie --frames --rotoscope"
+        )
     if repeat is not None and duration is not None:
         raise click.UsageError("give --repeat or --duration, not both")
     try:
-        config = ExportConfig(outputs=outputs, every=every, start_at=start_at, background=background,
-                              plate=PlateConfig(style=style, cols=cols, cell_height=cell_height),
-                              max_size=max_size, repeat=repeat, duration_s=duration, movie_format=movie_format)
+        config = ExportConfig(
+            outputs=outputs,
+            every=every,
+            start_at=start_at,
+            background=background,
+            plate=PlateConfig(style=style, cols=cols, cell_height=cell_height),
+            max_size=max_size,
+            repeat=repeat,
+            duration_s=duration,
+            movie_format=movie_format,
+        )
     except ValueError as err:
         raise click.BadParameter(str(err)) from err
     report = load_report(loop_dir)
     progress = Progress(quiet=quiet or as_json)
     try:
-        result = export_loop(report, output or loop_dir, config=config, source=source, force=force,
-                             progress=progress)
+        result = export_loop(
+            report, output or loop_dir, config=config, source=source, force=force, progress=progress
+        )
     except ValueError as err:
         raise click.UsageError(str(err)) from err
     finally:
@@ -111,8 +198,10 @@ def export(loop_dir, plate, gif, movie, frames_, rotoscope, every, background, s
         click.echo(json.dumps(result.as_dict(), indent=1))
     elif not quiet:
         thinned = f", every {result.every} frames" if result.every > 1 else ""
-        click.echo(f"{len(result.source_frames)} frames at {result.fps:.4g} fps, starting at source frame "
-                   f"{result.source_frames[0]} (loop position {result.start_position}){thinned}")
+        click.echo(
+            f"{len(result.source_frames)} frames at {result.fps:.4g} fps, starting at source frame "
+            f"{result.source_frames[0]} (loop position {result.start_position}){thinned}"
+        )
         for name, out in result.outputs.items():
             where = out.get("png") or out.get("path")
             extra = f", {out['size_bytes'] / 1024:.0f} KB" if "size_bytes" in out else ""
@@ -130,14 +219,33 @@ Examples:
 @click.command(epilog=SPLICE_EPILOG)
 @click.argument("loop_a", type=InputPath("folder"))
 @click.argument("loop_b", type=InputPath("folder"))
-@click.option("-o", "--output", type=click.Path(file_okay=False, path_type=Path), required=True,
-              help="Folder to write (splice.json, frames/, loop.gif).")
-@click.option("--min-fraction", type=click.FloatRange(0, 1, min_open=True), default=0.5, show_default=True,
-              help="Shortest run taken from each loop, as a fraction of it.")
-@click.option("--max-fraction", type=click.FloatRange(0, 1, min_open=True), default=1.0, show_default=True,
-              help="Longest run taken from each loop (1 allows a whole cycle).")
-@click.option("--source-a", type=click.Path(path_type=Path), help="Where A's source clip is now, if it moved.")
-@click.option("--source-b", type=click.Path(path_type=Path), help="Where B's source clip is now, if it moved.")
+@click.option(
+    "-o",
+    "--output",
+    type=click.Path(file_okay=False, path_type=Path),
+    required=True,
+    help="Folder to write (splice.json, frames/, loop.gif).",
+)
+@click.option(
+    "--min-fraction",
+    type=click.FloatRange(0, 1, min_open=True),
+    default=0.5,
+    show_default=True,
+    help="Shortest run taken from each loop, as a fraction of it.",
+)
+@click.option(
+    "--max-fraction",
+    type=click.FloatRange(0, 1, min_open=True),
+    default=1.0,
+    show_default=True,
+    help="Longest run taken from each loop (1 allows a whole cycle).",
+)
+@click.option(
+    "--source-a", type=click.Path(path_type=Path), help="Where A's source clip is now, if it moved."
+)
+@click.option(
+    "--source-b", type=click.Path(path_type=Path), help="Where B's source clip is now, if it moved."
+)
 @force_option
 @json_option
 @quiet_option
@@ -158,9 +266,12 @@ def splice(loop_a, loop_b, output, min_fraction, max_fraction, source_a, source_
     ra, rb = load_report(loop_a), load_report(loop_b)
     params = ra.data.get("params", {})
     try:
-        config = SpliceConfig(min_fraction=min_fraction, max_fraction=max_fraction,
-                              filter_m=int(params.get("filter_m", 2)),
-                              feature_size=int(params.get("features", {}).get("size", 80)))
+        config = SpliceConfig(
+            min_fraction=min_fraction,
+            max_fraction=max_fraction,
+            filter_m=int(params.get("filter_m", 2)),
+            feature_size=int(params.get("features", {}).get("size", 80)),
+        )
     except ValueError as err:
         raise click.BadParameter(str(err)) from err
     progress = Progress(quiet=quiet or as_json)
@@ -175,10 +286,14 @@ def splice(loop_a, loop_b, output, min_fraction, max_fraction, source_a, source_
         click.echo(json.dumps(doc, indent=1))
     elif not quiet:
         ab, ba = result.seams
-        click.echo(f"{len(doc['a_frames'])} frames of A from source frame {doc['a_frames'][0]}, then "
-                   f"{len(doc['b_frames'])} of B from {doc['b_frames'][0]} (cyclic): {doc['length']} frames")
-        click.echo(f"seam A {ab.from_frame} -> B {ab.to_frame}: ratio {ab.seam_ratio:.2f}; "
-                   f"seam B {ba.from_frame} -> A {ba.to_frame}: ratio {ba.seam_ratio:.2f}")
+        click.echo(
+            f"{len(doc['a_frames'])} frames of A from source frame {doc['a_frames'][0]}, then "
+            f"{len(doc['b_frames'])} of B from {doc['b_frames'][0]} (cyclic): {doc['length']} frames"
+        )
+        click.echo(
+            f"seam A {ab.from_frame} -> B {ab.to_frame}: ratio {ab.seam_ratio:.2f}; "
+            f"seam B {ba.from_frame} -> A {ba.to_frame}: ratio {ba.seam_ratio:.2f}"
+        )
         click.echo(f"wrote {output}/")
 
 
@@ -242,15 +357,30 @@ def _parse_sprites(args):
     return specs
 
 
-@click.command(epilog=COMPOSITE_EPILOG,
-               context_settings={"ignore_unknown_options": True, "allow_interspersed_args": True})
-@click.option("--background", required=True, type=InputPath("file"),
-              help="The scene's background image (sets the output size).")
-@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False, path_type=Path),
-              help="scene.mp4 (H.264), .webm, .mov or .gif.")
+@click.command(
+    epilog=COMPOSITE_EPILOG,
+    context_settings={"ignore_unknown_options": True, "allow_interspersed_args": True},
+)
+@click.option(
+    "--background",
+    required=True,
+    type=InputPath("file"),
+    help="The scene's background image (sets the output size).",
+)
+@click.option(
+    "-o",
+    "--output",
+    required=True,
+    type=click.Path(dir_okay=False, path_type=Path),
+    help="scene.mp4 (H.264), .webm, .mov or .gif.",
+)
 @click.option("--duration", type=click.FloatRange(min=0, min_open=True), required=True, help="Seconds.")
-@click.option("--fps", type=click.FloatRange(min=0, min_open=True), help="Output rate (default: the first loop's).")
-@click.option("--max-size", type=click.IntRange(min=2), help="Longer side of the output at most this many pixels.")
+@click.option(
+    "--fps", type=click.FloatRange(min=0, min_open=True), help="Output rate (default: the first loop's)."
+)
+@click.option(
+    "--max-size", type=click.IntRange(min=2), help="Longer side of the output at most this many pixels."
+)
 @force_option
 @json_option
 @quiet_option
@@ -275,8 +405,9 @@ def composite(background, output, duration, fps, max_size, force, as_json, quiet
     try:
         for spec in specs:
             report = load_report(spec["loop"])
-            loop = select_frames(read_loop_frames(report, source=spec.get("source"), progress=progress),
-                                 every=spec["every"])
+            loop = select_frames(
+                read_loop_frames(report, source=spec.get("source"), progress=progress), every=spec["every"]
+            )
             placed.append((report, loop, spec))
     finally:
         progress.done()
@@ -288,15 +419,32 @@ def composite(background, output, duration, fps, max_size, force, as_json, quiet
             travel = measured_travel(report) * spec["scale"] * report.fps / out_fps
         else:
             travel = spec["travel"]
-        sprites_.append(Sprite(frames=loop.frames, fps=loop.fps, ground_line=loop.ground_line,
-                               pivot_x=loop.pivot_x, at=spec["at"], scale=spec["scale"],
-                               offset=spec["offset"], travel=travel))
-        described.append({"loop": str(spec["loop"]), "at": list(spec["at"]), "scale": spec["scale"],
-                          "offset": spec["offset"], "travel_px_per_frame": round(travel, 4),
-                          "frames": len(loop.frames)})
+        sprites_.append(
+            Sprite(
+                frames=loop.frames,
+                fps=loop.fps,
+                ground_line=loop.ground_line,
+                pivot_x=loop.pivot_x,
+                at=spec["at"],
+                scale=spec["scale"],
+                offset=spec["offset"],
+                travel=travel,
+            )
+        )
+        described.append(
+            {
+                "loop": str(spec["loop"]),
+                "at": list(spec["at"]),
+                "scale": spec["scale"],
+                "offset": spec["offset"],
+                "travel_px_per_frame": round(travel, 4),
+                "frames": len(loop.frames),
+            }
+        )
     try:
-        info = write_composite(background, sprites_, output, fps=out_fps, duration_s=duration,
-                               max_size=max_size, force=force)
+        info = write_composite(
+            background, sprites_, output, fps=out_fps, duration_s=duration, max_size=max_size, force=force
+        )
     except ValueError as err:
         raise click.UsageError(str(err)) from err
     info["sprites"] = described
@@ -304,7 +452,11 @@ def composite(background, output, duration, fps, max_size, force, as_json, quiet
         click.echo(json.dumps(info, indent=1))
     elif not quiet:
         for d in described:
-            click.echo(f"{d['loop']}: {d['frames']} frames at {tuple(d['at'])}, scale {d['scale']:g}, "
-                       f"travel {d['travel_px_per_frame']:+.2f} px/frame")
-        click.echo(f"wrote {output}: {info['frames']} frames, {info['width']}x{info['height']}, "
-                   f"{info['size_bytes'] / 1024:.0f} KB")
+            click.echo(
+                f"{d['loop']}: {d['frames']} frames at {tuple(d['at'])}, scale {d['scale']:g}, "
+                f"travel {d['travel_px_per_frame']:+.2f} px/frame"
+            )
+        click.echo(
+            f"wrote {output}: {info['frames']} frames, {info['width']}x{info['height']}, "
+            f"{info['size_bytes'] / 1024:.0f} KB"
+        )

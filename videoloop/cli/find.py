@@ -8,8 +8,16 @@ from pathlib import Path
 import click
 
 from ..errors import EXIT_NO_LOOP, NoLoopFound
-from .options import (InputPath, Progress, default_output, force_option, is_bvh, json_option, length_type,
-                      quiet_option)
+from .options import (
+    InputPath,
+    Progress,
+    default_output,
+    force_option,
+    is_bvh,
+    json_option,
+    length_type,
+    quiet_option,
+)
 
 __all__ = ["find", "build_config"]
 
@@ -24,8 +32,27 @@ Examples:
 """
 
 
-def build_config(*, fps, start, end, matte, key, background, min_length, max_length, cycles, gait,
-                 max_seam, sigma, filter_m, feature_size, analysis_size, align, margin, compound=None):
+def build_config(
+    *,
+    fps,
+    start,
+    end,
+    matte,
+    key,
+    background,
+    min_length,
+    max_length,
+    cycles,
+    gait,
+    max_seam,
+    sigma,
+    filter_m,
+    feature_size,
+    analysis_size,
+    align,
+    margin,
+    compound=None,
+):
     """Options -> :class:`~videoloop.pipeline.FindConfig` (lengths in seconds stay seconds)."""
     from ..loop import LoopConfig
     from ..matte import MatteConfig
@@ -50,9 +77,17 @@ def build_config(*, fps, start, end, matte, key, background, min_length, max_len
         else:
             loop_kw[f"{name}_length"] = number
     return FindConfig(
-        matte=matte_cfg, features=FeatureConfig(size=feature_size), loop=LoopConfig(**loop_kw),
-        fps=fps, start=start, end=end, analysis_size=analysis_size, align=align,
-        margin_frac=margin, filter_m=filter_m, sigma=sigma,
+        matte=matte_cfg,
+        features=FeatureConfig(size=feature_size),
+        loop=LoopConfig(**loop_kw),
+        fps=fps,
+        start=start,
+        end=end,
+        analysis_size=analysis_size,
+        align=align,
+        margin_frac=margin,
+        filter_m=filter_m,
+        sigma=sigma,
         background_path=str(Path(background).resolve()) if background else None,
         compound_length=compound,
     )
@@ -64,20 +99,26 @@ def summary_lines(report: dict) -> list[str]:
     runs = report["usable"]
     tracked = f"subject tracked in frames {runs[0][0]}-{runs[-1][1]}" if runs else "subject never usable"
     what = "poses" if src["kind"] == "bvh" else f"{src['width']}x{src['height']}"
-    lines = [f"{src['name']}: {src['total_frames']} frames at {src['fps']:.4g} fps, {what}; {tracked}; "
-             f"matte: {report['matte'].get('method')}"]
+    lines = [
+        f"{src['name']}: {src['total_frames']} frames at {src['fps']:.4g} fps, {what}; {tracked}; "
+        f"matte: {report['matte'].get('method')}"
+    ]
     if report.get("period"):
         lines.append(f"period: {report['period']['choice']}")
     loop = report.get("loop")
     if loop:
         kind = "" if loop.get("kind", "cycle") == "cycle" else f", {loop['kind']}"
-        lines.append(f"{report['summary']}  ({loop['seconds']:.2f} s, {loop['length']} frames "
-                     f"{loop['start']}..{loop['stop']}, seam ratio {loop['seam_ratio']:.2f}{kind})")
+        lines.append(
+            f"{report['summary']}  ({loop['seconds']:.2f} s, {loop['length']} frames "
+            f"{loop['start']}..{loop['stop']}, seam ratio {loop['seam_ratio']:.2f}{kind})"
+        )
     compound = report.get("compound")
     if compound:
         jumps = ", ".join(f"{t['stop']}->{t['start']}" for t in compound["transitions"])
-        lines.append(f"compound loop: {compound['length']} frames ({compound['seconds']:.2f} s), jumps {jumps}, "
-                     f"worst seam ratio {compound['worst_seam_ratio']:.2f}")
+        lines.append(
+            f"compound loop: {compound['length']} frames ({compound['seconds']:.2f} s), jumps {jumps}, "
+            f"worst seam ratio {compound['worst_seam_ratio']:.2f}"
+        )
     return lines
 
 
@@ -95,45 +136,136 @@ def _export_hook(text: str):
 
 @click.command(epilog=EPILOG)
 @click.argument("source", type=click.Path(path_type=str))
-@click.option("-o", "--output", type=click.Path(path_type=Path), help="Folder to write (default ./NAME.loop).")
+@click.option(
+    "-o", "--output", type=click.Path(path_type=Path), help="Folder to write (default ./NAME.loop)."
+)
 @force_option
 @json_option
 @quiet_option
-@click.option("--fps", type=click.FloatRange(min=0, min_open=True), help="Frame rate (image sequences; overrides a video's).")
+@click.option(
+    "--fps",
+    type=click.FloatRange(min=0, min_open=True),
+    help="Frame rate (image sequences; overrides a video's).",
+)
 @click.option("--start", type=click.IntRange(min=0), help="First frame to use (0-based).")
 @click.option("--end", type=click.IntRange(min=0), help="Last frame to use (0-based, inclusive).")
-@click.option("--matte", type=click.Choice(["auto", "chroma", "difference", "none"]), default="auto",
-              show_default=True, help="How to cut the subject out: chroma key, difference against a background, or none.")
-@click.option("--key", default="auto", show_default=True, help="Chroma key colour: auto, green, blue or #RRGGBB.")
-@click.option("--background", type=InputPath(),
-              help="Clean plate (image or clip without the subject) for --matte difference.")
-@click.option("--min-length", type=length_type, help="Shortest loop: frames (12) or seconds (0.4s). Default 0.25s.")
+@click.option(
+    "--matte",
+    type=click.Choice(["auto", "chroma", "difference", "none"]),
+    default="auto",
+    show_default=True,
+    help="How to cut the subject out: chroma key, difference against a background, or none.",
+)
+@click.option(
+    "--key", default="auto", show_default=True, help="Chroma key colour: auto, green, blue or #RRGGBB."
+)
+@click.option(
+    "--background",
+    type=InputPath(),
+    help="Clean plate (image or clip without the subject) for --matte difference.",
+)
+@click.option(
+    "--min-length", type=length_type, help="Shortest loop: frames (12) or seconds (0.4s). Default 0.25s."
+)
 @click.option("--max-length", type=length_type, help="Longest loop: frames or seconds. Default 4s.")
-@click.option("--cycles", type=click.IntRange(min=1), default=1, show_default=True, help="Cycles in the loop.")
-@click.option("--gait", type=click.Choice(["biped", "any"]), default="biped", show_default=True,
-              help="biped: the cycle is a whole stride (two steps); any: the first repeat is the cycle.")
-@click.option("--max-seam", type=click.FloatRange(min=0, min_open=True), default=1.5, show_default=True,
-              help="Seam ratios above this are 'no good loop' (exit 3); so is footage with no repeat at all.")
-@click.option("--sigma", type=click.FloatRange(min=0, min_open=True), help="Transition-probability sigma (default: 0.05 x mean D').")
-@click.option("--filter-m", type=click.IntRange(0, 8), default=2, show_default=True,
-              help="Diagonal filter over 2m neighbouring frames (keeps dynamics); 0 = off.")
-@click.option("--feature-size", type=click.IntRange(16, 256), default=80, show_default=True,
-              help="Longer side of the per-frame feature image, px.")
-@click.option("--analysis-size", type=click.IntRange(64, 8192), default=400, show_default=True,
-              help="Longer side at which frames are matted and tracked, px.")
-@click.option("--align", type=click.Choice(["feet", "floor"]), default="feet", show_default=True,
-              help="Crop alignment: feet on the ground line (walks) or the floor fixed (hops, jumps).")
-@click.option("--margin", type=click.FloatRange(0, 1), default=0.08, show_default=True,
-              help="Crop margin around the largest box, fraction of its height.")
-@click.option("--export", "exports", metavar="LIST", default="",
-              help="Also export right away: a comma list of plate, gif, movie, frames, rotoscope "
-                   "(default settings; gif and frames are always written; use `videoloop export` for its options).")
-@click.option("--compound", type=click.IntRange(min=2), metavar="FRAMES",
-              help="Also build a compound loop of this many frames (several loops played as one; "
-                   "Video Textures); the exports then play it.")
-def find(source, output, force, as_json, quiet, fps, start, end, matte, key, background, min_length,
-         max_length, cycles, gait, max_seam, sigma, filter_m, feature_size, analysis_size, align, margin,
-         exports, compound):
+@click.option(
+    "--cycles", type=click.IntRange(min=1), default=1, show_default=True, help="Cycles in the loop."
+)
+@click.option(
+    "--gait",
+    type=click.Choice(["biped", "any"]),
+    default="biped",
+    show_default=True,
+    help="biped: the cycle is a whole stride (two steps); any: the first repeat is the cycle.",
+)
+@click.option(
+    "--max-seam",
+    type=click.FloatRange(min=0, min_open=True),
+    default=1.5,
+    show_default=True,
+    help="Seam ratios above this are 'no good loop' (exit 3); so is footage with no repeat at all.",
+)
+@click.option(
+    "--sigma",
+    type=click.FloatRange(min=0, min_open=True),
+    help="Transition-probability sigma (default: 0.05 x mean D').",
+)
+@click.option(
+    "--filter-m",
+    type=click.IntRange(0, 8),
+    default=2,
+    show_default=True,
+    help="Diagonal filter over 2m neighbouring frames (keeps dynamics); 0 = off.",
+)
+@click.option(
+    "--feature-size",
+    type=click.IntRange(16, 256),
+    default=80,
+    show_default=True,
+    help="Longer side of the per-frame feature image, px.",
+)
+@click.option(
+    "--analysis-size",
+    type=click.IntRange(64, 8192),
+    default=400,
+    show_default=True,
+    help="Longer side at which frames are matted and tracked, px.",
+)
+@click.option(
+    "--align",
+    type=click.Choice(["feet", "floor"]),
+    default="feet",
+    show_default=True,
+    help="Crop alignment: feet on the ground line (walks) or the floor fixed (hops, jumps).",
+)
+@click.option(
+    "--margin",
+    type=click.FloatRange(0, 1),
+    default=0.08,
+    show_default=True,
+    help="Crop margin around the largest box, fraction of its height.",
+)
+@click.option(
+    "--export",
+    "exports",
+    metavar="LIST",
+    default="",
+    help="Also export right away: a comma list of plate, gif, movie, frames, rotoscope "
+    "(default settings; gif and frames are always written; use `videoloop export` for its options).",
+)
+@click.option(
+    "--compound",
+    type=click.IntRange(min=2),
+    metavar="FRAMES",
+    help="Also build a compound loop of this many frames (several loops played as one; "
+    "Video Textures); the exports then play it.",
+)
+def find(
+    source,
+    output,
+    force,
+    as_json,
+    quiet,
+    fps,
+    start,
+    end,
+    matte,
+    key,
+    background,
+    min_length,
+    max_length,
+    cycles,
+    gait,
+    max_seam,
+    sigma,
+    filter_m,
+    feature_size,
+    analysis_size,
+    align,
+    margin,
+    exports,
+    compound,
+):
     """Find the best seamless cycle in SOURCE and write NAME.loop/.
 
     SOURCE is a video (mp4, mov, avi, webm, ogg, gif...), a folder of images,
@@ -154,10 +286,26 @@ def find(source, output, force, as_json, quiet, fps, start, end, matte, key, bac
 
     check_writable_target(dest, force=force)
     try:
-        config = build_config(fps=fps, start=start, end=end, matte=matte, key=key, background=background,
-                              min_length=min_length, max_length=max_length, cycles=cycles, gait=gait,
-                              max_seam=max_seam, sigma=sigma, filter_m=filter_m, feature_size=feature_size,
-                              analysis_size=analysis_size, align=align, margin=margin, compound=compound)
+        config = build_config(
+            fps=fps,
+            start=start,
+            end=end,
+            matte=matte,
+            key=key,
+            background=background,
+            min_length=min_length,
+            max_length=max_length,
+            cycles=cycles,
+            gait=gait,
+            max_seam=max_seam,
+            sigma=sigma,
+            filter_m=filter_m,
+            feature_size=feature_size,
+            analysis_size=analysis_size,
+            align=align,
+            margin=margin,
+            compound=compound,
+        )
     except ValueError as err:
         raise click.BadParameter(str(err)) from err
     extra = _export_hook(exports)
@@ -174,8 +322,15 @@ def find(source, output, force, as_json, quiet, fps, start, end, matte, key, bac
             from ..export.run import export_loop
 
             def after(report, folder):
-                export_loop(report, folder, config=extra, model=getattr(result, "matte", None), force=True,
-                            progress=progress)
+                export_loop(
+                    report,
+                    folder,
+                    config=extra,
+                    model=getattr(result, "matte", None),
+                    force=True,
+                    progress=progress,
+                )
+
         report = write_loop_folder(result, dest, force=force, progress=progress, after=after)
     except ValueError as err:
         raise click.UsageError(str(err)) from err
@@ -189,8 +344,11 @@ def find(source, output, force, as_json, quiet, fps, start, end, matte, key, bac
         click.echo(f"wrote {dest}/")
     if not result.good:
         compound = getattr(result, "compound", None)
-        worst = compound.worst_seam_ratio if compound is not None else (
-            result.loop.seam_ratio if result.loop else None)
+        worst = (
+            compound.worst_seam_ratio
+            if compound is not None
+            else (result.loop.seam_ratio if result.loop else None)
+        )
         verdict = "" if compound is not None else result.selection.verdict
         verdict += _edge_hint(result)
         err = NoLoopFound(worst, result.selection.max_seam, verdict)
@@ -208,6 +366,7 @@ def _edge_hint(result) -> str:
     edge = sum(r == "edge" for r in track.reasons)
     if edge * 3 <= len(track.reasons):
         return ""
-    return (f" (the subject touches the frame edge in {edge} of {len(track.reasons)} frames; "
-            "if the whole frame is the subject, as in many GIFs, use --matte none)")
-
+    return (
+        f" (the subject touches the frame edge in {edge} of {len(track.reasons)} frames; "
+        "if the whole frame is the subject, as in many GIFs, use --matte none)"
+    )

@@ -44,9 +44,16 @@ def _warn_problems(problems, *, quiet: bool) -> None:
 
 
 @click.group(epilog=EPILOG)
-@click.option("--library", "library_dir", type=click.Path(file_okay=False, path_type=Path),
-              envvar="VIDEOLOOP_LIBRARY", default="library", show_default=True, show_envvar=True,
-              help="The library folder (any folder; created on the first add).")
+@click.option(
+    "--library",
+    "library_dir",
+    type=click.Path(file_okay=False, path_type=Path),
+    envvar="VIDEOLOOP_LIBRARY",
+    default="library",
+    show_default=True,
+    show_envvar=True,
+    help="The library folder (any folder; created on the first add).",
+)
 @click.pass_context
 def library(ctx, library_dir):
     """A catalogue of loops and motion-capture clips, with a browsable gallery.
@@ -69,25 +76,54 @@ Examples:
 
 @library.command(epilog=ADD_EPILOG)
 @click.argument("source", type=click.Path(path_type=Path))
-@click.option("--subject", help="Subject class: male, female, child, animal, other ... (required for clips and find folders).")
+@click.option(
+    "--subject",
+    help="Subject class: male, female, child, animal, other ... (required for clips and find folders).",
+)
 @click.option("--motion", required=True, help="walk, run, hop, jump, carry ...")
-@click.option("--title", help="Title (default: subject, motion and the source's name); the id is made from it.")
+@click.option(
+    "--title", help="Title (default: subject, motion and the source's name); the id is made from it."
+)
 @click.option("--tag", "tags", multiple=True, help="A tag (repeatable).")
 @click.option("--notes", default="", help="Free-text notes.")
 @click.option("--style", help="BVH: the style preset this clip shows (neutral, elderly, sad ...).")
 @click.option("--actor", help="BVH: the performer.")
-@click.option("--fps", type=click.FloatRange(min=0, min_open=True), help="Clips: frame rate of an image sequence.")
+@click.option(
+    "--fps", type=click.FloatRange(min=0, min_open=True), help="Clips: frame rate of an image sequence."
+)
 @click.option("--start", type=click.IntRange(min=0), help="Clips: first frame to use.")
 @click.option("--end", type=click.IntRange(min=0), help="Clips: last frame to use (inclusive).")
-@click.option("--matte", type=click.Choice(["auto", "chroma", "difference", "none"]), default="auto",
-              show_default=True, help="Clips: how to cut the subject out.")
+@click.option(
+    "--matte",
+    type=click.Choice(["auto", "chroma", "difference", "none"]),
+    default="auto",
+    show_default=True,
+    help="Clips: how to cut the subject out.",
+)
 @click.option("--key", default="auto", show_default=True, help="Clips: chroma key colour.")
 @click.option("--background", type=InputPath(), help="Clips: clean plate for --matte difference.")
 @json_option
 @quiet_option
 @click.pass_context
-def add(ctx, source, subject, motion, title, tags, notes, style, actor, fps, start, end, matte, key,
-        background, as_json, quiet):
+def add(
+    ctx,
+    source,
+    subject,
+    motion,
+    title,
+    tags,
+    notes,
+    style,
+    actor,
+    fps,
+    start,
+    end,
+    matte,
+    key,
+    background,
+    as_json,
+    quiet,
+):
     """File SOURCE: a clip (runs find and the exports), a find folder (NAME.loop/) or a BVH file.
 
     Only good loops are filed (exit 3 otherwise, nothing written). Prints the
@@ -103,12 +139,21 @@ def add(ctx, source, subject, motion, title, tags, notes, style, actor, fps, sta
     bvh = source.is_file() and is_bvh(source)
     is_loop = source.is_dir() and (source / "report.json").is_file()
     if not bvh and subject is None:
-        raise click.UsageError("--subject is required for a clip or a find folder (male, female, child, animal ...)")
+        raise click.UsageError(
+            "--subject is required for a clip or a find folder (male, female, child, animal ...)"
+        )
     if not bvh and (style or actor):
         raise click.UsageError("--style and --actor are for BVH clips")
     try:
-        meta = EntryMeta(subject=subject or "other", motion=motion, title=title, tags=tags, notes=notes,
-                         style=style, actor=actor)
+        meta = EntryMeta(
+            subject=subject or "other",
+            motion=motion,
+            title=title,
+            tags=tags,
+            notes=notes,
+            style=style,
+            actor=actor,
+        )
     except ValueError as err:
         raise click.BadParameter(str(err)) from err
     progress = Progress(quiet=quiet or as_json)
@@ -124,13 +169,25 @@ def add(ctx, source, subject, motion, title, tags, notes, style, actor, fps, sta
             try:
                 # the same defaults as `videoloop find`
                 defaults = FindConfig()
-                config = build_config(fps=fps, start=start, end=end, matte=matte, key=key,
-                                      background=background, min_length=None, max_length=None,
-                                      cycles=defaults.loop.cycles, gait=defaults.loop.gait,
-                                      max_seam=defaults.loop.max_seam, sigma=None, filter_m=defaults.filter_m,
-                                      feature_size=defaults.features.size,
-                                      analysis_size=defaults.analysis_size, align=defaults.align,
-                                      margin=defaults.margin_frac)
+                config = build_config(
+                    fps=fps,
+                    start=start,
+                    end=end,
+                    matte=matte,
+                    key=key,
+                    background=background,
+                    min_length=None,
+                    max_length=None,
+                    cycles=defaults.loop.cycles,
+                    gait=defaults.loop.gait,
+                    max_seam=defaults.loop.max_seam,
+                    sigma=None,
+                    filter_m=defaults.filter_m,
+                    feature_size=defaults.features.size,
+                    analysis_size=defaults.analysis_size,
+                    align=defaults.align,
+                    margin=defaults.margin_frac,
+                )
             except ValueError as err:
                 raise click.BadParameter(str(err)) from err
             entry = add_clip(lib, str(source), meta, config=config, progress=progress)
@@ -140,7 +197,10 @@ def add(ctx, source, subject, motion, title, tags, notes, style, actor, fps, sta
         click.echo(json.dumps(entry.data, indent=1))
     elif not quiet:
         click.echo(entry.id)
-        click.echo(f"added {entry.kind} entry {entry.id!r} to {lib.root}/ ({', '.join(sorted(entry.files))})", err=True)
+        click.echo(
+            f"added {entry.kind} entry {entry.id!r} to {lib.root}/ ({', '.join(sorted(entry.files))})",
+            err=True,
+        )
 
 
 LIST_EPILOG = """\b
@@ -165,19 +225,33 @@ def list_(ctx, motion, subject, tags, kind, as_json, quiet):
 
     lib = _lib(ctx)
     scan = lib.scan()
-    chosen = scan.filter(kind=kind, subject=subject and slugify(subject), motion=motion and slugify(motion),
-                         tags=tuple(slugify(t) for t in tags))
+    chosen = scan.filter(
+        kind=kind,
+        subject=subject and slugify(subject),
+        motion=motion and slugify(motion),
+        tags=tuple(slugify(t) for t in tags),
+    )
     styles = lib.styles()
     _warn_problems(scan.problems, quiet=quiet or as_json)
     if as_json:
-        click.echo(json.dumps({"library": str(lib.root), "entries": [e.summary() for e in chosen],
-                               "problems": [p.as_dict() for p in scan.problems],
-                               "styles": [s.as_dict() for s in styles]}, indent=1))
+        click.echo(
+            json.dumps(
+                {
+                    "library": str(lib.root),
+                    "entries": [e.summary() for e in chosen],
+                    "problems": [p.as_dict() for p in scan.problems],
+                    "styles": [s.as_dict() for s in styles],
+                },
+                indent=1,
+            )
+        )
         return
     if quiet:
         return
     if not chosen:
-        click.echo(f"no entries{' match' if (motion or subject or tags or kind) else ''} in {lib.root}/", err=True)
+        click.echo(
+            f"no entries{' match' if (motion or subject or tags or kind) else ''} in {lib.root}/", err=True
+        )
     for e in chosen:
         s = e.summary()
         if e.kind == "loop":
@@ -195,7 +269,9 @@ def list_(ctx, motion, subject, tags, kind, as_json, quiet):
         click.echo(f"style {s.name:<26} {detail}")
 
 
-@library.command(epilog="\b\nExamples:\n  videoloop library show female-walk\n  videoloop library show female-walk --json")
+@library.command(
+    epilog="\b\nExamples:\n  videoloop library show female-walk\n  videoloop library show female-walk --json"
+)
 @click.argument("entry_id")
 @json_option
 @click.pass_context
@@ -231,8 +307,10 @@ def remove(ctx, entry_id, quiet):
         click.echo(f"removed {entry_id}", err=True)
 
 
-@library.command(epilog="\b\nExamples:\n  videoloop library export female-walk ./female-walk\n"
-                        "  videoloop library export female-walk /mnt/share/female-walk --force")
+@library.command(
+    epilog="\b\nExamples:\n  videoloop library export female-walk ./female-walk\n"
+    "  videoloop library export female-walk /mnt/share/female-walk --force"
+)
 @click.argument("entry_id")
 @click.argument("dest", type=click.Path(path_type=Path))
 @force_option
@@ -253,22 +331,38 @@ def reindex(ctx, as_json, quiet):
     """Rebuild index.json from the entry folders; remove what killed adds left behind."""
     res = _lib(ctx).reindex()
     if as_json:
-        click.echo(json.dumps({"index": str(res.index), "entries": [e.id for e in res.scan.entries],
-                               "problems": [p.as_dict() for p in res.scan.problems],
-                               "removed": list(res.removed)}, indent=1))
+        click.echo(
+            json.dumps(
+                {
+                    "index": str(res.index),
+                    "entries": [e.id for e in res.scan.entries],
+                    "problems": [p.as_dict() for p in res.scan.problems],
+                    "removed": list(res.removed),
+                },
+                indent=1,
+            )
+        )
         return
     _warn_problems(res.scan.problems, quiet=quiet)
     if not quiet:
-        click.echo(f"indexed {len(res.scan.entries)} entries in {res.index}"
-                   f"{f'; {len(res.scan.problems)} damaged skipped' if res.scan.problems else ''}"
-                   f"{f'; removed {len(res.removed)} leftover temporary folders' if res.removed else ''}",
-                   err=True)
+        click.echo(
+            f"indexed {len(res.scan.entries)} entries in {res.index}"
+            f"{f'; {len(res.scan.problems)} damaged skipped' if res.scan.problems else ''}"
+            f"{f'; removed {len(res.removed)} leftover temporary folders' if res.removed else ''}",
+            err=True,
+        )
 
 
-@library.command(epilog="\b\nExamples:\n  videoloop library gallery\n  videoloop library gallery -o site/ --force\n"
-                        "  xdg-open library/site/index.html")
-@click.option("-o", "--output", type=click.Path(file_okay=False, path_type=Path),
-              help="Site folder to write (default LIBRARY/site).")
+@library.command(
+    epilog="\b\nExamples:\n  videoloop library gallery\n  videoloop library gallery -o site/ --force\n"
+    "  xdg-open library/site/index.html"
+)
+@click.option(
+    "-o",
+    "--output",
+    type=click.Path(file_okay=False, path_type=Path),
+    help="Site folder to write (default LIBRARY/site).",
+)
 @force_option
 @json_option
 @quiet_option
@@ -286,8 +380,17 @@ def gallery(ctx, output, force, as_json, quiet):
         progress.done()
     _warn_problems(info.skipped, quiet=quiet or as_json)
     if as_json:
-        click.echo(json.dumps({"site": str(info.folder), "index": str(info.index), "entries": list(info.entries),
-                               "problems": [p.as_dict() for p in info.skipped], "styles": list(info.styles)},
-                              indent=1))
+        click.echo(
+            json.dumps(
+                {
+                    "site": str(info.folder),
+                    "index": str(info.index),
+                    "entries": list(info.entries),
+                    "problems": [p.as_dict() for p in info.skipped],
+                    "styles": list(info.styles),
+                },
+                indent=1,
+            )
+        )
     elif not quiet:
         click.echo(f"wrote {info.index} ({len(info.entries)} entries)", err=True)

@@ -8,11 +8,23 @@ from pathlib import Path
 
 import click
 
-__all__ = ["force_option", "json_option", "quiet_option", "length_type", "LengthType", "Progress", "InputPath"]
+__all__ = [
+    "force_option",
+    "json_option",
+    "quiet_option",
+    "length_type",
+    "LengthType",
+    "Progress",
+    "InputPath",
+]
 
-force_option = click.option("--force", is_flag=True, help="Replace existing outputs (only once the new ones are complete).")
+force_option = click.option(
+    "--force", is_flag=True, help="Replace existing outputs (only once the new ones are complete)."
+)
 json_option = click.option("--json", "as_json", is_flag=True, help="Print the result as JSON on stdout.")
-quiet_option = click.option("-q", "--quiet", is_flag=True, help="Print nothing but errors (and --json output).")
+quiet_option = click.option(
+    "-q", "--quiet", is_flag=True, help="Print nothing but errors (and --json output)."
+)
 
 
 class InputPath(click.ParamType):

@@ -14,12 +14,14 @@ __all__ = ["style"]
 _LIBRARY_HELP = "Library folder (presets live in <library>/styles/); default $VIDEOLOOP_LIBRARY or ./library."
 
 
-@click.group(epilog="""\b
+@click.group(
+    epilog="""\b
 Examples:
   videoloop style learn normal.bvh old.bvh --name elderly
   videoloop style embed walk.bvh --style elderly --start 0 --end 44 -o old_walk.bvh
   videoloop style list
-""")
+"""
+)
 def style() -> None:
     """Characteristics (elderly, sad, ...) learned from mocap and embedded into walks."""
 
@@ -30,7 +32,9 @@ def _licence_beside(*paths: Path) -> str | None:
             f = p.resolve().parent / name
             if f.is_file():
                 try:
-                    first = next((ln.strip() for ln in f.read_text(errors="replace").splitlines() if ln.strip()), "")
+                    first = next(
+                        (ln.strip() for ln in f.read_text(errors="replace").splitlines() if ln.strip()), ""
+                    )
                 except OSError:
                     continue
                 if first:
@@ -38,25 +42,50 @@ def _licence_beside(*paths: Path) -> str | None:
     return None
 
 
-@style.command(epilog="""\b
+@style.command(
+    epilog="""\b
 Examples:
   videoloop style learn normal_001.bvh old_001.bvh --name elderly
   videoloop style learn normal.bvh sad.bvh --name sad --strength 0.3 -o sad.json
   videoloop style learn normal.bvh tired.bvh --name tired --library ~/mocap-library --force
-""")
+"""
+)
 @click.argument("neutral", type=click.Path(path_type=Path))
 @click.argument("styled", type=click.Path(path_type=Path))
 @click.option("--name", required=True, help="Name of the characteristic (the preset's name).")
-@click.option("-o", "--output", type=click.Path(path_type=Path), help="Preset file to write (default <library>/styles/NAME.json).")
+@click.option(
+    "-o",
+    "--output",
+    type=click.Path(path_type=Path),
+    help="Preset file to write (default <library>/styles/NAME.json).",
+)
 @click.option("--library", type=click.Path(path_type=Path), help=_LIBRARY_HELP)
-@click.option("--strength", type=click.FloatRange(0, 1), default=0.5, show_default=True,
-              help="Mean-filter strength of the maps: 0 none .. 1 complete average (a constant shift).")
-@click.option("--licence", help="Licence of the source motions, kept in the preset (default: a LICENSE file beside them).")
+@click.option(
+    "--strength",
+    type=click.FloatRange(0, 1),
+    default=0.5,
+    show_default=True,
+    help="Mean-filter strength of the maps: 0 none .. 1 complete average (a constant shift).",
+)
+@click.option(
+    "--licence",
+    help="Licence of the source motions, kept in the preset (default: a LICENSE file beside them).",
+)
 @force_option
 @json_option
 @quiet_option
-def learn(neutral: Path, styled: Path, name: str, output: Path | None, library: Path | None, strength: float,
-          licence: str | None, force: bool, as_json: bool, quiet: bool) -> None:
+def learn(
+    neutral: Path,
+    styled: Path,
+    name: str,
+    output: Path | None,
+    library: Path | None,
+    strength: float,
+    licence: str | None,
+    force: bool,
+    as_json: bool,
+    quiet: bool,
+) -> None:
     """Learn a characteristic from a NEUTRAL walk and the same walk performed STYLED."""
     import re
 
@@ -71,44 +100,97 @@ def learn(neutral: Path, styled: Path, name: str, output: Path | None, library: 
     check_writable_target(dest, force=force)
     n, s = read_bvh(neutral), read_bvh(styled)
     try:
-        preset = learn_style(n, s, name=name, strength=strength, neutral_path=neutral, styled_path=styled,
-                             licence=licence or _licence_beside(neutral, styled))
+        preset = learn_style(
+            n,
+            s,
+            name=name,
+            strength=strength,
+            neutral_path=neutral,
+            styled_path=styled,
+            licence=licence or _licence_beside(neutral, styled),
+        )
     except ValueError as err:
         raise click.UsageError(str(err)) from None
     save_preset(preset, dest, force=force)
-    out = {"path": str(dest), "name": name, "timing_ratio": round(preset.timing_ratio, 4),
-           "pairs": preset.source["pairs"], "channels": len(preset.channels),
-           "licence": preset.source.get("licence")}
+    out = {
+        "path": str(dest),
+        "name": name,
+        "timing_ratio": round(preset.timing_ratio, 4),
+        "pairs": preset.source["pairs"],
+        "channels": len(preset.channels),
+        "licence": preset.source.get("licence"),
+    }
     if as_json:
         click.echo(json.dumps(out, indent=1))
     elif not quiet:
-        click.echo(f"wrote {dest}: {name}, {out['pairs']} step pairs, {out['channels']} channel maps, "
-                   f"timing ratio {out['timing_ratio']:.3f}")
+        click.echo(
+            f"wrote {dest}: {name}, {out['pairs']} step pairs, {out['channels']} channel maps, "
+            f"timing ratio {out['timing_ratio']:.3f}"
+        )
 
 
-@style.command(epilog="""\b
+@style.command(
+    epilog="""\b
 Examples:
   videoloop style embed walk.bvh --style elderly --start 0 --end 44 -o old_walk.bvh
   videoloop style embed walk.bvh --style elderly=0.6 --style sad=0.4 -o mix.bvh
   videoloop style embed walk.bvh --style presets/tired.json --strength 0.5 --parts arms,torso -o out.bvh
-""")
+"""
+)
 @click.argument("bvh", type=click.Path(path_type=Path))
-@click.option("--style", "styles", multiple=True, required=True,
-              help="Preset name in the library or path to a .json preset, optionally =WEIGHT; repeat to mix.")
-@click.option("--start", type=click.IntRange(min=0), default=0, show_default=True, help="First frame of the range (0-based).")
-@click.option("--end", type=click.IntRange(min=1), help="End of the range (exclusive; default: the last frame + 1).")
-@click.option("--strength", type=click.FloatRange(min=0), default=1.0, show_default=True,
-              help="How much of the characteristic: 0 none, 1 as learned.")
-@click.option("--parts", help="Limit to body parts: comma-separated torso, head_neck, arms, legs (default all).")
-@click.option("--retime/--no-retime", default=True, show_default=True, help="Stretch the range by the timing ratio.")
-@click.option("--feet/--no-feet", default=True, show_default=True, help="Keep the feet on the ground and unslipping.")
+@click.option(
+    "--style",
+    "styles",
+    multiple=True,
+    required=True,
+    help="Preset name in the library or path to a .json preset, optionally =WEIGHT; repeat to mix.",
+)
+@click.option(
+    "--start",
+    type=click.IntRange(min=0),
+    default=0,
+    show_default=True,
+    help="First frame of the range (0-based).",
+)
+@click.option(
+    "--end", type=click.IntRange(min=1), help="End of the range (exclusive; default: the last frame + 1)."
+)
+@click.option(
+    "--strength",
+    type=click.FloatRange(min=0),
+    default=1.0,
+    show_default=True,
+    help="How much of the characteristic: 0 none, 1 as learned.",
+)
+@click.option(
+    "--parts", help="Limit to body parts: comma-separated torso, head_neck, arms, legs (default all)."
+)
+@click.option(
+    "--retime/--no-retime", default=True, show_default=True, help="Stretch the range by the timing ratio."
+)
+@click.option(
+    "--feet/--no-feet", default=True, show_default=True, help="Keep the feet on the ground and unslipping."
+)
 @click.option("-o", "--output", type=click.Path(path_type=Path), required=True, help="BVH file to write.")
 @click.option("--library", type=click.Path(path_type=Path), help=_LIBRARY_HELP)
 @force_option
 @json_option
 @quiet_option
-def embed(bvh: Path, styles, start: int, end: int | None, strength: float, parts: str | None, retime: bool,
-          feet: bool, output: Path, library: Path | None, force: bool, as_json: bool, quiet: bool) -> None:
+def embed(
+    bvh: Path,
+    styles,
+    start: int,
+    end: int | None,
+    strength: float,
+    parts: str | None,
+    retime: bool,
+    feet: bool,
+    output: Path,
+    library: Path | None,
+    force: bool,
+    as_json: bool,
+    quiet: bool,
+) -> None:
     """Embed one or more characteristics into frames START..END-1 of a BVH walk."""
     from ..fsutil import check_writable_target
     from ..mocap import read_bvh, write_bvh
@@ -134,30 +216,45 @@ def embed(bvh: Path, styles, start: int, end: int | None, strength: float, parts
     m = read_bvh(bvh)
     stop = m.n_frames if end is None else end
     if not start < stop <= m.n_frames:
-        raise click.BadParameter(f"the range {start}..{stop} must lie in 0..{m.n_frames} with start < end",
-                                 param_hint="--start/--end")
+        raise click.BadParameter(
+            f"the range {start}..{stop} must lie in 0..{m.n_frames} with start < end",
+            param_hint="--start/--end",
+        )
     try:
-        out = embed_style(m, weighted, start, stop, strength=strength, parts=part_list, retime=retime, feet=feet)
+        out = embed_style(
+            m, weighted, start, stop, strength=strength, parts=part_list, retime=retime, feet=feet
+        )
     except ValueError as err:
         raise click.UsageError(str(err)) from None
     write_bvh(out, output, force=force)
-    info = {"path": str(output), "styles": [{"name": p.name, "weight": w} for p, w in weighted],
-            "start": start, "end": stop, "frames_in": m.n_frames, "frames_out": out.n_frames,
-            "timing_ratio": round(mix_ratio(weighted, strength=strength), 4) if retime else 1.0,
-            "parts": list(part_list or BODY_PARTS), "strength": strength}
+    info = {
+        "path": str(output),
+        "styles": [{"name": p.name, "weight": w} for p, w in weighted],
+        "start": start,
+        "end": stop,
+        "frames_in": m.n_frames,
+        "frames_out": out.n_frames,
+        "timing_ratio": round(mix_ratio(weighted, strength=strength), 4) if retime else 1.0,
+        "parts": list(part_list or BODY_PARTS),
+        "strength": strength,
+    }
     if as_json:
         click.echo(json.dumps(info, indent=1))
     elif not quiet:
         names = ", ".join(f"{p.name}={w:g}" for p, w in weighted)
-        click.echo(f"wrote {output}: {names} over frames {start}..{stop - 1}; "
-                   f"{m.n_frames} -> {out.n_frames} frames")
+        click.echo(
+            f"wrote {output}: {names} over frames {start}..{stop - 1}; {m.n_frames} -> {out.n_frames} frames"
+        )
 
 
-@style.command(name="list", epilog="""\b
+@style.command(
+    name="list",
+    epilog="""\b
 Examples:
   videoloop style list
   videoloop style list --library ~/mocap-library --json
-""")
+""",
+)
 @click.option("--library", type=click.Path(path_type=Path), help=_LIBRARY_HELP)
 @json_option
 def list_(library: Path | None, as_json: bool) -> None:
@@ -166,9 +263,23 @@ def list_(library: Path | None, as_json: bool) -> None:
 
     items = list_presets(library)
     if as_json:
-        click.echo(json.dumps([{"name": i.name, "path": str(i.path), "timing_ratio": i.timing_ratio,
-                                "channels": i.channels, "learned_from": i.learned_from, "licence": i.licence,
-                                "error": i.error} for i in items], indent=1))
+        click.echo(
+            json.dumps(
+                [
+                    {
+                        "name": i.name,
+                        "path": str(i.path),
+                        "timing_ratio": i.timing_ratio,
+                        "channels": i.channels,
+                        "learned_from": i.learned_from,
+                        "licence": i.licence,
+                        "error": i.error,
+                    }
+                    for i in items
+                ],
+                indent=1,
+            )
+        )
         return
     if not items:
         click.echo(f"no style presets in {styles_dir(library)}")
@@ -177,4 +288,6 @@ def list_(library: Path | None, as_json: bool) -> None:
         if i.error:
             click.echo(f"{i.name:<16} DAMAGED: {i.error}")
         else:
-            click.echo(f"{i.name:<16} timing x{i.timing_ratio:.3f}  {i.channels:3d} maps  from {i.learned_from}")
+            click.echo(
+                f"{i.name:<16} timing x{i.timing_ratio:.3f}  {i.channels:3d} maps  from {i.learned_from}"
+            )

@@ -13,8 +13,7 @@ def check_rgba(frame, *, name: str = "frames_rgba") -> np.ndarray:
     arr = np.asarray(frame)
     if arr.ndim != 3 or arr.shape[2] != 4 or arr.dtype != np.uint8:
         raise ValueError(
-            f"{name}: each frame must be an (h, w, 4) uint8 array, got shape "
-            f"{arr.shape!r} dtype {arr.dtype}"
+            f"{name}: each frame must be an (h, w, 4) uint8 array, got shape {arr.shape!r} dtype {arr.dtype}"
         )
     if arr.shape[0] == 0 or arr.shape[1] == 0:
         raise ValueError(f"{name}: empty frame of shape {arr.shape!r}")

@@ -15,7 +15,6 @@ normalised forms (``'transparent'``, an ``(r, g, b)`` tuple, an array);
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Union
 
 import cv2
 import numpy as np
@@ -24,7 +23,7 @@ from ..errors import InputUnreadable
 
 __all__ = ["Background", "resolve_background", "compose_background", "fill_image"]
 
-Background = Union[str, tuple, np.ndarray, Path]
+Background = str | tuple | np.ndarray | Path
 
 
 def _parse_hex(spec: str) -> tuple[int, int, int]:

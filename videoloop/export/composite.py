@@ -16,8 +16,8 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Iterator, Sequence
 from pathlib import Path
-from typing import Iterator, Sequence
 
 import numpy as np
 
@@ -102,7 +102,10 @@ def _scaled_frames(sprite: Sprite) -> list[np.ndarray]:
     if sprite.scale == 1.0:
         return list(sprite.frames)
     h, w = sprite.frames[0].shape[:2]
-    return [resize_rgba(f, max(1, round(h * sprite.scale)), max(1, round(w * sprite.scale))) for f in sprite.frames]
+    return [
+        resize_rgba(f, max(1, round(h * sprite.scale)), max(1, round(w * sprite.scale)))
+        for f in sprite.frames
+    ]
 
 
 def _paste(canvas: np.ndarray, rgba: np.ndarray, top: int, left: int) -> None:
@@ -112,14 +115,16 @@ def _paste(canvas: np.ndarray, rgba: np.ndarray, top: int, left: int) -> None:
     y0, x0, y1, x1 = max(top, 0), max(left, 0), min(top + h, H), min(left + w, W)
     if y1 <= y0 or x1 <= x0:
         return
-    patch = rgba[y0 - top:y1 - top, x0 - left:x1 - left].astype(np.float32)
+    patch = rgba[y0 - top : y1 - top, x0 - left : x1 - left].astype(np.float32)
     a = patch[..., 3:] * (1.0 / 255.0)
     region = canvas[y0:y1, x0:x1]
     region *= 1.0 - a
     region += patch[..., :3] * a
 
 
-def render_composite(background, sprites: Sequence[Sprite], *, n_frames: int, fps: float) -> Iterator[np.ndarray]:
+def render_composite(
+    background, sprites: Sequence[Sprite], *, n_frames: int, fps: float
+) -> Iterator[np.ndarray]:
     """Yield the scene's frames.
 
     Parameters
@@ -156,8 +161,16 @@ def render_composite(background, sprites: Sequence[Sprite], *, n_frames: int, fp
         yield np.clip(canvas + 0.5, 0, 255).astype(np.uint8)
 
 
-def write_composite(background, sprites: Sequence[Sprite], dest, *, fps: float, duration_s: float,
-                    max_size: int | None = None, force: bool = False) -> dict:
+def write_composite(
+    background,
+    sprites: Sequence[Sprite],
+    dest,
+    *,
+    fps: float,
+    duration_s: float,
+    max_size: int | None = None,
+    force: bool = False,
+) -> dict:
     """Render the scene and write it as ``.mp4``/``.webm``/``.mov`` or ``.gif``.
 
     Returns
@@ -179,8 +192,20 @@ def write_composite(background, sprites: Sequence[Sprite], dest, *, fps: float, 
 
     if dest.suffix.lower() == ".gif":
         info = write_gif(rgba_frames(), dest, fps=fps, background="#000000", max_size=max_size, force=force)
-        return {"path": str(dest), "frames": info.n_frames, "width": info.width, "height": info.height,
-                "fps": fps, "size_bytes": info.size_bytes}
+        return {
+            "path": str(dest),
+            "frames": info.n_frames,
+            "width": info.width,
+            "height": info.height,
+            "fps": fps,
+            "size_bytes": info.size_bytes,
+        }
     info = write_movie(rgba_frames(), dest, fps=fps, background="#000000", max_size=max_size, force=force)
-    return {"path": str(dest), "frames": info.n_frames, "width": info.width, "height": info.height,
-            "fps": info.fps, "size_bytes": info.size_bytes}
+    return {
+        "path": str(dest),
+        "frames": info.n_frames,
+        "width": info.width,
+        "height": info.height,
+        "fps": info.fps,
+        "size_bytes": info.size_bytes,
+    }

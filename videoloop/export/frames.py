@@ -11,8 +11,8 @@ line), and the source frame each image was cut from.
 from __future__ import annotations
 
 import json
+from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
-from typing import Iterable, Mapping, Sequence
 
 import cv2
 import numpy as np
@@ -111,9 +111,17 @@ def write_frames(
     """
     dest_dir = Path(dest_dir)
     with atomic_dir(dest_dir, force=force) as tmp:
-        write_sequence_into(frames_rgba, tmp, name=name, fps=fps, ground_line=ground_line,
-                            pivot_x=pivot_x, source_frames=source_frames, start_number=start_number,
-                            extra=extra)
+        write_sequence_into(
+            frames_rgba,
+            tmp,
+            name=name,
+            fps=fps,
+            ground_line=ground_line,
+            pivot_x=pivot_x,
+            source_frames=source_frames,
+            start_number=start_number,
+            extra=extra,
+        )
     return dest_dir
 
 

@@ -19,9 +19,9 @@ from __future__ import annotations
 import math
 import struct
 import warnings
+from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Iterable
 
 import numpy as np
 
@@ -162,7 +162,7 @@ def _key_colour(palette: np.ndarray) -> np.ndarray:
     for cand in [(255, 0, 255), (0, 255, 0), (1, 2, 3)]:
         if cand not in taken:
             return np.asarray(cand, np.uint8)
-    for v in range(256 ** 3):  # pragma: no cover - a palette holds at most 255 colours
+    for v in range(256**3):  # pragma: no cover - a palette holds at most 255 colours
         cand = (v >> 16, (v >> 8) & 255, v & 255)
         if cand not in taken:
             return np.asarray(cand, np.uint8)
@@ -172,9 +172,7 @@ def _key_colour(palette: np.ndarray) -> np.ndarray:
 def _index_frame(rgb: np.ndarray, palette_image) -> np.ndarray:
     from PIL import Image
 
-    q = Image.fromarray(np.ascontiguousarray(rgb)).quantize(
-        palette=palette_image, dither=Image.Dither.NONE
-    )
+    q = Image.fromarray(np.ascontiguousarray(rgb)).quantize(palette=palette_image, dither=Image.Dither.NONE)
     return np.asarray(q, dtype=np.uint8)
 
 

@@ -81,13 +81,21 @@ def write_loop_folder(result, dest, *, force: bool = False, progress=None, after
                     yield rgba
 
             write_frames(
-                frames_and_previews(), tmp / "frames", name="loop", fps=loaded.fps,
-                ground_line=crop.ground_line, pivot_x=crop.width // 2,
+                frames_and_previews(),
+                tmp / "frames",
+                name="loop",
+                fps=loaded.fps,
+                ground_line=crop.ground_line,
+                pivot_x=crop.width // 2,
                 source_frames=result.loop_frames(),
             )
             gif = write_gif(previews, tmp / "loop.gif", fps=loaded.fps, background=PREVIEW_BACKGROUND)
-            report["gif"] = {"size_bytes": gif.size_bytes, "width": gif.width, "height": gif.height,
-                             "duration_s": round(gif.duration_s, 4)}
+            report["gif"] = {
+                "size_bytes": gif.size_bytes,
+                "width": gif.width,
+                "height": gif.height,
+                "duration_s": round(gif.duration_s, 4),
+            }
         # the heat map, the loop's frames and the GIF
         report["timings_s"]["export"] = round(time.perf_counter() - t0, 4)
         write_report(report, tmp / "report.json")

@@ -22,9 +22,9 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Iterable
 from fractions import Fraction
 from pathlib import Path
-from typing import Iterable
 
 import numpy as np
 
@@ -79,8 +79,9 @@ def fps_fraction(fps: float) -> Fraction:
     return Fraction(fps).limit_denominator(1001)
 
 
-def movie_frame_count(loop_frames: int, *, repeat: int | None = None, duration_s: float | None = None,
-                      fps: float) -> int:
+def movie_frame_count(
+    loop_frames: int, *, repeat: int | None = None, duration_s: float | None = None, fps: float
+) -> int:
     """Frames in a movie of a loop repeated ``repeat`` times or filling ``duration_s``.
 
     Examples
@@ -116,8 +117,13 @@ def _codec_options(codec: str, *, crf: int | None, transparent: bool) -> dict:
     if codec == "libx264":
         return {"crf": str(18 if crf is None else crf), "preset": "medium"}
     if codec == "libvpx-vp9":
-        return {"crf": str(30 if crf is None else crf), "b": "0", "row-mt": "1", "deadline": "good",
-                "cpu-used": "4"}
+        return {
+            "crf": str(30 if crf is None else crf),
+            "b": "0",
+            "row-mt": "1",
+            "deadline": "good",
+            "cpu-used": "4",
+        }
     return {"profile": "4" if transparent else "3", "vendor": "apl0"}
 
 
@@ -220,7 +226,9 @@ def write_movie(
                 for packet in stream.encode(av.VideoFrame.from_ndarray(image, format=src_fmt)):
                     out.mux(packet)
 
-            limit = None if duration_s is None else movie_frame_count(1, duration_s=duration_s, fps=float(rate))
+            limit = (
+                None if duration_s is None else movie_frame_count(1, duration_s=duration_s, fps=float(rate))
+            )
             for image in prepared():  # the first pass streams
                 if limit is not None and n_out >= limit:
                     break
@@ -230,13 +238,17 @@ def write_movie(
                     cycle.append(image)
             if n_out == 0:
                 raise ValueError("frames_rgba: no frames given")
-            total = n_out if one_pass else movie_frame_count(len(cycle), repeat=repeat, duration_s=duration_s,
-                                                             fps=float(rate))
+            total = (
+                n_out
+                if one_pass
+                else movie_frame_count(len(cycle), repeat=repeat, duration_s=duration_s, fps=float(rate))
+            )
             while n_out < total:  # further passes repeat the cycle
                 encode(cycle[n_out % len(cycle)])
                 n_out += 1
             for packet in stream.encode():
                 out.mux(packet)
             height, width = stream.height, stream.width
-    return MovieInfo(dest, codec, pix_fmt, n_out, width, height, float(rate), transparent,
-                     dest.stat().st_size)
+    return MovieInfo(
+        dest, codec, pix_fmt, n_out, width, height, float(rate), transparent, dest.stat().st_size
+    )

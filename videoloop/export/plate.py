@@ -22,9 +22,9 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Iterable, Sequence
 from functools import lru_cache
 from pathlib import Path
-from typing import Iterable, Sequence
 
 import numpy as np
 
@@ -46,12 +46,22 @@ __all__ = [
 
 _STYLES = {
     "muybridge": dict(
-        paper=(26, 24, 21), cell=(10, 10, 10), grid=(58, 58, 56), rule=(120, 118, 112),
-        border=(196, 188, 168), text=(226, 218, 198), subtext=(160, 154, 140),
+        paper=(26, 24, 21),
+        cell=(10, 10, 10),
+        grid=(58, 58, 56),
+        rule=(120, 118, 112),
+        border=(196, 188, 168),
+        text=(226, 218, 198),
+        subtext=(160, 154, 140),
     ),
     "clean": dict(
-        paper=(255, 255, 255), cell=(255, 255, 255), grid=None, rule=(205, 205, 205),
-        border=(170, 170, 170), text=(20, 20, 20), subtext=(90, 90, 90),
+        paper=(255, 255, 255),
+        cell=(255, 255, 255),
+        grid=None,
+        rule=(205, 205, 205),
+        border=(170, 170, 170),
+        text=(20, 20, 20),
+        subtext=(90, 90, 90),
     ),
 }
 
@@ -175,7 +185,9 @@ def plate_caption(
     ]
     detail = f"{length} frames at {fps:g} fps, {length / fps:.2f} s per cycle"
     if every > 1:
-        detail += f"; every {every} frames ({shown if shown is not None else math.ceil(length / every)} shown)"
+        detail += (
+            f"; every {every} frames ({shown if shown is not None else math.ceil(length / every)} shown)"
+        )
     lines.append(detail)
     return lines
 
@@ -205,7 +217,11 @@ def auto_cols(n_cells: int, cell_width: int, cell_height: int, *, aspect: float 
 def _font(size: int, bold: bool = False):
     from PIL import ImageFont
 
-    names = ["DejaVuSans-Bold.ttf", "LiberationSans-Bold.ttf"] if bold else ["DejaVuSans.ttf", "LiberationSans-Regular.ttf"]
+    names = (
+        ["DejaVuSans-Bold.ttf", "LiberationSans-Bold.ttf"]
+        if bold
+        else ["DejaVuSans.ttf", "LiberationSans-Regular.ttf"]
+    )
     dirs = ["", "/usr/share/fonts/truetype/dejavu/", "/usr/share/fonts/truetype/liberation/"]
     for name in names:
         for folder in dirs:
@@ -229,8 +245,14 @@ def _metrics(config: PlateConfig) -> dict:
     )
 
 
-def plate_layout(n_cells: int, frame_height: int, frame_width: int, *, config: PlateConfig = PlateConfig(),
-                 caption_lines: int = 3) -> PlateLayout:
+def plate_layout(
+    n_cells: int,
+    frame_height: int,
+    frame_width: int,
+    *,
+    config: PlateConfig = PlateConfig(),
+    caption_lines: int = 3,
+) -> PlateLayout:
     """Lay out ``n_cells`` frames of ``frame_height`` x ``frame_width`` on a plate.
 
     Returns
@@ -258,13 +280,16 @@ def plate_layout(n_cells: int, frame_height: int, frame_width: int, *, config: P
     caption_h = 0
     if caption_lines:
         caption_h = round(m["title_size"] * 1.5 + (caption_lines - 1) * m["text_size"] * 1.45) + m["gap"]
-    caption = Box(grid_bottom + m["gap"], m["margin"], grid_bottom + m["gap"] + caption_h, width - m["margin"])
+    caption = Box(
+        grid_bottom + m["gap"], m["margin"], grid_bottom + m["gap"] + caption_h, width - m["margin"]
+    )
     height = caption.bottom + m["margin"]
     return PlateLayout(width, height, cols, rows, tuple(cells), tuple(labels), caption)
 
 
-def _cell_backdrop(ch: int, cw: int, *, style: dict, config: PlateConfig, ground_y: int, pivot_x: int,
-                   background) -> np.ndarray:
+def _cell_backdrop(
+    ch: int, cw: int, *, style: dict, config: PlateConfig, ground_y: int, pivot_x: int, background
+) -> np.ndarray:
     """The (ch, cw, 3) uint8 image behind the subject in every cell."""
     if isinstance(background, tuple):
         return np.broadcast_to(np.asarray(background, np.uint8), (ch, cw, 3)).copy()
@@ -276,14 +301,18 @@ def _cell_backdrop(ch: int, cw: int, *, style: dict, config: PlateConfig, ground
     if style["grid"] is not None:
         step = ch / config.grid_rows
         ys = np.arange(ground_y % step, ch, step).round().astype(int)
-        xs = np.concatenate([np.arange(pivot_x, -1, -step), np.arange(pivot_x + step, cw, step)]).round().astype(int)
+        xs = (
+            np.concatenate([np.arange(pivot_x, -1, -step), np.arange(pivot_x + step, cw, step)])
+            .round()
+            .astype(int)
+        )
         for y in ys:
-            cell[max(0, y - line // 2): y - line // 2 + line, :] = style["grid"]
+            cell[max(0, y - line // 2) : y - line // 2 + line, :] = style["grid"]
         for x in xs:
-            cell[:, max(0, x - line // 2): x - line // 2 + line] = style["grid"]
-        cell[:, max(0, pivot_x - line // 2): pivot_x - line // 2 + line] = style["rule"]
+            cell[:, max(0, x - line // 2) : x - line // 2 + line] = style["grid"]
+        cell[:, max(0, pivot_x - line // 2) : pivot_x - line // 2 + line] = style["rule"]
     y0 = min(max(0, ground_y - line // 2), ch - line)
-    cell[y0: y0 + line, :] = style["rule"]
+    cell[y0 : y0 + line, :] = style["rule"]
     return cell
 
 
@@ -320,8 +349,15 @@ def render_plate(
     -------
     (H, W, 3) ndarray of uint8
     """
-    return _render(frames_rgba, source_frames=source_frames, caption=caption, ground_line=ground_line,
-                   pivot_x=pivot_x, background=background, config=config)[0]
+    return _render(
+        frames_rgba,
+        source_frames=source_frames,
+        caption=caption,
+        ground_line=ground_line,
+        pivot_x=pivot_x,
+        background=background,
+        config=config,
+    )[0]
 
 
 def _render(frames_rgba, *, source_frames, caption, ground_line, pivot_x, background, config):
@@ -357,19 +393,23 @@ def _render(frames_rgba, *, source_frames, caption, ground_line, pivot_x, backgr
 
     plate = np.empty((layout.height, layout.width, 3), np.uint8)
     plate[:] = style["paper"]
-    backdrop = _cell_backdrop(ch, cw, style=style, config=config, ground_y=ground_y, pivot_x=pivot,
-                              background=bg).astype(np.float32)
+    backdrop = _cell_backdrop(
+        ch, cw, style=style, config=config, ground_y=ground_y, pivot_x=pivot, background=bg
+    ).astype(np.float32)
     for rgba, box in zip(cells, layout.cells):
         a = rgba[..., 3:].astype(np.float32) * (1.0 / 255.0)
         comp = rgba[..., :3].astype(np.float32) * a + backdrop * (1.0 - a)
-        plate[box.top: box.bottom, box.left: box.right] = np.clip(comp + 0.5, 0, 255).astype(np.uint8)
+        plate[box.top : box.bottom, box.left : box.right] = np.clip(comp + 0.5, 0, 255).astype(np.uint8)
 
     image = Image.fromarray(plate)
     draw = ImageDraw.Draw(image)
     b = m["border"]
     for box in layout.cells:
-        draw.rectangle([box.left - b, box.top - b, box.right - 1 + b, box.bottom - 1 + b],
-                       outline=style["border"], width=b)
+        draw.rectangle(
+            [box.left - b, box.top - b, box.right - 1 + b, box.bottom - 1 + b],
+            outline=style["border"],
+            width=b,
+        )
     if config.labels:
         _draw_labels(draw, layout, source_frames, style=style, size=m["label_size"])
     if caption:
@@ -388,8 +428,12 @@ def _draw_labels(draw, layout: PlateLayout, source_frames, *, style: dict, size:
         for text in (f"frame {source_frames[k]}", f"f{source_frames[k]}", f"{source_frames[k]}"):
             room = box.width - 2 - draw.textlength(number, font=bold) - size * 0.6
             if draw.textlength(text, font=font) <= room:
-                draw.text((box.right - 2 - draw.textlength(text, font=font), y), text,
-                          fill=style["subtext"], font=font)
+                draw.text(
+                    (box.right - 2 - draw.textlength(text, font=font), y),
+                    text,
+                    fill=style["subtext"],
+                    font=font,
+                )
                 break
 
 
@@ -438,8 +482,15 @@ def write_plate(
 
     dest_png = Path(dest_png)
     dest_pdf = None if dest_pdf is None else Path(dest_pdf)
-    plate, layout = _render(frames_rgba, source_frames=source_frames, caption=caption,
-                            ground_line=ground_line, pivot_x=pivot_x, background=background, config=config)
+    plate, layout = _render(
+        frames_rgba,
+        source_frames=source_frames,
+        caption=caption,
+        ground_line=ground_line,
+        pivot_x=pivot_x,
+        background=background,
+        config=config,
+    )
     image = Image.fromarray(plate)
     # PNG and PDF are one output: both are written to temporaries before either replaces an
     # earlier file, so an interrupt or a failure while writing the PDF keeps the earlier PNG too.
@@ -448,4 +499,6 @@ def write_plate(
         if dest_pdf is not None:
             with atomic_file(dest_pdf, force=force) as tmp_pdf:
                 image.save(tmp_pdf, format="PDF", resolution=float(config.dpi))
-    return PlateInfo(dest_png, dest_pdf, layout.width, layout.height, layout.cols, layout.rows, len(layout.cells))
+    return PlateInfo(
+        dest_png, dest_pdf, layout.width, layout.height, layout.cols, layout.rows, len(layout.cells)
+    )

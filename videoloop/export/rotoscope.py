@@ -19,9 +19,9 @@ from __future__ import annotations
 import dataclasses
 import math
 import pprint
+from collections.abc import Iterable, Sequence
 from importlib import resources
 from pathlib import Path
-from typing import Iterable, Sequence
 
 import numpy as np
 
@@ -125,8 +125,14 @@ def write_rotoscope(
     extra = {"clip": clip} if clip else None
     with atomic_dir(dest_dir, force=force) as tmp:
         sidecar = write_sequence_into(
-            frames_rgba, tmp, name=name, fps=fps, ground_line=ground_line, pivot_x=pivot_x,
-            source_frames=source_frames, extra=extra,
+            frames_rgba,
+            tmp,
+            name=name,
+            fps=fps,
+            ground_line=ground_line,
+            pivot_x=pivot_x,
+            source_frames=source_frames,
+            extra=extra,
         )
         fps_int, fps_base = blender_fps(fps)
         config = {

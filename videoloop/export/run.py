@@ -18,15 +18,23 @@ import dataclasses
 from pathlib import Path
 
 from .background import resolve_background
+from .frames import write_frames
 from .gif import write_gif
 from .movie import write_movie
 from .plate import PlateConfig, plate_caption, write_plate
 from .rotoscope import write_rotoscope
-from .frames import write_frames
 from .sequence import StartAt, contact_position, loop_order
 
-__all__ = ["ExportConfig", "ExportResult", "LoopFrames", "read_loop_frames", "select_frames", "export_loop",
-           "DEFAULT_BACKGROUND", "OUTPUTS"]
+__all__ = [
+    "ExportConfig",
+    "ExportResult",
+    "LoopFrames",
+    "read_loop_frames",
+    "select_frames",
+    "export_loop",
+    "DEFAULT_BACKGROUND",
+    "OUTPUTS",
+]
 
 #: Background of GIFs and movies when none is given.
 DEFAULT_BACKGROUND = "#ffffff"
@@ -76,8 +84,12 @@ class ExportConfig:
             raise ValueError(f"outputs: unknown {bad!r}; choose from {list(OUTPUTS)}")
         if self.every < 1:
             raise ValueError(f"every: must be >= 1, got {self.every!r}")
-        if not (self.start_at in ("first", "contact") or (isinstance(self.start_at, int) and self.start_at >= 0)):
-            raise ValueError(f"start_at: expected 'first', 'contact' or a position >= 0, got {self.start_at!r}")
+        if not (
+            self.start_at in ("first", "contact") or (isinstance(self.start_at, int) and self.start_at >= 0)
+        ):
+            raise ValueError(
+                f"start_at: expected 'first', 'contact' or a position >= 0, got {self.start_at!r}"
+            )
         if self.movie_format not in ("auto", "mp4", "webm", "mov"):
             raise ValueError(f"movie_format: expected auto, mp4, webm or mov, got {self.movie_format!r}")
         if self.repeat is not None and self.duration_s is not None:
@@ -120,8 +132,13 @@ class ExportResult:
     fps: float
 
     def as_dict(self) -> dict:
-        return {"outputs": self.outputs, "source_frames": list(self.source_frames),
-                "start_position": self.start_position, "every": self.every, "fps": self.fps}
+        return {
+            "outputs": self.outputs,
+            "source_frames": list(self.source_frames),
+            "start_position": self.start_position,
+            "every": self.every,
+            "fps": self.fps,
+        }
 
 
 def read_loop_frames(report, *, source=None, model=None, progress=None) -> LoopFrames:
@@ -161,9 +178,12 @@ def select_frames(loop: LoopFrames, *, start_at: StartAt = "first", every: int =
             raise ValueError(f"start_at: the loop has {n} frames (positions 0..{n - 1}), got {start}")
     order = loop_order(n, start=start, every=every)
     return dataclasses.replace(
-        loop, frames=tuple(loop.frames[i] for i in order),
+        loop,
+        frames=tuple(loop.frames[i] for i in order),
         source_frames=tuple(loop.source_frames[i] for i in order),
-        fps=loop.fps / every, start_position=start, every=every,
+        fps=loop.fps / every,
+        start_position=start,
+        every=every,
     )
 
 
@@ -173,8 +193,17 @@ def _movie_suffix(config: ExportConfig, transparent: bool) -> str:
     return ".webm" if transparent else ".mp4"
 
 
-def export_loop(report, dest_dir, *, config: ExportConfig, source=None, model=None, force: bool = False,
-                progress=None, loop: LoopFrames | None = None) -> ExportResult:
+def export_loop(
+    report,
+    dest_dir,
+    *,
+    config: ExportConfig,
+    source=None,
+    model=None,
+    force: bool = False,
+    progress=None,
+    loop: LoopFrames | None = None,
+) -> ExportResult:
     """Write the outputs ``config`` asks for into ``dest_dir``.
 
     Parameters
@@ -211,8 +240,13 @@ def export_loop(report, dest_dir, *, config: ExportConfig, source=None, model=No
     bg = None if config.background is None else resolve_background(config.background)
     transparent = isinstance(bg, str)
     movie_name = "loop" + _movie_suffix(config, transparent)
-    targets = {"plate": ["plate.png", "plate.pdf"], "gif": ["loop.gif"], "movie": [movie_name],
-               "frames": ["frames"], "rotoscope": ["rotoscope"]}
+    targets = {
+        "plate": ["plate.png", "plate.pdf"],
+        "gif": ["loop.gif"],
+        "movie": [movie_name],
+        "frames": ["frames"],
+        "rotoscope": ["rotoscope"],
+    }
     for output in config.outputs:
         for name in targets[output]:
             check_writable_target(dest_dir / name, force=force)  # fail before reading anything
@@ -226,37 +260,104 @@ def export_loop(report, dest_dir, *, config: ExportConfig, source=None, model=No
     sources = list(chosen.source_frames)
 
     if "plate" in config.outputs:
-        caption = plate_caption(name, total_frames=int(src["total_frames"]), start=int(report.loop["start"]),
-                                length=int(report.loop["length"]), fps=loop.fps, shown=len(frames),
-                                every=chosen.every)
-        info = write_plate(frames, dest_dir / "plate.png", dest_dir / "plate.pdf", source_frames=sources,
-                           caption=caption, ground_line=chosen.ground_line, pivot_x=chosen.pivot_x,
-                           background=bg, config=config.plate, force=force)
-        outputs["plate"] = {"png": str(info.png), "pdf": str(info.pdf), "width": info.width,
-                            "height": info.height, "cols": info.cols, "rows": info.rows, "cells": info.n_cells}
+        caption = plate_caption(
+            name,
+            total_frames=int(src["total_frames"]),
+            start=int(report.loop["start"]),
+            length=int(report.loop["length"]),
+            fps=loop.fps,
+            shown=len(frames),
+            every=chosen.every,
+        )
+        info = write_plate(
+            frames,
+            dest_dir / "plate.png",
+            dest_dir / "plate.pdf",
+            source_frames=sources,
+            caption=caption,
+            ground_line=chosen.ground_line,
+            pivot_x=chosen.pivot_x,
+            background=bg,
+            config=config.plate,
+            force=force,
+        )
+        outputs["plate"] = {
+            "png": str(info.png),
+            "pdf": str(info.pdf),
+            "width": info.width,
+            "height": info.height,
+            "cols": info.cols,
+            "rows": info.rows,
+            "cells": info.n_cells,
+        }
     if "gif" in config.outputs:
         gif_bg = DEFAULT_BACKGROUND if bg is None else bg
-        g = write_gif(frames, dest_dir / "loop.gif", fps=chosen.fps, background=gif_bg,
-                      max_size=config.max_size, force=force)
-        outputs["gif"] = {"path": str(g.path), "frames": g.n_frames, "size_bytes": g.size_bytes,
-                          "width": g.width, "height": g.height, "duration_s": round(g.duration_s, 4)}
+        g = write_gif(
+            frames,
+            dest_dir / "loop.gif",
+            fps=chosen.fps,
+            background=gif_bg,
+            max_size=config.max_size,
+            force=force,
+        )
+        outputs["gif"] = {
+            "path": str(g.path),
+            "frames": g.n_frames,
+            "size_bytes": g.size_bytes,
+            "width": g.width,
+            "height": g.height,
+            "duration_s": round(g.duration_s, 4),
+        }
     if "movie" in config.outputs:
         movie_bg = DEFAULT_BACKGROUND if bg is None else bg
-        m = write_movie(frames, dest_dir / movie_name, fps=chosen.fps, background=movie_bg,
-                        repeat=config.repeat, duration_s=config.duration_s, max_size=config.max_size,
-                        force=force)
-        outputs["movie"] = {"path": str(m.path), "codec": m.codec, "pix_fmt": m.pix_fmt, "frames": m.n_frames,
-                            "width": m.width, "height": m.height, "fps": m.fps, "alpha": m.has_alpha,
-                            "size_bytes": m.size_bytes}
+        m = write_movie(
+            frames,
+            dest_dir / movie_name,
+            fps=chosen.fps,
+            background=movie_bg,
+            repeat=config.repeat,
+            duration_s=config.duration_s,
+            max_size=config.max_size,
+            force=force,
+        )
+        outputs["movie"] = {
+            "path": str(m.path),
+            "codec": m.codec,
+            "pix_fmt": m.pix_fmt,
+            "frames": m.n_frames,
+            "width": m.width,
+            "height": m.height,
+            "fps": m.fps,
+            "alpha": m.has_alpha,
+            "size_bytes": m.size_bytes,
+        }
     if "frames" in config.outputs:
-        path = write_frames(frames, dest_dir / "frames", fps=chosen.fps, ground_line=chosen.ground_line,
-                            pivot_x=chosen.pivot_x, source_frames=sources, force=force,
-                            extra={"clip": name, "every": chosen.every})
+        path = write_frames(
+            frames,
+            dest_dir / "frames",
+            fps=chosen.fps,
+            ground_line=chosen.ground_line,
+            pivot_x=chosen.pivot_x,
+            source_frames=sources,
+            force=force,
+            extra={"clip": name, "every": chosen.every},
+        )
         outputs["frames"] = {"path": str(path), "frames": len(frames)}
     if "rotoscope" in config.outputs:
-        r = write_rotoscope(frames, dest_dir / "rotoscope", fps=chosen.fps, ground_line=chosen.ground_line,
-                            pivot_x=chosen.pivot_x, source_frames=sources, clip=name, force=force)
-        outputs["rotoscope"] = {"path": str(r.folder), "frames": r.n_frames, "blender": str(r.blender_script),
-                                "maya": str(r.maya_script)}
+        r = write_rotoscope(
+            frames,
+            dest_dir / "rotoscope",
+            fps=chosen.fps,
+            ground_line=chosen.ground_line,
+            pivot_x=chosen.pivot_x,
+            source_frames=sources,
+            clip=name,
+            force=force,
+        )
+        outputs["rotoscope"] = {
+            "path": str(r.folder),
+            "frames": r.n_frames,
+            "blender": str(r.blender_script),
+            "maya": str(r.maya_script),
+        }
     return ExportResult(outputs, tuple(sources), chosen.start_position, chosen.every, chosen.fps)
-

@@ -17,13 +17,13 @@ choose first and read only the frames it needs.
 
 from __future__ import annotations
 
-from typing import Sequence, Union
+from collections.abc import Sequence
 
 import numpy as np
 
 __all__ = ["StartAt", "parse_start_at", "feet_spread", "contact_position", "loop_order"]
 
-StartAt = Union[str, int]
+StartAt = str | int
 
 #: Fraction of the subject's height (above the ground line) taken as the feet band.
 FEET_BAND = 0.12

@@ -140,13 +140,18 @@ def _band_image(lags: np.ndarray, usable: np.ndarray):
 def _caption(result, dense: bool) -> list[str]:
     loop = result.loop
     lines = [
-        ("D' (filtered distances), frame i down, frame j across" if dense
-         else "D' band: lag down, start frame across")
+        (
+            "D' (filtered distances), frame i down, frame j across"
+            if dense
+            else "D' band: lag down, start frame across"
+        )
         + "; bright = similar; grey = unusable frames",
     ]
     if loop is not None:
-        lines.append(f"cyan: loop {loop.start}..{loop.stop} ({loop.length} frames), seam ratio "
-                     f"{loop.seam_ratio:.2f}{'' if result.good else ' (not good)'}; orange: alternatives")
+        lines.append(
+            f"cyan: loop {loop.start}..{loop.stop} ({loop.length} frames), seam ratio "
+            f"{loop.seam_ratio:.2f}{'' if result.good else ' (not good)'}; orange: alternatives"
+        )
     return lines
 
 
@@ -187,6 +192,11 @@ def _profile_strip(result, width: int) -> np.ndarray:
         d.text((x - 6, y + 4), str(m), fill=_ORANGE, font=font)
     x, _ = pt(period.period_frames, 0)
     d.line([x, y0, x, y1], fill=_CYAN, width=1)
-    d.text((6, 4), f"lag profile (D' at each lag / ordinary step), lags {lo}..{hi}; cyan: cycle "
-                   f"{period.period_frames} frames", fill=_TEXT, font=font)
+    d.text(
+        (6, 4),
+        f"lag profile (D' at each lag / ordinary step), lags {lo}..{hi}; cyan: cycle "
+        f"{period.period_frames} frames",
+        fill=_TEXT,
+        font=font,
+    )
     return np.asarray(pil)

@@ -36,8 +36,17 @@ import numpy as np
 
 from .run import LoopFrames
 
-__all__ = ["SpliceConfig", "Seam", "Splice", "subject_height", "fit_frames", "loop_features",
-           "cross_distances", "splice_loops", "write_splice"]
+__all__ = [
+    "SpliceConfig",
+    "Seam",
+    "Splice",
+    "subject_height",
+    "fit_frames",
+    "loop_features",
+    "cross_distances",
+    "splice_loops",
+    "write_splice",
+]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -136,21 +145,30 @@ def subject_height(frames, *, ground_line: int) -> float:
     return float(np.median(heights)) if heights else 0.0
 
 
-def fit_frames(loop: LoopFrames, *, scale: float, height: int, width: int, ground_line: int,
-               pivot_x: int) -> list[np.ndarray]:
+def fit_frames(
+    loop: LoopFrames, *, scale: float, height: int, width: int, ground_line: int, pivot_x: int
+) -> list[np.ndarray]:
     """A loop's RGBA frames scaled by ``scale`` and moved onto another crop (ground line and centre line kept).
 
     Returns
     -------
     list of (height, width, 4) ndarray of uint8
     """
-    m = np.float32([[scale, 0, pivot_x - scale * loop.pivot_x], [0, scale, ground_line - scale * loop.ground_line]])
+    m = np.float32(
+        [[scale, 0, pivot_x - scale * loop.pivot_x], [0, scale, ground_line - scale * loop.ground_line]]
+    )
     out = []
     for f in loop.frames:
         pre = f.astype(np.float32)
         pre[..., :3] *= pre[..., 3:] / 255.0
-        warped = cv2.warpAffine(pre, m, (width, height), flags=cv2.INTER_LINEAR,
-                                borderMode=cv2.BORDER_CONSTANT, borderValue=(0, 0, 0, 0))
+        warped = cv2.warpAffine(
+            pre,
+            m,
+            (width, height),
+            flags=cv2.INTER_LINEAR,
+            borderMode=cv2.BORDER_CONSTANT,
+            borderValue=(0, 0, 0, 0),
+        )
         a = warped[..., 3:]
         warped[..., :3] = np.where(a > 1e-3, warped[..., :3] * 255.0 / np.maximum(a, 1e-3), 0)
         out.append(np.clip(warped + 0.5, 0, 255).astype(np.uint8))
@@ -188,7 +206,9 @@ def _cyclic_filter(d: np.ndarray, m: int) -> np.ndarray:
     return out
 
 
-def cross_distances(fa: np.ndarray, fb: np.ndarray, *, m: int = 2) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def cross_distances(
+    fa: np.ndarray, fb: np.ndarray, *, m: int = 2
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Filtered distances between two loops' features, and within each.
 
     Returns
@@ -232,10 +252,16 @@ def splice_loops(a: LoopFrames, b: LoopFrames, *, config: SpliceConfig = SpliceC
     if len(a.frames) < 2 or len(b.frames) < 2:
         raise ValueError("a/b: each loop needs at least 2 frames")
     if abs(a.fps - b.fps) > 0.01 * a.fps:
-        warnings.warn(f"the loops' frame rates differ ({a.fps:g} vs {b.fps:g} fps); playing both at {a.fps:g}",
-                      UserWarning, stacklevel=2)
+        warnings.warn(
+            f"the loops' frame rates differ ({a.fps:g} vs {b.fps:g} fps); playing both at {a.fps:g}",
+            UserWarning,
+            stacklevel=2,
+        )
     h, w = a.frames[0].shape[:2]
-    ha, hb = subject_height(a.frames, ground_line=a.ground_line), subject_height(b.frames, ground_line=b.ground_line)
+    ha, hb = (
+        subject_height(a.frames, ground_line=a.ground_line),
+        subject_height(b.frames, ground_line=b.ground_line),
+    )
     scale = ha / hb if ha > 0 and hb > 0 else 1.0
     if abs(scale - 1) < 0.02:
         scale = 1.0
@@ -245,8 +271,8 @@ def splice_loops(a: LoopFrames, b: LoopFrames, *, config: SpliceConfig = SpliceC
     ab, aa, bb = cross_distances(fa, fb, m=config.filter_m)
     la, lb = len(fa), len(fb)
     # seam 1 after A[p] comes B[q]: cost ab[p+1, q]; seam 2 after B[r] comes A[s]: cost ab[s, r+1]
-    seam1 = np.roll(ab, -1, axis=0)             # seam1[p, q] = ab[p+1, q]
-    seam2 = np.roll(ab, -1, axis=1)             # seam2[s, r] = ab[s, r+1]
+    seam1 = np.roll(ab, -1, axis=0)  # seam1[p, q] = ab[p+1, q]
+    seam2 = np.roll(ab, -1, axis=1)  # seam2[s, r] = ab[s, r+1]
     runs_a, runs_b = np.array(_bounds(la, config)), np.array(_bounds(lb, config))
     steps = np.concatenate([np.diagonal(np.roll(aa, -1, axis=1)), np.diagonal(np.roll(bb, -1, axis=1))])
     step = float(np.median(steps)) or 1e-9
@@ -272,11 +298,14 @@ def splice_loops(a: LoopFrames, b: LoopFrames, *, config: SpliceConfig = SpliceC
     frames = tuple([a.frames[i] for i in a_pos] + [b_frames[i] for i in b_pos])
     sources = tuple([a.source_frames[i] for i in a_pos] + [b.source_frames[i] for i in b_pos])
     loop = LoopFrames(frames, sources, a.fps, a.ground_line, a.pivot_x)
-    return Splice(loop, tuple(["a"] * len(a_pos) + ["b"] * len(b_pos)), tuple(a_pos), tuple(b_pos), seams, scale)
+    return Splice(
+        loop, tuple(["a"] * len(a_pos) + ["b"] * len(b_pos)), tuple(a_pos), tuple(b_pos), seams, scale
+    )
 
 
-def write_splice(splice: Splice, dest, *, a_name: str, b_name: str, force: bool = False,
-                 gif_background: str = "#ffffff") -> dict:
+def write_splice(
+    splice: Splice, dest, *, a_name: str, b_name: str, force: bool = False, gif_background: str = "#ffffff"
+) -> dict:
     """Write a spliced loop folder: ``splice.json``, ``frames/`` (RGBA + sidecar) and ``loop.gif``.
 
     Returns
@@ -294,11 +323,24 @@ def write_splice(splice: Splice, dest, *, a_name: str, b_name: str, force: bool 
     dest = Path(dest)
     loop = splice.loop
     with atomic_dir(dest, force=force) as tmp:
-        write_frames(loop.frames, tmp / "frames", fps=loop.fps, ground_line=loop.ground_line,
-                     pivot_x=loop.pivot_x, source_frames=loop.source_frames,
-                     extra={"takes": list(splice.takes), "clips": {"a": a_name, "b": b_name}})
+        write_frames(
+            loop.frames,
+            tmp / "frames",
+            fps=loop.fps,
+            ground_line=loop.ground_line,
+            pivot_x=loop.pivot_x,
+            source_frames=loop.source_frames,
+            extra={"takes": list(splice.takes), "clips": {"a": a_name, "b": b_name}},
+        )
         gif = write_gif(loop.frames, tmp / "loop.gif", fps=loop.fps, background=gif_background, max_size=360)
-        doc = {"version": 1, "kind": "splice", "a": a_name, "b": b_name, **splice.as_dict(),
-               "files": {"frames": "frames/", "gif": "loop.gif"}, "gif_size_bytes": gif.size_bytes}
+        doc = {
+            "version": 1,
+            "kind": "splice",
+            "a": a_name,
+            "b": b_name,
+            **splice.as_dict(),
+            "files": {"frames": "frames/", "gif": "loop.gif"},
+            "gif_size_bytes": gif.size_bytes,
+        }
         (tmp / "splice.json").write_text(json.dumps(doc, indent=1) + "\n")
     return doc

@@ -20,7 +20,16 @@ from .entry import (
     slugify,
 )
 from .gallery import GalleryInfo, build_gallery
-from .store import DEFAULT_LIBRARY, LIBRARY_ENV, Library, NoSuchEntry, ReindexResult, Scan, StylePreset, resolve_library
+from .store import (
+    DEFAULT_LIBRARY,
+    LIBRARY_ENV,
+    Library,
+    NoSuchEntry,
+    ReindexResult,
+    Scan,
+    StylePreset,
+    resolve_library,
+)
 
 __all__ = [
     "Library",

@@ -82,18 +82,30 @@ class EntryMeta:
         return f"{head[:1].upper()}{head[1:]} ({Path(source_name).stem})"
 
     def fields(self, source_name: str) -> dict:
-        return {"title": self.title_for(source_name), "subject": self.subject, "motion": self.motion,
-                "style": self.style, "actor": self.actor, "tags": list(self.tags), "notes": self.notes}
+        return {
+            "title": self.title_for(source_name),
+            "subject": self.subject,
+            "motion": self.motion,
+            "style": self.style,
+            "actor": self.actor,
+            "tags": list(self.tags),
+            "notes": self.notes,
+        }
 
 
 def report_digest(report: dict) -> dict:
     """The parts of a loop report an entry keeps inline (the rest is in report.json)."""
     period = report.get("period") or None
     return {
-        "version": report.get("version"), "tool": report.get("tool"), "created": report.get("created"),
+        "version": report.get("version"),
+        "tool": report.get("tool"),
+        "created": report.get("created"),
         "summary": report.get("summary"),
-        "period": None if period is None else {k: period.get(k) for k in ("frames", "step_frames", "choice", "gait")},
-        "usable": report.get("usable"), "crop": report.get("crop"),
+        "period": None
+        if period is None
+        else {k: period.get(k) for k in ("frames", "step_frames", "choice", "gait")},
+        "usable": report.get("usable"),
+        "crop": report.get("crop"),
         "matte": {"method": (report.get("matte") or {}).get("method")},
         "thresholds": report.get("thresholds"),
         "alternatives": report.get("alternatives", [])[:3],
@@ -112,15 +124,23 @@ def _file_loop(library: Library, staged_loop: Path, meta: EntryMeta, *, progress
     if not loop or not loop.get("good"):
         ratio = loop.get("seam_ratio") if loop else None
         why = report.get("verdict") or "the loop is not good"
-        raise NoLoopFound(ratio, (report.get("thresholds") or {}).get("max_seam", float("nan")),
-                          f"{why}; only good loops are filed in the library")
+        raise NoLoopFound(
+            ratio,
+            (report.get("thresholds") or {}).get("max_seam", float("nan")),
+            f"{why}; only good loops are filed in the library",
+        )
     name = report["source"].get("name") or Path(report["source"].get("path", "clip")).name
     title = meta.title_for(name)
     done = add_standard_exports(staged_loop, title=title, progress=progress)
     fields = meta.fields(name)
     entry_meta = {
-        "kind": "loop", **fields, "source": _source_facts(report), "loop": loop_facts(report),
-        "report": report_digest(report), "files": done.files, "skipped_exports": list(done.skipped),
+        "kind": "loop",
+        **fields,
+        "source": _source_facts(report),
+        "loop": loop_facts(report),
+        "report": report_digest(report),
+        "files": done.files,
+        "skipped_exports": list(done.skipped),
     }
     return library.commit(staged_loop, entry_meta, wanted_id=fields["title"])
 
@@ -152,8 +172,11 @@ def add_clip(library: Library, source, meta: EntryMeta, *, config=None, progress
 
     result = find_loop(source, config if config is not None else FindConfig(), progress=progress)
     if not result.good:
-        raise NoLoopFound(result.loop.seam_ratio if result.loop else None, result.selection.max_seam,
-                          f"{result.selection.verdict}; only good loops are filed in the library")
+        raise NoLoopFound(
+            result.loop.seam_ratio if result.loop else None,
+            result.selection.max_seam,
+            f"{result.selection.verdict}; only good loops are filed in the library",
+        )
     with library.staging() as staging:
         loop_dir = staging / "entry"
         write_loop_folder(result, loop_dir, progress=progress)
@@ -198,7 +221,7 @@ def add_bvh(library: Library, path, meta: EntryMeta, *, preview: bool = True) ->
     with library.staging() as staging:
         staged = staging / "entry"
         staged.mkdir()
-        bvh_name = (check_slug(path.stem, name="path") + ".bvh")
+        bvh_name = check_slug(path.stem, name="path") + ".bvh"
         shutil.copyfile(path, staged / bvh_name)
         files = {"bvh": bvh_name}
         cycle = mocap_cycle(motion)
@@ -208,9 +231,14 @@ def add_bvh(library: Library, path, meta: EntryMeta, *, preview: bool = True) ->
             files["gif"] = "preview.gif"
         fields = meta.fields(path.name)
         entry_meta = {
-            "kind": "mocap", **fields, "source": facts, "loop": None,
-            "mocap": {"style_preset": f"styles/{style_file.name}" if style_file and style_file.is_file() else None,
-                      **extra},
+            "kind": "mocap",
+            **fields,
+            "source": facts,
+            "loop": None,
+            "mocap": {
+                "style_preset": f"styles/{style_file.name}" if style_file and style_file.is_file() else None,
+                **extra,
+            },
             "files": files,
         }
         return library.commit(staged, entry_meta, wanted_id=fields["title"])

@@ -20,8 +20,8 @@ import hashlib
 import json
 import math
 import shutil
+from collections.abc import Iterator
 from pathlib import Path
-from typing import Iterator
 
 import cv2
 import numpy as np
@@ -113,10 +113,17 @@ def loop_facts(report: dict) -> dict:
         return {}
     start, stop, length = int(loop["start"]), int(loop["stop"]), int(loop["length"])
     return {
-        "start": start, "stop": stop, "length": length, "seconds": loop.get("seconds"),
-        "seam_ratio": loop.get("seam_ratio"), "cost": loop.get("cost"), "good": bool(loop.get("good")),
-        "cycles": loop.get("cycles", 1), "kind": loop.get("kind"),
-        "best_frames": f"{stop}-{start}", "range": stop - start,
+        "start": start,
+        "stop": stop,
+        "length": length,
+        "seconds": loop.get("seconds"),
+        "seam_ratio": loop.get("seam_ratio"),
+        "cost": loop.get("cost"),
+        "good": bool(loop.get("good")),
+        "cycles": loop.get("cycles", 1),
+        "kind": loop.get("kind"),
+        "best_frames": f"{stop}-{start}",
+        "range": stop - start,
         "summary": report.get("summary"),
     }
 
@@ -156,8 +163,9 @@ def add_standard_exports(folder, *, title: str, progress=None) -> ExportsDone:
         if progress is not None:
             progress("exports", k, len(steps))
         try:
-            made = fn(folder, report=report, title=title, n=n, fps=fps, common=common,
-                      source_frames=source_frames)
+            made = fn(
+                folder, report=report, title=title, n=n, fps=fps, common=common, source_frames=source_frames
+            )
         except ImportError as err:
             skipped.append(f"{role}: exporter not available ({err})")
             continue
@@ -176,10 +184,17 @@ def _plate(folder, *, report, title, n, fps, common, source_frames):
     from ..export.plate import PlateConfig, plate_caption, write_plate
 
     _, frames = read_frames_folder(folder / "frames")
-    caption = plate_caption(title, total_frames=int(report["source"]["total_frames"]),
-                            start=source_frames[0], length=n, fps=fps)
-    write_plate(frames, folder / "plate.png", source_frames=source_frames, caption=caption,
-                config=PlateConfig(cell_height=_PLATE_CELL_HEIGHT), **common)
+    caption = plate_caption(
+        title, total_frames=int(report["source"]["total_frames"]), start=source_frames[0], length=n, fps=fps
+    )
+    write_plate(
+        frames,
+        folder / "plate.png",
+        source_frames=source_frames,
+        caption=caption,
+        config=PlateConfig(cell_height=_PLATE_CELL_HEIGHT),
+        **common,
+    )
     return {"plate": "plate.png"}
 
 
@@ -188,8 +203,14 @@ def _movie(folder, *, report, title, n, fps, common, source_frames):
 
     _, frames = read_frames_folder(folder / "frames")
     repeat = max(1, math.ceil(MOVIE_MIN_SECONDS * fps / n))
-    write_movie(frames, folder / "loop.mp4", fps=fps, background=LIBRARY_BACKGROUND, repeat=repeat,
-                max_size=_MOVIE_MAX_SIZE)
+    write_movie(
+        frames,
+        folder / "loop.mp4",
+        fps=fps,
+        background=LIBRARY_BACKGROUND,
+        repeat=repeat,
+        max_size=_MOVIE_MAX_SIZE,
+    )
     return {"movie": "loop.mp4"}
 
 
@@ -197,10 +218,19 @@ def _rotoscope(folder, *, report, title, n, fps, common, source_frames):
     from ..export.rotoscope import BLENDER_SCRIPT, MAYA_SCRIPT, write_rotoscope
 
     _, frames = read_frames_folder(folder / "frames")
-    write_rotoscope(frames, folder / "rotoscope", fps=fps, source_frames=source_frames,
-                    clip=report["source"].get("name"), **common)
-    return {"rotoscope": "rotoscope/", "blender_script": f"rotoscope/{BLENDER_SCRIPT}",
-            "maya_script": f"rotoscope/{MAYA_SCRIPT}"}
+    write_rotoscope(
+        frames,
+        folder / "rotoscope",
+        fps=fps,
+        source_frames=source_frames,
+        clip=report["source"].get("name"),
+        **common,
+    )
+    return {
+        "rotoscope": "rotoscope/",
+        "blender_script": f"rotoscope/{BLENDER_SCRIPT}",
+        "maya_script": f"rotoscope/{MAYA_SCRIPT}",
+    }
 
 
 # ------------------------------------------------------------------ mocap
@@ -221,11 +251,17 @@ def bvh_facts(path) -> tuple[dict, object]:
     raw = path.read_bytes()
     sk = motion.skeleton
     facts = {
-        "name": path.name, "kind": "bvh", "fps": round(float(motion.fps), 4),
-        "frame_time_s": motion.frame_time_s, "total_frames": motion.n_frames,
-        "duration_s": round(float(motion.duration_s), 4), "joints": sk.n_joints,
-        "channels": sk.n_channels, "joint_names": list(sk.names),
-        "size_bytes": len(raw), "sha256": hashlib.sha256(raw).hexdigest(),
+        "name": path.name,
+        "kind": "bvh",
+        "fps": round(float(motion.fps), 4),
+        "frame_time_s": motion.frame_time_s,
+        "total_frames": motion.n_frames,
+        "duration_s": round(float(motion.duration_s), 4),
+        "joints": sk.n_joints,
+        "channels": sk.n_channels,
+        "joint_names": list(sk.names),
+        "size_bytes": len(raw),
+        "sha256": hashlib.sha256(raw).hexdigest(),
     }
     return facts, motion
 
@@ -265,15 +301,21 @@ def mocap_cycle(motion) -> dict | None:
     if c is None:
         return None
     return {
-        "start": int(c.start), "stop": int(c.stop), "length": int(c.length),
-        "seconds": round(c.length / motion.fps, 4), "seam_ratio": round(float(c.seam_ratio), 4),
-        "good": bool(sel.good), "best_frames": f"{c.stop}-{c.start}", "range": int(c.stop - c.start),
+        "start": int(c.start),
+        "stop": int(c.stop),
+        "length": int(c.length),
+        "seconds": round(c.length / motion.fps, 4),
+        "seam_ratio": round(float(c.seam_ratio), 4),
+        "good": bool(sel.good),
+        "best_frames": f"{c.stop}-{c.start}",
+        "range": int(c.stop - c.start),
         "method": "videoloop.mocap.gait.walk_cycle (pose features)",
     }
 
 
-def write_mocap_preview(motion, dest, *, cycle: dict | None = None, size: int = 180,
-                        max_frames: int = 90) -> dict:
+def write_mocap_preview(
+    motion, dest, *, cycle: dict | None = None, size: int = 180, max_frames: int = 90
+) -> dict:
     """Write a looping GIF of a motion seen from the side, the camera following the hips.
 
     A humanoid is drawn with :func:`videoloop.mocap.render.render_rgba`
@@ -307,19 +349,29 @@ def write_mocap_preview(motion, dest, *, cycle: dict | None = None, size: int = 
     else:
         step = max(1, math.ceil(motion.fps / 30.0 - 1e-9))
         start, stop = 0, min(motion.n_frames, max_frames * step) - 1
-    part = motion.replace(values=motion.values[start: stop + 1: step], frame_time_s=motion.frame_time_s * step)
+    part = motion.replace(
+        values=motion.values[start : stop + 1 : step], frame_time_s=motion.frame_time_s * step
+    )
     fps = motion.fps / step
     try:
         from ..mocap.render import RenderConfig, render_rgba
 
-        frames = list(render_rgba(part, config=RenderConfig(width=size * 4 // 5, height=size, camera="follow")))
+        frames = list(
+            render_rgba(part, config=RenderConfig(width=size * 4 // 5, height=size, camera="follow"))
+        )
         figure, background = "shaded", MOCAP_BACKGROUND
     except (ImportError, ValueError):  # not a humanoid the renderer knows (or no renderer)
         frames = _stick_frames(part, size=size)
         figure, background = "stick", LIBRARY_BACKGROUND
     info = write_gif(frames, dest, fps=fps, background=background, colors=64)
-    return {"n_frames": info.n_frames, "fps": round(fps, 4), "width": info.width, "height": info.height,
-            "frames": [start, stop, step], "figure": figure}
+    return {
+        "n_frames": info.n_frames,
+        "fps": round(fps, 4),
+        "width": info.width,
+        "height": info.height,
+        "frames": [start, stop, step],
+        "figure": figure,
+    }
 
 
 def _stick_frames(motion, *, size: int) -> list:
@@ -351,10 +403,22 @@ def _stick_frames(motion, *, size: int) -> list:
         cv2.line(img, (0, int(floor)), (size - 1, int(floor)), (120, 120, 110, 255), 1, cv2.LINE_8)
         for j, p in enumerate(parents):
             if p >= 0:
-                cv2.line(img, tuple(map(int, joints[t, p])), tuple(map(int, joints[t, j])),
-                         (30, 30, 40, 255), 2, cv2.LINE_8)
+                cv2.line(
+                    img,
+                    tuple(map(int, joints[t, p])),
+                    tuple(map(int, joints[t, j])),
+                    (30, 30, 40, 255),
+                    2,
+                    cv2.LINE_8,
+                )
             if has_end[j]:
-                cv2.line(img, tuple(map(int, joints[t, j])), tuple(map(int, tips[t, j])),
-                         (30, 30, 40, 255), 2, cv2.LINE_8)
+                cv2.line(
+                    img,
+                    tuple(map(int, joints[t, j])),
+                    tuple(map(int, tips[t, j])),
+                    (30, 30, 40, 255),
+                    2,
+                    cv2.LINE_8,
+                )
         frames.append(img)
     return frames

@@ -35,16 +35,30 @@ __all__ = ["EXAMPLE_CLIPS", "STOOPED", "build_example", "main"]
 
 #: (sample file, find options, entry fields) of the example's video entries.
 EXAMPLE_CLIPS = (
-    ("walker_green.mp4", {}, dict(
-        subject="female", motion="walk", title="Walker on a green screen",
-        tags=("synthetic", "side-view", "green-screen"),
-        notes="Synthetic walker crossing an uneven green screen right to left, with a soft shadow, "
-              "flicker and noise. The loop is one whole stride (24 frames), not the 12-frame step.")),
-    ("walker_textured.mp4", {"matte": "difference", "background": "walker_textured_plate.png"}, dict(
-        subject="female", motion="walk", title="Walker in a room (no screen)",
-        tags=("synthetic", "side-view", "difference-matte"),
-        notes="The same walker over a static, colourful room; cut out with a difference matte "
-              "against the clean plate walker_textured_plate.png.")),
+    (
+        "walker_green.mp4",
+        {},
+        dict(
+            subject="female",
+            motion="walk",
+            title="Walker on a green screen",
+            tags=("synthetic", "side-view", "green-screen"),
+            notes="Synthetic walker crossing an uneven green screen right to left, with a soft shadow, "
+            "flicker and noise. The loop is one whole stride (24 frames), not the 12-frame step.",
+        ),
+    ),
+    (
+        "walker_textured.mp4",
+        {"matte": "difference", "background": "walker_textured_plate.png"},
+        dict(
+            subject="female",
+            motion="walk",
+            title="Walker in a room (no screen)",
+            tags=("synthetic", "side-view", "difference-matte"),
+            notes="The same walker over a static, colourful room; cut out with a difference matte "
+            "against the clean plate walker_textured_plate.png.",
+        ),
+    ),
 )
 
 
@@ -56,10 +70,25 @@ def _find_config(samples: Path, options: dict):
     from ..cli.find import build_config
 
     background = samples / options["background"] if "background" in options else None
-    return build_config(fps=None, start=None, end=None, matte=options.get("matte", "auto"), key="auto",
-                        background=background, min_length=None, max_length=None, cycles=1, gait="biped",
-                        max_seam=2.0, sigma=None, filter_m=2, feature_size=80, analysis_size=640,
-                        align="feet", margin=0.08)
+    return build_config(
+        fps=None,
+        start=None,
+        end=None,
+        matte=options.get("matte", "auto"),
+        key="auto",
+        background=background,
+        min_length=None,
+        max_length=None,
+        cycles=1,
+        gait="biped",
+        max_seam=2.0,
+        sigma=None,
+        filter_m=2,
+        feature_size=80,
+        analysis_size=640,
+        align="feet",
+        margin=0.08,
+    )
 
 
 def build_example(dest, *, samples, force: bool = False, log=print) -> Library:
@@ -84,7 +113,9 @@ def build_example(dest, *, samples, force: bool = False, log=print) -> Library:
     with atomic_dir(dest, force=force) as tmp:
         lib = Library(tmp)
         for name, options, fields in EXAMPLE_CLIPS:
-            entry = add_clip(lib, str(samples / name), EntryMeta(**fields), config=_find_config(samples, options))
+            entry = add_clip(
+                lib, str(samples / name), EntryMeta(**fields), config=_find_config(samples, options)
+            )
             log(f"added {entry.id} from samples/{name}")
         with tempfile.TemporaryDirectory() as work:
             neutral = synthetic_walk(n_strides=3.0).motion
@@ -94,23 +125,46 @@ def build_example(dest, *, samples, force: bool = False, log=print) -> Library:
                 paths[name] = Path(work) / f"{name}.bvh"
                 write_bvh(motion, paths[name])
             neutral, stooped = (read_bvh(paths[n]) for n in ("synthetic_walk", "synthetic_walk_stooped"))
-            preset = learn(neutral, stooped, name="stooped", neutral_path=paths["synthetic_walk"].name,
-                           styled_path=paths["synthetic_walk_stooped"].name,
-                           licence="synthetic, made by videoloop.mocap.synth (MIT)")
+            preset = learn(
+                neutral,
+                stooped,
+                name="stooped",
+                neutral_path=paths["synthetic_walk"].name,
+                styled_path=paths["synthetic_walk_stooped"].name,
+                licence="synthetic, made by videoloop.mocap.synth (MIT)",
+            )
             save_preset(preset, lib.styles_dir / "stooped.json")
             log("saved the style preset styles/stooped.json")
-            entry = add_bvh(lib, paths["synthetic_walk"], EntryMeta(
-                subject="other", motion="walk", style="neutral", title="Procedural walk (BVH)",
-                tags=("synthetic", "procedural"), actor="videoloop.mocap.synth.synthetic_walk",
-                notes="A procedural walker (Y up, centimetres) with designed foot contacts and key poses: "
-                      "three strides of 36 frames at 30 fps."))
+            entry = add_bvh(
+                lib,
+                paths["synthetic_walk"],
+                EntryMeta(
+                    subject="other",
+                    motion="walk",
+                    style="neutral",
+                    title="Procedural walk (BVH)",
+                    tags=("synthetic", "procedural"),
+                    actor="videoloop.mocap.synth.synthetic_walk",
+                    notes="A procedural walker (Y up, centimetres) with designed foot contacts and key poses: "
+                    "three strides of 36 frames at 30 fps.",
+                ),
+            )
             log(f"added {entry.id} (synthetic BVH walk)")
-            entry = add_bvh(lib, paths["synthetic_walk_stooped"], EntryMeta(
-                subject="other", motion="walk", style="stooped", title="Procedural walk, stooped (BVH)",
-                tags=("synthetic", "procedural"), actor="videoloop.mocap.synth.synthetic_walk",
-                notes="The same walker bent forward (spine 20 degrees, neck 10), with shorter, slower "
-                      "steps and less arm swing; the style preset styles/stooped.json is learned from "
-                      "this pair."))
+            entry = add_bvh(
+                lib,
+                paths["synthetic_walk_stooped"],
+                EntryMeta(
+                    subject="other",
+                    motion="walk",
+                    style="stooped",
+                    title="Procedural walk, stooped (BVH)",
+                    tags=("synthetic", "procedural"),
+                    actor="videoloop.mocap.synth.synthetic_walk",
+                    notes="The same walker bent forward (spine 20 degrees, neck 10), with shorter, slower "
+                    "steps and less arm swing; the style preset styles/stooped.json is learned from "
+                    "this pair.",
+                ),
+            )
             log(f"added {entry.id} (synthetic BVH walk, stooped)")
         scan = lib.reindex().scan
         log(f"{len(scan.entries)} entries")
@@ -118,16 +172,23 @@ def build_example(dest, *, samples, force: bool = False, log=print) -> Library:
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m videoloop.library.build_example", description=__doc__.split("\n")[0])
-    parser.add_argument("-o", "--output", type=Path, default=Path("library"), help="library folder (default ./library)")
-    parser.add_argument("--samples", type=Path, default=Path("samples"), help="the samples folder (default ./samples)")
+    parser = argparse.ArgumentParser(
+        prog="python -m videoloop.library.build_example", description=__doc__.split("\n")[0]
+    )
+    parser.add_argument(
+        "-o", "--output", type=Path, default=Path("library"), help="library folder (default ./library)"
+    )
+    parser.add_argument(
+        "--samples", type=Path, default=Path("samples"), help="the samples folder (default ./samples)"
+    )
     parser.add_argument("--force", action="store_true", help="replace an existing library folder")
     args = parser.parse_args(argv)
     from ..errors import VideoloopError
 
     try:
-        build_example(args.output, samples=args.samples, force=args.force,
-                      log=lambda m: print(m, file=sys.stderr))
+        build_example(
+            args.output, samples=args.samples, force=args.force, log=lambda m: print(m, file=sys.stderr)
+        )
     except VideoloopError as err:
         print(f"videoloop: error: {err}", file=sys.stderr)
         return err.exit_code

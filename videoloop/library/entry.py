@@ -187,18 +187,37 @@ class Entry:
         loop = d.get("loop") or (d.get("mocap") or {}).get("cycle") or {}
         src = d.get("source") or {}
         return {
-            "id": d["id"], "kind": d["kind"], "title": d["title"], "subject": d["subject"],
-            "motion": d["motion"], "style": d.get("style"), "actor": d.get("actor"),
-            "tags": list(d["tags"]), "created": d["created"],
-            "fps": src.get("fps"), "total_frames": src.get("total_frames"),
-            "loop_frames": loop.get("length"), "seconds": loop.get("seconds", src.get("duration_s")),
-            "seam_ratio": loop.get("seam_ratio"), "files": dict(d["files"]),
+            "id": d["id"],
+            "kind": d["kind"],
+            "title": d["title"],
+            "subject": d["subject"],
+            "motion": d["motion"],
+            "style": d.get("style"),
+            "actor": d.get("actor"),
+            "tags": list(d["tags"]),
+            "created": d["created"],
+            "fps": src.get("fps"),
+            "total_frames": src.get("total_frames"),
+            "loop_frames": loop.get("length"),
+            "seconds": loop.get("seconds", src.get("duration_s")),
+            "seam_ratio": loop.get("seam_ratio"),
+            "files": dict(d["files"]),
         }
 
 
 _FIELDS = {
-    "schema": str, "version": int, "id": str, "kind": str, "title": str, "subject": str,
-    "motion": str, "tags": list, "notes": str, "created": str, "source": dict, "files": dict,
+    "schema": str,
+    "version": int,
+    "id": str,
+    "kind": str,
+    "title": str,
+    "subject": str,
+    "motion": str,
+    "tags": list,
+    "notes": str,
+    "created": str,
+    "source": dict,
+    "files": dict,
 }
 
 
@@ -232,8 +251,10 @@ def entry_from_dict(data, folder: Path, *, expected_id: str | None = None) -> En
     if data["schema"] != ENTRY_SCHEMA:
         raise ValueError(f"entry.json schema is {data['schema']!r}, not {ENTRY_SCHEMA!r}")
     if data["version"] > ENTRY_VERSION:
-        raise ValueError(f"entry.json version {data['version']} is newer than this videoloop "
-                         f"reads ({ENTRY_VERSION}); upgrade videoloop")
+        raise ValueError(
+            f"entry.json version {data['version']} is newer than this videoloop "
+            f"reads ({ENTRY_VERSION}); upgrade videoloop"
+        )
     name = folder.name if expected_id is None else expected_id
     if data["id"] != name:
         raise ValueError(f"entry.json id {data['id']!r} is not its folder's name {name!r}")

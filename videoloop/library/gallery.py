@@ -147,7 +147,10 @@ def facts_rows(entry: Entry) -> list[tuple[str, str]]:
             ("Total frames", _fmt(src.get("total_frames"))),
             ("Best frames", _fmt(loop.get("best_frames"))),
             ("Range", _fmt(loop.get("range"))),
-            ("Loop length", f"{_fmt(loop.get('length'))} frames ({_fmt(loop.get('start'))}..{_fmt(loop.get('stop'))})"),
+            (
+                "Loop length",
+                f"{_fmt(loop.get('length'))} frames ({_fmt(loop.get('start'))}..{_fmt(loop.get('stop'))})",
+            ),
             ("Frame rate", f"{fps:g} fps" if isinstance(fps, (int, float)) else "–"),
             ("Seconds", f"{_fmt(loop.get('seconds'))} s per cycle"),
             ("Seam ratio", _fmt(loop.get("seam_ratio"))),
@@ -166,8 +169,11 @@ def facts_rows(entry: Entry) -> list[tuple[str, str]]:
         cycle = (d.get("mocap") or {}).get("cycle")
         if cycle:
             rows += [
-                ("Cycle", f"{cycle['length']} frames ({cycle['start']}..{cycle['stop']}), "
-                          f"{_fmt(cycle.get('seconds'))} s{'' if cycle.get('good') else ' (poor seam)'}"),
+                (
+                    "Cycle",
+                    f"{cycle['length']} frames ({cycle['start']}..{cycle['stop']}), "
+                    f"{_fmt(cycle.get('seconds'))} s{'' if cycle.get('good') else ' (poor seam)'}",
+                ),
                 ("Best frames", _fmt(cycle.get("best_frames"))),
                 ("Range", _fmt(cycle.get("range"))),
                 ("Seam ratio", _fmt(cycle.get("seam_ratio"))),
@@ -181,12 +187,12 @@ def facts_rows(entry: Entry) -> list[tuple[str, str]]:
 
 def _page(title: str, body: str, *, root: str) -> str:
     return (
-        "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n"
-        "<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n"
+        '<!DOCTYPE html>\n<html lang="en">\n<head>\n<meta charset="utf-8">\n'
+        '<meta name="viewport" content="width=device-width, initial-scale=1">\n'
         "<meta http-equiv=\"Content-Security-Policy\" content=\"default-src 'self' 'unsafe-inline' data:; "
         "connect-src 'none'\">\n"
-        f"<title>{_e(title)}</title>\n<link rel=\"stylesheet\" href=\"{root}assets/gallery.css\">\n"
-        f"</head>\n<body>\n{body}\n<script src=\"{root}assets/gallery.js\"></script>\n</body>\n</html>\n"
+        f'<title>{_e(title)}</title>\n<link rel="stylesheet" href="{root}assets/gallery.css">\n'
+        f'</head>\n<body>\n{body}\n<script src="{root}assets/gallery.js"></script>\n</body>\n</html>\n'
     )
 
 
@@ -199,8 +205,11 @@ def _chips(entry: Entry) -> str:
 def _card(entry: Entry, assets: dict) -> str:
     d = entry.data
     preview = assets.get("gif")
-    img = (f'<img src="entries/{entry.id}/{_e(preview)}" alt="{_e(entry.title)}: looping preview" loading="lazy">'
-           if preview else "<span>no preview</span>")
+    img = (
+        f'<img src="entries/{entry.id}/{_e(preview)}" alt="{_e(entry.title)}: looping preview" loading="lazy">'
+        if preview
+        else "<span>no preview</span>"
+    )
     if entry.kind == "loop":
         loop = d.get("loop") or {}
         meta = f"{_e(d['motion'])} · {_e(d['subject'])} · {_fmt(loop.get('length'))} frames · {_fmt(loop.get('seconds'))} s"
@@ -223,24 +232,30 @@ def _card(entry: Entry, assets: dict) -> str:
 
 def _select(key: str, label: str, values) -> str:
     opts = "".join(f'<option value="{_e(v)}">{_e(v)}</option>' for v in sorted(set(values)))
-    return (f'<label for="f-{key}">{label}<select id="f-{key}" name="{key}">'
-            f'<option value="">all</option>{opts}</select></label>')
+    return (
+        f'<label for="f-{key}">{label}<select id="f-{key}" name="{key}">'
+        f'<option value="">all</option>{opts}</select></label>'
+    )
 
 
 def _index_html(library: Library, shown: list, assets: dict, problems, styles) -> str:
     subjects = [e.subject for e in shown]
     motions = [e.motion for e in shown]
     tags = [t for e in shown for t in e.tags]
-    when = _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+    when = _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%d %H:%M UTC")
     parts = [
         '<header class="site"><h1>Motion library</h1>'
-        f'<p>{len(shown)} entries · cycles of walks, runs, hops and jumps, and motion-capture clips · '
-        f'built {when} by videoloop</p></header><main>',
+        f"<p>{len(shown)} entries · cycles of walks, runs, hops and jumps, and motion-capture clips · "
+        f"built {when} by videoloop</p></header><main>",
         '<form class="filters" aria-label="Filter entries">',
-        _select("subject", "Subject", subjects), _select("motion", "Motion", motions),
-        _select("tag", "Tag", tags), '<button type="reset">Show all</button></form>',
+        _select("subject", "Subject", subjects),
+        _select("motion", "Motion", motions),
+        _select("tag", "Tag", tags),
+        '<button type="reset">Show all</button></form>',
         f'<p id="status" role="status">{len(shown)} of {len(shown)} entries shown</p>',
-        '<ul class="cards">', *(_card(e, assets[e.id]) for e in shown), "</ul>",
+        '<ul class="cards">',
+        *(_card(e, assets[e.id]) for e in shown),
+        "</ul>",
     ]
     if styles:
         rows = "".join(
@@ -261,22 +276,30 @@ def _entry_html(entry: Entry, assets: dict, out: Path) -> str:
     d = entry.data
     figs = []
     if "gif" in assets:
-        figs.append(f'<figure><div class="preview-box"><img src="{_e(assets["gif"])}" '
-                    f'alt="{_e(entry.title)}: looping preview"></div><figcaption>Looping preview</figcaption></figure>')
+        figs.append(
+            f'<figure><div class="preview-box"><img src="{_e(assets["gif"])}" '
+            f'alt="{_e(entry.title)}: looping preview"></div><figcaption>Looping preview</figcaption></figure>'
+        )
     if "movie" in assets:
-        figs.append(f'<figure><video src="{_e(assets["movie"])}" controls loop muted playsinline '
-                    f'preload="metadata"></video><figcaption>Movie: the loop repeated</figcaption></figure>')
-    facts = "".join(f"<tr><th scope=\"row\">{_e(k)}</th><td>{_e(v)}</td></tr>" for k, v in facts_rows(entry))
+        figs.append(
+            f'<figure><video src="{_e(assets["movie"])}" controls loop muted playsinline '
+            f'preload="metadata"></video><figcaption>Movie: the loop repeated</figcaption></figure>'
+        )
+    facts = "".join(f'<tr><th scope="row">{_e(k)}</th><td>{_e(v)}</td></tr>' for k, v in facts_rows(entry))
     downloads = []
     for role, label in DOWNLOADS:
         if role in assets:
             size = (out / assets[role]).stat().st_size
-            downloads.append(f'<li><a href="{_e(assets[role])}" download>{_e(label)}</a> '
-                             f'<span class="size">{_e(assets[role])}, {_size(size)}</span></li>')
+            downloads.append(
+                f'<li><a href="{_e(assets[role])}" download>{_e(label)}</a> '
+                f'<span class="size">{_e(assets[role])}, {_size(size)}</span></li>'
+            )
     plate = ""
     if "plate" in assets:
-        plate = (f'<figure class="plate"><img src="{_e(assets["plate"])}" alt="{_e(entry.title)}: photo plate">'
-                 f'<figcaption>{_e((d.get("loop") or {}).get("summary") or "Photo plate")}</figcaption></figure>')
+        plate = (
+            f'<figure class="plate"><img src="{_e(assets["plate"])}" alt="{_e(entry.title)}: photo plate">'
+            f"<figcaption>{_e((d.get('loop') or {}).get('summary') or 'Photo plate')}</figcaption></figure>"
+        )
     notes = f'<h2>Notes</h2><p class="notes">{_e(d["notes"])}</p>' if d.get("notes") else ""
     body = (
         '<main><nav class="back"><a href="../../index.html">← All entries</a></nav>'
@@ -326,10 +349,16 @@ def build_gallery(library: Library, dest, *, force: bool = False, progress=None)
                 continue
             (out / "index.html").write_text(_entry_html(entry, assets[entry.id], out), encoding="utf-8")
             shown.append(entry)
-        (tmp / "index.html").write_text(_index_html(library, shown, assets, problems, styles),
-                                        encoding="utf-8")
+        (tmp / "index.html").write_text(
+            _index_html(library, shown, assets, problems, styles), encoding="utf-8"
+        )
         publish_permissions(tmp)
     if progress is not None:
         progress("gallery", len(entries), len(entries))
-    return GalleryInfo(folder=dest, index=dest / "index.html", entries=tuple(e.id for e in shown),
-                       skipped=tuple(problems), styles=tuple(s.name for s in styles))
+    return GalleryInfo(
+        folder=dest,
+        index=dest / "index.html",
+        entries=tuple(e.id for e in shown),
+        skipped=tuple(problems),
+        styles=tuple(s.name for s in styles),
+    )

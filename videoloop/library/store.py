@@ -29,8 +29,8 @@ import os
 import shutil
 import tempfile
 import time
+from collections.abc import Iterator
 from pathlib import Path
-from typing import Iterator
 
 from ..errors import InputUnreadable, OutputRefused
 from ..fsutil import atomic_dir, atomic_file
@@ -141,8 +141,12 @@ class StylePreset:
         return ""
 
     def as_dict(self) -> dict:
-        return {"name": self.name, "file": f"styles/{self.path.name}", "description": self.describe(),
-                "problem": self.problem}
+        return {
+            "name": self.name,
+            "file": f"styles/{self.path.name}",
+            "description": self.describe(),
+            "problem": self.problem,
+        }
 
 
 @dataclasses.dataclass(frozen=True)
@@ -165,7 +169,7 @@ def publish_permissions(folder) -> None:
 
 
 def _now() -> str:
-    return _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
+    return _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
 
 
 class Library:
@@ -244,7 +248,9 @@ class Library:
         except FileNotFoundError:
             return Scan((), ())
         except OSError as err:
-            raise InputUnreadable(self.entries_dir, f"cannot read the library ({err.strerror or err})") from err
+            raise InputUnreadable(
+                self.entries_dir, f"cannot read the library ({err.strerror or err})"
+            ) from err
         for child in children:
             if child.name.startswith(".") or not child.is_dir():
                 continue
@@ -346,8 +352,14 @@ class Library:
         staged = Path(staged)
         with self.lock():
             entry_id = self._free_id(wanted_id)
-            data = {"schema": ENTRY_SCHEMA, "version": ENTRY_VERSION, "id": entry_id,
-                    "created": _now(), "tool": f"videoloop {__version__}", **meta}
+            data = {
+                "schema": ENTRY_SCHEMA,
+                "version": ENTRY_VERSION,
+                "id": entry_id,
+                "created": _now(),
+                "tool": f"videoloop {__version__}",
+                **meta,
+            }
             dest = self.entries_dir / entry_id
             with atomic_dir(dest) as tmp:
                 for child in staged.iterdir():
@@ -416,7 +428,9 @@ class Library:
 
     def _write_index(self, scan: Scan) -> None:
         index = {
-            "schema": INDEX_SCHEMA, "version": 1, "generated": _now(),
+            "schema": INDEX_SCHEMA,
+            "version": 1,
+            "generated": _now(),
             "entries": [e.summary() for e in scan.entries],
             "problems": [p.as_dict() for p in scan.problems],
             "styles": [s.as_dict() for s in self.styles()],

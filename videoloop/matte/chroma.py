@@ -31,12 +31,12 @@ __all__ = [
 NOMINAL_KEYS = {"green": (0, 255, 0), "blue": (0, 0, 255)}
 _NAMED_HUES = {"green": 120.0, "blue": 240.0}
 
-BORDER_FRAC = 0.03        # width of the border bands, fraction of the shorter side
-INSET_FRAC = 0.08         # the inner ring of bands, for a screen that ends near the edge
-MIN_SATURATION = 0.2      # chroma length a border pixel needs to vote for a hue
-HUE_WINDOW_DEG = 15.0     # pixels this close to the winning hue make the key
-NAMED_WINDOW_DEG = 45.0   # 'green' / 'blue': search this close to 120 / 240 degrees
-MIN_SUPPORT = 0.1         # fewer border pixels than this near the winning hue: no screen
+BORDER_FRAC = 0.03  # width of the border bands, fraction of the shorter side
+INSET_FRAC = 0.08  # the inner ring of bands, for a screen that ends near the edge
+MIN_SATURATION = 0.2  # chroma length a border pixel needs to vote for a hue
+HUE_WINDOW_DEG = 15.0  # pixels this close to the winning hue make the key
+NAMED_WINDOW_DEG = 45.0  # 'green' / 'blue': search this close to 120 / 240 degrees
+MIN_SUPPORT = 0.1  # fewer border pixels than this near the winning hue: no screen
 MAX_BORDER_PIXELS = 200_000
 
 
@@ -76,7 +76,9 @@ class KeyEstimate:
         return hue_name(self.hue_deg)
 
 
-def border_pixels(samples: np.ndarray, *, band_frac: float = BORDER_FRAC, inset_frac: float = 0.0) -> np.ndarray:
+def border_pixels(
+    samples: np.ndarray, *, band_frac: float = BORDER_FRAC, inset_frac: float = 0.0
+) -> np.ndarray:
     """The pixels of the top, left and right border bands of every sample.
 
     Parameters

@@ -185,7 +185,7 @@ def _large_pieces(core: np.ndarray, min_area_frac: float, frame_shape: tuple[int
         # so a window that starts on a block boundary sees the frame's blocks
         ph, pw = -(-h // factor) * factor, -(-w // factor) * factor
         padded = cv2.copyMakeBorder(core, 0, ph - h, 0, pw - w, cv2.BORDER_CONSTANT, value=0)
-        small = (cv2.resize(padded, (pw // factor, ph // factor), interpolation=cv2.INTER_AREA) > 0)
+        small = cv2.resize(padded, (pw // factor, ph // factor), interpolation=cv2.INTER_AREA) > 0
         small = small.astype(np.uint8)
     n, labels, stats, _ = cv2.connectedComponentsWithStats(small, connectivity=8)
     min_area = max(1.0, min_area_frac * -(-frame_shape[0] // factor) * -(-frame_shape[1] // factor))

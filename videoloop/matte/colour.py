@@ -138,7 +138,7 @@ class KeyAxes:
         self.chroma_len = norm / (float(self.rgb.max()) + EPS)
         self.spill_key = norm  # t = 0 for the key itself
         excess = self.rgb - self.rgb.min()
-        self.spill_dir = excess / float((self._st[0] @ excess))
+        self.spill_dir = excess / float(self._st[0] @ excess)
 
     def st_raw(self, frame: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Raw chroma of a frame along (``s``) and across (``t``) the key hue.

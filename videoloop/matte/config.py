@@ -68,16 +68,13 @@ def parse_key(spec) -> str | tuple[int, int, int]:
                 return tuple(int(hexpart[i : i + 2], 16) for i in (0, 2, 4))  # type: ignore[return-value]
             except ValueError:
                 pass
-        raise ValueError(
-            f"key: expected 'auto', 'green', 'blue' or '#rrggbb', got {spec!r}"
-        )
+        raise ValueError(f"key: expected 'auto', 'green', 'blue' or '#rrggbb', got {spec!r}")
     try:
         values = tuple(spec)
     except TypeError:
         raise ValueError(f"key: expected a name, '#rrggbb' or (r, g, b), got {spec!r}") from None
     if len(values) != 3 or not all(
-        isinstance(v, (int, np.integer)) and not isinstance(v, bool) and 0 <= v <= 255
-        for v in values
+        isinstance(v, (int, np.integer)) and not isinstance(v, bool) and 0 <= v <= 255 for v in values
     ):
         raise ValueError(f"key: expected three ints in 0..255, got {spec!r}")
     return tuple(int(v) for v in values)  # type: ignore[return-value]
@@ -189,7 +186,11 @@ class MatteConfig:
             if not isinstance(bg, np.ndarray) or bg.dtype != np.uint8 or bg.ndim != 3 or bg.shape[2] != 3:
                 raise ValueError(
                     "background: expected an (H, W, 3) uint8 RGB array, got "
-                    + (f"{bg.dtype} array of shape {bg.shape}" if isinstance(bg, np.ndarray) else repr(type(bg)))
+                    + (
+                        f"{bg.dtype} array of shape {bg.shape}"
+                        if isinstance(bg, np.ndarray)
+                        else repr(type(bg))
+                    )
                 )
             if min(bg.shape[:2]) < 2:
                 raise ValueError(f"background: image too small, shape {bg.shape}")

@@ -129,7 +129,7 @@ class DifferenceBackground:
         self.shadow_floor = float(shadow_floor)
         self._inv_sigma = (1.0 / self.sigma).astype(np.float32)
         self._inv_sigma_img = np.broadcast_to(self._inv_sigma, background.shape).copy()
-        self._bw = cv2.multiply(_prepare(background), self._inv_sigma_img)   # whitened background
+        self._bw = cv2.multiply(_prepare(background), self._inv_sigma_img)  # whitened background
         self._bb = cv2.transform(cv2.multiply(self._bw, self._bw), _SUM) + np.float32(1e-6)
         self._bnorm = np.sqrt(self._bb)
 

@@ -44,8 +44,20 @@ class MatteModel:
         Why this method (and key) was chosen.
     """
 
-    def __init__(self, *, method, config, picked, fit_shape, key=None, background=None,
-                 background_desc=None, garbage=None, border_match=None, plate_gain=(1.0, 1.0, 1.0)):
+    def __init__(
+        self,
+        *,
+        method,
+        config,
+        picked,
+        fit_shape,
+        key=None,
+        background=None,
+        background_desc=None,
+        garbage=None,
+        border_match=None,
+        plate_gain=(1.0, 1.0, 1.0),
+    ):
         self.method = method
         self.config = config
         self.picked = picked
@@ -130,8 +142,9 @@ class MatteModel:
         right = min(w, -(-window.right // block) * block)
         if (top, left, bottom, right) != (window.top, window.left, window.bottom, window.right):
             grown = type(window)(top, left, bottom, right)
-            return self.alpha_in(frame, grown)[window.top - top:window.bottom - top,
-                                               window.left - left:window.right - left]
+            return self.alpha_in(frame, grown)[
+                window.top - top : window.bottom - top, window.left - left : window.right - left
+            ]
         win = (slice(window.top, window.bottom), slice(window.left, window.right))
         _check_aspect(frame.shape, self._fit_shape, what="frame")
         if self.method == "difference" and frame.shape[:2] != self._background.shape:
@@ -146,10 +159,16 @@ class MatteModel:
             raw = soft_ramp(self._background.score(sub, window=win), *self._tol)
             background = self._background.image[win]
         cfg = self.config
-        mask = subject_mask(raw, garbage=garbage, min_area_frac=cfg.min_area_frac,
-                            max_hole_frac=cfg.max_hole_frac, frame_shape=(h, w))
-        return refine_edges(sub, raw, mask, edge_px=edge_radius((h, w), cfg.edge_frac),
-                            background=background, garbage=garbage)
+        mask = subject_mask(
+            raw,
+            garbage=garbage,
+            min_area_frac=cfg.min_area_frac,
+            max_hole_frac=cfg.max_hole_frac,
+            frame_shape=(h, w),
+        )
+        return refine_edges(
+            sub, raw, mask, edge_px=edge_radius((h, w), cfg.edge_frac), background=background, garbage=garbage
+        )
 
     def anything_outside(self, frame: np.ndarray, window) -> bool:
         """Whether a coarse look at the whole frame finds subject-like pixels outside `window`.
@@ -187,14 +206,15 @@ class MatteModel:
         left = -(-window.left // step) + 1 if window.left > 0 else 0
         bottom = window.bottom // step - 1 if window.bottom < h else core.shape[0]
         right = window.right // step - 1 if window.right < w else core.shape[1]
-        inside = core[top:max(top, bottom), left:max(left, right)]
+        inside = core[top : max(top, bottom), left : max(left, right)]
         return bool(np.count_nonzero(core) > np.count_nonzero(inside))
 
     def _coarse_background(self, step: int):
         if step not in self._coarse_cache:
             bg = self._background
             self._coarse_cache[step] = DifferenceBackground(
-                np.ascontiguousarray(bg.image[::step, ::step]), bg.sigma, shadow_floor=bg.shadow_floor)
+                np.ascontiguousarray(bg.image[::step, ::step]), bg.sigma, shadow_floor=bg.shadow_floor
+            )
         return self._coarse_cache[step]
 
     def window_is_clear(self, alpha: np.ndarray, window, frame_shape: tuple[int, int]) -> bool:
@@ -218,8 +238,12 @@ class MatteModel:
         if 2 * reach >= min(alpha.shape):
             return False
         solid = alpha > 0
-        sides = ((window.top > 0, solid[:reach]), (window.bottom < h, solid[-reach:]),
-                 (window.left > 0, solid[:, :reach]), (window.right < w, solid[:, -reach:]))
+        sides = (
+            (window.top > 0, solid[:reach]),
+            (window.bottom < h, solid[-reach:]),
+            (window.left > 0, solid[:, :reach]),
+            (window.right < w, solid[:, -reach:]),
+        )
         return not any(inside and band.any() for inside, band in sides)
 
     def alpha_batch(self, frames: np.ndarray) -> np.ndarray:
@@ -265,15 +289,21 @@ class MatteModel:
     def _mask(self, raw) -> np.ndarray:
         cfg = self.config
         return subject_mask(
-            raw, garbage=self._garbage_at(raw.shape), min_area_frac=cfg.min_area_frac,
+            raw,
+            garbage=self._garbage_at(raw.shape),
+            min_area_frac=cfg.min_area_frac,
             max_hole_frac=cfg.max_hole_frac,
         )
 
     def _refine(self, frame, raw, mask, *, background=None) -> np.ndarray:
         shape = raw.shape
         return refine_edges(
-            frame, raw, mask, edge_px=edge_radius(shape, self.config.edge_frac),
-            background=background, garbage=self._garbage_at(shape),
+            frame,
+            raw,
+            mask,
+            edge_px=edge_radius(shape, self.config.edge_frac),
+            background=background,
+            garbage=self._garbage_at(shape),
         )
 
     def _background_at(self, shape) -> np.ndarray:
@@ -527,8 +557,13 @@ def _fit_chroma(samples, config, key, match, picked) -> MatteModel:
     raw = np.stack([soft_ramp(axes.distance(s), inner, outer) for s in samples])
     garbage = static_garbage(raw, margin_frac=config.margin_frac)
     return MatteModel(
-        method="chroma", config=config, picked=picked, fit_shape=samples.shape[1:3],
-        key=key, garbage=garbage, border_match=match,
+        method="chroma",
+        config=config,
+        picked=picked,
+        fit_shape=samples.shape[1:3],
+        key=key,
+        garbage=garbage,
+        border_match=match,
     )
 
 
@@ -538,8 +573,11 @@ def _fit_difference(samples, config, picked) -> MatteModel:
     if config.background is not None:
         _check_aspect(config.background.shape, shape, what="plate", name=config.background_name)
         image, gain = match_exposure(_resize(config.background, shape), samples)
-        desc = {"background": "plate", "plate": config.background_name,
-                "plate_gain": [round(float(g), 3) for g in gain]}
+        desc = {
+            "background": "plate",
+            "plate": config.background_name,
+            "plate_gain": [round(float(g), 3) for g in gain],
+        }
     else:
         image = median_background(samples)
         desc = {"background": f"median of {len(samples)} frames"}
@@ -549,8 +587,14 @@ def _fit_difference(samples, config, picked) -> MatteModel:
     raw = np.stack([soft_ramp(background.score(s), inner, outer) for s in samples])
     garbage = static_garbage(raw, margin_frac=config.margin_frac)
     return MatteModel(
-        method="difference", config=config, picked=picked, fit_shape=shape,
-        background=background, background_desc=desc, garbage=garbage, plate_gain=gain,
+        method="difference",
+        config=config,
+        picked=picked,
+        fit_shape=shape,
+        background=background,
+        background_desc=desc,
+        garbage=garbage,
+        plate_gain=gain,
     )
 
 

@@ -176,7 +176,7 @@ def find_body(skeleton: Skeleton) -> BodyMap:
     head_chain = list(reversed(_ancestors(sk, head)))
     if hips not in head_chain:
         raise ValueError("the head is not above the hips")
-    chain = head_chain[head_chain.index(hips) + 1:]
+    chain = head_chain[head_chain.index(hips) + 1 :]
     neck = tuple(j for j in chain if "neck" in _clean(sk.names[j]).lower())
     spine = tuple(j for j in chain if j not in neck and (not neck or j < min(neck)))
     spine_set = set(spine) | {hips}
@@ -198,11 +198,22 @@ def find_body(skeleton: Skeleton) -> BodyMap:
     head_joints = sorted(set(neck) | set(sk.descendants(head)))
     taken = set(arm_joints) | set(leg_joints) | set(head_joints)
     torso = sorted(k for k in sk.descendants(hips) if k not in taken)
-    parts = {"torso": tuple(torso), "head_neck": tuple(head_joints),
-             "arms": tuple(arm_joints), "legs": tuple(leg_joints)}
+    parts = {
+        "torso": tuple(torso),
+        "head_neck": tuple(head_joints),
+        "arms": tuple(arm_joints),
+        "legs": tuple(leg_joints),
+    }
     return BodyMap(
-        hips=hips, spine=spine, neck=neck, head=head, left_leg=legs["left"], right_leg=legs["right"],
-        left_arm=arm_maps["left"], right_arm=arm_maps["right"], parts=parts,
+        hips=hips,
+        spine=spine,
+        neck=neck,
+        head=head,
+        left_leg=legs["left"],
+        right_leg=legs["right"],
+        left_arm=arm_maps["left"],
+        right_arm=arm_maps["right"],
+        parts=parts,
     )
 
 

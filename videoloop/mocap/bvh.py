@@ -148,8 +148,11 @@ def _parse_hierarchy(toks):
                 ctok, cl = take(what="a channel name")
                 c = _CHANNEL_CASE.get(ctok.lower())
                 if c is None:
-                    raise _Bad(cl, f"unknown channel {ctok!r} (CHANNELS says {n}); "
-                                   f"expected one of {', '.join(KNOWN_CHANNELS)}")
+                    raise _Bad(
+                        cl,
+                        f"unknown channel {ctok!r} (CHANNELS says {n}); "
+                        f"expected one of {', '.join(KNOWN_CHANNELS)}",
+                    )
                 if c in chans:
                     raise _Bad(cl, f"channel {c} listed twice")
                 chans.append(c)
@@ -169,8 +172,11 @@ def _parse_hierarchy(toks):
     if not seen_root:
         raise _Bad(toks[-1][1], "no ROOT joint in HIERARCHY")
     return Skeleton(
-        names=tuple(names), parents=tuple(parents), offsets=np.array(offsets, dtype=np.float64),
-        channels=tuple(channels), end_sites=tuple(ends),
+        names=tuple(names),
+        parents=tuple(parents),
+        offsets=np.array(offsets, dtype=np.float64),
+        channels=tuple(channels),
+        end_sites=tuple(ends),
     )
 
 
@@ -224,7 +230,9 @@ def _parse_motion(lines: list[str], first_line: int, n_channels: int):
     for k, ln in rows:
         parts = ln.split()
         if len(parts) != n_channels:
-            raise _Bad(start + k, f"frame has {len(parts)} values, the HIERARCHY declares {n_channels} channels")
+            raise _Bad(
+                start + k, f"frame has {len(parts)} values, the HIERARCHY declares {n_channels} channels"
+            )
         toks.extend(parts)
     try:
         values = np.array(toks, dtype=np.float64).reshape(n_frames, n_channels)
@@ -272,7 +280,7 @@ def parse_bvh(text: str, *, path="<string>", name: str | None = None) -> Motion:
             raise _Bad(last, "no MOTION section")
         skeleton = _parse_hierarchy(_tokens(text, m.start()))
         motion_line = text.count("\n", 0, m.start()) + 1
-        after = text[m.end():].split("\n")[1:]
+        after = text[m.end() :].split("\n")[1:]
         values, frame_time, extra = _parse_motion(after, motion_line + 1, skeleton.n_channels)
     except _Bad as err:
         raise InputUnreadable(path, f"line {err.line}: {err.reason}") from None

@@ -33,8 +33,14 @@ def _points(body: BodyMap):
     return out
 
 
-def plant_feet(edited: Motion, original: Motion, *, body: BodyMap | None = None,
-               contacts: FootContacts | None = None, horizontal: bool = True) -> Motion:
+def plant_feet(
+    edited: Motion,
+    original: Motion,
+    *,
+    body: BodyMap | None = None,
+    contacts: FootContacts | None = None,
+    horizontal: bool = True,
+) -> Motion:
     """Move the edited motion's hips so its feet touch and stay as the original's.
 
     Parameters

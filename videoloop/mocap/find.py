@@ -10,8 +10,8 @@ code as for video.
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Iterator
 from pathlib import Path
-from typing import Iterator
 
 import numpy as np
 
@@ -64,7 +64,7 @@ class MocapLoopResult:
         return [] if self.loop is None else list(range(self.loop.start, self.loop.stop + 1))
 
 
-def find_mocap_loop(path, config: LoopConfig = LoopConfig(), *, filter_m: int = 2) -> MocapLoopResult:
+def find_mocap_loop(path, config: LoopConfig | None = None, *, filter_m: int = 2) -> MocapLoopResult:
     """Find the walk's cycle in a BVH file.
 
     Pose features tell the left leg from the right, so the first repeat is the
@@ -76,10 +76,13 @@ def find_mocap_loop(path, config: LoopConfig = LoopConfig(), *, filter_m: int = 
     InputUnreadable
         A malformed BVH file.
     """
+    config = LoopConfig() if config is None else config
     motion = read_bvh(path)
     gait = analyse_gait(motion)
     sel = walk_cycle(motion, gait=gait, config=config, m=filter_m)
-    cfg = dataclasses.replace(config, gait="any", min_length=sel.length_limits[0], max_length=sel.length_limits[1])
+    cfg = dataclasses.replace(
+        config, gait="any", min_length=sel.length_limits[0], max_length=sel.length_limits[1]
+    )
     dp = filter_diagonals(distance_matrix(pose_features(motion)), m=filter_m)
     stride = float(gait.stride_frames)
     return MocapLoopResult(str(Path(path).resolve()), motion, sel.best, sel.good, sel, dp, stride, cfg)
@@ -103,4 +106,3 @@ def iter_mocap_rgba(path, frames) -> Iterator[tuple[int, np.ndarray]]:
 def mocap_ground_line(motion: Motion) -> int:
     """The image row the rendered figure's feet stand on."""
     return int(render_layout(motion, config=MOCAP_RENDER).ground_line)
-

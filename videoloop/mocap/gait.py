@@ -14,7 +14,6 @@ video, :func:`videoloop.loop.best_loop_from_features`, on
 from __future__ import annotations
 
 import dataclasses
-
 from dataclasses import dataclass
 
 import numpy as np
@@ -137,8 +136,13 @@ def _foot_points(body: BodyMap, side: str):
     return [leg.foot] + ([leg.toe] if leg.toe is not None else [])
 
 
-def foot_contacts(motion: Motion, *, config: GaitConfig = GaitConfig(), body: BodyMap | None = None,
-                  positions: np.ndarray | None = None) -> FootContacts:
+def foot_contacts(
+    motion: Motion,
+    *,
+    config: GaitConfig = GaitConfig(),
+    body: BodyMap | None = None,
+    positions: np.ndarray | None = None,
+) -> FootContacts:
     """Detect foot contacts from the height and horizontal speed of ankles and toes.
 
     Parameters
@@ -173,14 +177,21 @@ def foot_contacts(motion: Motion, *, config: GaitConfig = GaitConfig(), body: Bo
             h = P[:, j, UP_AXIS]
             low = np.percentile(h, 5)
             horiz = np.delete(P[:, j], UP_AXIS, axis=1)
-            speed = np.linalg.norm(np.gradient(horiz, axis=0), axis=1) * fps if len(P) > 1 else np.zeros(len(P))
+            speed = (
+                np.linalg.norm(np.gradient(horiz, axis=0), axis=1) * fps if len(P) > 1 else np.zeros(len(P))
+            )
             down |= (h - low < config.height_tol * leg) & (speed < config.speed_tol * leg)
         out[side] = _clean(down, n)
     return FootContacts(left=out["left"], right=out["right"])
 
 
-def find_steps(motion: Motion, contacts: FootContacts, *, body: BodyMap | None = None,
-               positions: np.ndarray | None = None) -> tuple[Step, ...]:
+def find_steps(
+    motion: Motion,
+    contacts: FootContacts,
+    *,
+    body: BodyMap | None = None,
+    positions: np.ndarray | None = None,
+) -> tuple[Step, ...]:
     """The steps of a walk and their key poses.
 
     Steps run from one heel strike to the next strike of the other foot;
@@ -193,8 +204,10 @@ def find_steps(motion: Motion, contacts: FootContacts, *, body: BodyMap | None =
     """
     body = body or find_body(motion.skeleton)
     P = forward_kinematics(motion).positions if positions is None else positions
-    strikes = sorted([(int(f), "left") for f in contacts.strikes("left")]
-                     + [(int(f), "right") for f in contacts.strikes("right")])
+    strikes = sorted(
+        [(int(f), "left") for f in contacts.strikes("left")]
+        + [(int(f), "right") for f in contacts.strikes("right")]
+    )
     hips_h = P[:, body.hips, UP_AXIS]
     steps = []
     for (c, foot), (e, other) in zip(strikes, strikes[1:]):
@@ -203,7 +216,7 @@ def find_steps(motion: Motion, contacts: FootContacts, *, body: BodyMap | None =
         stance = (body.left_leg if foot == "left" else body.right_leg).foot
         swing = (body.right_leg if foot == "left" else body.left_leg).foot
         fwd = travel_direction(P, body, start=c, stop=e + 1)
-        ahead = (P[c:e + 1, swing] - P[c:e + 1, stance]) @ fwd  # < 0 behind, > 0 in front
+        ahead = (P[c : e + 1, swing] - P[c : e + 1, stance]) @ fwd  # < 0 behind, > 0 in front
         cross = np.flatnonzero((ahead[:-1] < 0) & (ahead[1:] >= 0))
         if cross.size:
             k = cross[0]
@@ -211,8 +224,8 @@ def find_steps(motion: Motion, contacts: FootContacts, *, body: BodyMap | None =
         else:
             passing = c + int(np.argmin(np.abs(ahead)))
         passing = int(min(max(passing, c + 1), e - 1))
-        down = c + int(np.argmin(hips_h[c:passing + 1]))
-        up = passing + int(np.argmax(hips_h[passing:e + 1]))
+        down = c + int(np.argmin(hips_h[c : passing + 1]))
+        up = passing + int(np.argmax(hips_h[passing : e + 1]))
         up = min(up, e - 1)
         steps.append(Step(foot=foot, contact=c, down=down, passing=passing, up=up, end=e))
     return tuple(steps)
@@ -236,8 +249,15 @@ def analyse_gait(motion: Motion, *, config: GaitConfig = GaitConfig(), body: Bod
     return Gait(contacts=contacts, steps=steps, step_frames=step_frames, stride_frames=2 * step_frames)
 
 
-def walk_cycle(motion: Motion, *, min_length: int | None = None, max_length: int | None = None,
-               gait: Gait | None = None, config=None, m: int = 2):
+def walk_cycle(
+    motion: Motion,
+    *,
+    min_length: int | None = None,
+    max_length: int | None = None,
+    gait: Gait | None = None,
+    config=None,
+    m: int = 2,
+):
     """The walk's seamless cycle, chosen by the video-looping selection on pose features.
 
     When no limits are given and steps are found, the cycle is held to
@@ -273,6 +293,10 @@ def walk_cycle(motion: Motion, *, min_length: int | None = None, max_length: int
     # pose features tell the left leg from the right, so the first repeat already is the
     # stride: the selection must not double it as it does for silhouettes (gait='biped')
     return best_loop_from_features(
-        pose_features(motion), fps=motion.fps, min_length=min_length, max_length=max_length, m=m,
+        pose_features(motion),
+        fps=motion.fps,
+        min_length=min_length,
+        max_length=max_length,
+        m=m,
         config=dataclasses.replace(config, gait="any"),
     )

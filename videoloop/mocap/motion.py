@@ -90,7 +90,8 @@ class Skeleton:
         object.__setattr__(self, "offsets", _frozen(self.offsets).reshape(n, 3))
         object.__setattr__(self, "channels", tuple(tuple(c) for c in self.channels))
         object.__setattr__(
-            self, "end_sites",
+            self,
+            "end_sites",
             tuple(None if e is None else _frozen(e).reshape(3) for e in self.end_sites),
         )
         if not (len(self.parents) == len(self.channels) == len(self.end_sites) == n):
@@ -156,10 +157,11 @@ class Skeleton:
         """``"Joint.Channel"`` for every column, in file order."""
         return [f"{n}.{c}" for n, chans in zip(self.names, self.channels) for c in chans]
 
-    def same_as(self, other: "Skeleton", *, atol: float = 1e-9) -> bool:
+    def same_as(self, other: Skeleton, *, atol: float = 1e-9) -> bool:
         """True when ``other`` has the same joints, channels and offsets."""
         return (
-            self.names == other.names and self.parents == other.parents
+            self.names == other.names
+            and self.parents == other.parents
             and self.channels == other.channels
             and np.allclose(self.offsets, other.offsets, atol=atol)
         )
@@ -189,9 +191,7 @@ class Motion:
     def __post_init__(self):
         vals = _frozen(self.values)
         if vals.ndim != 2 or vals.shape[1] != self.skeleton.n_channels:
-            raise ValueError(
-                f"values must be (T, {self.skeleton.n_channels}), got shape {vals.shape!r}"
-            )
+            raise ValueError(f"values must be (T, {self.skeleton.n_channels}), got shape {vals.shape!r}")
         if not (self.frame_time_s > 0 and np.isfinite(self.frame_time_s)):
             raise ValueError(f"frame_time_s must be positive and finite, got {self.frame_time_s!r}")
         object.__setattr__(self, "values", vals)
@@ -212,7 +212,7 @@ class Motion:
         """``n_frames * frame_time_s``."""
         return self.n_frames * self.frame_time_s
 
-    def replace(self, **changes) -> "Motion":
+    def replace(self, **changes) -> Motion:
         """A new motion with fields replaced (``values=``, ``frame_time_s=``, ...)."""
         return dataclasses.replace(self, **changes)
 
@@ -251,6 +251,7 @@ class Kinematics:
 
 
 # ----------------------------------------------------------------- rotations
+
 
 def _euler_rotations(angles_deg: np.ndarray, order: str) -> Rotation:
     return Rotation.from_euler(order, angles_deg, degrees=True)
@@ -442,14 +443,16 @@ def with_local_rotations(motion: Motion, quats: np.ndarray, *, joints=None) -> M
     if quats.shape != (motion.n_frames, sk.n_joints, 4):
         raise ValueError(f"quats must be {(motion.n_frames, sk.n_joints, 4)}, got {quats.shape!r}")
     vals = np.array(motion.values, copy=True)
-    for j in (range(sk.n_joints) if joints is None else joints):
+    for j in range(sk.n_joints) if joints is None else joints:
         order = sk.rotation_order(j)
         if not order:
             continue
         cols = [sk.column(j, f"{a}rotation") for a in order]
         e = _as_euler(quats[:, j], order)
-        vals[:, cols] = euler_nearest(e, vals[:, cols], order) if len(order) == 3 else (
-            vals[:, cols] + (e - vals[:, cols] + 180.0) % 360.0 - 180.0
+        vals[:, cols] = (
+            euler_nearest(e, vals[:, cols], order)
+            if len(order) == 3
+            else (vals[:, cols] + (e - vals[:, cols] + 180.0) % 360.0 - 180.0)
         )
     return motion.replace(values=vals)
 
@@ -560,6 +563,7 @@ def from_rotvecs(rotvecs: np.ndarray) -> np.ndarray:
 
 
 # ------------------------------------------------------------ resampling
+
 
 def quat_slerp(q0: np.ndarray, q1: np.ndarray, u: np.ndarray) -> np.ndarray:
     """Spherical linear interpolation between quaternion arrays, elementwise.
@@ -674,7 +678,9 @@ def join(first: Motion, second: Motion, *, blend_frames: int = 0) -> Motion:
     if not first.skeleton.same_as(second.skeleton):
         raise ValueError("first and second must have the same skeleton (names, channels, offsets)")
     if not 0 <= blend_frames <= min(first.n_frames, second.n_frames):
-        raise ValueError(f"blend_frames must be in 0..{min(first.n_frames, second.n_frames)}, got {blend_frames!r}")
+        raise ValueError(
+            f"blend_frames must be in 0..{min(first.n_frames, second.n_frames)}, got {blend_frames!r}"
+        )
     j = translation_joint(first)
     horiz = [a for a in range(3) if a != UP_AXIS]
     p1 = local_translations(first)[:, j]

@@ -25,8 +25,15 @@ from .body import BodyMap, find_body, measure
 from .conventions import UP_AXIS
 from .motion import Motion, forward_kinematics
 
-__all__ = ["facing", "travel_direction", "to_body_frame", "body_positions", "pose_features", "mean_posture",
-           "posture_gap"]
+__all__ = [
+    "facing",
+    "travel_direction",
+    "to_body_frame",
+    "body_positions",
+    "pose_features",
+    "mean_posture",
+    "posture_gap",
+]
 
 
 def _horizontal_unit(v: np.ndarray) -> np.ndarray:
@@ -66,7 +73,9 @@ def facing(positions: np.ndarray, body: BodyMap, *, fps: float, smooth_s: float 
     return _horizontal_unit(np.cross(lat, up))
 
 
-def travel_direction(positions: np.ndarray, body: BodyMap, *, start: int = 0, stop: int | None = None) -> np.ndarray:
+def travel_direction(
+    positions: np.ndarray, body: BodyMap, *, start: int = 0, stop: int | None = None
+) -> np.ndarray:
     """The horizontal direction the hips travel from ``start`` to ``stop - 1``: ``(3,)`` unit.
 
     Falls back to the mean facing direction when the hips barely move (less
@@ -109,8 +118,13 @@ def to_body_frame(vectors: np.ndarray, forward: np.ndarray) -> np.ndarray:
     return np.einsum("...ab,...b->...a", b, v)
 
 
-def body_positions(motion: Motion, *, body: BodyMap | None = None, forward: str | np.ndarray = "facing",
-                   positions: np.ndarray | None = None) -> np.ndarray:
+def body_positions(
+    motion: Motion,
+    *,
+    body: BodyMap | None = None,
+    forward: str | np.ndarray = "facing",
+    positions: np.ndarray | None = None,
+) -> np.ndarray:
     """Joint positions relative to the hips, in the body frame.
 
     Parameters
@@ -139,7 +153,7 @@ def body_positions(motion: Motion, *, body: BodyMap | None = None, forward: str 
             raise ValueError(f"forward must be 'facing', 'travel' or a vector, got {forward!r}")
     else:
         fwd = _horizontal_unit(np.asarray(forward, dtype=np.float64))
-    return to_body_frame(P - P[:, body.hips:body.hips + 1], fwd)
+    return to_body_frame(P - P[:, body.hips : body.hips + 1], fwd)
 
 
 def pose_features(motion: Motion, *, body: BodyMap | None = None, velocity_s: float = 0.1) -> np.ndarray:
@@ -180,7 +194,7 @@ def pose_features(motion: Motion, *, body: BodyMap | None = None, velocity_s: fl
     scale = measure(motion, body=body).leg_length
     fwd = facing(P, body, fps=motion.fps)
     joints = [j for j in motion.skeleton.descendants(body.hips) if j != body.hips]
-    rel = to_body_frame(P[:, joints] - P[:, body.hips:body.hips + 1], fwd) / scale
+    rel = to_body_frame(P[:, joints] - P[:, body.hips : body.hips + 1], fwd) / scale
     hips = P[:, body.hips]
     height = (hips[:, UP_AXIS] - np.median(hips[:, UP_AXIS]))[:, None] / scale
     pose = np.concatenate([rel.reshape(len(P), -1), height], axis=1)
@@ -215,7 +229,7 @@ def mean_posture(motion: Motion, *, middle: float = 0.6, body: BodyMap | None = 
     b = max(a + 1, int(round(0.5 * (1 + middle) * T)))
     fwd = travel_direction(P, body, start=a, stop=b)
     joints = [j for j in motion.skeleton.descendants(body.hips) if j != body.hips]
-    rel = to_body_frame(P[a:b][:, joints] - P[a:b][:, body.hips:body.hips + 1], fwd)
+    rel = to_body_frame(P[a:b][:, joints] - P[a:b][:, body.hips : body.hips + 1], fwd)
     return rel.mean(axis=0)
 
 

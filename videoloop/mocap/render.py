@@ -16,9 +16,9 @@ video pipeline's aligned crops do).
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Iterator
 
 import cv2
 import numpy as np
@@ -128,8 +128,13 @@ class RenderLayout:
         return out
 
 
-def render_layout(motion: Motion, *, config: RenderConfig = RenderConfig(), body: BodyMap | None = None,
-                  positions: np.ndarray | None = None) -> RenderLayout:
+def render_layout(
+    motion: Motion,
+    *,
+    config: RenderConfig = RenderConfig(),
+    body: BodyMap | None = None,
+    positions: np.ndarray | None = None,
+) -> RenderLayout:
     """Project the walk onto the screen (see the module docstring)."""
     body = body or find_body(motion.skeleton)
     P = forward_kinematics(motion).positions if positions is None else positions
@@ -159,9 +164,17 @@ def render_layout(motion: Motion, *, config: RenderConfig = RenderConfig(), body
     if config.scale is not None:
         scale = config.scale
     ground_line = int(round(H - m))
-    layout = RenderLayout(screen=np.zeros(P.shape[:2] + (2,)), depth=depth, scale=float(scale),
-                          ground_line=ground_line, pivot_x=W / 2 + (hips_x - cx) * scale, forward=fwd,
-                          centre=cx, ground=ground, width=W)
+    layout = RenderLayout(
+        screen=np.zeros(P.shape[:2] + (2,)),
+        depth=depth,
+        scale=float(scale),
+        ground_line=ground_line,
+        pivot_x=W / 2 + (hips_x - cx) * scale,
+        forward=fwd,
+        centre=cx,
+        ground=ground,
+        width=W,
+    )
     object.__setattr__(layout, "screen", layout.project(P))
     return layout
 
@@ -170,9 +183,13 @@ def _bones(motion: Motion, body: BodyMap):
     sk = motion.skeleton
     below = set(sk.descendants(body.hips))
     left = set(sk.descendants(body.left_leg.upper)) | set(
-        sk.descendants(body.left_arm.clavicle if body.left_arm.clavicle is not None else body.left_arm.upper))
+        sk.descendants(body.left_arm.clavicle if body.left_arm.clavicle is not None else body.left_arm.upper)
+    )
     right = set(sk.descendants(body.right_leg.upper)) | set(
-        sk.descendants(body.right_arm.clavicle if body.right_arm.clavicle is not None else body.right_arm.upper))
+        sk.descendants(
+            body.right_arm.clavicle if body.right_arm.clavicle is not None else body.right_arm.upper
+        )
+    )
     out = []
     for j in below:
         p = sk.parents[j]
@@ -200,12 +217,23 @@ def _draw_capsule(img, alpha, a, b, radius, colour, sub):
     cv2.line(img, a, b, tuple(colour), 2 * r, cv2.LINE_AA)
     hr = max(1, r // 3)
     off = (int(round(-0.35 * r)), int(round(-0.35 * r)))
-    cv2.line(img, (a[0] + off[0], a[1] + off[1]), (b[0] + off[0], b[1] + off[1]), _shade(colour, 1.12), 2 * hr,
-             cv2.LINE_AA)
+    cv2.line(
+        img,
+        (a[0] + off[0], a[1] + off[1]),
+        (b[0] + off[0], b[1] + off[1]),
+        _shade(colour, 1.12),
+        2 * hr,
+        cv2.LINE_AA,
+    )
 
 
-def render_rgba(motion: Motion, *, config: RenderConfig = RenderConfig(), layout: RenderLayout | None = None,
-                body: BodyMap | None = None) -> Iterator[np.ndarray]:
+def render_rgba(
+    motion: Motion,
+    *,
+    config: RenderConfig = RenderConfig(),
+    layout: RenderLayout | None = None,
+    body: BodyMap | None = None,
+) -> Iterator[np.ndarray]:
     """Draw each frame of the walk.
 
     Yields
@@ -250,7 +278,10 @@ def render_rgba(motion: Motion, *, config: RenderConfig = RenderConfig(), layout
         hp = layout.screen[t, head]
         tip = None if tips is None else tips[t]
         if tip is not None and np.linalg.norm(tip - hp) > 0.05 * leg * layout.scale:
-            centre, hr = 0.5 * (hp + tip), max(0.5 * float(np.linalg.norm(tip - hp)), 0.09 * leg * layout.scale)
+            centre, hr = (
+                0.5 * (hp + tip),
+                max(0.5 * float(np.linalg.norm(tip - hp)), 0.09 * leg * layout.scale),
+            )
         else:
             v = hp - head_parent[t]
             v = v / max(float(np.linalg.norm(v)), 1e-9)
@@ -267,8 +298,15 @@ def render_rgba(motion: Motion, *, config: RenderConfig = RenderConfig(), layout
         yield np.dstack([np.clip(rgb + 0.5, 0, 255).astype(np.uint8), alpha])
 
 
-def write_render(motion: Motion, dest, *, config: RenderConfig = RenderConfig(), background: str = "green",
-                 force: bool = False, crf: int | None = None):
+def write_render(
+    motion: Motion,
+    dest,
+    *,
+    config: RenderConfig = RenderConfig(),
+    background: str = "green",
+    force: bool = False,
+    crf: int | None = None,
+):
     """Render a walk to a movie, a GIF or a folder of PNG frames.
 
     Parameters
@@ -304,8 +342,10 @@ def write_render(motion: Motion, dest, *, config: RenderConfig = RenderConfig(),
     suffix = dest.suffix.lower()
     if suffix in (".mp4", ".webm", ".mov"):
         if bg == "transparent" and suffix == ".mp4":
-            raise ValueError("background: an .mp4 cannot keep transparency; write .webm (VP9 with alpha), "
-                             ".mov or a folder of PNG frames")
+            raise ValueError(
+                "background: an .mp4 cannot keep transparency; write .webm (VP9 with alpha), "
+                ".mov or a folder of PNG frames"
+            )
         return write_movie(frames, dest, fps=motion.fps, background=bg, crf=crf, force=force)
     if suffix == ".gif":
         return write_gif(frames, dest, fps=motion.fps, background=bg, force=force)
@@ -313,9 +353,18 @@ def write_render(motion: Motion, dest, *, config: RenderConfig = RenderConfig(),
         if bg != "transparent":
             from ..export import compose_background
 
-            frames = (np.dstack([compose_background(f, bg), np.full(f.shape[:2], 255, np.uint8)]) for f in frames)
-        return write_frames(frames, dest, name=motion.name or "mocap", fps=motion.fps,
-                            ground_line=layout.ground_line, pivot_x=int(round(float(np.median(layout.pivot_x)))),
-                            source_frames=list(range(motion.n_frames)), force=force,
-                            extra={"camera": config.camera, "source": motion.name})
+            frames = (
+                np.dstack([compose_background(f, bg), np.full(f.shape[:2], 255, np.uint8)]) for f in frames
+            )
+        return write_frames(
+            frames,
+            dest,
+            name=motion.name or "mocap",
+            fps=motion.fps,
+            ground_line=layout.ground_line,
+            pivot_x=int(round(float(np.median(layout.pivot_x)))),
+            source_frames=list(range(motion.n_frames)),
+            force=force,
+            extra={"camera": config.camera, "source": motion.name},
+        )
     raise ValueError(f"dest: suffix must be .mp4, .webm, .mov, .gif or none (a folder), got {dest.name!r}")

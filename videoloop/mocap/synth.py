@@ -14,7 +14,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-
 from scipy.spatial.transform import Rotation
 
 from .motion import Motion, Skeleton, unwrap_euler
@@ -113,8 +112,10 @@ def _walk_skeleton() -> Skeleton:
         ("Toes_R", 19, (0, -6, 13), _ZXY, (0, -2, 4)),
     ]
     return Skeleton(
-        names=tuple(r[0] for r in rows), parents=tuple(r[1] for r in rows),
-        offsets=np.array([r[2] for r in rows], dtype=float), channels=tuple(r[3] for r in rows),
+        names=tuple(r[0] for r in rows),
+        parents=tuple(r[1] for r in rows),
+        offsets=np.array([r[2] for r in rows], dtype=float),
+        channels=tuple(r[3] for r in rows),
         end_sites=tuple(None if r[4] is None else np.array(r[4], dtype=float) for r in rows),
     )
 
@@ -262,13 +263,22 @@ def synthetic_walk(
     k = 0
     while (k + 1) * half <= n_frames - 1 + 1e-9:
         c = k * half
-        steps.append(WalkStepTruth(
-            foot="left" if k % 2 == 0 else "right", contact=c, down=c + _DOWN * half,
-            passing=c + _PASSING * half, up=c + _UP * half, end=c + half,
-        ))
+        steps.append(
+            WalkStepTruth(
+                foot="left" if k % 2 == 0 else "right",
+                contact=c,
+                down=c + _DOWN * half,
+                passing=c + _PASSING * half,
+                up=c + _UP * half,
+                end=c + half,
+            )
+        )
         k += 1
     motion = Motion(sk, vals, 1.0 / fps, name="synthetic_walk")
     return SyntheticWalk(
-        motion=motion, left_contact=contacts["L"], right_contact=contacts["R"],
-        steps=tuple(steps), stride_frames=P,
+        motion=motion,
+        left_contact=contacts["L"],
+        right_contact=contacts["R"],
+        steps=tuple(steps),
+        stride_frames=P,
     )

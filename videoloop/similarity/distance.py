@@ -162,10 +162,10 @@ def filter_diagonals(dense: np.ndarray, *, m: int = 2) -> np.ndarray:
     w = binomial_weights(m)
     n = dense.shape[0]
     padded = np.full((n + 2 * m, n + 2 * m), np.nan, np.float32)
-    padded[m:m + n, m:m + n] = dense
+    padded[m : m + n, m : m + n] = dense
     out = np.zeros((n, n), np.float32)
     for t, k in enumerate(range(-m, m)):
-        out += np.float32(w[t]) * padded[m + k:m + k + n, m + k:m + k + n]
+        out += np.float32(w[t]) * padded[m + k : m + k + n, m + k : m + k + n]
     return out
 
 
@@ -176,8 +176,8 @@ def filter_lags(lags: np.ndarray, *, m: int = 2) -> np.ndarray:
     w = binomial_weights(m)
     n = lags.shape[0]
     padded = np.full((n + 2 * m, lags.shape[1]), np.nan, np.float32)
-    padded[m:m + n] = lags
+    padded[m : m + n] = lags
     out = np.zeros_like(lags, dtype=np.float32)
     for t, k in enumerate(range(-m, m)):
-        out += np.float32(w[t]) * padded[m + k:m + k + n]
+        out += np.float32(w[t]) * padded[m + k : m + k + n]
     return out

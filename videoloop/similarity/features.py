@@ -43,8 +43,9 @@ def feature_scale(crop_width: int, crop_height: int, *, size: int) -> float:
     return size / float(max(crop_width, crop_height))
 
 
-def thumbnail(frame: np.ndarray, alpha: np.ndarray, box, *, scale: float,
-              premultiplied: bool = False) -> np.ndarray:
+def thumbnail(
+    frame: np.ndarray, alpha: np.ndarray, box, *, scale: float, premultiplied: bool = False
+) -> np.ndarray:
     """The box region of a frame as a small premultiplied RGBA float32 patch.
 
     Parameters
@@ -65,16 +66,23 @@ def thumbnail(frame: np.ndarray, alpha: np.ndarray, box, *, scale: float,
     (h, w, 4) ndarray of float32
         Colour premultiplied by alpha (values 0..255) and alpha (0..1).
     """
-    rgb = frame[box.top:box.bottom, box.left:box.right].astype(np.float32, copy=False)
-    a = alpha[box.top:box.bottom, box.left:box.right].astype(np.float32, copy=False)
+    rgb = frame[box.top : box.bottom, box.left : box.right].astype(np.float32, copy=False)
+    a = alpha[box.top : box.bottom, box.left : box.right].astype(np.float32, copy=False)
     patch = np.dstack([rgb if premultiplied else rgb * a[..., None], a])
     w = max(1, int(round(box.width * scale)))
     h = max(1, int(round(box.height * scale)))
     return cv2.resize(patch, (w, h), interpolation=cv2.INTER_AREA)
 
 
-def assemble_features(thumbs, placements, *, canvas_size: tuple[int, int], config: FeatureConfig,
-                      n: int | None = None, dtype=np.float32) -> np.ndarray:
+def assemble_features(
+    thumbs,
+    placements,
+    *,
+    canvas_size: tuple[int, int],
+    config: FeatureConfig,
+    n: int | None = None,
+    dtype=np.float32,
+) -> np.ndarray:
     """Place each thumbnail on one aligned canvas and flatten.
 
     Parameters
@@ -109,7 +117,7 @@ def assemble_features(thumbs, placements, *, canvas_size: tuple[int, int], confi
         y0, x0 = max(top, 0), max(left, 0)
         y1, x1 = min(top + th, ch), min(left + tw, cw)
         if y1 > y0 and x1 > x0:
-            canvas[y0:y1, x0:x1] = t[y0 - top:y1 - top, x0 - left:x1 - left]
+            canvas[y0:y1, x0:x1] = t[y0 - top : y1 - top, x0 - left : x1 - left]
         rgb = canvas[..., :3] + NEUTRAL_GREY * (1.0 - canvas[..., 3:4])
         if not config.colour:
             rgb = rgb @ np.array([0.299, 0.587, 0.114], np.float32)

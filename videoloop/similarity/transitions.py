@@ -49,8 +49,9 @@ def transition_probabilities(dp: np.ndarray, *, sigma: float | None = None) -> n
     return p.astype(np.float32)
 
 
-def future_cost(dp: np.ndarray, *, p: float = 2.0, alpha: float = 0.995,
-                tol: float = 1e-6, max_iter: int = 10_000) -> tuple[np.ndarray, int]:
+def future_cost(
+    dp: np.ndarray, *, p: float = 2.0, alpha: float = 0.995, tol: float = 1e-6, max_iter: int = 10_000
+) -> tuple[np.ndarray, int]:
     """Anticipated future cost of each transition, by value iteration (Video Textures 3.2).
 
     With ``C[i, j] = D'[i + 1, j] ** p`` the cost of jumping from i to j

@@ -117,6 +117,7 @@ class StylePreset:
 
 # ------------------------------------------------------------------ learning
 
+
 def _usable_steps(gait: Gait) -> list[Step]:
     steps = list(gait.steps)
     if len(steps) >= 4:  # the first and last step start / end the walk
@@ -150,8 +151,7 @@ def pair_steps(neutral: Gait, styled: Gait) -> list[tuple[Step, Step]]:
 
 
 def _source_of(m: Motion, path) -> dict:
-    return {"name": m.name, "path": str(path) if path else None, "frames": m.n_frames,
-            "fps": m.fps}
+    return {"name": m.name, "path": str(path) if path else None, "frames": m.n_frames, "fps": m.fps}
 
 
 def _fixed_offsets(m: Motion) -> dict:
@@ -188,11 +188,21 @@ def _check_skeleton(motion: Motion, preset: StylePreset) -> None:
         warnings.warn(
             f"style {preset.name!r} was learned on a skeleton whose bones point elsewhere ({', '.join(bad[:4])}"
             f"{', ...' if len(bad) > 4 else ''}); its maps assume that skeleton's joint frames, so the result "
-            "will be wrong: learn the style on this skeleton", stacklevel=3)
+            "will be wrong: learn the style on this skeleton",
+            stacklevel=3,
+        )
 
 
-def learn(neutral: Motion, styled: Motion, *, name: str, strength: float = 0.5,
-          neutral_path=None, styled_path=None, licence: str | None = None) -> StylePreset:
+def learn(
+    neutral: Motion,
+    styled: Motion,
+    *,
+    name: str,
+    strength: float = 0.5,
+    neutral_path=None,
+    styled_path=None,
+    licence: str | None = None,
+) -> StylePreset:
     """Learn a characteristic from a neutral walk and the same walk performed with it.
 
     Parameters
@@ -255,7 +265,7 @@ def learn(neutral: Motion, styled: Motion, *, name: str, strength: float = 0.5,
         js = styled.skeleton.index(jname)
         if js not in ds.joints:
             continue
-        ref = Rotation.from_quat(dn.rotations[lo:hi + 1, j]).mean().as_quat()
+        ref = Rotation.from_quat(dn.rotations[lo : hi + 1, j]).mean().as_quat()
         reference[jname] = ref
         cn = relative_channels(dn.rotations[kn, j], ref)
         cs = relative_channels(ds.rotations[ks, js], ref)
@@ -264,7 +274,9 @@ def learn(neutral: Motion, styled: Motion, *, name: str, strength: float = 0.5,
             channels.append(ChannelMap(jname, "rotation", axis, f))
     hips = neutral.skeleton.names[body_n.hips]
     for a, axis in enumerate(TRANSLATION_AXES):
-        f = TransferFunction.from_pairs(dn.displacement[kn, a], ds.displacement[ks, a] * ratio, strength=strength)
+        f = TransferFunction.from_pairs(
+            dn.displacement[kn, a], ds.displacement[ks, a] * ratio, strength=strength
+        )
         channels.append(ChannelMap(hips, "translation", axis, f))
     source = {
         "neutral": _source_of(neutral, neutral_path),
@@ -277,11 +289,18 @@ def learn(neutral: Motion, styled: Motion, *, name: str, strength: float = 0.5,
         "licence": licence,
         "bones": _bone_directions(neutral),
     }
-    return StylePreset(name=name, channels=tuple(channels), reference=reference, timing_ratio=ratio,
-                       strength=float(strength), source=source)
+    return StylePreset(
+        name=name,
+        channels=tuple(channels),
+        reference=reference,
+        timing_ratio=ratio,
+        strength=float(strength),
+        source=source,
+    )
 
 
 # ------------------------------------------------------------------ embedding
+
 
 def _weighted(style) -> list[tuple[StylePreset, float]]:
     if isinstance(style, StylePreset):
@@ -315,9 +334,9 @@ def _hand_over(T: int, start: int, end: int, ramp: int) -> np.ndarray:
     if r >= 1:
         up = 0.5 - 0.5 * np.cos(np.pi * (np.arange(r) + 0.5) / r)
         if start > 0:
-            h[start:start + r] = up
+            h[start : start + r] = up
         if end < T:
-            h[end - r:end] = np.minimum(h[end - r:end], up[::-1])
+            h[end - r : end] = np.minimum(h[end - r : end], up[::-1])
     return h
 
 
@@ -356,8 +375,18 @@ def _retime(motion: Motion, start: int, end: int, ratio: float, ramp: int) -> Mo
     return resample_at(motion, times)
 
 
-def embed(motion: Motion, style, start: int = 0, end: int | None = None, *, strength: float = 1.0,
-          parts=None, retime: bool = True, hand_over_s: float = 0.25, feet: bool = True) -> Motion:
+def embed(
+    motion: Motion,
+    style,
+    start: int = 0,
+    end: int | None = None,
+    *,
+    strength: float = 1.0,
+    parts=None,
+    retime: bool = True,
+    hand_over_s: float = 0.25,
+    feet: bool = True,
+) -> Motion:
     """Embed a characteristic into frames ``start .. end - 1`` of a walk: the paper's ``embed(elderly, 0, 44)``.
 
     Parameters
@@ -412,8 +441,10 @@ def embed(motion: Motion, style, start: int = 0, end: int | None = None, *, stre
     for preset, _ in weighted:
         _check_skeleton(motion, preset)
         if not set(preset.reference) & set(motion.skeleton.names):
-            raise ValueError(f"style {preset.name!r} maps joints {', '.join(sorted(preset.reference)[:4])}, ...; "
-                             f"none of them is in this skeleton")
+            raise ValueError(
+                f"style {preset.name!r} maps joints {', '.join(sorted(preset.reference)[:4])}, ...; "
+                f"none of them is in this skeleton"
+            )
     allowed, with_travel = _part_joints(motion, body, parts)
     dec = decompose(motion, body=body)
     ramp = int(round(hand_over_s * motion.fps))
@@ -433,7 +464,9 @@ def embed(motion: Motion, style, start: int = 0, end: int | None = None, *, stre
             if ref is None:
                 continue
             c = relative_channels(dec.rotations[rows, j], ref)
-            styled = np.stack([preset.channel(jname, a).function(c[:, k]) for k, a in enumerate(_AXES)], axis=1)
+            styled = np.stack(
+                [preset.channel(jname, a).function(c[:, k]) for k, a in enumerate(_AXES)], axis=1
+            )
             delta += w * (q.inv() * Rotation.from_quat(from_relative(styled, ref))).as_rotvec()
         rot[rows, j] = (q * Rotation.from_rotvec(delta * (strength * h[rows])[:, None])).as_quat()
     hips = names[body.hips]

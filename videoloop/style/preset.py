@@ -30,8 +30,16 @@ from .characteristics import FORMAT, VERSION, ChannelMap, StylePreset
 from .transfer import TransferFunction
 
 __all__ = [
-    "save_preset", "load_preset", "preset_to_dict", "preset_from_dict", "library_root", "styles_dir",
-    "PresetInfo", "list_presets", "resolve_style", "parse_style_spec",
+    "save_preset",
+    "load_preset",
+    "preset_to_dict",
+    "preset_from_dict",
+    "library_root",
+    "styles_dir",
+    "PresetInfo",
+    "list_presets",
+    "resolve_style",
+    "parse_style_spec",
 ]
 
 METHOD = "characteristic mapping of key-pose pairs (Angare & De Martino), relative rotation vectors"
@@ -90,7 +98,9 @@ def _need(d, key, kind, where):
 
 def _knots(ch, key, where):
     v = _need(ch, key, list, where)
-    if not v or not all(isinstance(a, (int, float)) and not isinstance(a, bool) and math.isfinite(a) for a in v):
+    if not v or not all(
+        isinstance(a, (int, float)) and not isinstance(a, bool) and math.isfinite(a) for a in v
+    ):
         raise _Damaged(f"{where}.{key} must be a non-empty list of finite numbers")
     return np.array(v, dtype=np.float64)
 
@@ -105,9 +115,11 @@ def preset_from_dict(d: dict) -> StylePreset:
     """
     try:
         if not isinstance(d, dict) or d.get("format") != FORMAT:
-            raise _Damaged(f"not a style preset (\"format\" is not {FORMAT!r})")
+            raise _Damaged(f'not a style preset ("format" is not {FORMAT!r})')
         if d.get("version") != VERSION:
-            raise _Damaged(f"preset version {d.get('version')!r} is not supported (this videoloop reads {VERSION})")
+            raise _Damaged(
+                f"preset version {d.get('version')!r} is not supported (this videoloop reads {VERSION})"
+            )
         name = _need(d, "name", str, "preset")
         timing = _need(d, "timing", dict, "preset")
         ratio = _need(timing, "ratio", float, "timing")
@@ -135,8 +147,14 @@ def preset_from_dict(d: dict) -> StylePreset:
                 channels.append(ChannelMap(joint, kind, axis, TransferFunction(x, y)))
             except ValueError as err:
                 raise _Damaged(f"{where} ({joint}.{axis}): {err}") from None
-        return StylePreset(name=name, channels=tuple(channels), reference=reference, timing_ratio=ratio,
-                           strength=strength, source=source)
+        return StylePreset(
+            name=name,
+            channels=tuple(channels),
+            reference=reference,
+            timing_ratio=ratio,
+            strength=strength,
+            source=source,
+        )
     except _Damaged as err:
         raise ValueError(str(err)) from None
 
@@ -173,7 +191,9 @@ def load_preset(path) -> StylePreset:
     try:
         d = json.loads(text)
     except json.JSONDecodeError as err:
-        raise InputUnreadable(p, f"line {err.lineno}: not valid JSON ({err.msg}); the preset is damaged") from None
+        raise InputUnreadable(
+            p, f"line {err.lineno}: not valid JSON ({err.msg}); the preset is damaged"
+        ) from None
     try:
         return preset_from_dict(d)
     except ValueError as err:
@@ -237,8 +257,11 @@ def resolve_style(spec: str, library=None) -> StylePreset:
     if candidate.exists():
         return load_preset(candidate)
     have = ", ".join(i.name for i in list_presets(library)) or "none"
-    raise InputUnreadable(candidate, f"no style preset named {spec!r} in {styles_dir(library)} (have: {have}); "
-                                     "give a name from `videoloop style list` or a path to a .json preset")
+    raise InputUnreadable(
+        candidate,
+        f"no style preset named {spec!r} in {styles_dir(library)} (have: {have}); "
+        "give a name from `videoloop style list` or a path to a .json preset",
+    )
 
 
 def parse_style_spec(spec: str) -> tuple[str, float]:

@@ -88,8 +88,16 @@ def decompose(motion: Motion, *, body: BodyMap | None = None) -> Decomposition:
         d[1:] = yaw[1:].inv().apply(np.diff(hips, axis=0))
         d[0] = d[1]
     joints = tuple(j for j in sk.descendants(h) if sk.rotation_order(j))
-    return Decomposition(body=body, joints=joints, rotations=q, heading=fwd, hips_world=hips,
-                         displacement=d, parent_rot=np.array(parent_rot), motion=motion)
+    return Decomposition(
+        body=body,
+        joints=joints,
+        rotations=q,
+        heading=fwd,
+        hips_world=hips,
+        displacement=d,
+        parent_rot=np.array(parent_rot),
+        motion=motion,
+    )
 
 
 def compose(dec: Decomposition, rotations: np.ndarray, displacement: np.ndarray) -> Motion:

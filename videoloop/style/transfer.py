@@ -64,7 +64,7 @@ class TransferFunction:
         object.__setattr__(self, "y", y)
 
     @classmethod
-    def from_pairs(cls, neutral, styled, *, strength: float = 0.0) -> "TransferFunction":
+    def from_pairs(cls, neutral, styled, *, strength: float = 0.0) -> TransferFunction:
         """Build the function from key-frame pairs.
 
         Parameters
