@@ -36,7 +36,7 @@ def test_find_writes_the_loop_folder(walker_loop):
         "Total frames: 100, best frames:" in out and "range: 23" in out and "wrote walker_green.loop/" in out
     )
     report = load_report(folder)
-    loop = report.loop
+    loop = report.data["loop"]
     assert loop["length"] == 24 and loop["good"] and loop["seam_ratio"] <= 1.2
     assert report.data["period"]["frames"] == 24 and report.data["period"]["step_frames"] == 12
     assert "stride" in report.data["period"]["choice"]
@@ -45,7 +45,7 @@ def test_find_writes_the_loop_folder(walker_loop):
     assert report.data["source"]["total_frames"] == 100
     for key in ("version", "source", "loop", "alternatives", "usable", "track", "crop", "matte", "params"):
         assert key in report.data
-    assert len(report.data["track"]) == 100 and report.data["track"][0]["usable"] is False
+    assert len(report.report.track.frames) == 100 and report.report.track.usable[0] is False
     timings = report.data["timings_s"]
     assert 0 < timings["export"] and 0 < timings["matte_track_thumbnails"] < timings["total"]
 
@@ -141,7 +141,7 @@ def test_real_izzy90_cycle_and_shadow_outside_box(tmp_path):
     assert 39 <= report["loop"]["length"] <= 42
     # the floor shadow is background: box bottoms stay at the feet, far above
     # the frame bottom, and boxes are no wider than a walking man
-    boxes = np.array([t["box"] for t in report["track"] if t["box"]])
+    boxes = np.array([b for b in report["track"]["box"] if b])
     heights = boxes[:, 2] - boxes[:, 0]
     widths = boxes[:, 3] - boxes[:, 1]
     assert np.median(widths / heights) < 0.7

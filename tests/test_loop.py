@@ -9,6 +9,7 @@ from samples.synthetic import WalkerSpec, render_walker
 from tests.conftest import write_sequence
 from videoloop.loop import LoopConfig, best_loop_from_features, estimate_period
 from videoloop.pipeline import FindConfig, find_loop
+from videoloop.similarity import SimilarityConfig
 
 
 def _clip(tmp_path, name, **spec):
@@ -44,7 +45,7 @@ def test_loop_is_one_whole_stride(tmp_path, spec):
 def test_banded_and_dense_give_the_same_loop(tmp_path):
     folder, _ = _clip(tmp_path, "walk", period_frames=24, n_frames=100)
     dense = find_loop(folder, FindConfig(fps=25))
-    banded = find_loop(folder, FindConfig(fps=25, dense_limit=0))
+    banded = find_loop(folder, FindConfig(fps=25, similarity=SimilarityConfig(dense_limit=0)))
     assert dense.dp is not None and banded.dp is None
     assert (banded.loop.start, banded.loop.stop) == (dense.loop.start, dense.loop.stop)
     assert banded.loop.cost == pytest.approx(dense.loop.cost, rel=1e-4)

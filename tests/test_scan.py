@@ -1,7 +1,7 @@
 """The analysis pass: the windowed matte and the kept short clip give what a plain whole-frame pass gives.
 
 ``find`` mattes a window around the last box and looks at the whole frame
-only now and then (``videoloop.pipeline._Analyser``); a short clip with few
+only now and then (:class:`videoloop.scan.Analyser`); a short clip with few
 keyframes is decoded once and analysed in threads. Both are checked against
 the plain pass (every frame matted whole, streamed) on synthetic clips with
 a second object flying in far from the walker, where a window that never
@@ -17,7 +17,13 @@ import videoloop.pipeline as pipeline
 from samples.synthetic import WalkerSpec, render_walker
 from tests.conftest import SAMPLES, write_sequence
 from videoloop.pipeline import FindConfig, find_loop
+from videoloop.report import LoopReport
+from videoloop.reread import RereadConfig, iter_loop_rgba
+from videoloop.scan import ScanConfig, scan_clip
 from videoloop.source import open_source
+
+#: Every frame matted whole, streamed: the plain pass the fast ones must equal.
+PLAIN = ScanConfig(full_every=0, keep_clip_bytes=0)
 
 
 def _with_ball(frames, frames_with_ball, *, left: bool):
@@ -46,13 +52,19 @@ def clip_with_ball(request, tmp_path_factory):
     return write_sequence(tmp_path_factory.mktemp(f"ball-{request.param}"), frames)
 
 
-def _scan(path, *, full_every: int, buffer_bytes: int, monkeypatch):
-    monkeypatch.setattr(pipeline, "_ROI_FULL_EVERY", full_every)
-    monkeypatch.setattr(pipeline, "_BUFFER_BYTES", buffer_bytes)
-    cfg = FindConfig()
+def _scan(path, *, full_every: int, buffer_bytes: int):
+    cfg = FindConfig(scan=ScanConfig(full_every=full_every, keep_clip_bytes=buffer_bytes))
     with open_source(path) as src:
         model, _, scale, buffered = pipeline._fit_on_pilot(src, cfg)
-        scan = pipeline._scan(src, model, scale, cfg, None, {}, buffered)
+        scan = scan_clip(
+            src,
+            model,
+            scale,
+            analysis_size=cfg.analysis_size,
+            alpha_threshold=cfg.track.alpha_threshold,
+            config=cfg.scan,
+            buffered=buffered,
+        )
         scan.kept = buffered is not None
         return scan
 
@@ -67,55 +79,50 @@ def _same(a, b):
             assert np.array_equal(x, y)
 
 
-def test_windowed_matte_gives_the_whole_frame_boxes(clip_with_ball, monkeypatch):
-    plain = _scan(clip_with_ball, full_every=0, buffer_bytes=0, monkeypatch=monkeypatch)
+def test_windowed_matte_gives_the_whole_frame_boxes(clip_with_ball):
+    plain = _scan(clip_with_ball, full_every=0, buffer_bytes=0)
     assert plain.full_frames == 64
     # the ball is in the boxes of the frames it flies through
     assert all(plain.boxes[t].top <= 12 for t in range(20, 29))
     assert all(plain.boxes[t].top > 40 for t in (5, 15, 40))
-    windowed = _scan(clip_with_ball, full_every=15, buffer_bytes=0, monkeypatch=monkeypatch)
+    windowed = _scan(clip_with_ball, full_every=15, buffer_bytes=0)
     _same(plain, windowed)
     assert windowed.full_frames < 40  # the window did most of the work
 
 
-def test_a_kept_short_clip_analysed_in_threads_gives_the_streamed_result(monkeypatch):
+def test_a_kept_short_clip_analysed_in_threads_gives_the_streamed_result():
     clip = SAMPLES / "walker_green.mp4"
     with open_source(clip) as src:  # few keyframes: the pilots cost a full decode
         assert len(src.keyframe_samples(40)) < src.enough_samples(40)
-    streamed = _scan(clip, full_every=0, buffer_bytes=0, monkeypatch=monkeypatch)
-    kept = _scan(clip, full_every=15, buffer_bytes=1 << 30, monkeypatch=monkeypatch)
+    streamed = _scan(clip, full_every=0, buffer_bytes=0)
+    kept = _scan(clip, full_every=15, buffer_bytes=1 << 30)
     assert kept.kept and not streamed.kept
     _same(streamed, kept)
     assert kept.full_frames >= 2  # each thread's part starts on a whole frame
 
 
-def test_find_loop_is_the_same_either_way(monkeypatch):
+def test_find_loop_is_the_same_either_way():
     clip = SAMPLES / "walker_inplace.mp4"
-    monkeypatch.setattr(pipeline, "_ROI_FULL_EVERY", 0)
-    monkeypatch.setattr(pipeline, "_BUFFER_BYTES", 0)
-    plain = find_loop(clip)
-    monkeypatch.undo()
+    plain = find_loop(clip, FindConfig(scan=PLAIN))
     fast = find_loop(clip)
     assert fast.loop == plain.loop and fast.loop.length == 30
     assert np.array_equal(fast.dp_lags, plain.dp_lags, equal_nan=True)
     assert fast.pilot_frames == plain.pilot_frames
 
 
-def test_exports_matte_the_crop_window_with_the_whole_frames_result(tmp_path, monkeypatch):
+def test_exports_matte_the_crop_window_with_the_whole_frames_result(tmp_path):
     """At 960x540 pieces are labelled on 2x2 blocks: the window must sit on them."""
     import cv2
-
-    from videoloop.report import LoopReport, report_dict
 
     spec = WalkerSpec(width=320, height=180, n_frames=48, period_frames=16, background="green", mode="cross")
     frames = [cv2.resize(f, (960, 540), interpolation=cv2.INTER_LINEAR) for f in render_walker(spec).frames]
     folder = write_sequence(tmp_path / "big", frames)
     result = find_loop(folder)
     assert result.good and result.loop.length == 16
-    report = LoopReport(path=tmp_path / "report.json", data=report_dict(result, files={}))
-    windowed = dict(pipeline.iter_loop_rgba(report, model=result.matte))
-    monkeypatch.setattr(pipeline, "_ROI_MAX_AREA", -1.0)  # every window too big: whole frames
-    whole = dict(pipeline.iter_loop_rgba(report, model=result.matte))
+    report = LoopReport(path=tmp_path / "report.json", report=result.to_report())
+    windowed = dict(iter_loop_rgba(report, model=result.matte))
+    # every window too big: whole frames
+    whole = dict(iter_loop_rgba(report, model=result.matte, config=RereadConfig(max_window_area=-1.0)))
     assert sorted(windowed) == sorted(whole) == result.loop_frames()
     for k in whole:
         assert np.array_equal(windowed[k], whole[k]), k

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 __all__ = [
     "EXIT_OK",
+    "EXIT_BUG",
     "EXIT_USAGE",
     "EXIT_NO_LOOP",
     "EXIT_INPUT",
@@ -36,10 +37,13 @@ __all__ = [
     "NoSubjectFound",
     "NoLoopFound",
     "OutputRefused",
+    "BadOption",
     "Interrupted",
 ]
 
 EXIT_OK = 0
+#: An internal error: a bug in videoloop (``--debug`` shows the traceback).
+EXIT_BUG = 1
 EXIT_USAGE = 2
 EXIT_NO_LOOP = 3
 EXIT_INPUT = 4
@@ -103,6 +107,12 @@ class NoLoopFound(VideoloopError):
         else:
             reason = f"best seam ratio {best_seam_ratio:.2f} is over the threshold {threshold:.2f}"
         super().__init__(f"no good loop: {reason}; try --min-length/--max-length or a higher --max-seam")
+
+
+class BadOption(VideoloopError, ValueError):
+    """An option's value does not fit the input (``--start`` past the clip's end, say)."""
+
+    exit_code = EXIT_USAGE
 
 
 class OutputRefused(VideoloopError):

@@ -28,7 +28,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from .errors import InputUnreadable
+from .errors import BadOption, InputUnreadable
 
 __all__ = ["VideoInfo", "Source", "open_source", "load_plate", "IMAGE_SUFFIXES", "DEFAULT_IMAGE_FPS"]
 
@@ -600,9 +600,9 @@ def _trim(info: VideoInfo, start: int | None, end: int | None) -> tuple[int, int
     s = 0 if start is None else int(start)
     e = n - 1 if end is None else int(end)
     if not 0 <= s < n:
-        raise ValueError(f"start={start!r} is outside the clip's frames 0..{n - 1}")
+        raise BadOption(f"--start {start!r} is outside the clip's frames 0..{n - 1}")
     if not s <= e:
-        raise ValueError(f"end={end!r} is before start={s!r}")
+        raise BadOption(f"--end {end!r} is before --start {s!r}")
     return s, min(e, n - 1)
 
 
@@ -653,7 +653,7 @@ def open_source(
         ``fps``, ``start`` or ``end`` out of range.
     """
     if fps is not None and not (np.isfinite(fps) and fps > 0):
-        raise ValueError(f"fps must be a positive number, got {fps!r}")
+        raise BadOption(f"--fps must be a positive number, got {fps!r}")
     text = str(path)
     p = Path(text)
     if "%" in text or any(c in text for c in "*?["):

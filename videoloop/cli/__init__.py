@@ -8,50 +8,72 @@ documented exit code, and Ctrl-C / SIGTERM into 130 / 143.
 
 from __future__ import annotations
 
+import importlib
 import signal
 import sys
+import traceback
 
 import click
 
-from ..errors import EXIT_INTERRUPTED, EXIT_TERMINATED, EXIT_USAGE, Interrupted, VideoloopError
+from ..errors import (
+    EXIT_BUG,
+    EXIT_INTERRUPTED,
+    EXIT_TERMINATED,
+    EXIT_USAGE,
+    Interrupted,
+    NoLoopFound,
+    VideoloopError,
+)
 
 __all__ = ["cli", "main"]
 
 
-@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+#: Set by ``--debug``: an internal error (a bug) shows its traceback.
+_DEBUG = {"on": False}
+
+
+#: Each sub-command and where it lives. Commands are imported when they run
+#: (click's lazy group), so that Ctrl-C / SIGTERM handlers are in place
+#: before the heavy imports (the analysis stack takes 0.5-1 s to import), and
+#: one command never pays for another's imports.
+COMMANDS = {
+    "find": "videoloop.cli.find:find",
+    "export": "videoloop.cli.export:export",
+    "splice": "videoloop.cli.export:splice",
+    "composite": "videoloop.cli.export:composite",
+    "library": "videoloop.cli.library:library",
+    "mocap": "videoloop.cli.mocap:mocap",
+    "style": "videoloop.cli.style:style",
+}
+
+
+class _LazyGroup(click.Group):
+    def list_commands(self, ctx):
+        return sorted({*COMMANDS, *self.commands})
+
+    def get_command(self, ctx, name):
+        if name in self.commands:
+            return self.commands[name]
+        if name not in COMMANDS:
+            return None
+        module, attr = COMMANDS[name].split(":")
+        return getattr(importlib.import_module(module), attr)
+
+
+@click.group(cls=_LazyGroup, context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(package_name="videoloop")
-def cli() -> None:
+@click.option("--debug", is_flag=True, help="Show the traceback of an internal error (a bug in videoloop).")
+def cli(debug: bool) -> None:
     """Find the seamless cycle in footage of a moving person or animal.
 
     \b
     Exit codes:
       0 good loop / success     2 bad usage          3 no good loop (report written)
       4 input unreadable        5 no subject found   6 output refused
+      1 internal error (a bug; --debug shows the traceback)
       130 interrupted (Ctrl-C)  143 terminated (SIGTERM)
     """
-
-
-def _register() -> None:
-    from . import find as _find
-
-    cli.add_command(_find.find)
-    from . import export as _export
-
-    cli.add_command(_export.export)
-    cli.add_command(_export.splice)
-    cli.add_command(_export.composite)
-    from . import library as _library
-
-    cli.add_command(_library.library)
-    from . import mocap as _mocap
-
-    cli.add_command(_mocap.mocap)
-    from . import style as _style
-
-    cli.add_command(_style.style)
-
-
-_register()
+    _DEBUG["on"] = debug
 
 
 class _Terminated(BaseException):
@@ -88,6 +110,9 @@ def main(argv: list[str] | None = None) -> None:
     except Interrupted as err:
         click.echo(f"videoloop: {err}", err=True)
         code = err.exit_code
+    except NoLoopFound as err:  # a verdict, not a failure: the report was written
+        click.echo(f"videoloop: {err}", err=True)
+        code = err.exit_code
     except VideoloopError as err:
         click.echo(f"videoloop: error: {err}", err=True)
         code = err.exit_code
@@ -97,6 +122,15 @@ def main(argv: list[str] | None = None) -> None:
     except _Terminated:
         click.echo("videoloop: terminated; temporary files removed, earlier outputs untouched", err=True)
         code = EXIT_TERMINATED
+    except Exception as err:  # anything else is a bug in videoloop, not the user's mistake
+        if _DEBUG["on"]:
+            traceback.print_exc()
+        where = "" if _DEBUG["on"] else "; run with --debug for the traceback"
+        click.echo(
+            f"videoloop: internal error (a bug, please report it): {type(err).__name__}: {err}{where}",
+            err=True,
+        )
+        code = EXIT_BUG
     finally:
         signal.signal(signal.SIGTERM, previous)
         signal.signal(signal.SIGINT, previous_int)

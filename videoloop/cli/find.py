@@ -7,13 +7,20 @@ from pathlib import Path
 
 import click
 
-from ..errors import EXIT_NO_LOOP, NoLoopFound
+from ..analyse import find_to_folder, no_loop_error
+from ..export.run import OUTPUTS, ExportConfig
+from ..fsutil import check_writable_target
+from ..loop import LoopConfig
+from ..matte import MatteConfig
+from ..pipeline import FindConfig
+from ..report import Report
+from ..similarity import FeatureConfig, SimilarityConfig
+from ..source import load_plate
 from .options import (
     InputPath,
     Progress,
     default_output,
     force_option,
-    is_bvh,
     json_option,
     length_type,
     quiet_option,
@@ -54,11 +61,6 @@ def build_config(
     compound=None,
 ):
     """Options -> :class:`~videoloop.pipeline.FindConfig` (lengths in seconds stay seconds)."""
-    from ..loop import LoopConfig
-    from ..matte import MatteConfig
-    from ..pipeline import FindConfig
-    from ..similarity import FeatureConfig
-    from ..source import load_plate
 
     plate = load_plate(background) if background is not None else None
     matte_kw = {"background_name": str(background)} if background is not None else {}
@@ -78,7 +80,9 @@ def build_config(
             loop_kw[f"{name}_length"] = number
     return FindConfig(
         matte=matte_cfg,
-        features=FeatureConfig(size=feature_size),
+        similarity=SimilarityConfig(
+            features=FeatureConfig(size=feature_size), filter_m=filter_m, sigma=sigma
+        ),
         loop=LoopConfig(**loop_kw),
         fps=fps,
         start=start,
@@ -86,45 +90,42 @@ def build_config(
         analysis_size=analysis_size,
         align=align,
         margin_frac=margin,
-        filter_m=filter_m,
-        sigma=sigma,
         background_path=str(Path(background).resolve()) if background else None,
         compound_length=compound,
     )
 
 
-def summary_lines(report: dict) -> list[str]:
+def summary_lines(report: Report) -> list[str]:
     """What ``find`` prints: the clip, the period's reasoning, the thesis' line."""
-    src = report["source"]
-    runs = report["usable"]
+    src = report.source
+    runs = report.usable
     tracked = f"subject tracked in frames {runs[0][0]}-{runs[-1][1]}" if runs else "subject never usable"
-    what = "poses" if src["kind"] == "bvh" else f"{src['width']}x{src['height']}"
+    what = "poses" if src.kind == "bvh" else f"{src.width}x{src.height}"
     lines = [
-        f"{src['name']}: {src['total_frames']} frames at {src['fps']:.4g} fps, {what}; {tracked}; "
-        f"matte: {report['matte'].get('method')}"
+        f"{src.name}: {src.total_frames} frames at {src.fps:.4g} fps, {what}; {tracked}; "
+        f"matte: {report.matte.method}"
     ]
-    if report.get("period"):
-        lines.append(f"period: {report['period']['choice']}")
-    loop = report.get("loop")
-    if loop:
-        kind = "" if loop.get("kind", "cycle") == "cycle" else f", {loop['kind']}"
+    if report.period is not None:
+        lines.append(f"period: {report.period.choice}")
+    loop = report.loop
+    if loop is not None:
+        kind = "" if loop.kind == "cycle" else f", {loop.kind}"
         lines.append(
-            f"{report['summary']}  ({loop['seconds']:.2f} s, {loop['length']} frames "
-            f"{loop['start']}..{loop['stop']}, seam ratio {loop['seam_ratio']:.2f}{kind})"
+            f"{report.summary}  ({loop.seconds:.2f} s, {loop.length} frames "
+            f"{loop.start}..{loop.stop}, seam ratio {loop.seam_ratio:.2f}{kind})"
         )
-    compound = report.get("compound")
-    if compound:
-        jumps = ", ".join(f"{t['stop']}->{t['start']}" for t in compound["transitions"])
+    compound = report.compound
+    if compound is not None:
+        jumps = ", ".join(f"{t.stop}->{t.start}" for t in compound.transitions)
         lines.append(
-            f"compound loop: {compound['length']} frames ({compound['seconds']:.2f} s), jumps {jumps}, "
-            f"worst seam ratio {compound['worst_seam_ratio']:.2f}"
+            f"compound loop: {compound.length} frames ({compound.seconds:.2f} s), jumps {jumps}, "
+            f"worst seam ratio {compound.worst_seam_ratio:.2f}"
         )
     return lines
 
 
 def _export_hook(text: str):
     """``--export plate,movie`` -> an ExportConfig for what ``find`` does not already write."""
-    from ..export.run import OUTPUTS, ExportConfig
 
     wanted = [w.strip() for w in text.split(",") if w.strip()]
     bad = [w for w in wanted if w not in OUTPUTS]
@@ -152,12 +153,15 @@ def _export_hook(text: str):
 @click.option(
     "--matte",
     type=click.Choice(["auto", "chroma", "difference", "none"]),
-    default="auto",
+    default=MatteConfig.method,
     show_default=True,
     help="How to cut the subject out: chroma key, difference against a background, or none.",
 )
 @click.option(
-    "--key", default="auto", show_default=True, help="Chroma key colour: auto, green, blue or #RRGGBB."
+    "--key",
+    default=MatteConfig.key,
+    show_default=True,
+    help="Chroma key colour: auto, green, blue or #RRGGBB.",
 )
 @click.option(
     "--background",
@@ -169,19 +173,23 @@ def _export_hook(text: str):
 )
 @click.option("--max-length", type=length_type, help="Longest loop: frames or seconds. Default 4s.")
 @click.option(
-    "--cycles", type=click.IntRange(min=1), default=1, show_default=True, help="Cycles in the loop."
+    "--cycles",
+    type=click.IntRange(min=1),
+    default=LoopConfig.cycles,
+    show_default=True,
+    help="Cycles in the loop.",
 )
 @click.option(
     "--gait",
     type=click.Choice(["biped", "any"]),
-    default="biped",
+    default=LoopConfig.gait,
     show_default=True,
     help="biped: the cycle is a whole stride (two steps); any: the first repeat is the cycle.",
 )
 @click.option(
     "--max-seam",
     type=click.FloatRange(min=0, min_open=True),
-    default=1.5,
+    default=LoopConfig.max_seam,
     show_default=True,
     help="Seam ratios above this are 'no good loop' (exit 3); so is footage with no repeat at all.",
 )
@@ -192,36 +200,36 @@ def _export_hook(text: str):
 )
 @click.option(
     "--filter-m",
-    type=click.IntRange(0, 8),
-    default=2,
+    type=click.IntRange(*SimilarityConfig.FILTER_M_RANGE),
+    default=SimilarityConfig.filter_m,
     show_default=True,
     help="Diagonal filter over 2m neighbouring frames (keeps dynamics); 0 = off.",
 )
 @click.option(
     "--feature-size",
-    type=click.IntRange(16, 256),
-    default=80,
+    type=click.IntRange(*FeatureConfig.SIZE_RANGE),
+    default=FeatureConfig.size,
     show_default=True,
     help="Longer side of the per-frame feature image, px.",
 )
 @click.option(
     "--analysis-size",
-    type=click.IntRange(64, 8192),
-    default=400,
+    type=click.IntRange(*FindConfig.ANALYSIS_SIZE_RANGE),
+    default=FindConfig.analysis_size,
     show_default=True,
     help="Longer side at which frames are matted and tracked, px.",
 )
 @click.option(
     "--align",
     type=click.Choice(["feet", "floor"]),
-    default="feet",
+    default=FindConfig.align,
     show_default=True,
     help="Crop alignment: feet on the ground line (walks) or the floor fixed (hops, jumps).",
 )
 @click.option(
     "--margin",
     type=click.FloatRange(0, 1),
-    default=0.08,
+    default=FindConfig.margin_frac,
     show_default=True,
     help="Crop margin around the largest box, fraction of its height.",
 )
@@ -278,12 +286,7 @@ def find(
     Exits 0 with a good loop, 3 when even the best seam is poor (the report is
     still written, the loop marked not good).
     """
-    from ..export.loop_folder import write_loop_folder
-    from ..pipeline import find_loop
-
     dest = output or default_output(source, ".loop")
-    from ..fsutil import check_writable_target
-
     check_writable_target(dest, force=force)
     try:
         config = build_config(
@@ -306,67 +309,21 @@ def find(
             margin=margin,
             compound=compound,
         )
-    except ValueError as err:
+    except ValueError as err:  # a combination of options the configs refuse
         raise click.BadParameter(str(err)) from err
     extra = _export_hook(exports)
     progress = Progress(quiet=quiet or as_json)
     try:
-        if is_bvh(source):
-            from ..mocap.find import find_mocap_loop
-
-            result = find_mocap_loop(source, config.loop, filter_m=config.filter_m)
-        else:
-            result = find_loop(source, config, progress=progress)
-        after = None
-        if extra is not None and result.good:
-            from ..export.run import export_loop
-
-            def after(report, folder):
-                export_loop(
-                    report,
-                    folder,
-                    config=extra,
-                    model=getattr(result, "matte", None),
-                    force=True,
-                    progress=progress,
-                )
-
-        report = write_loop_folder(result, dest, force=force, progress=progress, after=after)
-    except ValueError as err:
-        raise click.UsageError(str(err)) from err
+        result, report = find_to_folder(source, dest, config, exports=extra, force=force, progress=progress)
     finally:
         progress.done()
     if as_json:
-        click.echo(json.dumps(report, indent=1))
+        click.echo(json.dumps(report.to_json(), indent=1))
     elif not quiet:
         for line in summary_lines(report):
             click.echo(line)
         click.echo(f"wrote {dest}/")
-    if not result.good:
-        compound = getattr(result, "compound", None)
-        worst = (
-            compound.worst_seam_ratio
-            if compound is not None
-            else (result.loop.seam_ratio if result.loop else None)
-        )
-        verdict = "" if compound is not None else result.selection.verdict
-        verdict += _edge_hint(result)
-        err = NoLoopFound(worst, result.selection.max_seam, verdict)
-        if not quiet:
-            click.echo(f"videoloop: {err}", err=True)
-        return EXIT_NO_LOOP
+    err = no_loop_error(result, report)
+    if err is not None:
+        raise err  # the report is written; the CLI's one boundary maps it to exit 3
     return 0
-
-
-def _edge_hint(result) -> str:
-    """A hint when a third of the frames or more are unusable because the subject touches the frame edge."""
-    track = getattr(result, "track", None)
-    if track is None or not track.reasons or getattr(result.matte, "method", "none") == "none":
-        return ""
-    edge = sum(r == "edge" for r in track.reasons)
-    if edge * 3 <= len(track.reasons):
-        return ""
-    return (
-        f" (the subject touches the frame edge in {edge} of {len(track.reasons)} frames; "
-        "if the whole frame is the subject, as in many GIFs, use --matte none)"
-    )

@@ -9,6 +9,13 @@
 - splicing two loops (:func:`splice_loops`) and compositing loops into a
   scene (:func:`render_composite`, :func:`write_composite`);
 - backgrounds for all of them (:func:`compose_background`).
+
+The writers take frames (arrays) and import nothing above this package.
+:mod:`~videoloop.export.run` (``export_loop``, ``read_loop_frames``) and
+:mod:`~videoloop.export.splice` read frames back from a report's source
+through :mod:`videoloop.reread`, so they stand a layer higher: their names
+load on first use (``__getattr__`` below), and the mocap renderer can import
+the writers without importing the reader.
 """
 
 from .background import Background, compose_background, fill_image, resolve_background
@@ -27,9 +34,7 @@ from .plate import (
     write_plate,
 )
 from .rotoscope import RotoscopeInfo, blender_fps, write_rotoscope
-from .run import ExportConfig, ExportResult, LoopFrames, export_loop, read_loop_frames, select_frames
 from .sequence import contact_position, feet_spread, loop_order, parse_start_at
-from .splice import Seam, Splice, SpliceConfig, splice_loops, write_splice
 
 __all__ = [
     "Background",
@@ -80,3 +85,18 @@ __all__ = [
     "sprite_position",
     "write_composite",
 ]
+
+
+_LAYER_ABOVE = {
+    "run": ("ExportConfig", "ExportResult", "LoopFrames", "export_loop", "read_loop_frames", "select_frames"),
+    "splice": ("Seam", "Splice", "SpliceConfig", "splice_loops", "write_splice"),
+}
+
+
+def __getattr__(name):
+    import importlib
+
+    for module, names in _LAYER_ABOVE.items():
+        if name in names:
+            return getattr(importlib.import_module(f".{module}", __name__), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

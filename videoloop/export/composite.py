@@ -79,12 +79,12 @@ def measured_travel(report, *, loop_frames: Sequence[int] | None = None) -> floa
     frames = list(report.loop_frames() if loop_frames is None else loop_frames)
     length = len(frames)
     boxes = report.boxes()
-    track = {int(t["frame"]): t for t in report.data["track"]}
+    usable = report.usable()
     rates = []
     for k in frames:
         for other in (k + length, k - length):
             a, b = boxes.get(k), boxes.get(other)
-            if a is None or b is None or not track[k].get("usable") or not track[other].get("usable"):
+            if a is None or b is None or not usable.get(k) or not usable.get(other):
                 continue
             rates.append((b.center_x - a.center_x) / (other - k))
     if rates:

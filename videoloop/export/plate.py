@@ -14,7 +14,7 @@ Under each cell a label gives its number in the loop (1-based) and the source
 frame it shows (0-based, as in the report). A caption gives the clip's name
 and the thesis' line ``Total frames: N, best frames: a-b, range: r`` (the
 loop's transition from its last frame ``a`` back to its first ``b``, and
-``r = a - b``, as :func:`videoloop.pipeline.thesis_line` writes it), the
+``r = a - b``, as :func:`videoloop.loop.thesis_line` writes it), the
 frame rate and the duration of one cycle.
 """
 

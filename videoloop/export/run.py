@@ -1,7 +1,7 @@
 """Exporting a found loop again from its report: plate, GIF, movie, frames, rotoscope kit.
 
 :func:`export_loop` re-reads only the loop's frames from the source (through
-:func:`videoloop.pipeline.iter_loop_rgba`, which says clearly when the source
+:func:`videoloop.reread.iter_loop_rgba`, which says clearly when the source
 moved or changed), chooses which frames to show and in what order
 (``start_at``, ``every``; see :mod:`videoloop.export.sequence`), and writes
 each requested output through :mod:`videoloop.fsutil`.
@@ -17,6 +17,7 @@ from __future__ import annotations
 import dataclasses
 from pathlib import Path
 
+from ..reread import iter_loop_rgba
 from .background import resolve_background
 from .frames import write_frames
 from .gif import write_gif
@@ -149,8 +150,6 @@ def read_loop_frames(report, *, source=None, model=None, progress=None) -> LoopF
     InputUnreadable
         The report has no loop, or its source moved or changed.
     """
-    from ..pipeline import iter_loop_rgba
-
     indices, frames = [], []
     for index, rgba in iter_loop_rgba(report, source=source, model=model, progress=progress):
         indices.append(int(index))
@@ -254,7 +253,7 @@ def export_loop(
         loop = read_loop_frames(report, source=source, model=model, progress=progress)
     chosen = select_frames(loop, start_at=config.start_at, every=config.every)
     src = report.source
-    name = Path(src.get("name") or src["path"]).stem
+    name = Path(src.name or src.path).stem
     outputs: dict = {}
     frames = list(chosen.frames)
     sources = list(chosen.source_frames)
@@ -262,9 +261,9 @@ def export_loop(
     if "plate" in config.outputs:
         caption = plate_caption(
             name,
-            total_frames=int(src["total_frames"]),
-            start=int(report.loop["start"]),
-            length=int(report.loop["length"]),
+            total_frames=src.total_frames,
+            start=report.loop.start,
+            length=report.loop.length,
             fps=loop.fps,
             shown=len(frames),
             every=chosen.every,

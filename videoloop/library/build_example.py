@@ -28,6 +28,10 @@ import tempfile
 from pathlib import Path
 
 from ..fsutil import atomic_dir
+from ..loop import LoopConfig
+from ..matte import MatteConfig
+from ..pipeline import FindConfig
+from ..source import load_plate
 from .add import EntryMeta, add_bvh, add_clip
 from .store import Library
 
@@ -66,28 +70,17 @@ EXAMPLE_CLIPS = (
 STOOPED = dict(stride_frames=40.0, lean_deg=20.0, head_deg=10.0, step_length=24.0, arm_swing_deg=10.0)
 
 
-def _find_config(samples: Path, options: dict):
-    from ..cli.find import build_config
-
+def _find_config(samples: Path, options: dict) -> FindConfig:
     background = samples / options["background"] if "background" in options else None
-    return build_config(
-        fps=None,
-        start=None,
-        end=None,
-        matte=options.get("matte", "auto"),
-        key="auto",
-        background=background,
-        min_length=None,
-        max_length=None,
-        cycles=1,
-        gait="biped",
-        max_seam=2.0,
-        sigma=None,
-        filter_m=2,
-        feature_size=80,
+    return FindConfig(
+        matte=MatteConfig(
+            method=options.get("matte", "auto"),
+            background=load_plate(background) if background is not None else None,
+            **({"background_name": str(background)} if background is not None else {}),
+        ),
+        loop=LoopConfig(max_seam=2.0),
         analysis_size=640,
-        align="feet",
-        margin=0.08,
+        background_path=str(background.resolve()) if background is not None else None,
     )
 
 

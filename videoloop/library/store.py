@@ -347,7 +347,7 @@ class Library:
         -------
         Entry
         """
-        from .. import __version__
+        from .._version import __version__
 
         staged = Path(staged)
         with self.lock():

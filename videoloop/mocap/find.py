@@ -10,13 +10,27 @@ code as for video.
 from __future__ import annotations
 
 import dataclasses
+import datetime as _dt
+import math
 from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
 
-from ..loop import LoopCandidate, LoopConfig, Selection
+from .._version import __version__
+from ..loop import LoopCandidate, LoopConfig, Selection, thesis_line
+from ..report import (
+    Candidate,
+    MatteFacts,
+    PeriodFacts,
+    Report,
+    SourceFacts,
+    Thresholds,
+    TrackColumns,
+    source_fingerprint,
+)
 from ..similarity import distance_matrix, filter_diagonals
+from ..track import CropPlan
 from .bvh import read_bvh
 from .gait import analyse_gait, walk_cycle
 from .motion import Motion
@@ -62,6 +76,64 @@ class MocapLoopResult:
 
     def loop_frames(self) -> list[int]:
         return [] if self.loop is None else list(range(self.loop.start, self.loop.stop + 1))
+
+    def to_report(self, *, files: dict | None = None) -> Report:
+        """The typed report, in the same shape as a video's (the figure is drawn, not matted)."""
+        motion, sel = self.motion, self.selection
+        fps = float(motion.fps)
+        n = motion.n_frames
+        period = sel.period
+        fingerprint = source_fingerprint(self.path)
+        stride = (
+            ""
+            if not math.isfinite(self.stride_frames)
+            else f"; the feet measure a stride of {self.stride_frames:.1f} frames"
+        )
+        return Report(
+            tool=f"videoloop {__version__}",
+            created=_dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
+            source=SourceFacts(
+                path=self.path,
+                name=Path(self.path).name,
+                kind="bvh",
+                fps=fps,
+                fps_assumed=False,
+                total_frames=n,
+                decoded_frames=n,
+                width=MOCAP_RENDER.width,
+                height=MOCAP_RENDER.height,
+                duration_s=round(n / fps, 4),
+                frame_delays_s=None,
+                trim_start=0,
+                trim_end=n - 1,
+                joints=len(motion.skeleton.names),
+                size_bytes=fingerprint["size_bytes"],
+                sha256_head_tail=fingerprint["sha256_head_tail"],
+            ),
+            summary=thesis_line(n, self.loop) if self.loop is not None else None,
+            loop=Candidate.of(self.loop, fps, good=self.good, cycles=self.config.cycles),
+            alternatives=tuple(
+                Candidate.of(c, fps, good=bool(c.seam_ratio <= sel.max_seam)) for c in sel.alternatives
+            ),
+            period=None
+            if period is None
+            else PeriodFacts.of(period, gait="any (pose features tell the legs apart)", choice_suffix=stride),
+            thresholds=Thresholds(sel.max_seam, sel.length_limits[0], sel.length_limits[1]),
+            verdict=sel.verdict,
+            usable=((0, n - 1),),
+            track=TrackColumns(),
+            crop=CropPlan(
+                width=MOCAP_RENDER.width,
+                height=MOCAP_RENDER.height,
+                ground_line=mocap_ground_line(motion),
+                margin=0,
+                align="feet",
+                floor_y=None,
+            ),
+            matte=MatteFacts("none", "mocap: the figure is drawn, not matted"),
+            params={"loop": dataclasses.asdict(self.config), "render": dataclasses.asdict(MOCAP_RENDER)},
+            files=dict(files or {}),
+        )
 
 
 def find_mocap_loop(path, config: LoopConfig | None = None, *, filter_m: int = 2) -> MocapLoopResult:

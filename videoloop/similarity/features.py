@@ -9,11 +9,19 @@ from half of one.
 from __future__ import annotations
 
 import dataclasses
+from typing import ClassVar
 
 import cv2
 import numpy as np
 
-__all__ = ["FeatureConfig", "feature_scale", "thumbnail", "assemble_features", "NEUTRAL_GREY"]
+__all__ = [
+    "FeatureConfig",
+    "feature_scale",
+    "thumbnail",
+    "assemble_features",
+    "features_from_thumbnails",
+    "NEUTRAL_GREY",
+]
 
 NEUTRAL_GREY = 128
 
@@ -33,9 +41,13 @@ class FeatureConfig:
     size: int = 80
     colour: bool = True
 
+    #: Allowed ``size`` (the CLI's ``--feature-size`` takes its bounds from here).
+    SIZE_RANGE: ClassVar[tuple[int, int]] = (8, 512)
+
     def __post_init__(self):
-        if not 8 <= self.size <= 512:
-            raise ValueError(f"size must be in 8..512, got {self.size!r}")
+        lo, hi = self.SIZE_RANGE
+        if not lo <= self.size <= hi:
+            raise ValueError(f"size must be in {lo}..{hi}, got {self.size!r}")
 
 
 def feature_scale(crop_width: int, crop_height: int, *, size: int) -> float:
@@ -123,3 +135,41 @@ def assemble_features(
             rgb = rgb @ np.array([0.299, 0.587, 0.114], np.float32)
         out[k] = rgb.reshape(-1) / 255.0
     return out
+
+
+#: Features larger than this are stored as float16 (distances are still computed in float32).
+FLOAT16_ABOVE_BYTES = 256 * 1024 * 1024
+
+
+def features_from_thumbnails(
+    thumbs: list, placements, *, canvas_size: tuple[int, int], config: FeatureConfig
+) -> np.ndarray:
+    """The analysis pass's uint8 premultiplied thumbnails, placed on one canvas and flattened.
+
+    Parameters
+    ----------
+    thumbs : list of ((h, w, 4) ndarray of uint8 or None)
+        Colour premultiplied by alpha, alpha in 0..255; None: no subject.
+        Emptied as it goes, so thumbnails and features never both sit in
+        memory in full.
+    placements : sequence of (int, int)
+        ``(top, left)`` of each thumbnail on the canvas (feature scale).
+    canvas_size : (int, int)
+        ``(width, height)`` at feature scale.
+
+    Returns
+    -------
+    (N, d) ndarray of float32, or of float16 above ``FLOAT16_ABOVE_BYTES``
+    """
+    to_unit = np.array([1, 1, 1, 1 / 255.0], np.float32)
+
+    def patches():
+        for k in range(len(thumbs)):
+            t, thumbs[k] = thumbs[k], None
+            yield None if t is None else t.astype(np.float32) * to_unit
+
+    d = canvas_size[0] * canvas_size[1] * (3 if config.colour else 1)
+    dtype = np.float16 if len(thumbs) * d * 4 > FLOAT16_ABOVE_BYTES else np.float32
+    return assemble_features(
+        patches(), placements, canvas_size=canvas_size, config=config, n=len(thumbs), dtype=dtype
+    )

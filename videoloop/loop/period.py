@@ -1,0 +1,155 @@
+"""The motion's period from the lag profile: one step or one stride, chosen explicitly (see :mod:`videoloop.loop`)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .config import PeriodEstimate
+
+_MIN_MOTION = 1.3
+
+
+def _step_scale(dp_lags: np.ndarray) -> float:
+    lag1 = dp_lags[:, 1] if dp_lags.shape[1] > 1 else np.array([np.nan])
+    v = lag1[np.isfinite(lag1)]
+    med = float(np.median(v)) if v.size else float("nan")
+    return med if med > 0 else 1.0
+
+
+def lag_profile(dp_lags: np.ndarray, *, quantile: float = 20.0) -> np.ndarray:
+    """A low quantile of ``D'`` at each lag, in units of the median step.
+
+    Returns
+    -------
+    (L + 1,) ndarray of float32
+        NaN for lags with no valid pair.
+    """
+    scale = _step_scale(dp_lags)
+    prof = np.full(dp_lags.shape[1], np.nan, np.float32)
+    for lag in range(dp_lags.shape[1]):
+        col = dp_lags[:, lag]
+        v = col[np.isfinite(col)]
+        if v.size:
+            prof[lag] = np.percentile(v, quantile) / scale
+    return prof
+
+
+def _prominent_minima(values: np.ndarray, min_prominence: float) -> list[int]:
+    """Indices of local minima whose prominence (depth below the lower of the
+    highest points on either side before a lower value) reaches ``min_prominence``.
+
+    >>> _prominent_minima(np.array([5., 1, 4, 2, 3, 0.5, 6]), 1.5)
+    [1, 5]
+    """
+    out = []
+    n = values.size
+    for p in range(1, n - 1):
+        v = values[p]
+        if not (v < values[p - 1] and v <= values[p + 1]):
+            continue
+        k, left = p - 1, values[p - 1]
+        while k >= 0 and values[k] >= v:
+            left = max(left, values[k])
+            k -= 1
+        k, right = p + 1, values[p + 1]
+        while k < n and values[k] >= v:
+            right = max(right, values[k])
+            k += 1
+        if min(left, right) - v >= min_prominence:
+            out.append(p)
+    return out
+
+
+def _minima(prof: np.ndarray, lo: int, hi: int) -> list[int]:
+    seg = prof[lo : hi + 1].astype(np.float64)
+    if seg.size < 3 or not np.isfinite(seg).any():
+        return []
+    fill = np.nanmax(seg)
+    seg = np.where(np.isfinite(seg), seg, fill)
+    span = float(seg.max() - seg.min())
+    if span <= 0:
+        return []
+    # a minimum needs a rise before it (short lags always look alike, so the
+    # window's left edge never counts); the right edge may cut a dip short
+    padded = np.concatenate([seg, [fill]])
+    return [int(p + lo) for p in _prominent_minima(padded, 0.08 * span) if p < seg.size]
+
+
+def _dip_near_half(prof: np.ndarray, lag: int) -> int | None:
+    """A real dip of the profile near ``lag / 2``: interior, with a rise on both sides."""
+    q = max(1, lag // 4)
+    lo, hi = max(2, int(round(lag * 0.4))), int(round(lag * 0.6))
+    finite = prof[np.isfinite(prof)]
+    if finite.size == 0 or hi - lo < 0:
+        return None
+    span = float(finite.max() - finite.min())
+    best = None
+    for h in range(lo, hi + 1):
+        if h - q < 0 or h + q >= prof.size or not np.isfinite(prof[h - q : h + q + 1]).all():
+            continue
+        left, right = prof[h - q : h].max(), prof[h + 1 : h + q + 1].max()
+        if prof[h] <= prof[h - 1] and prof[h] <= prof[h + 1] and min(left, right) - prof[h] > 0.08 * span:
+            if best is None or prof[h] < prof[best]:
+                best = h
+    return best
+
+
+def _near(minima: list[int], target: float, tol: float) -> int | None:
+    best = None
+    for m in minima:
+        if abs(m - target) <= max(2.0, tol * target) and (
+            best is None or abs(m - target) < abs(best - target)
+        ):
+            best = m
+    return best
+
+
+def estimate_period(
+    dp_lags: np.ndarray, *, min_length: int, max_length: int, gait: str = "biped", tolerance: float = 0.12
+) -> PeriodEstimate | None:
+    """Find the motion's cycle length from the lag profile (see module docs).
+
+    Returns None when no lag in the limits has a valid pair.
+    """
+    prof = lag_profile(dp_lags)
+    hi = min(max_length + 1, prof.size - 1)
+    lo = max(2, min_length)
+    if hi < lo or not np.isfinite(prof[lo : hi + 1]).any():
+        return None
+    # also look below min_length: a step may be shorter than the shortest loop
+    search_lo = max(2, lo // 2)
+    minima = _minima(prof, search_lo, hi)
+    shown = np.full_like(prof, np.nan)
+    shown[search_lo : hi + 1] = prof[search_lo : hi + 1]
+    if not minima:
+        lag = int(lo + np.nanargmin(prof[lo : hi + 1]))
+        return PeriodEstimate(
+            lag, None, (), shown, f"the lag profile has no clear minimum; the lowest lag in range is {lag}"
+        )
+    first = minima[0]
+    if gait == "any":
+        period = first
+        twice = _near(minima, 2 * first, tolerance)
+        choice = f"lag profile minima at {minima}; the first, {first}, is the cycle"
+        if first < lo and twice is not None:
+            period = twice
+            choice += f" (shorter than the minimum length {lo}, so two: {twice})"
+        return PeriodEstimate(period, None, tuple(minima), shown, choice)
+    # biped: is the first minimum a step or already a stride?
+    half = _dip_near_half(prof, first)
+    if half is not None and half >= 2:
+        step, stride = half, first
+        choice = (
+            f"lag profile minima at {minima} and a dip at {half}: steps of {half} frames, "
+            f"so the stride (left and right) is {first}"
+        )
+    else:
+        step = first
+        stride = _near(minima, 2 * first, tolerance) or 2 * first
+        choice = (
+            f"lag profile minima at {minima}: one step is {step} frames; a biped's cycle is a "
+            f"whole stride (two steps), {stride} frames, not the half cycle {step} (legs swapped)"
+        )
+    if stride > hi:
+        choice += f"; the stride does not fit the maximum length {max_length}"
+    return PeriodEstimate(int(stride), int(step), tuple(minima), shown, choice)
