@@ -190,6 +190,8 @@ def export(
         result = export_loop(
             report, output or loop_dir, config=config, source=source, force=force, progress=progress
         )
+    except ValueError as err:
+        raise click.UsageError(str(err)) from err
     finally:
         progress.done()
     if as_json:
