@@ -18,7 +18,7 @@ from scipy.spatial.transform import Rotation
 
 from .motion import Motion, Skeleton, unwrap_euler
 
-__all__ = ["turning_joint", "synthetic_walk", "SyntheticWalk", "WalkStepTruth"]
+__all__ = ["turning_joint", "synthetic_walk", "SyntheticWalk", "WalkStepTruth", "as_family", "FAMILIES"]
 
 _ZXY = ("Zrotation", "Xrotation", "Yrotation")
 _ROOT = ("Xposition", "Yposition", "Zposition") + _ZXY
@@ -282,3 +282,178 @@ def synthetic_walk(
         steps=tuple(steps),
         stride_frames=P,
     )
+
+
+#: Joint names of the synthetic walker in other skeleton families (see :func:`as_family`).
+_FAMILY_NAMES: dict[str, dict[str, str]] = {
+    "bandai": {},
+    "cmu": {
+        "Spine": "lowerback",
+        "Chest": "Chest",
+        "Neck": "Neck",
+        "Head": "Head",
+        "Shoulder_L": "LeftCollar",
+        "UpperArm_L": "LeftShoulder",
+        "LowerArm_L": "LeftElbow",
+        "Hand_L": "LeftWrist",
+        "Shoulder_R": "RightCollar",
+        "UpperArm_R": "RightShoulder",
+        "LowerArm_R": "RightElbow",
+        "Hand_R": "RightWrist",
+        "UpperLeg_L": "LeftHip",
+        "LowerLeg_L": "LeftKnee",
+        "Foot_L": "LeftAnkle",
+        "Toes_L": "LeftToe",
+        "UpperLeg_R": "RightHip",
+        "LowerLeg_R": "RightKnee",
+        "Foot_R": "RightAnkle",
+        "Toes_R": "RightToe",
+    },
+    "cmu_upleg": {
+        "Spine": "LowerBack",
+        "Chest": "Spine",
+        "Neck": "Neck",
+        "Head": "Head",
+        "Shoulder_L": "LeftShoulder",
+        "UpperArm_L": "LeftArm",
+        "LowerArm_L": "LeftForeArm",
+        "Hand_L": "LeftHand",
+        "Shoulder_R": "RightShoulder",
+        "UpperArm_R": "RightArm",
+        "LowerArm_R": "RightForeArm",
+        "Hand_R": "RightHand",
+        "UpperLeg_L": "LeftUpLeg",
+        "LowerLeg_L": "LeftLeg",
+        "Foot_L": "LeftFoot",
+        "Toes_L": "LeftToeBase",
+        "UpperLeg_R": "RightUpLeg",
+        "LowerLeg_R": "RightLeg",
+        "Foot_R": "RightFoot",
+        "Toes_R": "RightToeBase",
+    },
+    "blender": {
+        "Hips": "hips",
+        "Spine": "spine",
+        "Chest": "chest",
+        "Neck": "neck",
+        "Head": "head",
+        "Shoulder_L": "shoulder.L",
+        "UpperArm_L": "upper_arm.L",
+        "LowerArm_L": "forearm.L",
+        "Hand_L": "hand.L",
+        "Shoulder_R": "shoulder.R",
+        "UpperArm_R": "upper_arm.R",
+        "LowerArm_R": "forearm.R",
+        "Hand_R": "hand.R",
+        "UpperLeg_L": "thigh.L",
+        "LowerLeg_L": "shin.L",
+        "Foot_L": "foot.L",
+        "Toes_L": "toe.L",
+        "UpperLeg_R": "thigh.R",
+        "LowerLeg_R": "shin.R",
+        "Foot_R": "foot.R",
+        "Toes_R": "toe.R",
+    },
+    "rigify": {
+        "Hips": "spine",
+        "Spine": "spine.001",
+        "Chest": "spine.003",
+        "Neck": "spine.004",
+        "Head": "spine.006",
+        "Shoulder_L": "shoulder.L",
+        "UpperArm_L": "upper_arm.L",
+        "LowerArm_L": "forearm.L",
+        "Hand_L": "hand.L",
+        "Shoulder_R": "shoulder.R",
+        "UpperArm_R": "upper_arm.R",
+        "LowerArm_R": "forearm.R",
+        "Hand_R": "hand.R",
+        "UpperLeg_L": "thigh.L",
+        "LowerLeg_L": "shin.L",
+        "Foot_L": "foot.L",
+        "Toes_L": "toe.L",
+        "UpperLeg_R": "thigh.R",
+        "LowerLeg_R": "shin.R",
+        "Foot_R": "foot.R",
+        "Toes_R": "toe.R",
+    },
+}
+_FAMILY_NAMES["mixamo"] = {
+    k: "mixamorig:" + v
+    for k, v in {**_FAMILY_NAMES["cmu_upleg"], "Hips": "Hips", "Spine": "Spine", "Chest": "Spine2"}.items()
+}
+
+#: Zero-offset joints each family puts between a joint and its parent: (new name, above this joint).
+_FAMILY_EXTRA: dict[str, tuple[tuple[str, str], ...]] = {
+    "bandai": (("joint_Root", "Hips"),),
+    "cmu": (("LHipJoint", "UpperLeg_L"), ("RHipJoint", "UpperLeg_R"), ("lowerneck", "Neck")),
+    "cmu_upleg": (("LHipJoint", "UpperLeg_L"), ("RHipJoint", "UpperLeg_R"), ("Neck1", "Head")),
+    "mixamo": (("mixamorig:Spine1", "Chest"),),
+    "blender": (),
+    "rigify": (("spine.002", "Chest"), ("spine.005", "Head")),
+}
+
+#: The skeleton families :func:`as_family` can dress the synthetic walker in.
+FAMILIES: tuple[str, ...] = tuple(_FAMILY_NAMES)
+
+
+def as_family(motion: Motion, family: str, *, scale: float = 1.0) -> Motion:
+    """The synthetic walker's motion on another family's skeleton (names and zero-length joints).
+
+    Joint names follow ``family`` (:data:`FAMILIES`: ``'bandai'``, ``'cmu'``
+    (``LeftHip``/``LeftAnkle``/``LeftWrist``), ``'cmu_upleg'``
+    (``LeftUpLeg``/``LeftFoot``/``LeftHand``), ``'mixamo'``
+    (``mixamorig:LeftUpLeg``), ``'blender'`` (``thigh.L``), ``'rigify'``
+    (``spine.006`` for the head)); the family's extra joints (CMU's
+    ``LHipJoint``, Bandai's dummy ``joint_Root``) are inserted with zero
+    offset and zero rotation, so every joint moves exactly as before. Lengths
+    are multiplied by ``scale`` (0.3937 for inches, 0.01 for metres).
+
+    Examples
+    --------
+    >>> m = as_family(synthetic_walk(n_strides=1).motion, "cmu")
+    >>> m.skeleton.names[:4], m.skeleton.names[14:17], m.n_frames
+    (('Hips', 'lowerback', 'Chest', 'lowerneck'), ('LHipJoint', 'LeftHip', 'LeftKnee'), 36)
+    """
+    if family not in _FAMILY_NAMES:
+        raise ValueError(f"family must be one of {FAMILIES}, got {family!r}")
+    sk = motion.skeleton
+    rename = _FAMILY_NAMES[family]
+    extra = {below: name for name, below in _FAMILY_EXTRA[family]}
+    names, parents, offsets, channels, ends, cols = [], [], [], [], [], []
+    new_index: dict[int, int] = {}
+    zero_col = motion.values.shape[1]
+
+    def add(name, parent, offset, chans, end, src_cols):
+        names.append(name)
+        parents.append(parent)
+        offsets.append(offset)
+        channels.append(chans)
+        ends.append(end)
+        cols.extend(src_cols)
+        return len(names) - 1
+
+    for j in range(sk.n_joints):
+        p = new_index.get(sk.parents[j], -1)
+        start = int(sk.channel_start[j])
+        own = list(range(start, start + len(sk.channels[j])))
+        if sk.names[j] in extra:
+            if p < 0:  # a dummy root above the root: it gets the root's channels at zero
+                p = add(extra[sk.names[j]], -1, np.zeros(3), _ROOT, None, [zero_col] * len(_ROOT))
+            else:
+                p = add(extra[sk.names[j]], p, np.zeros(3), _ZXY, None, [zero_col] * 3)
+        end = None if sk.end_sites[j] is None else sk.end_sites[j] * scale
+        new_index[j] = add(
+            rename.get(sk.names[j], sk.names[j]), p, sk.offsets[j] * scale, sk.channels[j], end, own
+        )
+    vals = np.concatenate([motion.values, np.zeros((motion.n_frames, 1))], axis=1)[:, cols]
+    new_sk = Skeleton(
+        names=tuple(names),
+        parents=tuple(parents),
+        offsets=np.array(offsets),
+        channels=tuple(channels),
+        end_sites=tuple(ends),
+    )
+    pos_cols = [k for k, c in enumerate(new_sk.channel_names()) if c.endswith("position")]
+    vals[:, pos_cols] *= scale
+    return Motion(new_sk, vals, motion.frame_time_s, name=f"{motion.name or 'walk'}_{family}")
