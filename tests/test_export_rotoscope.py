@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import shutil
 import subprocess
 import sys
@@ -64,7 +65,7 @@ def test_blender_fps():
 
 
 _INSPECT = r"""
-import bpy, json, sys
+import bpy, json, os, sys
 sc = bpy.context.scene
 obj = bpy.data.objects["loop"]
 mat = obj.data.materials[0]
@@ -77,7 +78,7 @@ info = dict(version=bpy.app.version_string, objects=sorted(o.name for o in bpy.d
             fps=sc.render.fps, fps_base=sc.render.fps_base, start=sc.frame_start, end=sc.frame_end,
             width=max(xs) - min(xs), height=max(zs) - min(zs), zmin=min(zs), xmin=min(xs),
             alpha_linked=any(l.from_socket.name == "Alpha" for l in mat.node_tree.links))
-out = sys.argv[sys.argv.index("--") + 1]
+out = os.environ["VL_OUT"]
 sc.render.engine = "CYCLES"
 sc.cycles.samples = 1
 sc.cycles.device = "CPU"
@@ -115,12 +116,11 @@ def test_blender_script_builds_cyclic_plane_in_real_blender(kit, tmp_path):
             str(kit.blender_script),
             "--python",
             str(inspect),
-            "--",
-            str(renders),
         ],
         capture_output=True,
         text=True,
         timeout=120,
+        env={**os.environ, "VL_OUT": str(renders)},
     )
     assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
     info = json.loads(proc.stdout.split("VLJSON", 1)[1].splitlines()[0])
