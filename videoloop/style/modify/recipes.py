@@ -1,0 +1,241 @@
+"""Combining the modifications, and the paper's intended styles as named recipes (3.5, Fig. 7).
+
+The order is the paper's: motion paths are changed, the sliding feet are
+repaired, the timing is changed, and the posture is changed last.
+:func:`interpolate` blends two versions of a motion (the paper precomputes
+short- and long-path versions and their timing variants off-line, then
+interpolates between them and adds the posture at run time).
+
+The recipes are the paper's Fig. 7, letter for letter; the paper gives no
+magnitudes, so the gains of "very short", "short" and "long" motion paths
+and the timing amounts are ours (:data:`PATH_GAINS`, :data:`TIMING_AMOUNTS`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+import numpy as np
+
+from ...mocap.body import find_body
+from ...mocap.motion import Motion, local_rotations, quat_slerp, with_local_rotations
+from .feet import FeetConfig, repair_feet
+from .paths import PathConfig, modify_paths
+from .posture import POSTURE_PRESETS, FadeConfig, PostureChange, apply_posture, mean_key_pose, posture_preset
+from .timing import TimingConfig, retime
+
+__all__ = [
+    "PATH_GAINS",
+    "TIMING_AMOUNTS",
+    "MODIFICATIONS",
+    "Recipe",
+    "RECIPES",
+    "ModifyConfig",
+    "recipe_config",
+    "modify",
+    "interpolate",
+]
+
+#: Band gains of the paper's path modifications A, B, C.
+PATH_GAINS: dict[str, float] = {"very_short": 0.4, "short": 0.7, "long": 1.5}
+
+#: Amounts of the timing modifications D (added acceleration) and E (constant speed).
+TIMING_AMOUNTS: dict[str, float] = {"accel": 1.0, "constant": 1.0}
+
+#: The paper's modifications by letter: (kind, setting).
+MODIFICATIONS: dict[str, tuple[str, object]] = {
+    "A": ("paths", "very_short"),
+    "B": ("paths", "short"),
+    "C": ("paths", "long"),
+    "D": ("timing", "accel"),
+    "E": ("timing", "constant"),
+    "F": ("posture", "hands_close"),
+    "G": ("posture", "feet_close"),
+    "H": ("posture", "head_down"),
+    "I": ("posture", "feet_apart"),
+    "J": ("posture", "elbows_out"),
+}
+
+
+@dataclass(frozen=True)
+class Recipe:
+    """An intended style as a combination of the paper's modifications.
+
+    Parameters
+    ----------
+    name : str
+    letters : str
+        The modifications of the paper's Fig. 7 (``"BFG"``: short paths,
+        hands close to body, feet close together).
+    """
+
+    name: str
+    letters: str
+
+    def __post_init__(self):
+        bad = [c for c in self.letters if c not in MODIFICATIONS]
+        if bad:
+            raise ValueError(f"letters must be among {''.join(MODIFICATIONS)}, got {self.letters!r}")
+
+    @property
+    def paths_gain(self) -> float:
+        """The band gain (1 when the recipe leaves the paths alone)."""
+        for c in self.letters:
+            kind, what = MODIFICATIONS[c]
+            if kind == "paths":
+                return PATH_GAINS[what]
+        return 1.0
+
+    @property
+    def timing(self) -> TimingConfig:
+        """The timing change (mode 'none' when there is none)."""
+        for c in self.letters:
+            kind, what = MODIFICATIONS[c]
+            if kind == "timing":
+                return TimingConfig(mode=what, amount=TIMING_AMOUNTS[what])
+        return TimingConfig()
+
+    @property
+    def postures(self) -> tuple:
+        """``((preset name, scale), ...)``."""
+        return tuple((MODIFICATIONS[c][1], 1.0) for c in self.letters if MODIFICATIONS[c][0] == "posture")
+
+    def describe(self) -> str:
+        """One line: the modifications in words."""
+        parts = []
+        for c in self.letters:
+            kind, what = MODIFICATIONS[c]
+            parts.append(f"{what.replace('_', ' ')} {'paths' if kind == 'paths' else ''}".strip())
+        return ", ".join(parts)
+
+
+#: The paper's intended styles (Fig. 7).
+RECIPES: dict[str, Recipe] = {
+    r.name: r
+    for r in (
+        Recipe("afraid", "BFG"),
+        Recipe("angry", "CD"),
+        Recipe("energetic_sadness", "CH"),
+        Recipe("excited", "CD"),
+        Recipe("feminine", "FG"),
+        Recipe("masculine", "IJ"),
+        Recipe("relaxed", "E"),
+        Recipe("sad", "BH"),
+        Recipe("strong", "CJ"),
+        Recipe("tired", "AH"),
+        Recipe("weak", "AFG"),
+    )
+}
+
+
+@dataclass(frozen=True)
+class ModifyConfig:
+    """All the modifications of one run, applied in the paper's order.
+
+    Parameters
+    ----------
+    paths : PathConfig
+        Gain 1: paths unchanged.
+    feet : bool
+        Repair the feet after a path change.
+    feet_config : FeetConfig
+    timing : TimingConfig
+    postures : tuple of (str or PostureChange, float)
+        Presets by name (built on the motion's mean key pose) or ready-made
+        changes, each with its scale; applied last, in order.
+    fade : FadeConfig or None
+        Fade-out of the posture change on limbs far from the neutral pose.
+    """
+
+    paths: PathConfig = PathConfig()
+    feet: bool = True
+    feet_config: FeetConfig = FeetConfig()
+    timing: TimingConfig = TimingConfig()
+    postures: tuple = ()
+    fade: FadeConfig | None = FadeConfig()
+
+    def __post_init__(self):
+        object.__setattr__(self, "postures", tuple((p, float(s)) for p, s in self.postures))
+        for p, _ in self.postures:
+            if isinstance(p, str) and p not in POSTURE_PRESETS:
+                raise ValueError(f"unknown posture preset {p!r}; choose from {', '.join(POSTURE_PRESETS)}")
+            if not isinstance(p, (str, PostureChange)):
+                raise TypeError(f"postures must hold preset names or PostureChange objects, got {p!r}")
+
+
+def recipe_config(name: str, *, base: ModifyConfig = ModifyConfig()) -> ModifyConfig:
+    """The configuration of recipe ``name`` (``-`` or ``_`` in the name), on top of ``base``."""
+    key = name.strip().lower().replace("-", "_")
+    if key not in RECIPES:
+        raise ValueError(f"unknown recipe {name!r}; choose from {', '.join(RECIPES)}")
+    r = RECIPES[key]
+    return dataclasses.replace(
+        base,
+        paths=dataclasses.replace(base.paths, gain=r.paths_gain),
+        timing=r.timing,
+        postures=base.postures + r.postures,
+    )
+
+
+def modify(motion: Motion, *, config: ModifyConfig = ModifyConfig(), neutral: Motion | None = None) -> Motion:
+    """A new motion with the configured modifications: paths, feet, timing, then posture.
+
+    Parameters
+    ----------
+    motion : Motion
+        A walk on a humanoid skeleton.
+    config : ModifyConfig
+    neutral : Motion, optional
+        The neutral pose (one frame) that posture presets are built on and
+        fade-outs measured from; default the motion's mean key pose.
+
+    Returns
+    -------
+    Motion
+        Same skeleton, number of frames and frame time.
+
+    Examples
+    --------
+    >>> from videoloop.mocap.synth import synthetic_walk
+    >>> w = synthetic_walk(n_strides=3).motion
+    >>> sad = modify(w, config=recipe_config("sad"))
+    >>> sad.n_frames == w.n_frames
+    True
+    """
+    body = find_body(motion.skeleton)
+    out = motion
+    if config.paths.gain != 1.0:
+        out = modify_paths(out, config=config.paths)
+        if config.feet:
+            out = repair_feet(out, motion, config=config.feet_config, body=body)
+    out = retime(out, config=config.timing, body=body)
+    if config.postures:
+        changes = []
+        for p, s in config.postures:
+            if isinstance(p, str):
+                neutral = neutral if neutral is not None else mean_key_pose(motion, body=body)
+                p = posture_preset(p, neutral, body=body)
+            changes.append((p, s))
+        out = apply_posture(out, changes, fade=config.fade, body=body)
+    return out.replace(name=motion.name)
+
+
+def interpolate(a: Motion, b: Motion, weight: float) -> Motion:
+    """A new motion between two versions of one motion: rotations slerped, positions linear.
+
+    ``weight`` 0 gives ``a``, 1 gives ``b`` (outside 0..1 extrapolates the
+    positions and slerps beyond the ends).
+
+    Raises
+    ------
+    ValueError
+        The motions differ in skeleton or number of frames.
+    """
+    if not a.skeleton.same_as(b.skeleton) or a.n_frames != b.n_frames:
+        raise ValueError("a and b must have the same skeleton and number of frames")
+    w = float(weight)
+    mixed = a.replace(values=(1.0 - w) * a.values + w * b.values)
+    qa, qb = local_rotations(a), local_rotations(b)
+    q = quat_slerp(qa, qb, np.full(qa.shape[:-1], w))
+    return with_local_rotations(mixed, q)
