@@ -1,14 +1,22 @@
 """Tracking the subject and planning one aligned crop for every frame (thesis III.2-III.3).
 
 The subject's box in each frame comes from its alpha. A frame is *usable*
-when the subject is there and whole: big enough, and not touching the frame
-edge (the thesis' garbage frames); no loop may use the others.
+when the subject is there and whole: big enough, not touching the frame
+edge (the thesis' garbage frames), and not an *outlier* (a box far larger or
+smaller than its neighbours'); no loop may use the others. A side that the
+subject touches in nearly every frame is the framing cutting it (feet below
+the bottom edge, arms out to the sides), not the subject leaving: such a
+*cut side* does not make frames unusable, and the crop is clipped there.
 
-All crops share one size, the largest box plus a margin. Each is placed so
-that the feet (box bottom) sit on one ground line and the box's vertical
-centre line stays put (``align='feet'``, the thesis), or, for hops and jumps
-whose feet leave the floor, so that the floor stays put (``align='floor'``:
-the lowest the feet reach within the run).
+All crops share one size, the largest usable box plus a margin. Each is
+placed so that the feet (box bottom) sit on one ground line (``align='feet'``,
+the thesis), or, for hops and jumps whose feet leave the floor, so that the
+floor stays put (``align='floor'``). Horizontally the crop follows a steady
+*pivot* on the torso (:func:`torso_x`: the column-mass median of the
+silhouette's hip-to-shoulder band), smoothed over the run (a constant ground
+speed for a walker crossing the frame, :func:`pivot_path`), not the box
+centre, which swings as the legs scissor; the torso's residual sway around
+the pivot is reported.
 """
 
 from __future__ import annotations
@@ -30,7 +38,15 @@ __all__ = [
     "crop_window",
     "crop_rgba",
     "usable_runs",
+    "torso_x",
+    "pivot_path",
+    "head_x",
+    "sway_px",
+    "SIDES",
 ]
+
+#: The frame's sides, in the order :attr:`Track.cut_sides` lists them.
+SIDES = ("top", "bottom", "left", "right")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -89,12 +105,28 @@ class TrackConfig:
     require_inside : bool
         Frames whose subject touches the edge are not usable (False when the
         whole frame is the subject, ``--matte none``).
+    cut_frac : float
+        A side touched in at least this fraction of the frames that have a
+        box is a framing cut: touching it does not make a frame unusable.
+    outlier_ratio : float
+        A box whose width or height is more than this many times the median
+        of its neighbours' (or whose height is less than its inverse) is an
+        outlier: not usable, and never sizes the crop.
+    outlier_window : int
+        Neighbours on each side compared for outliers.
+    torso_band : (float, float)
+        The hip-to-shoulder band, as fractions of the box height from its
+        top, whose column-mass median is the torso's x (:func:`torso_x`).
     """
 
     alpha_threshold: float = 0.3
     min_area_frac: float = 0.002
     edge_px: int = 1
     require_inside: bool = True
+    cut_frac: float = 0.85
+    outlier_ratio: float = 1.8
+    outlier_window: int = 6
+    torso_band: tuple[float, float] = (0.2, 0.5)
 
     def __post_init__(self):
         if not 0.0 < self.alpha_threshold < 1.0:
@@ -103,6 +135,16 @@ class TrackConfig:
             raise ValueError(f"min_area_frac must be in [0, 1), got {self.min_area_frac!r}")
         if self.edge_px < 0:
             raise ValueError(f"edge_px must be >= 0, got {self.edge_px!r}")
+        if not 0.5 <= self.cut_frac <= 1.0:
+            raise ValueError(f"cut_frac must be in [0.5, 1], got {self.cut_frac!r}")
+        if not self.outlier_ratio > 1.0:
+            raise ValueError(f"outlier_ratio must be > 1, got {self.outlier_ratio!r}")
+        if not 1 <= self.outlier_window <= 50:
+            raise ValueError(f"outlier_window must be in 1..50, got {self.outlier_window!r}")
+        lo, hi = self.torso_band
+        if not 0.0 <= lo < hi <= 1.0:
+            raise ValueError(f"torso_band must be 0 <= low < high <= 1, got {self.torso_band!r}")
+        object.__setattr__(self, "torso_band", (float(lo), float(hi)))
 
 
 def box_from_alpha(alpha: np.ndarray, *, threshold: float = 0.3) -> tuple[Box | None, int]:
@@ -144,12 +186,21 @@ class Track:
     boxes : tuple of (Box or None)
     usable : (T,) ndarray of bool
     reasons : tuple of str
-        Why a frame is not usable ('' when it is): 'missing', 'edge', 'small'.
+        Why a frame is not usable ('' when it is): 'missing', 'small',
+        'edge' (touching a side that is not a framing cut), 'outlier'.
     ground_speed_px : (T,) ndarray of float64
-        Horizontal speed of the box centre line in px/frame (smoothed; NaN
-        where not usable). Signed: negative is right-to-left.
+        Horizontal speed of the pivot in px/frame (smoothed; NaN where not
+        usable). Signed: negative is right-to-left.
     frame_size : (int, int)
         ``(width, height)``.
+    cut_sides : tuple of str
+        Sides (of :data:`SIDES`) that cut the subject in nearly every frame.
+    torso : (T,) ndarray of float64 or None
+        The torso's x per frame (:func:`torso_x`; NaN without a box), when
+        the alphas were measured.
+    pivot : (T,) ndarray of float64 or None
+        The x each crop is centred on (:func:`pivot_path`); None: the box
+        centres.
     """
 
     frames: tuple[int, ...]
@@ -158,10 +209,49 @@ class Track:
     reasons: tuple[str, ...]
     ground_speed_px: np.ndarray
     frame_size: tuple[int, int]
+    cut_sides: tuple[str, ...] = ()
+    torso: np.ndarray | None = None
+    pivot: np.ndarray | None = None
 
     def runs(self) -> list[tuple[int, int]]:
         """Runs of usable frames as inclusive ``(first, last)`` source indices."""
         return [(self.frames[a], self.frames[b]) for a, b in usable_runs(self.usable)]
+
+    def pivot_at(self, k: int) -> float | None:
+        """The crop centre's x for entry `k` (None: centre on the box)."""
+        if self.pivot is None or not math.isfinite(self.pivot[k]):
+            return None
+        return float(self.pivot[k])
+
+    def sway_px(self) -> float:
+        """Residual sway: how far the torso strays from the pivot, peak to peak, over usable frames.
+
+        0.0 without torso measurements.
+        """
+        if self.torso is None or self.pivot is None:
+            return 0.0
+        d = (self.torso - self.pivot)[self.usable]
+        d = d[np.isfinite(d)]
+        return float(np.ptp(d)) if d.size else 0.0
+
+    def scaled(self, factor: float, frame_size: tuple[int, int]) -> Track:
+        """The same track in a frame `factor` times larger (boxes clipped to `frame_size`)."""
+        w, h = frame_size
+
+        def box(b):
+            if b is None:
+                return None
+            s = b.scaled(factor)
+            return Box(max(0, s.top), max(0, s.left), min(h, s.bottom), min(w, s.right))
+
+        return dataclasses.replace(
+            self,
+            boxes=tuple(box(b) for b in self.boxes),
+            ground_speed_px=self.ground_speed_px * factor,
+            frame_size=(int(w), int(h)),
+            torso=None if self.torso is None else self.torso * factor,
+            pivot=None if self.pivot is None else self.pivot * factor,
+        )
 
 
 def usable_runs(usable: np.ndarray) -> list[tuple[int, int]]:
@@ -175,6 +265,157 @@ def usable_runs(usable: np.ndarray) -> list[tuple[int, int]]:
     return [(int(a), int(b) - 1) for a, b in zip(edges[::2], edges[1::2])]
 
 
+def torso_x(alpha: np.ndarray, box: Box, *, threshold: float = 0.3, band=(0.2, 0.5)) -> float:
+    """The torso's x: the column-mass median of the silhouette's hip-to-shoulder band.
+
+    The limbs swing around the torso, so the box centre swings with them;
+    the median column of the band's subject pixels stays on the body.
+
+    Parameters
+    ----------
+    alpha : (H, W) ndarray of float32
+        The frame's alpha (or a window of it that `box` is in).
+    box : Box
+        The subject's box, in `alpha`'s coordinates.
+    threshold : float
+    band : (float, float)
+        Rows of the band as fractions of the box height from its top.
+
+    Returns
+    -------
+    float
+        In `alpha`'s column coordinates (pixel centres at ``k + 0.5``);
+        the box centre when the band is empty.
+
+    Examples
+    --------
+    >>> a = np.zeros((20, 20), np.float32)
+    >>> a[2:18, 4:8] = 1; a[8, 8:18] = 1        # a body and an arm out to the right
+    >>> torso_x(a, Box(2, 4, 18, 18)), Box(2, 4, 18, 18).center_x
+    (7.0, 11.0)
+    """
+    h = box.height
+    top = box.top + int(math.floor(band[0] * h))
+    bottom = max(top + 1, box.top + int(math.ceil(band[1] * h)))
+    mass = np.count_nonzero(alpha[top:bottom, box.left : box.right] > threshold, axis=0).astype(np.float64)
+    total = mass.sum()
+    if total <= 0:
+        return box.center_x
+    cum = np.cumsum(mass)
+    k = int(np.searchsorted(cum, total / 2.0))
+    before = cum[k - 1] if k > 0 else 0.0
+    frac = (total / 2.0 - before) / mass[k] if mass[k] > 0 else 0.5
+    return float(box.left + k + frac)
+
+
+def head_x(alpha: np.ndarray, box: Box, *, threshold: float = 0.3, band: float = 0.1) -> float:
+    """The head's x: the mean column of the subject in the top `band` of its box (for sway figures)."""
+    bottom = box.top + max(1, int(round(band * box.height)))
+    cols = np.nonzero(alpha[box.top : bottom, box.left : box.right] > threshold)[1]
+    return float(box.left + cols.mean() + 0.5) if cols.size else box.center_x
+
+
+def sway_px(xs, *, detrend: bool = True) -> float:
+    """Peak-to-peak sway of positions over frames, around their straight-line trend.
+
+    Parameters
+    ----------
+    xs : (T,) array_like of float
+        NaN entries are ignored.
+    detrend : bool
+        Subtract the least-squares line first (a walker crossing the frame
+        moves; its sway is what is left).
+
+    Examples
+    --------
+    >>> sway_px([0.0, 10.0, 20.0, 31.0, 40.0])
+    1.1
+    """
+    x = np.asarray(xs, np.float64)
+    t = np.flatnonzero(np.isfinite(x))
+    if t.size < 2:
+        return 0.0
+    y = x[t]
+    if detrend:
+        y = y - np.polyval(np.polyfit(t, y, 1), t)
+    return round(float(np.ptp(y)), 3)
+
+
+#: :func:`pivot_path` fits a line when the torso strays from it by at most
+#: this fraction of the median box height (robust sigma) ...
+_LINE_RESIDUAL_FRAC = 0.06
+#: ... and else smooths it over this many frames.
+_SMOOTH_FRAMES = 15
+
+
+def pivot_path(torso: np.ndarray, usable: np.ndarray, heights: np.ndarray) -> np.ndarray:
+    """The smoothed x each crop is centred on, per run of usable frames.
+
+    A walker crossing at a steady pace, or walking in place, has a torso
+    that follows a straight line (constant ground speed) with a small sway:
+    the pivot is that line, fitted robustly (Theil-Sen). A path that bends
+    more than the sway allows (stops, turns) is smoothed over
+    ``_SMOOTH_FRAMES`` frames instead. Outside the runs the pivot is the
+    torso itself.
+
+    Parameters
+    ----------
+    torso : (T,) ndarray of float
+        :func:`torso_x` per frame, NaN without a box.
+    usable : (T,) ndarray of bool
+    heights : (T,) ndarray of float
+        Box heights (NaN without a box).
+
+    Returns
+    -------
+    (T,) ndarray of float64
+    """
+    from scipy.stats import theilslopes
+
+    torso = np.asarray(torso, np.float64)
+    pivot = torso.copy()
+    for a, b in usable_runs(usable):
+        x = torso[a : b + 1]
+        t = np.arange(x.size, dtype=np.float64)
+        if x.size < 3 or not np.all(np.isfinite(x)):
+            continue
+        slope, icpt, _, _ = theilslopes(x, t)
+        line = icpt + slope * t
+        spread = 1.4826 * np.median(np.abs(x - line))
+        scale = float(np.nanmedian(heights[a : b + 1]))
+        if spread <= _LINE_RESIDUAL_FRAC * scale:
+            pivot[a : b + 1] = line
+            continue
+        win = min(x.size, _SMOOTH_FRAMES) | 1
+        padded = np.pad(x, win // 2, mode="edge")
+        pivot[a : b + 1] = np.convolve(padded, np.ones(win) / win, mode="valid")
+    return pivot
+
+
+def _touches(box: Box, width: int, height: int, e: int) -> tuple[bool, bool, bool, bool]:
+    return (box.top < e, box.bottom > height - e, box.left < e, box.right > width - e)
+
+
+def _outliers(boxes: Sequence[Box | None], ratio: float, window: int) -> np.ndarray:
+    """Boxes far wider, far taller or far shorter than the median of their neighbours'."""
+    n = len(boxes)
+    dims = np.array([(b.width, b.height) if b is not None else (np.nan, np.nan) for b in boxes], np.float64)
+    out = np.zeros(n, bool)
+    for k in range(n):
+        if boxes[k] is None:
+            continue
+        near = np.r_[dims[max(0, k - window) : k], dims[k + 1 : k + 1 + window]]
+        near = near[np.isfinite(near[:, 0])]
+        if len(near) < 2:
+            continue
+        med = np.median(near, axis=0)
+        r = dims[k] / np.maximum(med, 1.0)
+        # legs together make a box narrow for a frame or two: only a wide
+        # box, or a short or tall one, is an outlier
+        out[k] = bool(r[0] > ratio or r[1] > ratio or r[1] < 1.0 / ratio)
+    return out
+
+
 def make_track(
     frames: Sequence[int],
     boxes: Sequence[Box | None],
@@ -182,8 +423,9 @@ def make_track(
     *,
     frame_size: tuple[int, int],
     config: TrackConfig = TrackConfig(),
+    torso: Sequence[float] | None = None,
 ) -> Track:
-    """Decide which frames are usable and measure the ground speed.
+    """Decide which frames are usable, find the cut sides, the pivot and the ground speed.
 
     Parameters
     ----------
@@ -195,10 +437,25 @@ def make_track(
         Subject pixel count per frame, same coordinates.
     frame_size : (int, int)
         ``(width, height)`` of those coordinates.
+    config : TrackConfig
+    torso : sequence of float, optional
+        :func:`torso_x` per frame (NaN without a box); without it the crops
+        centre on the box (the thesis).
     """
     width, height = frame_size
     min_area = config.min_area_frac * width * height
     e = config.edge_px
+    touch = np.array(
+        [_touches(b, width, height, e) if b is not None else (False,) * 4 for b in boxes], bool
+    ).reshape(-1, 4)
+    present = np.array([b is not None for b in boxes], bool)
+    cut = np.zeros(4, bool)
+    if config.require_inside and present.sum() >= 3:
+        cut = touch[present].mean(axis=0) >= config.cut_frac
+        # a subject cut on two opposite sides fills the frame: nothing to crop
+        if (cut[0] and cut[1]) or (cut[2] and cut[3]):
+            cut[:] = False
+    outlier = _outliers(boxes, config.outlier_ratio, config.outlier_window)
     usable = np.zeros(len(boxes), bool)
     reasons = []
     for k, (box, area) in enumerate(zip(boxes, areas)):
@@ -206,25 +463,33 @@ def make_track(
             reasons.append("missing")
         elif area < min_area:
             reasons.append("small")
-        elif config.require_inside and (
-            box.top < e or box.left < e or box.bottom > height - e or box.right > width - e
-        ):
+        elif config.require_inside and np.any(touch[k] & ~cut):
             reasons.append("edge")
+        elif outlier[k]:
+            reasons.append("outlier")
         else:
             usable[k] = True
             reasons.append("")
     centre = np.array([b.center_x if b is not None else np.nan for b in boxes], np.float64)
+    heights = np.array([b.height if b is not None else np.nan for b in boxes], np.float64)
+    torso_arr = pivot = None
+    if torso is not None:
+        torso_arr = np.asarray(torso, np.float64).reshape(-1)
+        if torso_arr.shape != centre.shape:
+            raise ValueError(f"torso: expected {centre.size} values, got {torso_arr.size}")
+        torso_arr = np.where(present & ~np.isfinite(torso_arr), centre, torso_arr)
+        pivot = pivot_path(torso_arr, usable, heights)
+    ref = centre if pivot is None else pivot
     speed = np.full(len(boxes), np.nan)
     for a, b in usable_runs(usable):
         if b - a < 2:
             continue
-        x = centre[a : b + 1]
+        x = ref[a : b + 1]
         # the centre line wobbles with the limbs: smooth over a few frames first
         win = min(x.size, 9) | 1
         padded = np.pad(x, win // 2, mode="edge")
         smooth = np.convolve(padded, np.ones(win) / win, mode="valid")
-        local = np.gradient(smooth) if x.size > 1 else np.zeros(1)
-        speed[a : b + 1] = local
+        speed[a : b + 1] = np.gradient(smooth)
     return Track(
         frames=tuple(int(f) for f in frames),
         boxes=tuple(boxes),
@@ -232,6 +497,9 @@ def make_track(
         reasons=tuple(reasons),
         ground_speed_px=speed,
         frame_size=(int(width), int(height)),
+        cut_sides=tuple(s for s, c in zip(SIDES, cut) if c),
+        torso=torso_arr,
+        pivot=pivot,
     )
 
 
@@ -246,10 +514,12 @@ class CropPlan:
     ground_line : int
         Row of the crop where the feet (box bottom) are placed.
     margin : int
-        Pixels added around the largest box.
+        Pixels added around the largest box (none on a cut side).
     align : {'feet', 'floor'}
     floor_y : int or None
         With ``align='floor'``, the frame row that the ground line shows.
+    cut_sides : tuple of str
+        The track's cut sides: the crop has no margin there.
     """
 
     width: int
@@ -258,6 +528,7 @@ class CropPlan:
     margin: int
     align: str = "feet"
     floor_y: int | None = None
+    cut_sides: tuple[str, ...] = ()
 
     def __post_init__(self):
         if self.width <= 0 or self.height <= 0:
@@ -266,10 +537,18 @@ class CropPlan:
             raise ValueError(f"ground_line {self.ground_line!r} outside the crop height {self.height!r}")
         if self.align not in ("feet", "floor"):
             raise ValueError(f"align must be 'feet' or 'floor', got {self.align!r}")
+        object.__setattr__(self, "cut_sides", tuple(self.cut_sides))
+        if any(s not in SIDES for s in self.cut_sides):
+            raise ValueError(f"cut_sides must be among {SIDES}, got {self.cut_sides!r}")
 
 
 def plan_crop(track: Track, *, margin_frac: float = 0.08, align: str = "feet") -> CropPlan:
     """One crop size from the largest usable box plus a margin.
+
+    Outlier and other unusable boxes never size it. The crop is centred on
+    the track's pivot (the box centre without one), so it is wide enough for
+    the box's farther side from the pivot; on a cut side there is no margin,
+    and the crop is never larger than the frame.
 
     Parameters
     ----------
@@ -279,40 +558,58 @@ def plan_crop(track: Track, *, margin_frac: float = 0.08, align: str = "feet") -
     """
     if not 0 <= margin_frac <= 1:
         raise ValueError(f"margin_frac must be in [0, 1], got {margin_frac!r}")
-    boxes = [b for b, u in zip(track.boxes, track.usable) if u and b is not None]
-    if not boxes:
-        boxes = [b for b in track.boxes if b is not None]
-    if not boxes:
+    keep = [k for k, (b, u) in enumerate(zip(track.boxes, track.usable)) if u and b is not None]
+    if not keep:
+        keep = [k for k, b in enumerate(track.boxes) if b is not None]
+    if not keep:
         raise ValueError("track has no boxes to plan a crop from")
+    boxes = [track.boxes[k] for k in keep]
+    cut = set(track.cut_sides)
+    fw, fh = track.frame_size
     max_h = max(b.height for b in boxes)
-    max_w = max(b.width for b in boxes)
     margin = max(2, int(round(margin_frac * max_h)))
     floor_y = None
     if align == "floor":
         floor_y = max(b.bottom for b in boxes)
         # the highest the box bottom climbs adds to the height needed
         max_h = max(b.height + (floor_y - b.bottom) for b in boxes)
-    width = max_w + 2 * margin
-    width += width % 2
-    height = max_h + 2 * margin
-    height += height % 2
+    centres = [track.pivot_at(k) for k in keep]
+    centres = [b.center_x if c is None else c for b, c in zip(boxes, centres)]
+    left_need = max(c - b.left for b, c in zip(boxes, centres)) + (0 if "left" in cut else margin)
+    right_need = max(b.right - c for b, c in zip(boxes, centres)) + (0 if "right" in cut else margin)
+    width = int(math.ceil(2 * max(left_need, right_need)))
+    width = min(width + width % 2, fw + fw % 2)
+    below = 0 if "bottom" in cut else margin
+    height = max_h + below + (0 if "top" in cut else margin)
+    height = min(height + height % 2, fh + fh % 2)
+    ground_line = max(1, min(height, height - below))
     return CropPlan(
-        width=width, height=height, ground_line=height - margin, margin=margin, align=align, floor_y=floor_y
+        width=width,
+        height=height,
+        ground_line=ground_line,
+        margin=margin,
+        align=align,
+        floor_y=floor_y,
+        cut_sides=tuple(track.cut_sides),
     )
 
 
-def crop_window(box: Box, plan: CropPlan) -> Box:
+def crop_window(box: Box, plan: CropPlan, pivot: float | None = None) -> Box:
     """Where the crop of a frame lies in the frame (it may reach outside).
 
-    The box bottom (or the floor) lands on ``plan.ground_line``, the box's
-    vertical centre line on the crop's centre column.
+    The box bottom (or the floor) lands on ``plan.ground_line``; the crop's
+    centre column is on `pivot` (the track's :meth:`Track.pivot_at`), or on
+    the box's vertical centre line without one.
 
     >>> crop_window(Box(10, 40, 50, 60), CropPlan(40, 60, 54, 4))
     Box(top=-4, left=30, bottom=56, right=70)
+    >>> crop_window(Box(10, 40, 50, 60), CropPlan(40, 60, 54, 4), pivot=47.0)
+    Box(top=-4, left=27, bottom=56, right=67)
     """
     bottom_ref = box.bottom if plan.align == "feet" else plan.floor_y
     top = int(bottom_ref) - plan.ground_line
-    left = int(round(box.center_x - plan.width / 2.0))
+    centre = box.center_x if pivot is None else float(pivot)
+    left = int(round(centre - plan.width / 2.0))
     return Box(top, left, top + plan.height, left + plan.width)
 
 

@@ -127,8 +127,11 @@ def subject_mask(
     min_area_frac: float,
     max_hole_frac: float,
     frame_shape: tuple[int, int] | None = None,
+    enclosed_frac: float = 0.0,
+    close_frac: float = 0.0,
+    frame: np.ndarray | None = None,
 ) -> np.ndarray:
-    """The subject's large pieces, with their small holes filled.
+    """The subject's large pieces, with their small holes and notches filled.
 
     Parameters
     ----------
@@ -148,6 +151,20 @@ def subject_mask(
         ``(H, W)`` of the whole frame when `alpha` is a window of it: the
         fractions above are of the whole frame's area (default: `alpha`'s
         own shape).
+    frame : (H, W, 3) ndarray of uint8, keyword-only, optional
+        The frame (or window) `alpha` is of.
+    enclosed_frac : float, keyword-only
+        Enclosed holes smaller than this fraction of the subject's area are
+        filled too when the frame's colour in the hole is close to the
+        subject's around it (within ``AMBIGUOUS_RGB``): where a dark suit
+        crosses a dark post the matte cannot tell, and the body goes on. A
+        gap whose colour differs from the body's (the background seen
+        between the legs) stays. Needs `frame`.
+    close_frac : float, keyword-only
+        What a morphological closing with a disk of this fraction of the
+        subject's height adds (notches cut into the outline, gaps across a
+        limb) is filled where its colour matches the body's around it, as
+        for `enclosed_frac`. Needs `frame`.
 
     Returns
     -------
@@ -173,7 +190,52 @@ def subject_mask(
     cols = np.flatnonzero(kept.any(axis=0))
     roi = (slice(rows[0], rows[-1] + 1), slice(cols[0], cols[-1] + 1))
     kept[roi] |= _small_holes(kept[roi], max_hole_frac * h * w)
+    if (enclosed_frac > 0 or close_frac > 0) and frame is not None:
+        radius = int(round(close_frac * (rows[-1] + 1 - rows[0])))
+        top, left = max(0, rows[0] - radius), max(0, cols[0] - radius)
+        bottom, right = min(kept.shape[0], rows[-1] + 1 + radius), min(kept.shape[1], cols[-1] + 1 + radius)
+        win = (slice(top, bottom), slice(left, right))
+        sub = kept[win]
+        cand = np.zeros_like(sub)
+        if radius >= 1:
+            closed = cv2.morphologyEx(
+                sub, cv2.MORPH_CLOSE, _disk(radius), borderType=cv2.BORDER_CONSTANT, borderValue=0
+            )
+            cand |= closed & (1 - sub)
+        if enclosed_frac > 0:
+            cand |= _small_holes(sub, enclosed_frac * float(np.count_nonzero(sub)))
+        if garbage is not None:
+            cand[garbage[win]] = 0
+        kept[win] |= _ambiguous(sub, cand, frame[win])
     return kept
+
+
+#: A hole or notch whose mean colour is within this distance (0..255 RGB)
+#: of the subject's colour around it is the matte failing, not a gap.
+AMBIGUOUS_RGB = 28.0
+
+
+def _ambiguous(kept: np.ndarray, cand: np.ndarray, frame: np.ndarray) -> np.ndarray:
+    """The pieces of `cand` whose mean colour matches the body's around them."""
+    n, labels = cv2.connectedComponents(cand, connectivity=8)
+    if n <= 1:
+        return np.zeros_like(kept)
+    f = frame.reshape(-1, 3).astype(np.float64)
+    flat = labels.reshape(-1)
+    count = np.bincount(flat, minlength=n).astype(np.float64)
+    mean_in = np.stack([np.bincount(flat, f[:, c], minlength=n) for c in range(3)], axis=1)
+    # the ring of body pixels around each piece, labelled by the nearest piece
+    ring = cv2.dilate(labels.astype(np.float32), _disk(3)).astype(np.int32).reshape(-1)
+    ring = np.where(kept.reshape(-1) > 0, ring, 0)
+    ring_count = np.bincount(ring, minlength=n).astype(np.float64)
+    mean_ring = np.stack([np.bincount(ring, f[:, c], minlength=n) for c in range(3)], axis=1)
+    ok = (count > 0) & (ring_count > 0)
+    ok[0] = False
+    diff = np.full(n, np.inf)
+    diff[ok] = np.linalg.norm(mean_in[ok] / count[ok, None] - mean_ring[ok] / ring_count[ok, None], axis=1)
+    lut = (diff <= AMBIGUOUS_RGB).astype(np.uint8)
+    lut[0] = 0
+    return lut[labels]
 
 
 def _large_pieces(core: np.ndarray, min_area_frac: float, frame_shape: tuple[int, int]) -> np.ndarray:

@@ -130,6 +130,15 @@ class MatteConfig:
     max_hole_frac : float
         Holes inside the subject smaller than this fraction of the frame
         area are filled.
+    enclosed_frac : float
+        Holes enclosed by the silhouette smaller than this fraction of the
+        subject's area are filled when their colour matches the body's
+        around them (the background showing through where the subject's
+        colour matches it); a gap of another colour stays.
+    close_frac : float
+        Notches and gaps across a limb narrower than about twice this
+        fraction of the subject's height are filled when their colour matches
+        the body's around them.
     margin_frac : float
         Width of the frame's fringe, as a fraction of its height (top and
         bottom) and width (left and right), where the screen may end: parts
@@ -171,6 +180,8 @@ class MatteConfig:
     despill: bool = True
     min_area_frac: float = 0.0003
     max_hole_frac: float = 0.0002
+    enclosed_frac: float = 0.1
+    close_frac: float = 0.05
     margin_frac: float = 0.02
     edge_frac: float = 0.006
     shadow_floor: float = 0.5
@@ -209,6 +220,8 @@ class MatteConfig:
             raise ValueError(f"despill: expected a bool, got {self.despill!r}")
         _check_frac("min_area_frac", self.min_area_frac, 0.0, 0.5)
         _check_frac("max_hole_frac", self.max_hole_frac, 0.0, 0.5)
+        _check_frac("enclosed_frac", self.enclosed_frac, 0.0, 1.0)
+        _check_frac("close_frac", self.close_frac, 0.0, 0.2)
         _check_frac("margin_frac", self.margin_frac, 0.0, 0.25)
         _check_frac("edge_frac", self.edge_frac, 0.0, 0.1)
         _check_frac("shadow_floor", self.shadow_floor, 0.0, 1.0)

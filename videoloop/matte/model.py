@@ -165,6 +165,9 @@ class MatteModel:
             min_area_frac=cfg.min_area_frac,
             max_hole_frac=cfg.max_hole_frac,
             frame_shape=(h, w),
+            enclosed_frac=cfg.enclosed_frac,
+            close_frac=cfg.close_frac,
+            frame=sub,
         )
         return refine_edges(
             sub, raw, mask, edge_px=edge_radius((h, w), cfg.edge_frac), background=background, garbage=garbage
@@ -274,7 +277,7 @@ class MatteModel:
         work_shape = self._background.shape
         work = _resize(frame, work_shape)
         raw = soft_ramp(self._background.score(work), *self._tol)
-        mask = self._mask(raw)
+        mask = self._mask(raw, work)
         if shape == work_shape:
             return self._refine(frame, raw, mask, background=self._background.image)
         size = (shape[1], shape[0])
@@ -284,15 +287,18 @@ class MatteModel:
         return self._refine(frame, raw, mask, background=self._background_at(shape))
 
     def _clean(self, frame, raw) -> np.ndarray:
-        return self._refine(frame, raw, self._mask(raw))
+        return self._refine(frame, raw, self._mask(raw, frame))
 
-    def _mask(self, raw) -> np.ndarray:
+    def _mask(self, raw, frame=None) -> np.ndarray:
         cfg = self.config
         return subject_mask(
             raw,
             garbage=self._garbage_at(raw.shape),
             min_area_frac=cfg.min_area_frac,
             max_hole_frac=cfg.max_hole_frac,
+            enclosed_frac=cfg.enclosed_frac,
+            close_frac=cfg.close_frac,
+            frame=frame,
         )
 
     def _refine(self, frame, raw, mask, *, background=None) -> np.ndarray:
