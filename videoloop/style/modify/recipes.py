@@ -38,7 +38,7 @@ __all__ = [
 ]
 
 #: Band gains of the paper's path modifications A, B, C.
-PATH_GAINS: dict[str, float] = {"very_short": 0.4, "short": 0.7, "long": 1.5}
+PATH_GAINS: dict[str, float] = {"very_short": 0.25, "short": 0.5, "long": 1.5}
 
 #: Amounts of the timing modifications D (added acceleration) and E (constant speed).
 TIMING_AMOUNTS: dict[str, float] = {"accel": 1.0, "constant": 1.0}
