@@ -63,7 +63,7 @@ def test_plate_size_cells_and_labels():
 
 def test_muybridge_grid_behind_subject_and_clean_is_white():
     frames = loop(4)
-    cfg = PlateConfig(cell_height=90, cols=4, labels=False)
+    cfg = PlateConfig(cell_height=90, cols=4, labels=False, ground="dark")
     dark = render_plate(frames, ground_line=GROUND, config=cfg)
     box = plate_layout(4, H, W, config=cfg, caption_lines=0).cells[0]
     cell = dark[box.top : box.bottom, box.left : box.right].astype(int)

@@ -15,6 +15,7 @@ EXPORT_EPILOG = """\b
 Examples:
   videoloop export walk.loop --plate --gif
   videoloop export walk.loop --plate --style clean --cell-height 600 --cols 8
+  videoloop export walk.loop --plate --paper letter --orientation landscape --dpi 300
   videoloop export walk.loop --gif --every 3 --start-at contact --max-size 320
   videoloop export walk.loop --movie --repeat 4 --background '#202020'
   videoloop export walk.loop --movie --background transparent      # loop.webm with alpha
@@ -87,6 +88,34 @@ def _background_option(help_text):
     help="Plate: dark with a measuring grid, or white for printing.",
 )
 @click.option(
+    "--ground",
+    type=click.Choice(["auto", "dark", "light"]),
+    default="auto",
+    show_default=True,
+    help="Plate (muybridge style): the cells' ground; auto picks the one the subject stands out on.",
+)
+@click.option(
+    "--paper",
+    type=click.Choice(["a4", "letter", "a3", "fit"]),
+    default="a4",
+    show_default=True,
+    help="plate.pdf: paper size (fit: the page is the plate at --dpi).",
+)
+@click.option(
+    "--orientation",
+    type=click.Choice(["auto", "portrait", "landscape"]),
+    default="auto",
+    show_default=True,
+    help="plate.pdf: page orientation (auto: the one the plate fills more of).",
+)
+@click.option(
+    "--dpi",
+    type=click.IntRange(36, 1200),
+    default=300,
+    show_default=True,
+    help="plate.pdf: pixels per inch of the plate on paper (also recorded in plate.png).",
+)
+@click.option(
     "--cell-height",
     type=click.IntRange(16, 4000),
     default=240,
@@ -132,6 +161,10 @@ def export(
     start_at,
     cols,
     style,
+    ground,
+    paper,
+    orientation,
+    dpi,
     cell_height,
     max_size,
     repeat,
@@ -149,6 +182,7 @@ def export(
     so when the clip has moved or changed: give --source). Outputs go into
     LOOP_DIR (or -o DIR); existing ones are replaced only with --force.
     """
+    from ..export.pdf import PageConfig
     from ..export.plate import PlateConfig
     from ..export.run import ExportConfig, export_loop
     from ..report import load_report
@@ -176,7 +210,13 @@ def export(
             every=every,
             start_at=start_at,
             background=background,
-            plate=PlateConfig(style=style, cols=cols, cell_height=cell_height),
+            plate=PlateConfig(
+                style=style,
+                ground=ground,
+                cols=cols,
+                cell_height=cell_height,
+                page=PageConfig(paper=paper, orientation=orientation, dpi=dpi),
+            ),
             max_size=max_size,
             repeat=repeat,
             duration_s=duration,

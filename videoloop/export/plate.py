@@ -32,16 +32,23 @@ from ..fsutil import atomic_file
 from ..track import Box
 from ._image import check_rgba, resize_rgba
 from .background import Background, fill_image, resolve_background
+from .pdf import ORIENTATIONS, PageConfig, page_size_pt, pdf_bytes, printable_px
 
 __all__ = [
     "PlateConfig",
     "PlateLayout",
+    "contrast_ground",
     "PlateInfo",
     "plate_caption",
     "auto_cols",
     "plate_layout",
     "render_plate",
     "write_plate",
+    "plate_pdf",
+    "fit_cell_height",
+    "PlateText",
+    "PageConfig",
+    "ORIENTATIONS",
 ]
 
 _STYLES = {
@@ -50,6 +57,16 @@ _STYLES = {
         cell=(10, 10, 10),
         grid=(58, 58, 56),
         rule=(120, 118, 112),
+        border=(196, 188, 168),
+        text=(226, 218, 198),
+        subtext=(160, 154, 140),
+    ),
+    # the Muybridge plate for dark subjects: the same dark mount, pale cells with darker rules
+    "muybridge-light": dict(
+        paper=(26, 24, 21),
+        cell=(214, 210, 198),
+        grid=(176, 172, 162),
+        rule=(104, 100, 92),
         border=(196, 188, 168),
         text=(226, 218, 198),
         subtext=(160, 154, 140),
@@ -66,6 +83,48 @@ _STYLES = {
 }
 
 
+STYLES = ("muybridge", "clean")
+GROUNDS = ("auto", "dark", "light")
+#: Luminance of the two grounds, and how far (0..255) a subject pixel's must be from it to stand out.
+GROUND_LUMA = {"dark": 10.0, "light": 208.0}
+STANDS_OUT = 48.0
+
+
+def _luma(rgb: np.ndarray) -> np.ndarray:
+    return rgb[..., 0] * 0.299 + rgb[..., 1] * 0.587 + rgb[..., 2] * 0.114
+
+
+def contrast_ground(frames_rgba: Sequence[np.ndarray]) -> tuple[str, dict]:
+    """The ground ('dark' or 'light') more of the subject stands out against.
+
+    A subject pixel (alpha >= 0.5) stands out when its luminance is at least
+    ``STANDS_OUT`` from the ground's (``GROUND_LUMA``). Dark wins unless light
+    shows at least 5 points more of the subject (Muybridge's plates are dark).
+
+    Parameters
+    ----------
+    frames_rgba : sequence of (h, w, 4) ndarray of uint8
+
+    Returns
+    -------
+    ground : {'dark', 'light'}
+    visible : dict
+        The fraction of subject pixels standing out on each ground.
+
+    Examples
+    --------
+    >>> black = np.zeros((4, 4, 4), np.uint8); black[..., 3] = 255
+    >>> contrast_ground([black])[0]
+    'light'
+    """
+    lumas = [_luma(f[..., :3].astype(np.float32))[f[..., 3] >= 128] for f in frames_rgba]
+    luma = np.concatenate(lumas) if lumas else np.zeros(0, np.float32)
+    if luma.size == 0:
+        return "dark", {"dark": 0.0, "light": 0.0}
+    visible = {g: float(np.mean(np.abs(luma - v) >= STANDS_OUT)) for g, v in GROUND_LUMA.items()}
+    return ("light" if visible["light"] > visible["dark"] + 0.05 else "dark"), visible
+
+
 @dataclasses.dataclass(frozen=True)
 class PlateConfig:
     """How a plate looks.
@@ -73,6 +132,12 @@ class PlateConfig:
     Attributes
     ----------
     style : {'muybridge', 'clean'}
+    ground : {'auto', 'dark', 'light'}
+        The cells' ground in the ``'muybridge'`` style: dark (Muybridge's
+        black backdrop), light (pale cells, dark rules), or ``'auto'``: the
+        one more of the subject stands out against (:func:`contrast_ground`),
+        so that black trousers or a dark suit do not vanish. ``'clean'`` is
+        always white.
     cols : int or None
         Cells per row; None chooses a landscape layout with few empty cells.
     cell_height : int
@@ -81,28 +146,32 @@ class PlateConfig:
         Label each cell with its number in the loop and its source frame.
     grid_rows : int
         Measuring-grid squares over the cell height (``'muybridge'`` style).
-    dpi : int
-        Resolution recorded in the PDF (sets its printed size).
+    page : PageConfig
+        The PDF's paper (A4, Letter, A3 or the plate's own size), orientation
+        and dpi; the dpi is also recorded in the PNG.
     """
 
     style: str = "muybridge"
+    ground: str = "auto"
     cols: int | None = None
     cell_height: int = 240
     labels: bool = True
     grid_rows: int = 12
-    dpi: int = 300
+    page: PageConfig = PageConfig()
 
     def __post_init__(self):
-        if self.style not in _STYLES:
-            raise ValueError(f"style: expected one of {sorted(_STYLES)}, got {self.style!r}")
+        if self.style not in STYLES:
+            raise ValueError(f"style: expected one of {list(STYLES)}, got {self.style!r}")
+        if self.ground not in GROUNDS:
+            raise ValueError(f"ground: expected one of {list(GROUNDS)}, got {self.ground!r}")
         if self.cols is not None and self.cols < 1:
             raise ValueError(f"cols: must be >= 1, got {self.cols!r}")
         if not 16 <= self.cell_height <= 4000:
             raise ValueError(f"cell_height: must be in 16..4000 pixels, got {self.cell_height!r}")
         if self.grid_rows < 1:
             raise ValueError(f"grid_rows: must be >= 1, got {self.grid_rows!r}")
-        if self.dpi < 1:
-            raise ValueError(f"dpi: must be >= 1, got {self.dpi!r}")
+        if not isinstance(self.page, PageConfig):
+            raise ValueError(f"page: expected a PageConfig, got {self.page!r}")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -142,6 +211,7 @@ class PlateInfo:
     cols: int
     rows: int
     n_cells: int
+    page: dict | None = None
 
 
 def plate_caption(
@@ -252,8 +322,11 @@ def plate_layout(
     *,
     config: PlateConfig = PlateConfig(),
     caption_lines: int = 3,
+    aspect: float = 1.5,
 ) -> PlateLayout:
     """Lay out ``n_cells`` frames of ``frame_height`` x ``frame_width`` on a plate.
+
+    ``aspect`` is the width/height the automatic column count aims at.
 
     Returns
     -------
@@ -265,7 +338,7 @@ def plate_layout(
     ch = config.cell_height
     cw = max(1, round(frame_width * ch / frame_height))
     step_h = ch + m["label_h"] + m["gap"]
-    cols = config.cols or auto_cols(n_cells, cw + m["gap"], step_h)
+    cols = config.cols or auto_cols(n_cells, cw + m["gap"], step_h, aspect=aspect)
     cols = min(cols, n_cells)
     rows = math.ceil(n_cells / cols)
     cells, labels = [], []
@@ -349,7 +422,7 @@ def render_plate(
     -------
     (H, W, 3) ndarray of uint8
     """
-    return _render(
+    plate = _render(
         frames_rgba,
         source_frames=source_frames,
         caption=caption,
@@ -357,29 +430,86 @@ def render_plate(
         pivot_x=pivot_x,
         background=background,
         config=config,
-    )[0]
+    )
+    return _lettered(plate)
 
 
-def _render(frames_rgba, *, source_frames, caption, ground_line, pivot_x, background, config):
-    from PIL import Image, ImageDraw
+def _style_name(config: PlateConfig, cells) -> str:
+    if config.style != "muybridge":
+        return config.style
+    ground = contrast_ground(cells)[0] if config.ground == "auto" else config.ground
+    return "muybridge" if ground == "dark" else "muybridge-light"
 
-    style = _STYLES[config.style]
-    bg = None if background is None else resolve_background(background)
-    if isinstance(bg, str):
-        bg = None
-    ch = config.cell_height
-    cells = []
-    frame_size = None
+
+@dataclasses.dataclass(frozen=True)
+class PlateText:
+    """One piece of lettering on a plate (pixels of the plate).
+
+    Attributes
+    ----------
+    x, y : float
+        The left (``align='left'``) or right end, and the top of the line.
+    text : str
+    size : int
+        Font size in pixels.
+    bold : bool
+    fill : tuple of 3 int
+    align : {'left', 'right'}
+    """
+
+    x: float
+    y: float
+    text: str
+    size: int
+    bold: bool
+    fill: tuple
+    align: str = "left"
+
+
+@dataclasses.dataclass(frozen=True)
+class _Plate:
+    image: np.ndarray  # (H, W, 3) uint8, everything but the lettering
+    layout: PlateLayout
+    texts: tuple
+    paper: tuple
+
+
+def _scaled_cells(frames_rgba, height: int):
+    cells, frame_size = [], None
     for k, frame in enumerate(frames_rgba):
         rgba = check_rgba(frame)
         if frame_size is None:
             frame_size = rgba.shape[:2]
-            cw = max(1, round(frame_size[1] * ch / frame_size[0]))
+            width = max(1, round(frame_size[1] * height / frame_size[0]))
         elif rgba.shape[:2] != frame_size:
             raise ValueError(f"frames_rgba: frame {k} differs in size from the first; all must match")
-        cells.append(resize_rgba(rgba, ch, cw))
+        cells.append(resize_rgba(rgba, height, width))
     if not cells:
         raise ValueError("frames_rgba: no frames given")
+    return cells, frame_size
+
+
+def _render(
+    frames_rgba,
+    *,
+    config,
+    caption=(),
+    source_frames=None,
+    ground_line=None,
+    pivot_x=None,
+    background=None,
+    aspect=1.5,
+):
+    """The plate without its lettering, and the lettering (drawn by the PNG and PDF writers)."""
+    from PIL import Image, ImageDraw
+
+    bg = None if background is None else resolve_background(background)
+    if isinstance(bg, str):
+        bg = None
+    ch = config.cell_height
+    cells, frame_size = _scaled_cells(frames_rgba, ch)
+    cw = cells[0].shape[1]
+    style = _STYLES[_style_name(config, cells)]
     if source_frames is not None and len(source_frames) != len(cells):
         raise ValueError(f"source_frames: {len(source_frames)} given for {len(cells)} frames")
     fh, fw = frame_size
@@ -388,7 +518,7 @@ def _render(frames_rgba, *, source_frames, caption, ground_line, pivot_x, backgr
     ground_y = min(max(ground_y, 0), ch - 1)
     pivot = round((fw / 2 if pivot_x is None else pivot_x) * scale)
     pivot = min(max(pivot, 0), cw - 1)
-    layout = plate_layout(len(cells), fh, fw, config=config, caption_lines=len(caption))
+    layout = plate_layout(len(cells), fh, fw, config=config, caption_lines=len(caption), aspect=aspect)
     m = _metrics(config)
 
     plate = np.empty((layout.height, layout.width, 3), np.uint8)
@@ -410,43 +540,132 @@ def _render(frames_rgba, *, source_frames, caption, ground_line, pivot_x, backgr
             outline=style["border"],
             width=b,
         )
+    texts = []
     if config.labels:
-        _draw_labels(draw, layout, source_frames, style=style, size=m["label_size"])
+        texts += _label_texts(draw, layout, source_frames, style=style, size=m["label_size"])
     if caption:
-        _draw_caption(draw, layout.caption, caption, style=style, m=m)
-    return np.asarray(image, dtype=np.uint8).copy(), layout
+        texts += _caption_texts(draw, layout.caption, caption, style=style, m=m)
+    return _Plate(np.asarray(image, dtype=np.uint8).copy(), layout, tuple(texts), tuple(style["paper"]))
 
 
-def _draw_labels(draw, layout: PlateLayout, source_frames, *, style: dict, size: int) -> None:
+def _label_texts(draw, layout: PlateLayout, source_frames, *, style: dict, size: int) -> list[PlateText]:
     bold, font = _font(size, True), _font(size)
+    out = []
     for k, box in enumerate(layout.labels):
         y = box.top + (box.height - size) // 2 + max(1, size // 8)
         number = str(k + 1)
-        draw.text((box.left + 2, y), number, fill=style["text"], font=bold)
+        out.append(PlateText(box.left + 2, y, number, size, True, style["text"]))
         if source_frames is None:
             continue
         for text in (f"frame {source_frames[k]}", f"f{source_frames[k]}", f"{source_frames[k]}"):
             room = box.width - 2 - draw.textlength(number, font=bold) - size * 0.6
             if draw.textlength(text, font=font) <= room:
-                draw.text(
-                    (box.right - 2 - draw.textlength(text, font=font), y),
-                    text,
-                    fill=style["subtext"],
-                    font=font,
-                )
+                out.append(PlateText(box.right - 2, y, text, size, False, style["subtext"], "right"))
                 break
+    return out
 
 
-def _draw_caption(draw, box: Box, lines: Sequence[str], *, style: dict, m: dict) -> None:
+def _caption_texts(draw, box: Box, lines: Sequence[str], *, style: dict, m: dict) -> list[PlateText]:
     y = box.top + m["gap"]
+    out = []
     for k, line in enumerate(lines):
         size = m["title_size"] if k == 0 else m["text_size"]
         font = _font(size, k == 0)
         while size > 8 and draw.textlength(line, font=font) > box.width:
             size -= 1
             font = _font(size, k == 0)
-        draw.text((box.left, y), line, fill=style["text"] if k == 0 else style["subtext"], font=font)
+        out.append(PlateText(box.left, y, line, size, k == 0, style["text"] if k == 0 else style["subtext"]))
         y += round(size * (1.5 if k == 0 else 1.45))
+    return out
+
+
+def _lettered(plate: _Plate) -> np.ndarray:
+    """The plate with its lettering drawn in (the PNG)."""
+    from PIL import Image, ImageDraw
+
+    image = Image.fromarray(plate.image)
+    draw = ImageDraw.Draw(image)
+    for t in plate.texts:
+        font = _font(t.size, t.bold)
+        x = t.x - draw.textlength(t.text, font=font) if t.align == "right" else t.x
+        draw.text((x, t.y), t.text, fill=t.fill, font=font)
+    return np.asarray(image, dtype=np.uint8).copy()
+
+
+def fit_cell_height(
+    n_cells: int,
+    frame_height: int,
+    frame_width: int,
+    *,
+    config: PlateConfig,
+    caption_lines: int,
+    area_px: tuple[int, int],
+) -> int:
+    """The largest cell height (16..4000) whose plate fits ``area_px`` (width, height), or 16.
+
+    The automatic column count aims at the area's own aspect.
+    """
+    aspect = area_px[0] / area_px[1]
+
+    def fits(ch):
+        cfg = dataclasses.replace(config, cell_height=ch)
+        lay = plate_layout(
+            n_cells, frame_height, frame_width, config=cfg, caption_lines=caption_lines, aspect=aspect
+        )
+        return lay.width <= area_px[0] and lay.height <= area_px[1]
+
+    lo, hi = 16, 4000
+    if not fits(lo):
+        return lo
+    while lo < hi:
+        mid = (lo + hi + 1) // 2
+        lo, hi = (mid, hi) if fits(mid) else (lo, mid - 1)
+    return lo
+
+
+def plate_pdf(frames_rgba: Sequence[np.ndarray], *, caption: Sequence[str] = (), config: PlateConfig, **kw):
+    """The PDF of a plate on ``config.page``: (bytes, facts dict).
+
+    On a paper size the plate is rendered anew at the largest cell height
+    that fills the printable area at the page's dpi (orientation ``auto``:
+    whichever allows the larger cells); with ``'fit'`` the page is the plate.
+    """
+    page = config.page
+    frames = list(frames_rgba)
+    if page.paper == "fit":
+        plate = _render(frames, caption=caption, config=config, **kw)
+        h, w = plate.image.shape[:2]
+        scale = 72.0 / page.dpi
+        size_pt, orientation = (w * scale, h * scale), ("landscape" if w > h else "portrait")
+    else:
+        fh, fw = check_rgba(frames[0]).shape[:2] if frames else (1, 1)
+        options = [page.orientation] if page.orientation != "auto" else ["landscape", "portrait"]
+        best = None
+        for orientation in options:
+            area = printable_px(page, orientation)
+            ch = fit_cell_height(len(frames), fh, fw, config=config, caption_lines=len(caption), area_px=area)
+            if best is None or ch > best[1]:
+                best = (orientation, ch, area)
+        orientation, ch, area = best
+        plate = _render(
+            frames,
+            caption=caption,
+            config=dataclasses.replace(config, cell_height=ch),
+            aspect=area[0] / area[1],
+            **kw,
+        )
+        h, w = plate.image.shape[:2]
+        scale = min(72.0 / page.dpi, 72.0 / page.dpi * min(area[0] / w, area[1] / h))
+        size_pt = page_size_pt(page.paper, orientation)
+    data = pdf_bytes(plate.image, plate.texts, page_pt=size_pt, scale_pt=scale, paper_colour=plate.paper)
+    facts = {
+        "paper": page.paper,
+        "orientation": orientation,
+        "page_mm": [round(v / 72.0 * 25.4, 1) for v in size_pt],
+        "dpi": round(72.0 / scale, 1),
+        "image_px": [w, h],
+    }
+    return data, facts
 
 
 def write_plate(
@@ -470,7 +689,8 @@ def write_plate(
         As for :func:`render_plate`.
     dest_png : str or Path
     dest_pdf : str or Path, optional
-        A one-page PDF of the plate at ``config.dpi``.
+        A one-page PDF on ``config.page`` (see :func:`plate_pdf`): lossless
+        picture, vector lettering.
     force : bool
         Replace existing files.
 
@@ -482,23 +702,20 @@ def write_plate(
 
     dest_png = Path(dest_png)
     dest_pdf = None if dest_pdf is None else Path(dest_pdf)
-    plate, layout = _render(
-        frames_rgba,
-        source_frames=source_frames,
-        caption=caption,
-        ground_line=ground_line,
-        pivot_x=pivot_x,
-        background=background,
-        config=config,
-    )
-    image = Image.fromarray(plate)
+    frames = list(frames_rgba)
+    kw = dict(source_frames=source_frames, ground_line=ground_line, pivot_x=pivot_x, background=background)
+    plate = _render(frames, caption=caption, config=config, **kw)
+    image = Image.fromarray(_lettered(plate))
+    pdf, page = (None, None) if dest_pdf is None else plate_pdf(frames, caption=caption, config=config, **kw)
+    dpi = config.page.dpi
     # PNG and PDF are one output: both are written to temporaries before either replaces an
     # earlier file, so an interrupt or a failure while writing the PDF keeps the earlier PNG too.
     with atomic_file(dest_png, force=force) as tmp_png:
-        image.save(tmp_png, format="PNG", dpi=(config.dpi, config.dpi), optimize=False)
+        image.save(tmp_png, format="PNG", dpi=(dpi, dpi), optimize=False)
         if dest_pdf is not None:
             with atomic_file(dest_pdf, force=force) as tmp_pdf:
-                image.save(tmp_pdf, format="PDF", resolution=float(config.dpi))
+                tmp_pdf.write_bytes(pdf)
+    layout = plate.layout
     return PlateInfo(
-        dest_png, dest_pdf, layout.width, layout.height, layout.cols, layout.rows, len(layout.cells)
+        dest_png, dest_pdf, layout.width, layout.height, layout.cols, layout.rows, len(layout.cells), page
     )
