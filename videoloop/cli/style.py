@@ -48,11 +48,20 @@ Examples:
   videoloop style learn normal_001.bvh old_001.bvh --name elderly
   videoloop style learn normal.bvh sad.bvh --name sad --strength 0.3 -o sad.json
   videoloop style learn normal.bvh tired.bvh --name tired --library ~/mocap-library --force
+  videoloop style learn normal.bvh sad.bvh --name sad-any --method proportional
 """
 )
 @click.argument("neutral", type=click.Path(path_type=Path))
 @click.argument("styled", type=click.Path(path_type=Path))
 @click.option("--name", required=True, help="Name of the characteristic (the preset's name).")
+@click.option(
+    "--method",
+    type=click.Choice(["keyframe", "proportional"]),
+    default="keyframe",
+    show_default=True,
+    help="keyframe (the default): characteristic mapping of key-pose channels (Angare & De Martino), for "
+    "the skeleton it was learned on; proportional: the proportional walk model (Romeo et al.), any biped.",
+)
 @click.option(
     "-o",
     "--output",
@@ -65,7 +74,7 @@ Examples:
     type=click.FloatRange(0, 1),
     default=0.5,
     show_default=True,
-    help="Mean-filter strength of the maps: 0 none .. 1 complete average (a constant shift).",
+    help="Mean-filter strength of the maps: 0 none .. 1 complete average (a constant shift); keyframe only.",
 )
 @click.option(
     "--licence",
@@ -78,6 +87,7 @@ def learn(
     neutral: Path,
     styled: Path,
     name: str,
+    method: str,
     output: Path | None,
     library: Path | None,
     strength: float,
@@ -86,7 +96,11 @@ def learn(
     as_json: bool,
     quiet: bool,
 ) -> None:
-    """Learn a characteristic from a NEUTRAL walk and the same walk performed STYLED."""
+    """Learn a characteristic from a NEUTRAL walk and the same walk performed STYLED.
+
+    The default method is keyframe; --method proportional learns the
+    proportional walk model instead (presets of both kinds live side by side).
+    """
     import re
 
     from ..fsutil import check_writable_target
@@ -99,6 +113,9 @@ def learn(
     dest = output if output is not None else styles_dir(library) / f"{name}.json"
     check_writable_target(dest, force=force)
     n, s = read_bvh(neutral), read_bvh(styled)
+    if method == "proportional":
+        _learn_proportional(n, s, name, neutral, styled, dest, licence, force, as_json, quiet)
+        return
     try:
         preset = learn_style(
             n,
@@ -129,12 +146,50 @@ def learn(
         )
 
 
+def _learn_proportional(n, s, name, neutral, styled, dest, licence, force, as_json, quiet) -> None:
+    from ..style.proportional import learn_proportional, save_proportional
+
+    try:
+        preset = learn_proportional(
+            n,
+            s,
+            name=name,
+            neutral_path=neutral,
+            styled_path=styled,
+            licence=licence or _licence_beside(neutral, styled),
+        )
+    except ValueError as err:
+        raise click.UsageError(str(err)) from None
+    save_proportional(preset, dest, force=force)
+    src = preset.source
+    out = {
+        "path": str(dest),
+        "name": name,
+        "method": "proportional",
+        "timing_ratio": round(preset.timing.ratio, 4),
+        "stride_scale": round(preset.timing.stride_scale, 4),
+        "steps": {"neutral": src["neutral"]["steps"], "styled": src["styled"]["steps"]},
+        "conceptual": {k: v.get("pose") for k, v in preset.conceptual.items()},
+        "licence": src.get("licence"),
+    }
+    if as_json:
+        click.echo(json.dumps(out, indent=1))
+    elif not quiet:
+        c = out["conceptual"]
+        click.echo(
+            f"wrote {dest}: {name} (proportional), key poses of {sum(out['steps']['neutral'].values())} + "
+            f"{sum(out['steps']['styled'].values())} steps, timing ratio {out['timing_ratio']:.3f}, "
+            f"step length x{out['stride_scale']:.3f}, pose {c.get('neutral')} -> {c.get('styled')}"
+        )
+
+
 @style.command(
     epilog="""\b
 Examples:
   videoloop style embed walk.bvh --style elderly --start 0 --end 44 -o old_walk.bvh
   videoloop style embed walk.bvh --style elderly=0.6 --style sad=0.4 -o mix.bvh
   videoloop style embed walk.bvh --style presets/tired.json --strength 0.5 --parts arms,torso -o out.bvh
+  videoloop style embed cmu_walk.bvh --style sad=0.3 --style proud=0.5 -o mixed.bvh   (proportional presets)
 """
 )
 @click.argument("bvh", type=click.Path(path_type=Path))
@@ -143,7 +198,8 @@ Examples:
     "styles",
     multiple=True,
     required=True,
-    help="Preset name in the library or path to a .json preset, optionally =WEIGHT; repeat to mix.",
+    help="Preset name in the library or path to a .json preset (either method), optionally =WEIGHT; "
+    "repeat to mix (presets of one method).",
 )
 @click.option(
     "--start",
@@ -163,13 +219,20 @@ Examples:
     help="How much of the characteristic: 0 none, 1 as learned.",
 )
 @click.option(
-    "--parts", help="Limit to body parts: comma-separated torso, head_neck, arms, legs (default all)."
+    "--parts",
+    help="Limit to body parts: comma-separated torso, head_neck, arms, legs (default all; keyframe only).",
 )
 @click.option(
-    "--retime/--no-retime", default=True, show_default=True, help="Stretch the range by the timing ratio."
+    "--retime/--no-retime",
+    default=True,
+    show_default=True,
+    help="Stretch the range by the timing ratio (proportional: also the step length, to the emotion's speed).",
 )
 @click.option(
-    "--feet/--no-feet", default=True, show_default=True, help="Keep the feet on the ground and unslipping."
+    "--feet/--no-feet",
+    default=True,
+    show_default=True,
+    help="Keep the feet on the ground and unslipping (proportional presets always do, by IK).",
 )
 @click.option("-o", "--output", type=click.Path(path_type=Path), required=True, help="BVH file to write.")
 @click.option("--library", type=click.Path(path_type=Path), help=_LIBRARY_HELP)
@@ -191,12 +254,16 @@ def embed(
     as_json: bool,
     quiet: bool,
 ) -> None:
-    """Embed one or more characteristics into frames START..END-1 of a BVH walk."""
+    """Embed one or more characteristics into frames START..END-1 of a BVH walk.
+
+    Keyframe presets need the skeleton they were learned on; proportional
+    presets apply to any biped (Bandai, CMU, Mixamo, ... in any unit).
+    """
     from ..fsutil import check_writable_target
     from ..mocap import read_bvh, write_bvh
     from ..mocap.body import BODY_PARTS
     from ..style import embed as embed_style
-    from ..style import mix_ratio, resolve_style
+    from ..style import resolve_style
     from ..style.preset import parse_style_spec
 
     part_list = None
@@ -220,10 +287,25 @@ def embed(
             f"the range {start}..{stop} must lie in 0..{m.n_frames} with start < end",
             param_hint="--start/--end",
         )
-    try:
-        out = embed_style(
-            m, weighted, start, stop, strength=strength, parts=part_list, retime=retime, feet=feet
+    methods = {getattr(p, "method", "keyframe") for p, _ in weighted}
+    if len(methods) > 1:
+        raise click.BadParameter(
+            "mix presets of one method at a time (keyframe and proportional given); embed twice instead",
+            param_hint="--style",
         )
+    proportional = methods == {"proportional"}
+    if proportional and part_list:
+        raise click.BadParameter("--parts applies to keyframe presets only", param_hint="--parts")
+    try:
+        if proportional:
+            from ..style.proportional import EmbedConfig, embed_proportional
+
+            cfg = EmbedConfig(strength=strength, retime=retime, start=start, end=stop)
+            out = embed_proportional(m, weighted, config=cfg)
+        else:
+            out = embed_style(
+                m, weighted, start, stop, strength=strength, parts=part_list, retime=retime, feet=feet
+            )
     except ValueError as err:
         raise click.UsageError(str(err)) from None
     write_bvh(out, output, force=force)
@@ -234,7 +316,8 @@ def embed(
         "end": stop,
         "frames_in": m.n_frames,
         "frames_out": out.n_frames,
-        "timing_ratio": round(mix_ratio(weighted, strength=strength), 4) if retime else 1.0,
+        "method": "proportional" if proportional else "keyframe",
+        "timing_ratio": round(_mix_ratio(weighted, strength, proportional), 4) if retime else 1.0,
         "parts": list(part_list or BODY_PARTS),
         "strength": strength,
     }
@@ -245,6 +328,16 @@ def embed(
         click.echo(
             f"wrote {output}: {names} over frames {start}..{stop - 1}; {m.n_frames} -> {out.n_frames} frames"
         )
+
+
+def _mix_ratio(weighted, strength: float, proportional: bool) -> float:
+    if proportional:
+        from ..style.proportional import blend_presets
+
+        return blend_presets(weighted, strength=strength).ratio
+    from ..style import mix_ratio
+
+    return mix_ratio(weighted, strength=strength)
 
 
 @style.command(

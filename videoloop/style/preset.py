@@ -195,6 +195,10 @@ def load_preset(path) -> StylePreset:
             p, f"line {err.lineno}: not valid JSON ({err.msg}); the preset is damaged"
         ) from None
     try:
+        if isinstance(d, dict) and d.get("method") == "proportional":  # the proportional walk model's presets
+            from .proportional.preset import proportional_from_dict
+
+            return proportional_from_dict(d)
         return preset_from_dict(d)
     except ValueError as err:
         raise InputUnreadable(p, f"damaged style preset: {err}") from None
