@@ -216,18 +216,17 @@ def test_gallery_in_chromium_shows_and_filters(site):
 
 def test_filter_menus_in_chromium(site, tmp_path):
     """Choosing in the menus (a change event, as a user's click makes) filters and updates the hash."""
-    page = site / "index-menu-test.html"
-    script = (
-        '<script>window.addEventListener("load", function () {'
+    copy = tmp_path / "site"
+    shutil.copytree(site, copy)
+    (copy / "assets" / "menu-test.js").write_text(
+        'window.addEventListener("load", function () {'
         'var s = document.getElementById("f-subject"); s.value = "female";'
         's.dispatchEvent(new Event("change"));'
-        'document.body.setAttribute("data-hash", window.location.hash); });</script>'
+        'document.body.setAttribute("data-hash", window.location.hash); });'
     )
-    page.write_text((site / "index.html").read_text().replace("</body>", script + "</body>"))
-    try:
-        dom = chromium_dom(page.resolve().as_uri())
-    finally:
-        page.unlink()
+    page = copy / "index.html"  # a script file: the pages' CSP forbids inline script
+    page.write_text(page.read_text().replace("</body>", '<script src="assets/menu-test.js"></script></body>'))
+    dom = chromium_dom(page.resolve().as_uri())
     assert _shown(dom) == {"female-walk-quotes"}
     assert dom.find("body")[0]["data-hash"] == "#subject=female"
 
@@ -267,12 +266,13 @@ def test_entry_removed_during_build_is_skipped(site, tmp_path, monkeypatch):
     from videoloop.library import Library, build_gallery
     from videoloop.library import gallery as gallery_mod
 
-    lib = Library(site.parent / "lib")
+    shutil.copytree(site.parent / "lib", tmp_path / "lib")
+    lib = Library(tmp_path / "lib")
     real = gallery_mod._link_or_copy
 
     def vanishing(src, dst):
         if "child-walk" in src.parts:
-            raise FileNotFoundError(2, "No such file or directory", str(src))
+            src.unlink(missing_ok=True)  # removed by someone else just now
         real(src, dst)
 
     monkeypatch.setattr(gallery_mod, "_link_or_copy", vanishing)

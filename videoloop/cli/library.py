@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 from pathlib import Path
 
 import click
@@ -21,6 +22,7 @@ Examples:
   videoloop library export female-walk ~/Desktop/female-walk
   videoloop library remove female-walk
   videoloop library reindex
+  videoloop library relink --search /mnt/footage
   videoloop library gallery -o site/ --force
   VIDEOLOOP_LIBRARY=~/studio-library videoloop library list
 """
@@ -33,14 +35,33 @@ def _lib(ctx: click.Context):
 
 
 def _num(v, spec=".2f") -> str:
-    return format(v, spec) if isinstance(v, (int, float)) else "?"
+    return format(v, spec) if isinstance(v, (int, float)) and not isinstance(v, bool) else "?"
+
+
+def _safe(text) -> str:
+    """Text for the terminal: control and formatting characters (escape sequences, bidi
+    overrides, newlines) shown escaped, never sent to the terminal."""
+    text = str(text)
+    if text.isprintable():
+        return text
+    return "".join(ch if ch.isprintable() else ch.encode("unicode_escape").decode("ascii") for ch in text)
 
 
 def _warn_problems(problems, *, quiet: bool) -> None:
     if quiet:
         return
     for p in problems:
-        click.echo(f"videoloop: warning: skipped damaged entry {p.folder.name}: {p.reason}", err=True)
+        click.echo(
+            f"videoloop: warning: skipped damaged entry {_safe(p.folder.name)}: {_safe(p.reason)}", err=True
+        )
+
+
+def _warner(quiet: bool):
+    def warn(message: str) -> None:
+        if not quiet:
+            click.echo(f"videoloop: warning: {_safe(message)}", err=True)
+
+    return warn
 
 
 @click.group(epilog=EPILOG)
@@ -161,7 +182,7 @@ def add(
         if bvh:
             entry = add_bvh(lib, source, meta)
         elif is_loop:
-            entry = add_loop_folder(lib, source, meta, progress=progress)
+            entry = add_loop_folder(lib, source, meta, progress=progress, warn=_warner(quiet or as_json))
         else:
             from ..pipeline import FindConfig
             from .find import build_config
@@ -198,7 +219,7 @@ def add(
     elif not quiet:
         click.echo(entry.id)
         click.echo(
-            f"added {entry.kind} entry {entry.id!r} to {lib.root}/ ({', '.join(sorted(entry.files))})",
+            f"added {entry.kind} entry {entry.id!r} to {_safe(lib.root)}/ ({', '.join(sorted(entry.files))})",
             err=True,
         )
 
@@ -211,6 +232,14 @@ Examples:
 """
 
 
+def _source_note(statuses) -> str:
+    bad = [st for st in statuses if not st.ok]
+    if not bad:
+        return ""
+    words = {"source": "source", "background": "clean plate"}
+    return "  " + " ".join(f"[{words.get(st.role, st.role)} {st.state}: {st.recorded}]" for st in bad)
+
+
 @library.command(name="list", epilog=LIST_EPILOG)
 @click.option("--motion", help="Only this motion.")
 @click.option("--subject", help="Only this subject class.")
@@ -220,7 +249,12 @@ Examples:
 @quiet_option
 @click.pass_context
 def list_(ctx, motion, subject, tags, kind, as_json, quiet):
-    """List the entries (damaged ones are reported on stderr and skipped) and the style presets."""
+    """List the entries (damaged ones are reported on stderr and skipped) and the style presets.
+
+    A loop whose source clip (or clean plate) is not where the entry says is
+    marked [source missing: PATH] (or changed: another size); `relink` finds
+    moved ones.
+    """
     from ..library.entry import slugify
 
     lib = _lib(ctx)
@@ -232,13 +266,16 @@ def list_(ctx, motion, subject, tags, kind, as_json, quiet):
         tags=tuple(slugify(t) for t in tags),
     )
     styles = lib.styles()
+    statuses = {e.id: lib.source_status(e) for e in chosen}
     _warn_problems(scan.problems, quiet=quiet or as_json)
     if as_json:
         click.echo(
             json.dumps(
                 {
                     "library": str(lib.root),
-                    "entries": [e.summary() for e in chosen],
+                    "entries": [
+                        {**e.summary(), "sources": [st.as_dict() for st in statuses[e.id]]} for e in chosen
+                    ],
                     "problems": [p.as_dict() for p in scan.problems],
                     "styles": [s.as_dict() for s in styles],
                 },
@@ -250,23 +287,36 @@ def list_(ctx, motion, subject, tags, kind, as_json, quiet):
         return
     if not chosen:
         click.echo(
-            f"no entries{' match' if (motion or subject or tags or kind) else ''} in {lib.root}/", err=True
+            f"no entries{' match' if (motion or subject or tags or kind) else ''} in {_safe(lib.root)}/",
+            err=True,
         )
+    rows = []
     for e in chosen:
         s = e.summary()
         if e.kind == "loop":
-            what = f"{s['loop_frames']} frames, {_num(s['seconds'])} s, seam {_num(s['seam_ratio'])}"
+            what = (
+                f"{_num(s['loop_frames'], 'd')} frames, {_num(s['seconds'])} s, seam {_num(s['seam_ratio'])}"
+            )
         else:
-            what = f"BVH {s['total_frames']} frames at {_num(s['fps'], 'g')} fps"
+            what = f"BVH {_num(s['total_frames'], 'd')} frames at {_num(s['fps'], 'g')} fps"
             if s["loop_frames"]:
-                what += f", cycle {s['loop_frames']}"
+                what += f", cycle {_num(s['loop_frames'], 'd')}"
             if s["style"]:
                 what += f", style {s['style']}"
         tags_txt = f"  [{', '.join(e.tags)}]" if e.tags else ""
-        click.echo(f"{e.id:<32} {e.kind:<5} {e.subject:<8} {e.motion:<8} {what}  {e.title}{tags_txt}")
-    for s in styles:
-        detail = f"damaged: {s.problem}" if s.problem else s.describe()
-        click.echo(f"style {s.name:<26} {detail}")
+        rows.append(
+            (e.id, e.kind, e.subject, e.motion, what, f"{e.title}{tags_txt}{_source_note(statuses[e.id])}")
+        )
+    if rows:
+        widths = [max(len(_safe(r[k])) for r in rows) for k in range(5)]
+        for r in rows:
+            cells = [_safe(c).ljust(w) for c, w in zip(r[:5], widths)]
+            click.echo(f"{cells[0]}  {cells[1]}  {cells[2]}  {cells[3]}  {cells[4]}  {_safe(r[5])}".rstrip())
+    if styles:
+        width = max(len(_safe(s.name)) for s in styles)
+        for s in styles:
+            detail = f"damaged: {s.problem}" if s.problem else s.describe()
+            click.echo(f"style {_safe(s.name).ljust(width)}  {_safe(detail)}".rstrip())
 
 
 @library.command(
@@ -276,23 +326,35 @@ def list_(ctx, motion, subject, tags, kind, as_json, quiet):
 @json_option
 @click.pass_context
 def show(ctx, entry_id, as_json):
-    """Show one entry: its facts and files."""
+    """Show one entry: its facts, its files and where its source clip is."""
     from ..library.gallery import facts_rows
 
-    entry = _lib(ctx).get(entry_id)
+    lib = _lib(ctx)
+    entry = lib.get(entry_id)
+    statuses = lib.source_status(entry)
     if as_json:
-        click.echo(json.dumps({**entry.data, "folder": str(entry.folder)}, indent=1))
+        click.echo(
+            json.dumps(
+                {**entry.data, "folder": str(entry.folder), "sources": [st.as_dict() for st in statuses]},
+                indent=1,
+            )
+        )
         return
-    click.echo(f"{entry.title}  ({entry.id}, {'video loop' if entry.kind == 'loop' else 'mocap clip'})")
+    kind = "video loop" if entry.kind == "loop" else "mocap clip"
+    click.echo(f"{_safe(entry.title)}  ({entry.id}, {kind})")
     if entry.tags:
-        click.echo(f"  tags: {', '.join(entry.tags)}")
+        click.echo(f"  tags: {_safe(', '.join(entry.tags))}")
     for label, value in facts_rows(entry):
-        click.echo(f"  {label + ':':<14} {value}")
+        click.echo(f"  {label + ':':<14} {_safe(value)}")
+    for st in statuses:
+        where = os.path.realpath(st.path) if st.path is not None and st.ok else f"{st.state}: {st.recorded}"
+        label = {"source": "Source file", "background": "Clean plate"}.get(st.role, st.role)
+        click.echo(f"  {label + ':':<14} {_safe(where)}")
     if entry.data.get("notes"):
-        click.echo(f"  notes: {entry.data['notes']}")
-    click.echo(f"  folder: {entry.folder}")
+        click.echo(f"  notes: {_safe(entry.data['notes'])}")
+    click.echo(f"  folder: {_safe(entry.folder)}")
     for role, rel in sorted(entry.files.items()):
-        click.echo(f"    {role:<15} {rel}")
+        click.echo(f"    {_safe(role):<15} {_safe(rel)}")
 
 
 @library.command(epilog="\b\nExamples:\n  videoloop library remove female-walk-2")
@@ -317,10 +379,16 @@ def remove(ctx, entry_id, quiet):
 @quiet_option
 @click.pass_context
 def export(ctx, entry_id, dest, force, quiet):
-    """Copy entry ENTRY_ID's folder (entry.json and all its files) to the new folder DEST."""
-    out = _lib(ctx).export(entry_id, dest, force=force)
+    """Copy entry ENTRY_ID's folder (entry.json and all its files) to the new folder DEST.
+
+    DEST is then a loop folder that `videoloop export DEST --gif ...` reads:
+    its report names the source clip where the library finds it. DEST may
+    not be the library, hold it, or lie inside it (exit 6); links and
+    special files in the entry are left out, with a warning.
+    """
+    out = _lib(ctx).export(entry_id, dest, force=force, warn=_warner(quiet))
     if not quiet:
-        click.echo(f"wrote {out}/", err=True)
+        click.echo(f"wrote {_safe(out)}/", err=True)
 
 
 @library.command(epilog="\b\nExamples:\n  videoloop library reindex\n  videoloop library reindex --json")
@@ -368,7 +436,12 @@ def reindex(ctx, as_json, quiet):
 @quiet_option
 @click.pass_context
 def gallery(ctx, output, force, as_json, quiet):
-    """Write a static gallery site (works from file://, no server, no network)."""
+    """Write a static gallery site (works from file://, no server, no network).
+
+    The site may not be the library, hold it, or lie inside its entries or
+    styles (exit 6). A full disk is an error (exit 6) and an earlier site is
+    left as it was.
+    """
     from ..library import build_gallery
 
     lib = _lib(ctx)
@@ -379,6 +452,9 @@ def gallery(ctx, output, force, as_json, quiet):
     finally:
         progress.done()
     _warn_problems(info.skipped, quiet=quiet or as_json)
+    warn = _warner(quiet or as_json)
+    for message in info.warnings:
+        warn(message)
     if as_json:
         click.echo(
             json.dumps(
@@ -388,9 +464,64 @@ def gallery(ctx, output, force, as_json, quiet):
                     "entries": list(info.entries),
                     "problems": [p.as_dict() for p in info.skipped],
                     "styles": list(info.styles),
+                    "warnings": list(info.warnings),
                 },
                 indent=1,
             )
         )
     elif not quiet:
-        click.echo(f"wrote {info.index} ({len(info.entries)} entries)", err=True)
+        click.echo(f"wrote {_safe(info.index)} ({len(info.entries)} entries)", err=True)
+
+
+RELINK_EPILOG = """\b
+Examples:
+  videoloop library relink --search /mnt/footage
+  videoloop library relink ~/studio-library --search ~/Videos --search /media/usb --dry-run
+  videoloop library relink --search . --json
+"""
+
+
+@library.command(epilog=RELINK_EPILOG)
+@click.argument(
+    "library_arg", metavar="[LIB]", required=False, type=click.Path(file_okay=False, path_type=Path)
+)
+@click.option(
+    "--search",
+    "search",
+    multiple=True,
+    required=True,
+    type=click.Path(exists=True, file_okay=False, path_type=Path),
+    help="A folder to look in (repeatable; searched recursively, links not followed).",
+)
+@click.option("--dry-run", is_flag=True, help="Only say what would change.")
+@json_option
+@quiet_option
+@click.pass_context
+def relink(ctx, library_arg, search, dry_run, as_json, quiet):
+    """Find moved source clips (and clean plates) by fingerprint and record where they are now.
+
+    LIB defaults to --library. Entries whose clip is still where they say are
+    left alone; the others are updated atomically under the library's lock.
+    Exit 4 when some remain missing (the ones found are still recorded).
+    """
+    from ..errors import InputUnreadable
+    from ..library import Library
+    from ..library.relink import relink as do_relink
+
+    lib = Library(library_arg) if library_arg is not None else _lib(ctx)
+    res = do_relink(lib, search, dry_run=dry_run)
+    if as_json:
+        click.echo(json.dumps(res.as_dict(), indent=1))
+    elif not quiet:
+        verb = "would relink" if dry_run else "relinked"
+        for r in res.relinked:
+            click.echo(f"{verb} {r.entry_id} {r.role}: {_safe(r.old)} -> {_safe(r.new)}")
+        click.echo(
+            f"{len(res.relinked)} {verb}, {res.ok} already in place, {len(res.missing)} not found "
+            f"({res.files_checked} files looked at)",
+            err=True,
+        )
+    if res.missing:
+        names = ", ".join(f"{i} ({r})" for i, r, _ in res.missing[:5])
+        more = f" and {len(res.missing) - 5} more" if len(res.missing) > 5 else ""
+        raise InputUnreadable(lib.root, f"not found in the searched folders: {_safe(names)}{more}")

@@ -4,18 +4,26 @@ Each ``add_*`` builds the whole entry in a staging folder, then
 :meth:`Library.commit` picks a free id and renames it into place under the
 library's lock, so concurrent adds never clash and a killed add leaves
 nothing a reader would see.
+
+A loop entry records its source clip (and a difference matte's clean plate)
+portably, relative to the library when the clip lies inside or beside it
+(:mod:`videoloop.library.sources`), and its ``report.json`` is rewritten to
+match, so no path of the machine that filed it is kept for such a clip.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import json
+import os
 import shutil
 from pathlib import Path
 
 from ..errors import InputUnreadable, NoLoopFound
 from .assets import add_standard_exports, bvh_facts, loop_facts, mocap_cycle, write_mocap_preview
 from .entry import Entry, check_slug
+from .safeio import copy_tree, read_json
+from .sources import fingerprint, record_location, report_paths
 from .store import Library
 
 __all__ = ["EntryMeta", "add_clip", "add_loop_folder", "add_bvh", "report_digest"]
@@ -112,13 +120,63 @@ def report_digest(report: dict) -> dict:
     }
 
 
-def _source_facts(report: dict) -> dict:
+def _source_facts(report: dict, library: Library, where: str | None) -> dict:
+    """The report's source facts, its location recorded for ``library`` (no machine path inside it)."""
     src = dict(report["source"])
-    src.pop("frame_delays_s", None)
+    for key in ("frame_delays_s", "path", "relative_path", "library_path"):
+        src.pop(key, None)
+    if where:
+        src.update(record_location(where, library.root))
     return src
 
 
-def _file_loop(library: Library, staged_loop: Path, meta: EntryMeta, *, progress=None) -> Entry:
+def _background_facts(report: dict, library: Library, where: str | None) -> dict | None:
+    """Where a difference matte's clean plate is, and its fingerprint (None without one)."""
+    if not where:
+        return None
+    out = {"name": Path(where).name, **record_location(where, library.root)}
+    if Path(where).is_file():
+        out.update(fingerprint(where))
+    return out
+
+
+def _found(path, beside: Path | None) -> str | None:
+    """An absolute path for a path a report records (relative ones are from beside its folder)."""
+    if not isinstance(path, str) or not path:
+        return None
+    p = Path(path)
+    if not p.is_absolute():
+        if beside is None:
+            return None
+        p = beside / p
+    return os.path.abspath(p)
+
+
+def _portable_report(folder: Path, entry_source: dict, background: dict | None) -> None:
+    """Rewrite the staged entry's report.json to name its source and plate as the entry does."""
+    path = folder / "report.json"
+    report = json.loads(path.read_text(encoding="utf-8"))
+    src = report["source"]
+    src["path"], src["relative_path"] = report_paths(entry_source)
+    params = report.get("params")
+    if isinstance(params, dict):
+        if background is not None:
+            params["background_path"] = report_paths(background)[0]
+        matte = params.get("matte")
+        if isinstance(matte, dict) and isinstance(matte.get("background_name"), str):
+            matte["background_name"] = Path(matte["background_name"]).name
+    path.write_text(json.dumps(report, indent=1, allow_nan=False) + "\n", encoding="utf-8")
+
+
+def _file_loop(
+    library: Library,
+    staged_loop: Path,
+    meta: EntryMeta,
+    *,
+    progress=None,
+    source_at: str | None = None,
+    background_at: str | None = None,
+) -> Entry:
     report = json.loads((staged_loop / "report.json").read_text())
     loop = report.get("loop")
     if not loop or not loop.get("good"):
@@ -133,10 +191,14 @@ def _file_loop(library: Library, staged_loop: Path, meta: EntryMeta, *, progress
     title = meta.title_for(name)
     done = add_standard_exports(staged_loop, title=title, progress=progress)
     fields = meta.fields(name)
+    source = _source_facts(report, library, source_at)
+    background = _background_facts(report, library, background_at)
+    _portable_report(staged_loop, source, background)
     entry_meta = {
         "kind": "loop",
         **fields,
-        "source": _source_facts(report),
+        "source": source,
+        "background": background,
         "loop": loop_facts(report),
         "report": report_digest(report),
         "files": done.files,
@@ -177,28 +239,67 @@ def add_clip(library: Library, source, meta: EntryMeta, *, config=None, progress
             result.selection.max_seam,
             f"{result.selection.verdict}; only good loops are filed in the library",
         )
+    cfg = result.config
     with library.staging() as staging:
         loop_dir = staging / "entry"
         write_loop_folder(result, loop_dir, progress=progress)
-        return _file_loop(library, loop_dir, meta, progress=progress)
+        report = json.loads((loop_dir / "report.json").read_text())
+        return _file_loop(
+            library,
+            loop_dir,
+            meta,
+            progress=progress,
+            source_at=_found(report["source"].get("path"), Path.cwd()),
+            background_at=_found(cfg.background_path, Path.cwd()),
+        )
 
 
-def add_loop_folder(library: Library, loop_dir, meta: EntryMeta, *, progress=None) -> Entry:
-    """File an existing ``find`` folder (copied; the original is left as it is)."""
-    from ..report import load_report
+def add_loop_folder(library: Library, loop_dir, meta: EntryMeta, *, progress=None, warn=None) -> Entry:
+    """File an existing ``find`` folder (copied; the original is left as it is).
+
+    Only its regular files and folders are copied: a link (to a file or a
+    folder, anywhere) or a special file is left out and named through
+    ``warn`` (one line each). The source clip is looked for as ``videoloop
+    export`` does (its recorded path, else beside the folder, checked by
+    fingerprint); the entry records it portably either way.
+
+    Raises
+    ------
+    InputUnreadable
+        No readable ``report.json`` (missing, a link, a FIFO, damaged, nested too deeply).
+    NoLoopFound
+        The report's loop is not good.
+    """
+    from ..report import check_source, load_report
 
     loop_dir = Path(loop_dir)
-    load_report(loop_dir)  # raises InputUnreadable when missing or damaged
+    try:
+        read_json(loop_dir / "report.json", what="report.json")
+    except FileNotFoundError:
+        raise InputUnreadable(
+            loop_dir / "report.json", "no report.json here; run `videoloop find` first"
+        ) from None
+    except ValueError as err:
+        raise InputUnreadable(loop_dir / "report.json", str(err)) from None
+    report = load_report(loop_dir)  # raises InputUnreadable when damaged
+    beside = loop_dir.absolute().parent
+    try:
+        source_at = _found(check_source(report), Path.cwd())  # check_source's paths are from here
+    except InputUnreadable:  # not there: recorded where the report says, and `list` says it is missing
+        source_at = _found(report.source.get("path"), beside)
+    background_at = _found((report.data.get("params") or {}).get("background_path"), beside)
     with library.staging() as staging:
         staged = staging / "entry"
-        shutil.copytree(loop_dir, staged, ignore=shutil.ignore_patterns(".*"))
+        copy_tree(loop_dir, staged, skip=lambda rel: Path(rel).name.startswith("."), warn=warn)
         for stale in ("plate.png", "loop.mp4", "rotoscope", "entry.json"):
             p = staged / stale
             if p.is_dir():
                 shutil.rmtree(p)
             elif p.exists():
                 p.unlink()
-        return _file_loop(library, staged, meta, progress=progress)
+        return _file_loop(
+            library, staged, meta, progress=progress, source_at=source_at, background_at=background_at
+        )
 
 
 def add_bvh(library: Library, path, meta: EntryMeta, *, preview: bool = True) -> Entry:

@@ -3,7 +3,7 @@
 Run from the repository root::
 
     python -m videoloop.library.build_example            # writes ./library
-    python -m videoloop.library.build_example -o /tmp/lib --force
+    python -m videoloop.library.build_example -o ../scratch/lib --force
 
 It files, with ``videoloop library add``'s code:
 
@@ -15,7 +15,8 @@ It files, with ``videoloop library add``'s code:
   learned from the pair with :func:`videoloop.style.learn`.
 
 Everything in it is synthetic and made by this repository: no third-party
-material. The whole library is built in a temporary folder and moved into
+material. The video entries record their clips relative to the library
+(``../samples/...``), so a clone anywhere finds them. The whole library is built in a temporary folder and moved into
 place when complete. ``samples/walker_inplace.mp4`` is left out to keep the
 library under 3 MB.
 """
@@ -66,29 +67,27 @@ EXAMPLE_CLIPS = (
 STOOPED = dict(stride_frames=40.0, lean_deg=20.0, head_deg=10.0, step_length=24.0, arm_swing_deg=10.0)
 
 
-def _find_config(samples: Path, options: dict):
-    from ..cli.find import build_config
+#: How the example's clips are analysed, where it differs from ``find``'s defaults.
+EXAMPLE_ANALYSIS_SIZE = 640
+EXAMPLE_MAX_SEAM = 2.0
 
-    background = samples / options["background"] if "background" in options else None
-    return build_config(
-        fps=None,
-        start=None,
-        end=None,
-        matte=options.get("matte", "auto"),
-        key="auto",
-        background=background,
-        min_length=None,
-        max_length=None,
-        cycles=1,
-        gait="biped",
-        max_seam=2.0,
-        sigma=None,
-        filter_m=2,
-        feature_size=80,
-        analysis_size=640,
-        align="feet",
-        margin=0.08,
-    )
+
+def _find_config(samples: Path, options: dict):
+    """The example's find settings, with a sample's matte options (a clean plate for the difference matte)."""
+    import dataclasses
+
+    from ..pipeline import FindConfig
+    from ..source import load_plate
+
+    config = FindConfig(analysis_size=EXAMPLE_ANALYSIS_SIZE)
+    config = dataclasses.replace(config, loop=dataclasses.replace(config.loop, max_seam=EXAMPLE_MAX_SEAM))
+    matte = dataclasses.replace(config.matte, method=options.get("matte", "auto"))
+    background = options.get("background")
+    if background is not None:
+        plate = samples / background
+        matte = dataclasses.replace(matte, background=load_plate(plate), background_name=plate.name)
+        return dataclasses.replace(config, matte=matte, background_path=str(plate.resolve()))
+    return dataclasses.replace(config, matte=matte)
 
 
 def build_example(dest, *, samples, force: bool = False, log=print) -> Library:

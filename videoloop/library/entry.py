@@ -33,10 +33,14 @@ files       role -> path inside the entry folder (folders end in ``/``):
 from __future__ import annotations
 
 import dataclasses
-import json
+import math
+import os
 import re
+import stat
 import unicodedata
-from pathlib import Path, PurePosixPath
+from pathlib import Path
+
+from .safeio import read_json, special_kind
 
 __all__ = [
     "ENTRY_SCHEMA",
@@ -51,6 +55,7 @@ __all__ = [
     "slugify",
     "check_id",
     "check_slug",
+    "check_file_name",
     "entry_from_dict",
     "load_entry",
 ]
@@ -66,6 +71,10 @@ MOTIONS = ("walk", "run", "hop", "jump", "carry")
 MAX_ID_LENGTH = 48
 
 _ID_RE = re.compile(r"[a-z0-9]+(?:-[a-z0-9]+)*")
+_SLUG_RE = re.compile(r"[a-z0-9]+(?:-[a-z0-9]+)*")
+#: One component of an asset's path: a plain file name (no ':', so never a URL scheme).
+_NAME_RE = re.compile(r"[A-Za-z0-9_][A-Za-z0-9._+-]{0,127}")
+_ROLE_RE = re.compile(r"[a-z][a-z0-9_]{0,31}")
 
 
 def slugify(text: str, *, max_length: int = MAX_ID_LENGTH) -> str:
@@ -221,11 +230,176 @@ _FIELDS = {
 }
 
 
-def _safe_rel(rel) -> bool:
-    if not isinstance(rel, str) or not rel or "\\" in rel or "\x00" in rel:
-        return False
-    p = PurePosixPath(rel)
-    return not p.is_absolute() and ".." not in p.parts and not rel.startswith(".")
+def check_file_name(rel) -> str:
+    """Return ``rel`` if it is a safe asset path inside an entry, else raise ValueError.
+
+    Each ``/``-separated part is a plain file name: letters, digits and
+    ``._+-``, not starting with ``.`` or ``-``; a folder ends in ``/``. So a
+    name can be neither absolute, nor ``..``, nor a URL (``javascript:...``).
+
+    Examples
+    --------
+    >>> check_file_name("rotoscope/import_loop.py")
+    'rotoscope/import_loop.py'
+    >>> check_file_name("javascript:alert(1)")
+    Traceback (most recent call last):
+    ...
+    ValueError: 'javascript:alert(1)' is not a plain file name inside the entry
+    """
+    if not isinstance(rel, str) or len(rel) > 512:
+        raise ValueError(f"{rel!r} is not a plain file name inside the entry")
+    parts = rel[:-1].split("/") if rel.endswith("/") else rel.split("/")
+    if not all(_NAME_RE.fullmatch(p) for p in parts):
+        raise ValueError(f"{rel!r} is not a plain file name inside the entry")
+    return rel
+
+
+def _is_number(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def _check_value(where: str, value, kind: str) -> None:
+    """``kind``: 'num', 'int', 'text', 'bool', 'slug', 'slugs', 'texts'; None is always allowed."""
+    if value is None:
+        return
+    if kind == "num":
+        ok = _is_number(value)
+    elif kind == "int":
+        ok = isinstance(value, int) and not isinstance(value, bool) and abs(value) < 2**53
+    elif kind == "text":
+        ok = isinstance(value, str)
+    elif kind == "bool":
+        ok = isinstance(value, bool)
+    elif kind == "slug":
+        ok = isinstance(value, str) and len(value) <= 40 and bool(_SLUG_RE.fullmatch(value))
+    elif kind == "texts":
+        ok = isinstance(value, list) and all(isinstance(v, str) for v in value)
+    else:  # pragma: no cover - a typo in the table below
+        raise AssertionError(kind)
+    if not ok:
+        want = {
+            "num": "a finite number",
+            "int": "an integer",
+            "text": "text",
+            "bool": "true or false",
+            "slug": "a slug (lower-case letters and digits joined by '-')",
+            "texts": "a list of text",
+        }[kind]
+        shown = repr(value)
+        shown = shown if len(shown) <= 40 else shown[:37] + "..."
+        raise ValueError(f"entry.json {where!r} should be {want}, got {shown}")
+
+
+#: The fields the catalogue shows or uses, and their types (None is allowed for each).
+_TYPED = {
+    "": {"style": "slug", "actor": "text", "tool": "text", "subject": "slug", "motion": "slug"},
+    "source": {
+        "name": "text",
+        "kind": "text",
+        "path": "text",
+        "library_path": "text",
+        "fps": "num",
+        "fps_assumed": "bool",
+        "total_frames": "int",
+        "decoded_frames": "int",
+        "width": "int",
+        "height": "int",
+        "duration_s": "num",
+        "frame_time_s": "num",
+        "joints": "int",
+        "channels": "int",
+        "joint_names": "texts",
+        "size_bytes": "int",
+        "sha256_head_tail": "text",
+        "sha256": "text",
+    },
+    "loop": {
+        "start": "int",
+        "stop": "int",
+        "length": "int",
+        "seconds": "num",
+        "seam_ratio": "num",
+        "cost": "num",
+        "good": "bool",
+        "cycles": "int",
+        "kind": "text",
+        "best_frames": "text",
+        "range": "int",
+        "summary": "text",
+    },
+    "background": {
+        "name": "text",
+        "path": "text",
+        "library_path": "text",
+        "size_bytes": "int",
+        "sha256_head_tail": "text",
+    },
+    "mocap": {"style_preset": "text"},
+    "mocap.cycle": {
+        "start": "int",
+        "stop": "int",
+        "length": "int",
+        "seconds": "num",
+        "seam_ratio": "num",
+        "good": "bool",
+        "best_frames": "text",
+        "range": "int",
+        "method": "text",
+    },
+    "mocap.preview": {"n_frames": "int", "fps": "num", "width": "int", "height": "int"},
+}
+#: Fields that must be there (not null) when their object is.
+_REQUIRED = {"loop": ("start", "stop", "length"), "mocap.cycle": ("start", "stop", "length")}
+
+
+def _check_types(data: dict) -> None:
+    for section, fields in _TYPED.items():
+        obj = data
+        for key in section.split(".") if section else ():
+            obj = obj.get(key) if isinstance(obj, dict) else None
+            if obj is None:
+                break
+            if not isinstance(obj, dict):
+                raise ValueError(f"entry.json {section!r} should be an object, got {type(obj).__name__}")
+        if not isinstance(obj, dict):
+            continue
+        for key, kind in fields.items():
+            _check_value(f"{section}.{key}" if section else key, obj.get(key), kind)
+        for key in _REQUIRED.get(section, ()):
+            if obj.get(key) is None:
+                raise ValueError(f"entry.json {section!r} has no {key!r}")
+    for t in data["tags"]:
+        _check_value("tags", t, "slug")
+
+
+def _check_file(folder: Path, role: str, rel: str) -> None:
+    """The listed file is there, of the listed type, and no part of its path is a link."""
+    if not _ROLE_RE.fullmatch(role):
+        raise ValueError(f"entry.json file role {role[:40]!r} is not a plain name")
+    try:
+        check_file_name(rel)
+    except ValueError:
+        raise ValueError(f"entry.json file {role!r} has an unsafe path {rel[:80]!r}") from None
+    path = folder
+    parts = rel.rstrip("/").split("/")
+    for k, part in enumerate(parts):
+        path = path / part
+        try:
+            st = os.lstat(path)
+        except FileNotFoundError:
+            raise ValueError(f"entry.json lists {role!r} = {rel!r}, which is missing") from None
+        except OSError as err:
+            raise ValueError(f"entry.json lists {role!r} = {rel!r}, which cannot be read ({err})") from None
+        if stat.S_ISLNK(st.st_mode):
+            raise ValueError(f"entry.json file {role!r} = {rel!r} is a link, which leads outside the entry")
+        last = k == len(parts) - 1
+        want_dir = not last or rel.endswith("/")
+        if want_dir and not stat.S_ISDIR(st.st_mode):
+            raise ValueError(f"entry.json file {role!r} = {rel!r}: {part} is not a folder")
+        if not want_dir and not stat.S_ISREG(st.st_mode):
+            raise ValueError(
+                f"entry.json file {role!r} = {rel!r} is {special_kind(st.st_mode)}, not a regular file"
+            )
 
 
 def entry_from_dict(data, folder: Path, *, expected_id: str | None = None) -> Entry:
@@ -268,14 +442,11 @@ def entry_from_dict(data, folder: Path, *, expected_id: str | None = None) -> En
         raise ValueError("entry.json tags must be strings")
     if data["kind"] == "loop" and not isinstance(data.get("loop"), dict):
         raise ValueError("entry.json of a loop has no 'loop' object")
-    inside = folder.resolve()
+    _check_types(data)
     for role, rel in data["files"].items():
-        if not _safe_rel(rel):
-            raise ValueError(f"entry.json file {role!r} has an unsafe path {rel!r}")
-        if not (folder / rel).exists():
-            raise ValueError(f"entry.json lists {role!r} = {rel!r}, which is missing")
-        if not (folder / rel).resolve().is_relative_to(inside):
-            raise ValueError(f"entry.json file {role!r} = {rel!r} leads outside the entry (a link)")
+        if not isinstance(rel, str):
+            raise ValueError(f"entry.json file {str(role)[:40]!r} should be text, got {type(rel).__name__}")
+        _check_file(folder, role, rel)
     return Entry(folder=folder, data=data)
 
 
@@ -285,18 +456,14 @@ def load_entry(folder) -> Entry:
     Raises
     ------
     ValueError
-        When the file is missing, not JSON, or fails :func:`entry_from_dict`.
+        When the file is missing, a link or a special file, not JSON (or
+        nested too deeply), or fails :func:`entry_from_dict`.
     """
     folder = Path(folder)
-    path = folder / ENTRY_FILE
+    if folder.is_symlink():
+        raise ValueError("the entry folder is a link; links are not followed")
     try:
-        text = path.read_text(encoding="utf-8")
+        data = read_json(folder / ENTRY_FILE, what=ENTRY_FILE)
     except FileNotFoundError:
         raise ValueError("no entry.json") from None
-    except (OSError, UnicodeDecodeError) as err:
-        raise ValueError(f"entry.json cannot be read ({err})") from None
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError as err:
-        raise ValueError(f"entry.json is not valid JSON (line {err.lineno}: {err.msg})") from None
     return entry_from_dict(data, folder)

@@ -14,6 +14,18 @@ The filters (subject, motion, tag) are kept in the URL hash
 images once loaded (``"0"`` for a broken one, drawn outlined). Damaged
 entries are listed as skipped, never fatal. The site is written atomically
 (:func:`videoloop.fsutil.atomic_dir`).
+
+Safety: every value shown is escaped (numbers are formatted, never pasted
+from the JSON), entries are type-checked when read
+(:func:`videoloop.library.entry.entry_from_dict`), and every page carries a
+Content-Security-Policy that allows scripts, styles, images and media from
+the site's own files only (no inline script, no inline handlers, no
+``javascript:`` URLs, no network). Assets are published only when they are
+regular files inside the entry: a link or a FIFO in the frames folder is
+left out of the zip and named in :attr:`GalleryInfo.warnings`. A file that
+vanished from the library while the site was built skips its entry; a
+failure to *write* the site (a full disk) is an error, and the earlier site
+is left as it was.
 """
 
 from __future__ import annotations
@@ -21,17 +33,26 @@ from __future__ import annotations
 import dataclasses
 import datetime as _dt
 import html
+import math
 import os
 import shutil
+import stat
 import zipfile
 from importlib import resources
 from pathlib import Path
 
 from ..fsutil import atomic_dir
 from .entry import Entry, EntryProblem
-from .store import Library, publish_permissions
+from .safeio import open_regular, special_kind
+from .store import Library, check_outside_library, publish_permissions
 
-__all__ = ["GalleryInfo", "build_gallery", "DOWNLOADS"]
+__all__ = ["GalleryInfo", "build_gallery", "DOWNLOADS", "CSP"]
+
+#: The Content-Security-Policy of every page: the site's own files only, no inline script.
+CSP = (
+    "default-src 'none'; script-src 'self'; style-src 'self'; img-src 'self'; media-src 'self'; "
+    "connect-src 'none'; object-src 'none'; base-uri 'none'; form-action 'none'"
+)
 
 #: Download links of an entry page: (files role, label), in page order.
 DOWNLOADS = (
@@ -64,6 +85,8 @@ class GalleryInfo:
         Damaged entries left out.
     styles : tuple of str
         Style presets listed.
+    warnings : tuple of str
+        Files left out (links, special files), one line each.
     """
 
     folder: Path
@@ -71,6 +94,11 @@ class GalleryInfo:
     entries: tuple
     skipped: tuple
     styles: tuple
+    warnings: tuple = ()
+
+
+class _Unreadable(Exception):
+    """An entry's file could not be read (it vanished, or became a link): skip the entry."""
 
 
 def _e(text) -> str:
@@ -78,11 +106,26 @@ def _e(text) -> str:
 
 
 def _link_or_copy(src: Path, dst: Path) -> None:
+    """Publish the regular file ``src`` at ``dst`` (a hard link where possible).
+
+    Raises ``_Unreadable`` when ``src`` cannot be read (gone, a link, a FIFO);
+    OSError when ``dst`` cannot be written (a full disk).
+    """
     dst.parent.mkdir(parents=True, exist_ok=True)
     try:
-        os.link(src, dst)
+        os.link(src, dst, follow_symlinks=False)
     except OSError:
-        shutil.copyfile(src, dst)
+        pass
+    else:
+        if stat.S_ISREG(os.lstat(dst).st_mode):
+            return
+        os.unlink(dst)  # src was a link or a special file: never published
+    try:
+        fd = open_regular(src, what=str(src))
+    except (OSError, ValueError) as err:
+        raise _Unreadable(str(err)) from None
+    with os.fdopen(fd, "rb") as fin, open(dst, "wb") as fout:
+        shutil.copyfileobj(fin, fout, 1 << 20)
 
 
 def _size(n: int) -> str:
@@ -93,30 +136,53 @@ def _size(n: int) -> str:
     return f"{n} B"  # pragma: no cover
 
 
-def _zip_folder(folder: Path, dest: Path, arcroot: str) -> None:
+def _zip_folder(folder: Path, dest: Path, arcroot: str, warn) -> None:
+    """Zip a folder's regular files; links and special files are left out and named through ``warn``."""
     with zipfile.ZipFile(dest, "w") as zf:
-        for path in sorted(folder.rglob("*")):
-            if path.is_file() and not path.name.startswith("."):
-                method = zipfile.ZIP_STORED if path.suffix.lower() == ".png" else zipfile.ZIP_DEFLATED
-                zf.write(path, f"{arcroot}/{path.relative_to(folder).as_posix()}", compress_type=method)
+        for root, dirs, names in os.walk(folder):  # never descends into a link to a folder
+            links = sorted(d for d in dirs if os.path.islink(os.path.join(root, d)))
+            dirs[:] = sorted(d for d in dirs if d not in links and not d.startswith("."))
+            for name in sorted(names) + links:
+                if name.startswith("."):
+                    continue
+                path = Path(root) / name
+                try:
+                    fd = open_regular(path, what=str(path))
+                except ValueError:
+                    kind = special_kind(os.lstat(path).st_mode)
+                    warn(f"{path}: {kind}; left out of the zip (links are not followed)")
+                    continue
+                except OSError as err:
+                    raise _Unreadable(f"{path}: {err.strerror or err}") from None
+                st = os.fstat(fd)
+                info = zipfile.ZipInfo(
+                    f"{arcroot}/{path.relative_to(folder).as_posix()}",
+                    date_time=_dt.datetime.fromtimestamp(max(st.st_mtime, 315532800)).timetuple()[:6],
+                )
+                info.external_attr = (st.st_mode & 0xFFFF) << 16
+                info.compress_type = (
+                    zipfile.ZIP_STORED if path.suffix.lower() == ".png" else zipfile.ZIP_DEFLATED
+                )
+                with os.fdopen(fd, "rb") as fin, zf.open(info, "w", force_zip64=st.st_size > 1 << 31) as out:
+                    shutil.copyfileobj(fin, out, 1 << 20)
 
 
-def _copy_assets(entry: Entry, out: Path) -> dict:
+def _copy_assets(entry: Entry, out: Path, warn) -> dict:
     """Copy what the pages link to; returns role -> file name in ``out``."""
     out.mkdir(parents=True, exist_ok=True)
     got = {}
     for role, rel in entry.files.items():
-        src = entry.folder / rel
-        if src.is_file():
-            name = Path(rel).name
-            if (out / name).exists():
-                name = f"{role}-{name}"
-            _link_or_copy(src, out / name)
-            got[role] = name
+        if rel.endswith("/"):
+            continue
+        name = Path(rel).name
+        if (out / name).exists():
+            name = f"{role}-{name}"
+        _link_or_copy(entry.folder / rel, out / name)
+        got[role] = name
     frames = entry.file("frames")
-    if frames is not None and frames.is_dir():
+    if frames is not None and frames.is_dir() and not frames.is_symlink():
         name = f"{entry.id}-frames.zip"
-        _zip_folder(frames, out / name, f"{entry.id}-frames")
+        _zip_folder(frames, out / name, f"{entry.id}-frames", warn)
         got["frames_zip"] = name
     _link_or_copy(entry.folder / "entry.json", out / "entry.json")
     got["entry"] = "entry.json"
@@ -124,10 +190,15 @@ def _copy_assets(entry: Entry, out: Path) -> dict:
 
 
 def _fmt(v, digits=2) -> str:
+    """A number or text for a page: floats to ``digits`` places, ints as ints, None as a dash."""
     if v is None:
         return "–"
+    if isinstance(v, bool):
+        return "yes" if v else "no"
     if isinstance(v, float):
-        return f"{v:.{digits}f}"
+        return f"{v:.{digits}f}" if math.isfinite(v) else "–"
+    if isinstance(v, int):
+        return str(v)
     return str(v)
 
 
@@ -171,7 +242,7 @@ def facts_rows(entry: Entry) -> list[tuple[str, str]]:
             rows += [
                 (
                     "Cycle",
-                    f"{cycle['length']} frames ({cycle['start']}..{cycle['stop']}), "
+                    f"{_fmt(cycle.get('length'))} frames ({_fmt(cycle.get('start'))}..{_fmt(cycle.get('stop'))}), "
                     f"{_fmt(cycle.get('seconds'))} s{'' if cycle.get('good') else ' (poor seam)'}",
                 ),
                 ("Best frames", _fmt(cycle.get("best_frames"))),
@@ -189,8 +260,8 @@ def _page(title: str, body: str, *, root: str) -> str:
     return (
         '<!DOCTYPE html>\n<html lang="en">\n<head>\n<meta charset="utf-8">\n'
         '<meta name="viewport" content="width=device-width, initial-scale=1">\n'
-        "<meta http-equiv=\"Content-Security-Policy\" content=\"default-src 'self' 'unsafe-inline' data:; "
-        "connect-src 'none'\">\n"
+        f'<meta http-equiv="Content-Security-Policy" content="{_e(CSP)}">\n'
+        '<meta name="referrer" content="no-referrer">\n'
         f'<title>{_e(title)}</title>\n<link rel="stylesheet" href="{root}assets/gallery.css">\n'
         f'</head>\n<body>\n{body}\n<script src="{root}assets/gallery.js"></script>\n</body>\n</html>\n'
     )
@@ -206,25 +277,26 @@ def _card(entry: Entry, assets: dict) -> str:
     d = entry.data
     preview = assets.get("gif")
     img = (
-        f'<img src="entries/{entry.id}/{_e(preview)}" alt="{_e(entry.title)}: looping preview" loading="lazy">'
+        f'<img src="entries/{_e(entry.id)}/{_e(preview)}" alt="{_e(entry.title)}: looping preview" loading="lazy">'
         if preview
         else "<span>no preview</span>"
     )
     if entry.kind == "loop":
         loop = d.get("loop") or {}
-        meta = f"{_e(d['motion'])} · {_e(d['subject'])} · {_fmt(loop.get('length'))} frames · {_fmt(loop.get('seconds'))} s"
+        meta = f"{d['motion']} · {d['subject']} · {_fmt(loop.get('length'))} frames · {_fmt(loop.get('seconds'))} s"
     else:
         src = d.get("source") or {}
         cycle = (d.get("mocap") or {}).get("cycle")
-        meta = f"{_e(d['motion'])} · {_e(d['subject'])} · BVH {_fmt(src.get('total_frames'))} frames"
+        meta = f"{d['motion']} · {d['subject']} · BVH {_fmt(src.get('total_frames'))} frames"
         if cycle and cycle.get("good"):
-            meta += f" · cycle {cycle['length']} frames"
+            meta += f" · cycle {_fmt(cycle.get('length'))} frames"
         if d.get("style"):
-            meta += f" · {_e(d['style'])}"
+            meta += f" · {d['style']}"
+    meta = _e(meta)
     return (
         f'<li data-id="{_e(entry.id)}" data-kind="{_e(entry.kind)}" data-subject="{_e(d["subject"])}" '
         f'data-motion="{_e(d["motion"])}" data-tags="{_e(" ".join(entry.tags))}">'
-        f'<a class="card" href="entries/{entry.id}/index.html">'
+        f'<a class="card" href="entries/{_e(entry.id)}/index.html">'
         f'<div class="thumb">{img}</div><div class="text"><h2>{_e(entry.title)}</h2>'
         f'<p class="meta">{meta}</p>{_chips(entry)}</div></a></li>'
     )
@@ -292,7 +364,7 @@ def _entry_html(entry: Entry, assets: dict, out: Path) -> str:
             size = (out / assets[role]).stat().st_size
             downloads.append(
                 f'<li><a href="{_e(assets[role])}" download>{_e(label)}</a> '
-                f'<span class="size">{_e(assets[role])}, {_size(size)}</span></li>'
+                f'<span class="size">{_e(assets[role])}, {_e(_size(size))}</span></li>'
             )
     plate = ""
     if "plate" in assets:
@@ -319,19 +391,29 @@ def build_gallery(library: Library, dest, *, force: bool = False, progress=None)
     ----------
     library : Library
     dest : str or Path
-        The site folder to create (replaced only with ``force``).
+        The site folder to create (replaced only with ``force``); never the
+        library itself, a folder holding it, or a place inside its entries
+        or styles (``LIBRARY/site`` is the default and allowed).
     force : bool
     progress : callable(stage, done, total), optional
 
     Returns
     -------
     GalleryInfo
+
+    Raises
+    ------
+    OutputRefused
+        ``dest`` exists without ``force``, overlaps the library, or cannot be
+        written (a full disk: exit 6; an earlier site is left as it was).
     """
     dest = Path(dest)
+    check_outside_library(library, dest, allow=("site",))
     scan = library.scan()
     styles = library.styles()
     entries = sorted(scan.entries, key=lambda e: (e.data.get("created", ""), e.id), reverse=True)
     tpl = resources.files("videoloop.library") / "templates"
+    warnings: list[str] = []
     with atomic_dir(dest, force=force) as tmp:
         (tmp / "assets").mkdir()
         for name in ("gallery.css", "gallery.js"):
@@ -341,12 +423,14 @@ def build_gallery(library: Library, dest, *, force: bool = False, progress=None)
             if progress is not None:
                 progress("gallery", k, len(entries))
             out = tmp / "entries" / entry.id
+            said: list[str] = []
             try:
-                assets[entry.id] = _copy_assets(entry, out)
-            except (OSError, zipfile.BadZipFile) as err:  # removed or damaged while we read it
+                assets[entry.id] = _copy_assets(entry, out, said.append)
+            except _Unreadable as err:  # removed or changed while we read it; writing errors propagate
                 shutil.rmtree(out, ignore_errors=True)
-                problems.append(EntryProblem(entry.folder, f"cannot copy its files ({err})"))
+                problems.append(EntryProblem(entry.folder, f"cannot read its files ({err})"))
                 continue
+            warnings.extend(said)
             (out / "index.html").write_text(_entry_html(entry, assets[entry.id], out), encoding="utf-8")
             shown.append(entry)
         (tmp / "index.html").write_text(
@@ -361,4 +445,5 @@ def build_gallery(library: Library, dest, *, force: bool = False, progress=None)
         entries=tuple(e.id for e in shown),
         skipped=tuple(problems),
         styles=tuple(s.name for s in styles),
+        warnings=tuple(warnings),
     )

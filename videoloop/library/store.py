@@ -15,6 +15,12 @@ finished entry into place, rewriting the index. The slow part of an add
 ``reindex`` can tell a live add from one a killed process left behind, and
 removes only the latter. Every folder whose name starts with ``.`` is ignored
 by readers.
+
+Nothing is followed out of the library: an entry folder that is a link is
+reported as damaged, :meth:`Library.export` copies regular files and folders
+only (links and special files are named and left out), and no output of
+``export`` or the gallery may be the library, hold it, or lie inside its
+entries or styles (:func:`check_outside_library`).
 """
 
 from __future__ import annotations
@@ -46,6 +52,7 @@ from .entry import (
     load_entry,
     slugify,
 )
+from .safeio import copy_tree, read_json
 
 __all__ = [
     "DEFAULT_LIBRARY",
@@ -58,6 +65,7 @@ __all__ = [
     "NoSuchEntry",
     "resolve_library",
     "publish_permissions",
+    "check_outside_library",
 ]
 
 DEFAULT_LIBRARY = "library"
@@ -166,6 +174,29 @@ def publish_permissions(folder) -> None:
     for p in [folder, *folder.rglob("*")]:
         if not p.is_symlink():
             os.chmod(p, (0o777 if p.is_dir() else 0o666) & ~mask)
+
+
+def check_outside_library(library, dest, *, allow: tuple = ()) -> None:
+    """Refuse an output ``dest`` that is the library, holds it, or lies inside it.
+
+    ``allow`` names top-level folders of the library that outputs may go
+    into (the gallery's default ``site``). Paths are compared resolved, so
+    ``LIB/..`` or a link to the library is recognised too.
+
+    Raises
+    ------
+    OutputRefused
+    """
+    root = Path(os.path.realpath(library.root))
+    target = Path(os.path.realpath(dest))
+    if target == root:
+        raise OutputRefused(dest, "is the library itself; choose another output folder")
+    if root.is_relative_to(target):
+        raise OutputRefused(dest, f"holds the library {library.root}; choose another output folder")
+    if target.is_relative_to(root):
+        first = target.relative_to(root).parts[0]
+        if first not in allow:
+            raise OutputRefused(dest, f"lies inside the library {library.root}; choose a folder outside it")
 
 
 def _now() -> str:
@@ -285,37 +316,60 @@ class Library:
     def styles(self) -> tuple:
         """The style presets in ``styles/*.json`` (damaged ones carry a problem).
 
-        Presets are read with :func:`videoloop.style.list_presets` (which
-        validates them); a preset is described by what it was learned from.
+        Each file is first read as :mod:`~videoloop.library.safeio` reads an
+        entry (a link, a FIFO or another special file is refused without
+        blocking; size and nesting are bounded), then validated by the style
+        tools (:func:`videoloop.style.load_preset`); a preset is described by
+        what it was learned from.
         """
+        from ..errors import VideoloopError
+
         try:
-            from ..style.preset import list_presets
+            from ..style.preset import load_preset
         except ImportError:  # pragma: no cover - the style tools are part of videoloop
-            list_presets = None
+            load_preset = None
+        folder = self.styles_dir
+        try:
+            paths = sorted(folder.glob("*.json")) if folder.is_dir() and not folder.is_symlink() else []
+        except OSError:
+            paths = []
         out = []
-        if list_presets is not None:
-            for info in list_presets(self.root):
-                if info.error:
-                    out.append(StylePreset(info.path.stem, info.path, None, info.error))
-                    continue
-                bits = [f"{info.channels} channel maps"]
-                if info.timing_ratio is not None:
-                    bits.append(f"timing x{info.timing_ratio:.3g}")
-                if info.learned_from:
-                    bits.append(f"learned from {info.learned_from}")
-                if info.licence:
-                    bits.append(f"licence: {info.licence}")
-                out.append(StylePreset(info.name, info.path, {"description": ", ".join(bits)}))
-            return tuple(out)
-        for path in sorted(self.styles_dir.glob("*.json")) if self.styles_dir.is_dir() else ():
+        for path in paths:
             try:
-                data = json.loads(path.read_text(encoding="utf-8"))
+                data = read_json(path, what=path.name)
                 if not isinstance(data, dict):
-                    raise ValueError(f"holds {type(data).__name__}, not an object")
-                out.append(StylePreset(path.stem, path, data))
+                    raise ValueError(f"{path.name} holds {type(data).__name__}, not an object")
             except (OSError, ValueError) as err:
                 out.append(StylePreset(path.stem, path, None, f"damaged preset ({err})"))
+                continue
+            if load_preset is None:  # pragma: no cover
+                out.append(StylePreset(path.stem, path, data))
+                continue
+            try:
+                pr = load_preset(path)
+            except (VideoloopError, ValueError, OSError) as err:
+                out.append(StylePreset(path.stem, path, None, str(getattr(err, "reason", err))))
+                continue
+            src = pr.source
+            bits = [f"{len(pr.channels)} channel maps"]
+            if pr.timing_ratio is not None:
+                bits.append(f"timing x{pr.timing_ratio:.3g}")
+            learned = " -> ".join(str((src.get(k) or {}).get("name") or "?") for k in ("neutral", "styled"))
+            bits.append(f"learned from {learned}")
+            if src.get("licence"):
+                bits.append(f"licence: {src.get('licence')}")
+            out.append(StylePreset(pr.name, path, {"description": ", ".join(bits)}))
         return tuple(out)
+
+    def source_status(self, entry: Entry, *, verify: bool = False) -> tuple:
+        """Where the entry's source clip (and clean plate) are now: a tuple of
+        :class:`~videoloop.library.sources.SourceStatus` (empty for mocap entries)."""
+        from .sources import entry_locations, locate
+
+        return tuple(
+            locate(section, self.root, role=role, verify=verify)
+            for role, section in entry_locations(entry).items()
+        )
 
     # ------------------------------------------------------------ writing
 
@@ -392,12 +446,30 @@ class Library:
             self._write_index(self.scan())
         return folder
 
-    def export(self, entry_id: str, dest, *, force: bool = False) -> Path:
-        """Copy an entry's folder (entry.json and every asset) to ``dest`` (created atomically)."""
+    def export(self, entry_id: str, dest, *, force: bool = False, warn=None) -> Path:
+        """Copy an entry's folder (entry.json and every asset) to ``dest`` (created atomically).
+
+        The copy is a loop folder ``videoloop export`` reads: its
+        ``report.json`` (and ``entry.json``) name the source clip and clean
+        plate where they are now, found through the library (a path from the
+        library's root) and checked by size; ``source.relative_path`` is
+        set when the clip lies beside ``dest``. Links and special files in
+        the entry are left out and named through ``warn``.
+
+        Raises
+        ------
+        NoSuchEntry, InputUnreadable
+        OutputRefused
+            ``dest`` exists (without ``force``), is or holds the library or
+            lies inside it, or cannot be written.
+        """
         entry = self.get(entry_id)
         dest = Path(dest)
+        check_outside_library(self, dest)
+        statuses = {st.role: st for st in self.source_status(entry)}
         with atomic_dir(dest, force=force) as tmp:
-            shutil.copytree(entry.folder, tmp, dirs_exist_ok=True)
+            copy_tree(entry.folder, tmp, warn=warn)
+            _repoint_copy(entry, self.root, tmp, dest, statuses)
         return dest
 
     def reindex(self) -> ReindexResult:
@@ -437,6 +509,44 @@ class Library:
         }
         with atomic_file(self.index_path, force=True) as tmp:
             tmp.write_text(json.dumps(index, indent=1, allow_nan=False) + "\n")
+
+
+def _absolute(section: dict, root: Path, status) -> str | None:
+    if status is not None and status.path is not None:
+        return os.path.realpath(status.path)
+    if isinstance(section.get("library_path"), str):
+        return os.path.abspath(root / section["library_path"])
+    return section.get("path")
+
+
+def _repoint_copy(entry: Entry, root: Path, tmp: Path, dest: Path, statuses: dict) -> None:
+    """Name the source (and plate) of an exported copy where they are now, absolutely."""
+    from .sources import entry_locations
+
+    sections = entry_locations(entry)
+    if not sections:
+        return
+    places = {role: _absolute(sec, Path(root), statuses.get(role)) for role, sec in sections.items()}
+    report_file = tmp / "report.json"
+    if "report" in entry.files and report_file.is_file() and not report_file.is_symlink():
+        from ..report import relative_source
+
+        report = json.loads(report_file.read_text(encoding="utf-8"))
+        src = report.get("source") if isinstance(report.get("source"), dict) else None
+        if src is not None and places.get("source"):
+            src["path"] = places["source"]
+            src["relative_path"] = relative_source(places["source"], dest)
+        params = report.get("params") if isinstance(report.get("params"), dict) else None
+        if params is not None and places.get("background"):
+            params["background_path"] = places["background"]
+        report_file.write_text(json.dumps(report, indent=1, allow_nan=False) + "\n", encoding="utf-8")
+    data = json.loads((tmp / ENTRY_FILE).read_text(encoding="utf-8"))
+    for role, place in places.items():
+        section = data.get(role)
+        if isinstance(section, dict) and place:
+            section.pop("library_path", None)
+            section["path"] = place
+    (tmp / ENTRY_FILE).write_text(json.dumps(data, indent=1, allow_nan=False) + "\n", encoding="utf-8")
 
 
 def _staging_alive(folder: Path) -> bool:
