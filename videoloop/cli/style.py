@@ -376,7 +376,6 @@ def list_(library: Path | None, as_json: bool) -> None:
         return
     if not items:
         click.echo(f"no style presets in {styles_dir(library)}")
-        return
     for i in items:
         if i.error:
             click.echo(f"{i.name:<16} DAMAGED: {i.error}")
@@ -384,3 +383,12 @@ def list_(library: Path | None, as_json: bool) -> None:
             click.echo(
                 f"{i.name:<16} timing x{i.timing_ratio:.3f}  {i.channels:3d} maps  from {i.learned_from}"
             )
+    from .style_modify import procedural_lines
+
+    for line in procedural_lines():
+        click.echo(line)
+
+
+from .style_modify import modify as _modify  # noqa: E402
+
+style.add_command(_modify)

@@ -106,7 +106,10 @@ class Recipe:
         parts = []
         for c in self.letters:
             kind, what = MODIFICATIONS[c]
-            parts.append(f"{what.replace('_', ' ')} {'paths' if kind == 'paths' else ''}".strip())
+            words = {"accel": "added acceleration", "constant": "constant speed"}.get(
+                what, what.replace("_", " ")
+            )
+            parts.append(f"{words} paths" if kind == "paths" else words)
         return ", ".join(parts)
 
 
