@@ -25,6 +25,32 @@ def mocap() -> None:
     """Motion capture (BVH): information, gait analysis, rendering."""
 
 
+def _joint_map_option(f):
+    return click.option(
+        "--joint-map",
+        "joint_map",
+        type=click.Path(path_type=Path),
+        default=None,
+        help="JSON file from role to joint name (hips, head, left_foot, left_upper_arm, spine: [...], ...) "
+        "for skeletons named some other way; roles it leaves out are found as usual.",
+    )(f)
+
+
+def _load(bvh: Path, joint_map: Path | None):
+    """The motion and its body map; a skeleton that is not a recognised biped is 'input unreadable'."""
+    from ..errors import InputUnreadable
+    from ..mocap import read_bvh
+    from ..mocap.body import find_body
+    from ..mocap.skeletons import SkeletonUnrecognised, load_joint_map
+
+    jm = None if joint_map is None else load_joint_map(joint_map)
+    m = read_bvh(bvh)
+    try:
+        return m, find_body(m.skeleton, joint_map=jm)
+    except SkeletonUnrecognised as err:
+        raise InputUnreadable(bvh, str(err)) from err
+
+
 def _size(ctx, param, value):
     if value is None:
         return None
@@ -54,16 +80,27 @@ def _steps_json(gait) -> list[dict]:
 Examples:
   videoloop mocap info walk.bvh
   videoloop mocap info walk.bvh --json
+  videoloop mocap info odd_names.bvh --joint-map joints.json
 """
 )
 @click.argument("bvh", type=click.Path(path_type=Path))
+@_joint_map_option
 @json_option
-def info(bvh: Path, as_json: bool) -> None:
-    """Skeleton, channels, timing and measurements of a BVH file."""
-    from ..mocap import read_bvh
-    from ..mocap.body import find_body, measure
+def info(bvh: Path, joint_map: Path | None, as_json: bool) -> None:
+    """Skeleton, channels, timing, measurements, units and joint roles of a BVH file."""
+    from ..errors import InputUnreadable
+    from ..mocap.body import body_roles, measure
 
-    m = read_bvh(bvh)
+    try:
+        m, body = _load(bvh, joint_map)
+    except InputUnreadable as err:
+        if "not a biped skeleton" not in str(err):
+            raise
+        m, body, note = None, None, str(err).removeprefix(f"{bvh}: ")
+    if m is None:
+        from ..mocap import read_bvh
+
+        m = read_bvh(bvh)
     sk = m.skeleton
     out = {
         "path": str(bvh),
@@ -76,14 +113,18 @@ def info(bvh: Path, as_json: bool) -> None:
         "joint_names": list(sk.names),
         "rotation_orders": sorted({o for o in (sk.rotation_order(j) for j in range(sk.n_joints)) if o}),
     }
-    try:
-        body = find_body(sk)
+    if body is not None:
         meas = measure(m, body=body)
-        out["measurements_units"] = {k: round(v, 3) for k, v in vars(meas).items()}
+        out["measurements_units"] = {
+            k: round(v, 3) for k, v in vars(meas).items() if k not in ("units", "metres_per_unit")
+        }
+        out["units"] = meas.units
+        out["metres_per_unit"] = round(meas.metres_per_unit, 5)
         out["hips"] = sk.names[body.hips]
-    except ValueError as err:
+        out["roles"] = {role: sk.names[j] for j, role in sorted(body_roles(body).items())}
+    else:
         out["measurements_units"] = None
-        out["note"] = f"not a humanoid skeleton: {err}"
+        out["note"] = note
     if as_json:
         click.echo(json.dumps(out, indent=1))
         return
@@ -94,9 +135,21 @@ def info(bvh: Path, as_json: bool) -> None:
     click.echo(f"rotation orders: {', '.join(out['rotation_orders']) or 'none'}")
     if out["measurements_units"]:
         mm = out["measurements_units"]
+        unit = {"cmu": "CMU units of 1/0.45 in", "unknown": "file units, unit unknown"}.get(
+            out["units"], out["units"]
+        )
         click.echo(
             f"hips {out['hips']}; leg {mm['leg_length']:.1f}, arm {mm['arm_length']:.1f}, "
-            f"hip width {mm['hip_width']:.1f}, shoulder width {mm['shoulder_width']:.1f} (file units)"
+            f"hip width {mm['hip_width']:.1f}, shoulder width {mm['shoulder_width']:.1f}, "
+            f"height {mm['height']:.1f} ({unit}; about {out['metres_per_unit']:.4g} m each)"
+        )
+        r = out["roles"]
+        click.echo(
+            "legs "
+            + ", ".join(r.get(f"left_{k}", "-") for k in ("upper_leg", "lower_leg", "foot", "toe"))
+            + "; arms "
+            + ", ".join(r.get(f"left_{k}", "-") for k in ("clavicle", "upper_arm", "lower_arm", "hand"))
+            + f"; head {r['head']} (left side shown)"
         )
     else:
         click.echo(out["note"])
@@ -116,15 +169,21 @@ Examples:
     show_default=True,
     help="Also find the seamless cycle with the video-looping selection.",
 )
+@_joint_map_option
 @json_option
-def gait(bvh: Path, cycle: bool, as_json: bool) -> None:
-    """Foot contacts, steps and their key poses (contact, down, passing, up), and the cycle."""
-    from ..errors import NoLoopFound
-    from ..mocap import read_bvh
-    from ..mocap.gait import analyse_gait, walk_cycle
+def gait(bvh: Path, cycle: bool, joint_map: Path | None, as_json: bool) -> None:
+    """Foot contacts, steps and their key poses (contact, down, passing, up), and the cycle.
 
-    m = read_bvh(bvh)
-    g = analyse_gait(m)
+    The cycle is sought in the steady walking part (no start, stop or poses)
+    at about 30 fps; the table marks the steady steps with '*'.
+    """
+    from ..errors import NoLoopFound
+    from ..mocap.gait import analyse_gait, walk_cycle
+    from ..mocap.walking import steady_walk
+
+    m, body = _load(bvh, joint_map)
+    g = analyse_gait(m, body=body)
+    steady = steady_walk(m, g, body=body)
     out = {
         "path": str(bvh),
         "fps": m.fps,
@@ -132,10 +191,19 @@ def gait(bvh: Path, cycle: bool, as_json: bool) -> None:
         "steps": _steps_json(g),
         "step_frames": None if g.step_frames != g.step_frames else g.step_frames,
         "stride_frames": None if g.stride_frames != g.stride_frames else g.stride_frames,
+        "steady": None
+        if steady is None
+        else {
+            "start": steady.start,
+            "stop": steady.stop,
+            "steps": len(steady.steps),
+            "step_frames": steady.step_frames,
+            "stride_frames": steady.stride_frames,
+        },
     }
     if cycle:
         try:
-            sel = walk_cycle(m, gait=g)
+            sel = walk_cycle(m, gait=g, body=body, steady=steady)
             out["cycle"] = None if sel.best is None else {**sel.best.as_dict(m.fps), "good": bool(sel.good)}
         except NoLoopFound as err:
             out["cycle"] = {"error": str(err)}
@@ -144,8 +212,17 @@ def gait(bvh: Path, cycle: bool, as_json: bool) -> None:
         return
     click.echo(f"{bvh}: {len(g.steps)} steps, median {out['step_frames']} frames per step")
     click.echo("  foot   contact  down  passing   up   end")
+    steady_steps = set() if steady is None else {(s.contact, s.end) for s in steady.steps}
     for s in g.steps:
-        click.echo(f"  {s.foot:<6} {s.contact:7d} {s.down:5d} {s.passing:8d} {s.up:4d} {s.end:5d}")
+        mark = "*" if (s.contact, s.end) in steady_steps else " "
+        click.echo(f"{mark} {s.foot:<6} {s.contact:7d} {s.down:5d} {s.passing:8d} {s.up:4d} {s.end:5d}")
+    if steady is not None:
+        click.echo(
+            f"steady walking: frames {steady.start}..{steady.stop} ({len(steady.steps)} steps, "
+            f"stride {steady.stride_frames:g} frames)"
+        )
+    else:
+        click.echo("steady walking: none found (fewer than 3 regular steps in a row)")
     c = out.get("cycle")
     if c and "error" not in c:
         click.echo(
@@ -181,17 +258,31 @@ Examples:
     show_default=True,
     help="fixed: the figure crosses the view; follow: the camera follows the hips (walk in place).",
 )
-@click.option("--size", callback=_size, default="640x480", show_default=True, help="Frame size WIDTHxHEIGHT.")
+@click.option(
+    "--size",
+    callback=_size,
+    default=None,
+    help="Frame size WIDTHxHEIGHT. Default: 640x480 for --camera follow; for fixed, 480 high and as "
+    "wide as the walk's extent needs for the figure to fill the height.",
+)
+@_joint_map_option
 @force_option
 @json_option
 @quiet_option
 def render(
-    bvh: Path, output: Path, background: str, camera: str, size, force: bool, as_json: bool, quiet: bool
+    bvh: Path,
+    output: Path,
+    background: str,
+    camera: str,
+    size,
+    joint_map: Path | None,
+    force: bool,
+    as_json: bool,
+    quiet: bool,
 ) -> None:
     """Draw a BVH walk as a shaded figure seen from the side."""
     from ..fsutil import check_writable_target
-    from ..mocap import read_bvh
-    from ..mocap.render import RenderConfig, write_render
+    from ..mocap.render import RenderConfig, fixed_frame_size, write_render
 
     if background not in ("green", "transparent") and not re.fullmatch(
         r"#[0-9a-fA-F]{3}([0-9a-fA-F]{3})?", background
@@ -205,12 +296,19 @@ def render(
             param_hint="--background",
         )
     check_writable_target(output, force=force)
-    m = read_bvh(bvh)
+    m, body = _load(bvh, joint_map)
+    if size is None:
+        size = fixed_frame_size(m, body=body) if camera == "fixed" else (640, 480)
     w, h = size
     if not quiet:
         click.echo(f"rendering {m.n_frames} frames at {w}x{h}...", err=True)
     result = write_render(
-        m, output, config=RenderConfig(width=w, height=h, camera=camera), background=background, force=force
+        m,
+        output,
+        config=RenderConfig(width=w, height=h, camera=camera),
+        background=background,
+        force=force,
+        body=body,
     )
     out = {
         "path": str(output),

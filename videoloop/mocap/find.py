@@ -64,27 +64,43 @@ class MocapLoopResult:
         return [] if self.loop is None else list(range(self.loop.start, self.loop.stop + 1))
 
 
-def find_mocap_loop(path, config: LoopConfig | None = None, *, filter_m: int = 2) -> MocapLoopResult:
+def find_mocap_loop(
+    path, config: LoopConfig | None = None, *, filter_m: int = 2, joint_map=None
+) -> MocapLoopResult:
     """Find the walk's cycle in a BVH file.
 
     Pose features tell the left leg from the right, so the first repeat is the
     stride itself (``gait='any'``); when foot contacts are found the length is
-    held to 0.8-1.25 strides unless ``config`` gives limits.
+    held to 0.8-1.25 strides unless ``config`` gives limits. The cycle is
+    sought in the steady walking part at about 30 fps
+    (:func:`~videoloop.mocap.gait.walk_cycle`); ``joint_map`` (a
+    :class:`~videoloop.mocap.skeletons.JointMap`) names joints the skeleton
+    families do not.
 
     Raises
     ------
     InputUnreadable
-        A malformed BVH file.
+        A malformed BVH file, or a skeleton whose biped joints cannot be found.
     """
+    from ..errors import InputUnreadable
+    from .body import find_body
+    from .skeletons import SkeletonUnrecognised
+    from .walking import steady_walk
+
     config = LoopConfig() if config is None else config
     motion = read_bvh(path)
-    gait = analyse_gait(motion)
-    sel = walk_cycle(motion, gait=gait, config=config, m=filter_m)
+    try:
+        body = find_body(motion.skeleton, joint_map=joint_map)
+    except SkeletonUnrecognised as err:
+        raise InputUnreadable(path, str(err)) from err
+    gait = analyse_gait(motion, body=body)
+    steady = steady_walk(motion, gait, body=body)
+    sel = walk_cycle(motion, gait=gait, config=config, m=filter_m, body=body, steady=steady)
     cfg = dataclasses.replace(
         config, gait="any", min_length=sel.length_limits[0], max_length=sel.length_limits[1]
     )
-    dp = filter_diagonals(distance_matrix(pose_features(motion)), m=filter_m)
-    stride = float(gait.stride_frames)
+    dp = filter_diagonals(distance_matrix(pose_features(motion, body=body)), m=filter_m)
+    stride = float(steady.stride_frames if steady is not None else gait.stride_frames)
     return MocapLoopResult(str(Path(path).resolve()), motion, sel.best, sel.good, sel, dp, stride, cfg)
 
 

@@ -54,11 +54,17 @@ class GaitConfig:
         (horizontally).
     min_run_s : float
         Contacts and gaps shorter than this (seconds) are removed.
+    strike_speed_tol : float
+        The heel strike (the key pose *contact*) is the first frame before a
+        foot is planted from which its ankle stays within ``height_tol`` of
+        its lowest height and slower than this many leg lengths per second:
+        the heel is down and the foot slowing, before it is flat and still.
     """
 
     height_tol: float = 0.04
     speed_tol: float = 0.35
     min_run_s: float = 0.07
+    strike_speed_tol: float = 1.5
 
 
 @dataclass(frozen=True, eq=False)
@@ -112,7 +118,9 @@ class Gait:
     step_frames : float
         Median step duration, frames (nan when no step).
     stride_frames : float
-        Twice ``step_frames``: the expected cycle length.
+        The expected cycle length: the median time from one foot's strike to
+        its next over two steps in a row (twice ``step_frames`` when no two
+        steps follow each other).
     """
 
     contacts: FootContacts
@@ -185,17 +193,42 @@ def foot_contacts(
     return FootContacts(left=out["left"], right=out["right"])
 
 
+def _heel_strikes(P, body, contacts, side, *, leg, fps, config) -> np.ndarray:
+    """Heel strike of each contact of ``side``: back from the planted frame while the ankle is
+    down (within ``height_tol``) and slowing (below ``strike_speed_tol``), not into the swing."""
+    c = contacts.left if side == "left" else contacts.right
+    ankle = (body.left_leg if side == "left" else body.right_leg).foot
+    h = P[:, ankle, UP_AXIS]
+    low = np.percentile(h, 5)
+    horiz = np.delete(P[:, ankle], UP_AXIS, axis=1)
+    speed = np.linalg.norm(np.gradient(horiz, axis=0), axis=1) * fps if len(P) > 1 else np.zeros(len(P))
+    near = (h - low < config.height_tol * leg) & (speed < config.strike_speed_tol * leg)
+    out = []
+    limit = int(round(0.25 * fps))  # a heel is down for a quarter second at most before the foot is flat
+    for s in contacts.strikes(side):
+        f = int(s)
+        while f - 1 >= 0 and s - (f - 1) <= limit and near[f - 1] and not c[f - 1]:
+            f -= 1
+        out.append(f)
+    return np.array(out, dtype=int)
+
+
 def find_steps(
     motion: Motion,
     contacts: FootContacts,
     *,
     body: BodyMap | None = None,
     positions: np.ndarray | None = None,
+    config: GaitConfig = GaitConfig(),
 ) -> tuple[Step, ...]:
     """The steps of a walk and their key poses.
 
     Steps run from one heel strike to the next strike of the other foot;
-    strikes of the same foot in a row (a shuffle) end no step.
+    strikes of the same foot in a row (a shuffle) end no step. The key poses
+    of a step from ``contact`` (the heel strike, see
+    :attr:`GaitConfig.strike_speed_tol`) to ``end``: ``passing``, where the
+    swing foot passes the planted one; ``down``, the lowest hips point after
+    contact and before passing; ``up``, the highest between passing and end.
 
     Returns
     -------
@@ -204,9 +237,13 @@ def find_steps(
     """
     body = body or find_body(motion.skeleton)
     P = forward_kinematics(motion).positions if positions is None else positions
+    leg = measure(motion, body=body).leg_length
     strikes = sorted(
-        [(int(f), "left") for f in contacts.strikes("left")]
-        + [(int(f), "right") for f in contacts.strikes("right")]
+        [
+            (int(f), side)
+            for side in ("left", "right")
+            for f in _heel_strikes(P, body, contacts, side, leg=leg, fps=motion.fps, config=config)
+        ]
     )
     hips_h = P[:, body.hips, UP_AXIS]
     steps = []
@@ -223,10 +260,9 @@ def find_steps(
             passing = c + k + (1 if abs(ahead[k + 1]) < abs(ahead[k]) else 0)
         else:
             passing = c + int(np.argmin(np.abs(ahead)))
-        passing = int(min(max(passing, c + 1), e - 1))
-        down = c + int(np.argmin(hips_h[c : passing + 1]))
-        up = passing + int(np.argmax(hips_h[passing : e + 1]))
-        up = min(up, e - 1)
+        passing = int(min(max(passing, c + 2), e - 1))
+        down = c + 1 + int(np.argmin(hips_h[c + 1 : passing]))
+        up = passing + int(np.argmax(hips_h[passing:e]))
         steps.append(Step(foot=foot, contact=c, down=down, passing=passing, up=up, end=e))
     return tuple(steps)
 
@@ -239,14 +275,22 @@ def analyse_gait(motion: Motion, *, config: GaitConfig = GaitConfig(), body: Bod
     >>> from videoloop.mocap.synth import synthetic_walk
     >>> g = analyse_gait(synthetic_walk(n_strides=3, stride_frames=40).motion)
     >>> [s.key_frames() for s in g.steps[:2]], g.stride_frames
-    ([(20, 25, 32, 36), (40, 45, 52, 56)], 40.0)
+    ([(19, 25, 32, 36), (39, 45, 52, 56)], 40.0)
     """
     body = body or find_body(motion.skeleton)
     P = forward_kinematics(motion).positions
     contacts = foot_contacts(motion, config=config, body=body, positions=P)
-    steps = find_steps(motion, contacts, body=body, positions=P)
+    steps = find_steps(motion, contacts, body=body, positions=P, config=config)
     step_frames = float(np.median([s.frames for s in steps])) if steps else float("nan")
-    return Gait(contacts=contacts, steps=steps, step_frames=step_frames, stride_frames=2 * step_frames)
+    return Gait(
+        contacts=contacts, steps=steps, step_frames=step_frames, stride_frames=_stride(steps, step_frames)
+    )
+
+
+def _stride(steps, step_frames: float) -> float:
+    """Median strike-to-strike time of one foot over two steps in a row (twice the step when none)."""
+    strides = [b.end - a.contact for a, b in zip(steps, steps[1:]) if a.end == b.contact]
+    return float(np.median(strides)) if strides else 2 * step_frames
 
 
 def walk_cycle(
@@ -257,17 +301,39 @@ def walk_cycle(
     gait: Gait | None = None,
     config=None,
     m: int = 2,
+    body: BodyMap | None = None,
+    steady="auto",
+    walk_config=None,
 ):
     """The walk's seamless cycle, chosen by the video-looping selection on pose features.
 
+    The search is limited to the steady walking part
+    (:func:`~videoloop.mocap.walking.steady_walk`: no start, stop or poses
+    around it) when one is found, and runs at an analysis rate near 30 fps
+    (every k-th frame of a 120 fps capture; the loop is mapped back to the
+    file's frames, see :func:`~videoloop.mocap.walking.selection_at_full_rate`).
     When no limits are given and steps are found, the cycle is held to
-    0.8 .. 1.25 times the stride (two steps), so that a half cycle (one step,
-    legs swapped at the seam) cannot win. The selection runs with
-    ``LoopConfig(gait='any')``: unlike silhouettes, pose features tell the
-    legs apart, so the first repeat of the features is the stride itself.
+    0.8 .. 1.25 times the stride (of the steady part, else of all steps), so
+    that a half cycle (one step, legs swapped at the seam) cannot win. The
+    selection runs with ``LoopConfig(gait='any')``: unlike silhouettes, pose
+    features tell the legs apart, so the first repeat of the features is the
+    stride itself.
 
-    ``config`` (a :class:`~videoloop.loop.LoopConfig`) carries the user's
-    seam threshold, cycles and length limits; its gait is always ``'any'``.
+    Parameters
+    ----------
+    motion : Motion
+    min_length, max_length : int, optional
+        Length limits in the file's frames.
+    gait : Gait, optional
+    config : LoopConfig, optional
+        The user's seam threshold, cycles and length limits (file frames);
+        its gait is always ``'any'``.
+    m : int
+        Half-width of the diagonal filter, in analysis frames.
+    body : BodyMap, optional
+    steady : SteadyWalk or None or 'auto'
+        The part to search ('auto': found; None: the whole motion).
+    walk_config : WalkConfig, optional
 
     Returns
     -------
@@ -281,22 +347,44 @@ def walk_cycle(
         From the selection, when no candidate fits.
     """
     from ..loop import LoopConfig, best_loop_from_features
+    from .walking import WalkConfig, analysis_step, selection_at_full_rate, steady_walk
 
     config = config or LoopConfig()
+    walk_config = walk_config or WalkConfig()
+    body = body or find_body(motion.skeleton)
     if min_length is None and max_length is None:
         min_length, max_length = config.min_length, config.max_length
+    if steady == "auto" or (min_length is None and max_length is None):
+        gait = gait or analyse_gait(motion, body=body)
+    if steady == "auto":
+        steady = steady_walk(motion, gait, body=body, config=walk_config)
     if min_length is None and max_length is None:
-        gait = gait or analyse_gait(motion)
-        if np.isfinite(gait.stride_frames):
-            min_length = max(2, int(np.floor(0.8 * gait.stride_frames)))
-            max_length = int(np.ceil(1.25 * gait.stride_frames))
+        stride = steady.stride_frames if steady is not None else gait.stride_frames
+        if np.isfinite(stride):
+            min_length = max(2, int(np.floor(0.8 * stride)))
+            max_length = int(np.ceil(1.25 * stride))
+    k = analysis_step(motion.fps, config=walk_config)
+    features = pose_features(motion, body=body)
+    usable = None if steady is None else steady.mask(motion.n_frames)
+    if k > 1:
+        features = features[::k]
+        usable = None if usable is None else usable[::k]
+        min_length = None if min_length is None else max(2, int(np.floor(min_length / k)))
+        max_length = None if max_length is None else max(2, int(np.ceil(max_length / k)))
+        config = dataclasses.replace(
+            config,
+            min_length=None if config.min_length is None else max(2, config.min_length // k),
+            max_length=None if config.max_length is None else max(2, -(-config.max_length // k)),
+        )
     # pose features tell the left leg from the right, so the first repeat already is the
     # stride: the selection must not double it as it does for silhouettes (gait='biped')
-    return best_loop_from_features(
-        pose_features(motion),
-        fps=motion.fps,
+    sel = best_loop_from_features(
+        features,
+        fps=motion.fps / k,
         min_length=min_length,
         max_length=max_length,
+        usable=usable,
         m=m,
         config=dataclasses.replace(config, gait="any"),
     )
+    return selection_at_full_rate(sel, k)

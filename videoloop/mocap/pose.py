@@ -31,6 +31,7 @@ __all__ = [
     "to_body_frame",
     "body_positions",
     "pose_features",
+    "feature_joints",
     "mean_posture",
     "posture_gap",
 ]
@@ -156,11 +157,21 @@ def body_positions(
     return to_body_frame(P - P[:, body.hips : body.hips + 1], fwd)
 
 
+def feature_joints(body: BodyMap) -> list[int]:
+    """The joints pose features describe: every joint with a role but the hips, in file order."""
+    from .body import body_roles
+
+    return sorted(j for j in body_roles(body) if j != body.hips)
+
+
 def pose_features(motion: Motion, *, body: BodyMap | None = None, velocity_s: float = 0.1) -> np.ndarray:
     """Per-frame pose vectors for the similarity engine.
 
-    Each frame's vector holds every joint below the hips relative to the
-    hips in the body frame, the hips' height above its median, and the
+    Each frame's vector holds the joints with a role below the hips
+    (:func:`feature_joints`: spine, neck, head, legs, arms; not fingers, end
+    joints or CMU's zero-length ``LHipJoint``, so that skeletons of
+    different families give comparable vectors) relative to the hips in the
+    body frame, the hips' height above its median, and the
     velocities of all of these plus the hips' horizontal velocity in the body
     frame. Lengths are divided by the leg length, and velocities multiplied
     by ``velocity_s`` (a displacement over that many seconds), so one vector
@@ -176,7 +187,7 @@ def pose_features(motion: Motion, *, body: BodyMap | None = None, velocity_s: fl
     Returns
     -------
     (T, d) ndarray of float32
-        ``d = 2 * (3 * J_body + 1) + 3`` with ``J_body`` the joints below the hips.
+        ``d = 2 * (3 * J_body + 1) + 3`` with ``J_body`` the :func:`feature_joints`.
 
     Examples
     --------
@@ -193,7 +204,7 @@ def pose_features(motion: Motion, *, body: BodyMap | None = None, velocity_s: fl
     P = fk.positions
     scale = measure(motion, body=body).leg_length
     fwd = facing(P, body, fps=motion.fps)
-    joints = [j for j in motion.skeleton.descendants(body.hips) if j != body.hips]
+    joints = feature_joints(body)
     rel = to_body_frame(P[:, joints] - P[:, body.hips : body.hips + 1], fwd) / scale
     hips = P[:, body.hips]
     height = (hips[:, UP_AXIS] - np.median(hips[:, UP_AXIS]))[:, None] / scale

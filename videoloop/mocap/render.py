@@ -9,7 +9,9 @@ Frames are straight-alpha RGBA on a transparent background; the export code
 (:func:`videoloop.export.write_movie`, ``write_gif``, ``write_frames``,
 ``render_plate``) lays them on a green screen or keeps the alpha.
 
-Camera ``'fixed'`` frames the whole walk, so the figure crosses the view;
+Camera ``'fixed'`` frames the whole walk, centred, so the figure crosses the
+view (:func:`fixed_frame_size` gives the frame width at which the figure is
+as tall as the frame allows);
 ``'follow'`` keeps the hips at the centre (the figure walks in place, as the
 video pipeline's aligned crops do).
 """
@@ -29,7 +31,15 @@ from .conventions import UP_AXIS
 from .motion import Motion, forward_kinematics
 from .pose import travel_direction
 
-__all__ = ["RenderConfig", "RenderLayout", "render_layout", "render_rgba", "write_render", "GREEN_SCREEN"]
+__all__ = [
+    "RenderConfig",
+    "RenderLayout",
+    "render_layout",
+    "render_rgba",
+    "write_render",
+    "fixed_frame_size",
+    "GREEN_SCREEN",
+]
 
 #: The chroma-key green the figure is laid on for ``background='green'``.
 GREEN_SCREEN = "#00b140"
@@ -164,6 +174,10 @@ def render_layout(
     if config.scale is not None:
         scale = config.scale
     ground_line = int(round(H - m))
+    if config.camera == "fixed":
+        # the walk's extent centred in the frame (a frame wider than the walk leaves room at the sides,
+        # a narrower one above and below)
+        ground_line = int(round(0.5 * (H + (top - ground) * scale)))
     layout = RenderLayout(
         screen=np.zeros(P.shape[:2] + (2,)),
         depth=depth,
@@ -177,6 +191,45 @@ def render_layout(
     )
     object.__setattr__(layout, "screen", layout.project(P))
     return layout
+
+
+def fixed_frame_size(
+    motion: Motion,
+    *,
+    height: int = 480,
+    max_width: int = 4096,
+    config: RenderConfig | None = None,
+    body: BodyMap | None = None,
+) -> tuple[int, int]:
+    """The frame size ``(width, height)`` that frames the whole walk for the fixed camera.
+
+    The height is given; the width follows the walk's extent along its
+    direction, so the figure is drawn as large as with the follow camera
+    (its height fills the frame but for the margins). Even sizes, at least
+    4:3 wide; a walk too long for ``max_width`` gets ``max_width`` (and a
+    smaller figure).
+
+    Examples
+    --------
+    >>> from videoloop.mocap.synth import synthetic_walk
+    >>> fixed_frame_size(synthetic_walk(n_strides=4).motion)
+    (782, 480)
+    """
+    config = config or RenderConfig(height=height, camera="fixed")
+    body = body or find_body(motion.skeleton)
+    P = forward_kinematics(motion).positions
+    fwd = travel_direction(P, body)
+    figure = P[:, motion.skeleton.descendants(body.hips)]
+    sx, sy = figure @ fwd, figure[..., UP_AXIS]
+    leg = measure(motion, body=body).leg_length
+    ground = float(np.percentile(sy.min(axis=1), 2))
+    pad = 0.6 * config.thickness * leg
+    tall = float(sy.max()) + 0.25 * leg - ground + pad
+    m = config.margin * height
+    scale = (height - 2 * m) / max(tall, 1e-9)
+    width = (float(sx.max() - sx.min()) + 2 * pad) * scale + 2 * m
+    width = int(min(max_width, max(np.ceil(height * 4 / 3), np.ceil(width))))
+    return width + (width % 2), height + (height % 2)
 
 
 def _bones(motion: Motion, body: BodyMap):
@@ -306,12 +359,15 @@ def write_render(
     background: str = "green",
     force: bool = False,
     crf: int | None = None,
+    body: BodyMap | None = None,
 ):
     """Render a walk to a movie, a GIF or a folder of PNG frames.
 
     Parameters
     ----------
     motion : Motion
+    body : BodyMap, optional
+        The skeleton's roles (default: found).
     dest : str or Path
         ``.mp4`` (H.264, yuv420p; green only), ``.webm`` (VP9, with alpha when
         transparent), ``.mov`` (ProRes 4444), ``.gif``, or a folder (no
@@ -335,7 +391,7 @@ def write_render(
 
     dest = Path(dest)
     bg = GREEN_SCREEN if background == "green" else background
-    body = find_body(motion.skeleton)
+    body = body or find_body(motion.skeleton)
     P = forward_kinematics(motion).positions
     layout = render_layout(motion, config=config, body=body, positions=P)
     frames = render_rgba(motion, config=config, layout=layout, body=body)

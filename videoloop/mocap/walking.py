@@ -1,0 +1,235 @@
+"""The steady part of a walk, and the analysis rate of a high-frame-rate capture.
+
+A capture such as CMU's 131_01 starts standing, walks a few strides, stops
+and strikes poses. The cycle of the walk is only in the walking, so
+:func:`steady_walk` finds the longest run of regular, alternating steps
+(each a real step: the feet apart at the strike by
+:attr:`WalkConfig.min_step_legs` leg lengths, each step lasting about as long
+as the run's median), and the cycle is sought there only.
+
+At 120 fps consecutive poses are four times closer than at 30 fps, so a seam
+ratio (the seam's jump over an ordinary frame-to-frame step) would be four
+times harsher for the same jump. The cycle is therefore chosen at an
+*analysis rate* near :attr:`WalkConfig.analysis_fps` (every k-th frame, k =
+round(fps / 30)) and mapped back to the file's frames
+(:func:`selection_at_full_rate`): the seam ratio compares the seam with the
+motion over one analysis frame (1/30 s).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+import numpy as np
+
+from .body import BodyMap, find_body, measure
+from .conventions import UP_AXIS
+from .motion import Motion, forward_kinematics
+
+__all__ = ["WalkConfig", "SteadyWalk", "steady_walk", "analysis_step", "selection_at_full_rate"]
+
+
+@dataclass(frozen=True)
+class WalkConfig:
+    """What counts as steady walking, and the analysis rate.
+
+    Parameters
+    ----------
+    min_step_s, max_step_s : float
+        A step (strike to the other foot's strike) lasts this long (seconds).
+    min_step_legs : float
+        At the strike the two ankles are at least this many leg lengths apart
+        (horizontally): a step, not a shuffle or a pose.
+    regularity : float
+        In a run of steady steps, every step lasts between ``1 / regularity``
+        and ``regularity`` times the run's median step.
+    min_steps : int
+        A steady walk has at least this many steps.
+    analysis_fps : float
+        Captures faster than 1.5 times this are analysed at about this rate.
+    """
+
+    min_step_s: float = 0.2
+    max_step_s: float = 1.5
+    min_step_legs: float = 0.3
+    regularity: float = 1.4
+    min_steps: int = 3
+    analysis_fps: float = 30.0
+
+    def __post_init__(self):
+        if not 0 < self.min_step_s < self.max_step_s:
+            raise ValueError(
+                f"need 0 < min_step_s < max_step_s, got {self.min_step_s!r}, {self.max_step_s!r}"
+            )
+        if not self.regularity > 1:
+            raise ValueError(f"regularity must be > 1, got {self.regularity!r}")
+        if self.min_steps < 2:
+            raise ValueError(f"min_steps must be >= 2, got {self.min_steps!r}")
+        if not self.analysis_fps > 0:
+            raise ValueError(f"analysis_fps must be positive, got {self.analysis_fps!r}")
+
+
+@dataclass(frozen=True)
+class SteadyWalk:
+    """The steady walking part of a motion.
+
+    Parameters
+    ----------
+    start, stop : int
+        First and last frame (inclusive): the first step's strike and the
+        last step's end.
+    steps : tuple of Step
+    step_frames : float
+        Median step duration in the run, frames.
+    stride_frames : float
+        Median strike-to-strike time of one foot over two steps, frames.
+    """
+
+    start: int
+    stop: int
+    steps: tuple
+    step_frames: float
+    stride_frames: float
+
+    def mask(self, n_frames: int) -> np.ndarray:
+        """``(n_frames,)`` bool: True from ``start`` to ``stop``."""
+        m = np.zeros(n_frames, dtype=bool)
+        m[self.start : self.stop + 1] = True
+        return m
+
+
+def _is_step(s, P, body, *, leg, fps, config) -> bool:
+    if not config.min_step_s * fps <= s.frames <= config.max_step_s * fps:
+        return False
+    gap = P[s.contact, body.left_leg.foot] - P[s.contact, body.right_leg.foot]
+    gap[UP_AXIS] = 0.0
+    return float(np.linalg.norm(gap)) >= config.min_step_legs * leg
+
+
+def steady_walk(
+    motion: Motion,
+    gait,
+    *,
+    body: BodyMap | None = None,
+    positions: np.ndarray | None = None,
+    config: WalkConfig = WalkConfig(),
+) -> SteadyWalk | None:
+    """The longest run of regular alternating steps (see the module docstring), or None.
+
+    Parameters
+    ----------
+    motion : Motion
+    gait : Gait
+        From :func:`~videoloop.mocap.gait.analyse_gait`.
+    body : BodyMap, optional
+    positions : (T, J, 3) ndarray, optional
+    config : WalkConfig
+
+    Examples
+    --------
+    >>> from videoloop.mocap.synth import synthetic_walk
+    >>> from videoloop.mocap.gait import analyse_gait
+    >>> m = synthetic_walk(n_strides=4, stride_frames=40).motion
+    >>> w = steady_walk(m, analyse_gait(m))
+    >>> w.start, w.stop, len(w.steps), w.stride_frames
+    (19, 139, 6, 40.0)
+    """
+    body = body or find_body(motion.skeleton)
+    P = forward_kinematics(motion).positions if positions is None else positions
+    leg = measure(motion, body=body).leg_length
+    good = [_is_step(s, P, body, leg=leg, fps=motion.fps, config=config) for s in gait.steps]
+    runs, cur = [], []
+    for s, ok in zip(gait.steps, good):
+        if ok and cur and cur[-1].end == s.contact and cur[-1].foot != s.foot:
+            cur.append(s)
+            continue
+        if cur:
+            runs.append(cur)
+        cur = [s] if ok else []
+    if cur:
+        runs.append(cur)
+    best = None
+    for run in runs:
+        for piece in _regular_pieces(run, config.regularity):
+            if len(piece) < config.min_steps:
+                continue
+            key = (len(piece), piece[-1].end - piece[0].contact)
+            if best is None or key > best[0]:
+                best = (key, piece)
+    if best is None:
+        return None
+    steps = tuple(best[1])
+    step_frames = float(np.median([s.frames for s in steps]))
+    strides = [b.end - a.contact for a, b in zip(steps, steps[1:])]
+    return SteadyWalk(
+        start=steps[0].contact,
+        stop=steps[-1].end,
+        steps=steps,
+        step_frames=step_frames,
+        stride_frames=float(np.median(strides)) if strides else 2 * step_frames,
+    )
+
+
+def _regular_pieces(run, regularity: float):
+    """Split a run where a step is far from the run's median duration (then recurse on the pieces)."""
+    med = float(np.median([s.frames for s in run]))
+    bad = [k for k, s in enumerate(run) if not med / regularity <= s.frames <= med * regularity]
+    if not bad:
+        yield run
+        return
+    edges = [-1, *bad, len(run)]
+    for a, b in zip(edges, edges[1:]):
+        piece = run[a + 1 : b]
+        if piece and len(piece) < len(run):
+            yield from _regular_pieces(piece, regularity)
+
+
+def analysis_step(fps: float, *, config: WalkConfig = WalkConfig()) -> int:
+    """Every how many frames the cycle search looks: ``round(fps / analysis_fps)``, 1 below 1.5x.
+
+    Examples
+    --------
+    >>> analysis_step(30.0), analysis_step(60.0), analysis_step(120.0), analysis_step(25.0)
+    (1, 2, 4, 1)
+    """
+    if fps < 1.5 * config.analysis_fps:
+        return 1
+    return max(1, int(round(fps / config.analysis_fps)))
+
+
+def _candidate(c, k: int):
+    return dataclasses.replace(c, start=c.start * k, stop=(c.stop + 1) * k - 1, length=c.length * k)
+
+
+def selection_at_full_rate(sel, k: int):
+    """A :class:`~videoloop.loop.Selection` made at every ``k``-th frame, in the file's frames.
+
+    A loop ``start..stop`` of the analysis frames becomes ``start*k ..
+    (stop+1)*k - 1``: it has ``k`` times the frames and the same seam (the
+    jump from file frame ``(stop+1)*k`` to ``start*k``). Costs and seam
+    ratios are those measured at the analysis rate.
+    """
+    if k == 1:
+        return sel
+    period = sel.period
+    if period is not None:
+        lags = np.arange((len(period.profile) - 1) * k + 1) / k
+        profile = np.interp(lags, np.arange(len(period.profile)), period.profile).astype(np.float32)
+        period = dataclasses.replace(
+            period,
+            period_frames=period.period_frames * k,
+            step_frames=None if period.step_frames is None else period.step_frames * k,
+            minima=tuple(m * k for m in period.minima),
+            profile=profile,
+            choice=f"at the analysis rate (every {k}th frame): {period.choice}; "
+            f"in file frames, a cycle of {period.period_frames * k}",
+        )
+    lo, hi = sel.length_limits
+    return dataclasses.replace(
+        sel,
+        best=None if sel.best is None else _candidate(sel.best, k),
+        alternatives=tuple(_candidate(c, k) for c in sel.alternatives),
+        period=period,
+        length_limits=(lo * k, hi * k),
+    )
