@@ -49,6 +49,12 @@ def _register() -> None:
     from . import style as _style
 
     cli.add_command(_style.style)
+    from .batch import batch as _batch
+
+    cli.add_command(_batch)
+    from . import survey as _survey
+
+    cli.add_command(_survey.survey)
 
 
 _register()
