@@ -64,6 +64,8 @@ class EmbedConfig:
     retime : bool
         Stretch time to the emotions' cadence and scale the travel to their
         step length (their average speed).
+    stride : bool or None
+        Scale the travel to the emotions' step length (default: as ``retime``).
     values : {'offset', 'emotion'}
         ``'offset'`` (default) adds each emotion's change from its own
         neutral walk to the target's key poses; ``'emotion'`` moves the
@@ -78,6 +80,7 @@ class EmbedConfig:
 
     strength: float = 1.0
     retime: bool = True
+    stride: bool | None = None
     values: str = "offset"
     start: int = 0
     end: int | None = None
@@ -306,7 +309,7 @@ def embed_proportional(
     d = dpos
     dht = np.stack([d[:, 0] * hw, d[:, 1] * ll, d[:, 2] * ll], axis=1)
     travel = np.zeros((T, 3))
-    if c.retime and abs(blend.stride_scale - 1.0) > 1e-12:
+    if (c.retime if c.stride is None else c.stride) and abs(blend.stride_scale - 1.0) > 1e-12:
         step_o = np.diff(frame.origin, axis=0) * env[1:, None]
         step_o[:, UP_AXIS] = 0.0
         travel[1:] = (blend.stride_scale - 1.0) * np.cumsum(step_o, axis=0)
