@@ -18,6 +18,7 @@ Examples:
   videoloop export walk.loop --plate --paper letter --orientation landscape --dpi 300
   videoloop export walk.loop --gif --every 3 --start-at contact --max-size 320
   videoloop export walk.loop --movie --repeat 4 --background '#202020'
+  videoloop export walk.loop --gif --movie --crossfade 4 --flip -o faced-right --force
   videoloop export walk.loop --movie --background transparent      # loop.webm with alpha
   videoloop export walk.loop --rotoscope -o ~/shots/walk --force
   videoloop export walk.loop --gif --source /new/place/clip.mp4    # the clip moved
@@ -66,6 +67,20 @@ def _background_option(help_text):
     default=1,
     show_default=True,
     help="Keep every K-th frame (a stylised cycle, played at fps/K).",
+)
+@click.option(
+    "--crossfade",
+    type=click.IntRange(min=0),
+    default=0,
+    show_default=True,
+    metavar="N",
+    help="GIF, movie and frames: blend the seam over N frames with the footage next to the loop "
+    "(the loop keeps its length).",
+)
+@click.option(
+    "--flip",
+    is_flag=True,
+    help="Mirror left to right (plates, GIF, movie, frames and their pivot, rotoscope).",
 )
 @_background_option(
     "Background of the plate, GIF and movie (frames and rotoscope keep alpha). "
@@ -157,6 +172,8 @@ def export(
     frames_,
     rotoscope,
     every,
+    crossfade,
+    flip,
     background,
     start_at,
     cols,
@@ -227,9 +244,22 @@ def export(
     report = load_report(loop_dir)
     progress = Progress(quiet=quiet or as_json)
     try:
-        result = export_loop(
-            report, output or loop_dir, config=config, source=source, force=force, progress=progress
-        )
+        if crossfade or flip:
+            from ..export.variants import VariantConfig, export_variant
+
+            result = export_variant(
+                report,
+                output or loop_dir,
+                config=config,
+                variant=VariantConfig(crossfade=crossfade, flip=flip),
+                source=source,
+                force=force,
+                progress=progress,
+            )
+        else:
+            result = export_loop(
+                report, output or loop_dir, config=config, source=source, force=force, progress=progress
+            )
     except ValueError as err:
         raise click.UsageError(str(err)) from err
     finally:
@@ -242,7 +272,18 @@ def export(
             f"{len(result.source_frames)} frames at {result.fps:.4g} fps, starting at source frame "
             f"{result.source_frames[0]} (loop position {result.start_position}){thinned}"
         )
+        variant = result.outputs.get("variant")
+        if variant and variant["crossfade"]:
+            click.echo(
+                f"seam crossfaded over {variant['crossfade']} frames with source frames "
+                f"{variant['blended_source_frames'][0]}..{variant['blended_source_frames'][-1]} "
+                f"({variant['side']} the loop) in {', '.join(variant['crossfaded'])}"
+            )
+        if variant and variant["flip"]:
+            click.echo("mirrored left to right")
         for name, out in result.outputs.items():
+            if name == "variant":
+                continue
             where = out.get("png") or out.get("path")
             extra = f", {out['size_bytes'] / 1024:.0f} KB" if "size_bytes" in out else ""
             size = f", {out['width']}x{out['height']}" if "width" in out else ""
