@@ -95,7 +95,10 @@ def build_config(
     tc = cfg.timing
     if timing is not None:
         mode, amount = timing
-        tc = TimingConfig(mode=mode) if amount is None else TimingConfig(mode=mode, amount=amount)
+        try:
+            tc = TimingConfig(mode=mode) if amount is None else TimingConfig(mode=mode, amount=amount)
+        except ValueError as err:
+            raise click.BadParameter(str(err), param_hint="--timing") from None
     extra = []
     for spec in postures:
         name, _, s = spec.partition("=")
