@@ -229,6 +229,8 @@ def test_damaged_presets_are_input_unreadable(tmp_path, elderly, damage, words):
 
 
 def test_a_preset_from_another_skeleton_warns(elderly):
+    import dataclasses
+
     from videoloop.mocap.motion import Skeleton
 
     n, _, p = elderly
@@ -236,5 +238,7 @@ def test_a_preset_from_another_skeleton_warns(elderly):
     offsets = np.array(sk.offsets)
     offsets[1:4] = offsets[1:4][:, [1, 0, 2]]  # the spine's bones along X instead of Y
     other = n.replace(skeleton=Skeleton(sk.names, sk.parents, offsets, sk.channels, sk.end_sites))
+    old = dataclasses.replace(p, roles={}, frames={}, measures={})  # a version 1 preset: no joint roles
     with pytest.warns(UserWarning, match="bones point elsewhere"):
-        embed(other, p, retime=False, feet=False)
+        embed(other, old, retime=False, feet=False)
+    embed(other, p, retime=False, feet=False)  # with roles it is applied by role: no warning

@@ -27,17 +27,30 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from ..mocap.body import BODY_PARTS, BodyMap, find_body
+from ..mocap.body import BODY_PARTS, BodyMap, body_roles, find_body, measure
 from ..mocap.feet import plant_feet
 from ..mocap.gait import Gait, Step, analyse_gait
-from ..mocap.motion import Motion, local_translations, resample_at
-from .space import TRANSLATION_AXES, compose, decompose, from_relative, relative_channels
+from ..mocap.motion import Motion, forward_kinematics, local_translations, resample_at
+from .space import TRANSLATION_AXES, compose, decompose, relative_channels
 from .transfer import TransferFunction
 
-__all__ = ["ChannelMap", "StylePreset", "learn", "embed", "pair_steps", "mix_ratio", "FORMAT", "VERSION"]
+__all__ = [
+    "ChannelMap",
+    "StylePreset",
+    "learn",
+    "embed",
+    "pair_steps",
+    "mix_ratio",
+    "joint_frames",
+    "FORMAT",
+    "VERSION",
+    "READABLE_VERSIONS",
+]
 
 FORMAT = "videoloop-style-preset"
-VERSION = 1
+VERSION = 2
+#: Preset versions this videoloop reads (1: no joint roles, own skeleton only).
+READABLE_VERSIONS = (1, 2)
 _AXES = ("x", "y", "z")
 
 
@@ -87,6 +100,18 @@ class StylePreset:
         The mean-filter strength the maps were built with.
     source : dict
         Provenance: the walks learned from, steps paired, licence.
+    roles : dict of str to str
+        Each mapped joint's role (:func:`~videoloop.mocap.body.body_roles`:
+        ``'hips'``, ``'spine.0'``, ``'left_upper_leg'``, ...), so the preset
+        applies to a skeleton of another family (empty in presets saved
+        before version 2, which apply only to their own skeleton).
+    frames : dict of str to (4,) ndarray
+        Each mapped joint's frame at the reference pose in the body's heading
+        frame (X left, Y up, Z forward), quaternion: what turns a rotation
+        of this joint into one of another skeleton's joint of the same role.
+    measures : dict
+        ``leg_length`` (file units) and ``frame_time_s`` of the neutral walk,
+        to rescale the hips' travel maps on another skeleton.
     """
 
     name: str
@@ -95,6 +120,9 @@ class StylePreset:
     timing_ratio: float
     strength: float = 0.0
     source: dict = field(default_factory=dict)
+    roles: dict = field(default_factory=dict)
+    frames: dict = field(default_factory=dict)
+    measures: dict = field(default_factory=dict)
 
     def __post_init__(self):
         if not self.name:
@@ -173,7 +201,8 @@ def _bone_directions(m: Motion) -> dict:
     return out
 
 
-def _check_skeleton(motion: Motion, preset: StylePreset) -> None:
+def _bones_differ(motion: Motion, preset: StylePreset) -> list[str]:
+    """Joints whose fixed bone points more than 30 degrees away from the preset's skeleton's."""
     bones = preset.source.get("bones") or {}
     off = _fixed_offsets(motion)
     bad = []
@@ -184,13 +213,100 @@ def _check_skeleton(motion: Motion, preset: StylePreset) -> None:
         cos = float(np.dot(o, d) / (np.linalg.norm(o) * max(np.linalg.norm(d), 1e-9)))
         if cos < np.cos(np.deg2rad(30)):
             bad.append(name)
+    return bad
+
+
+def _by_role(motion: Motion, preset: StylePreset) -> bool:
+    """Whether ``preset`` must be applied by joint role (another skeleton) rather than by name."""
+    names = set(motion.skeleton.names)
+    same = all(j in names for j in preset.joints) and not _bones_differ(motion, preset)
+    if same:
+        return False
+    if preset.roles and preset.frames:
+        return True
+    bad = _bones_differ(motion, preset)
     if bad:
         warnings.warn(
             f"style {preset.name!r} was learned on a skeleton whose bones point elsewhere ({', '.join(bad[:4])}"
-            f"{', ...' if len(bad) > 4 else ''}); its maps assume that skeleton's joint frames, so the result "
-            "will be wrong: learn the style on this skeleton",
+            f"{', ...' if len(bad) > 4 else ''}) and has no joint roles (an old preset); its maps assume "
+            "that skeleton's joint frames, so the result will be wrong: learn the style again",
             stacklevel=3,
         )
+    if not set(preset.reference) & names:
+        raise ValueError(
+            f"style {preset.name!r} maps joints {', '.join(sorted(preset.reference)[:4])}, ...; "
+            "none of them is in this skeleton, and the preset has no joint roles (learn it again)"
+        )
+    return False
+
+
+def _chain_index(role: str) -> tuple[str, int] | None:
+    head, _, k = role.partition(".")
+    return (head, int(k)) if head in ("spine", "neck") and k.isdigit() else None
+
+
+def _role_plan(motion: Motion, body: BodyMap, dec, preset: StylePreset, rows) -> dict:
+    """Target joint -> (source joint, reference quat, target-to-source axes (3, 3), scale) by role.
+
+    A chain of another length (3 spine joints for 2) takes the source joint
+    at the same relative height, its rotation scaled by ``n_source / n_target``.
+    """
+    by_role = {r: name for name, r in preset.roles.items()}
+    counts = {c: sum(1 for r in preset.roles.values() if r.startswith(c + ".")) for c in ("spine", "neck")}
+    roles_t = body_roles(body)
+    counts_t = {c: sum(1 for r in roles_t.values() if r.startswith(c + ".")) for c in ("spine", "neck")}
+    frames_t = joint_frames(motion, dec, rows)
+    plan = {}
+    for j in dec.joints:
+        role = roles_t.get(j)
+        if role is None:
+            continue
+        scale = 1.0
+        chain = _chain_index(role)
+        if chain is not None:
+            c, k = chain
+            n, m = counts[c], counts_t[c]
+            if n == 0:
+                continue
+            src_k = int(round(k * (n - 1) / (m - 1))) if m > 1 else (n - 1) // 2
+            role, scale = f"{c}.{src_k}", n / m
+        src = by_role.get(role)
+        if src is None or src not in preset.frames or src not in preset.reference:
+            continue
+        ref = Rotation.from_quat(dec.rotations[rows, j]).mean().as_quat()
+        axes = (Rotation.from_quat(preset.frames[src]).inv() * Rotation.from_quat(frames_t[j])).as_matrix()
+        plan[j] = (src, ref, axes, scale)
+    return plan
+
+
+def _name_plan(motion: Motion, dec, preset: StylePreset) -> dict:
+    names = motion.skeleton.names
+    return {
+        j: (names[j], preset.reference[names[j]], np.eye(3), 1.0)
+        for j in dec.joints
+        if names[j] in preset.reference
+    }
+
+
+def joint_frames(motion: Motion, dec, rows) -> dict[int, np.ndarray]:
+    """Each decomposed joint's frame in the heading frame, averaged over ``rows``: joint -> (4,) quat.
+
+    For the hips this is its style-space rotation itself (relative to the
+    heading frame); for every other joint its world rotation with the
+    heading's yaw removed.
+    """
+    from .space import _yaw
+
+    fk = forward_kinematics(motion)
+    yaw = _yaw(dec.heading[rows])
+    out = {}
+    for j in dec.joints:
+        if j == dec.body.hips:
+            r = Rotation.from_quat(dec.rotations[rows, j])
+        else:
+            r = yaw.inv() * Rotation.from_matrix(fk.rotations[rows, j])
+        out[j] = r.mean().as_quat()
+    return out
 
 
 def learn(
@@ -202,6 +318,7 @@ def learn(
     neutral_path=None,
     styled_path=None,
     licence: str | None = None,
+    joint_map=None,
 ) -> StylePreset:
     """Learn a characteristic from a neutral walk and the same walk performed with it.
 
@@ -220,10 +337,15 @@ def learn(
         Recorded in the preset's provenance.
     licence : str, optional
         The licence of the source motions, recorded in the provenance.
+    joint_map : JointMap, optional
+        Names the joints of both walks' skeleton where the skeleton families
+        do not (:mod:`videoloop.mocap.skeletons`).
 
     Returns
     -------
     StylePreset
+        With each joint's role and frame, so it also applies to skeletons of
+        other families (:func:`embed`).
 
     Raises
     ------
@@ -241,8 +363,8 @@ def learn(
     """
     if not 0.0 <= strength <= 1.0:
         raise ValueError(f"strength must be in [0, 1], got {strength!r}")
-    body_n = find_body(neutral.skeleton)
-    body_s = find_body(styled.skeleton)
+    body_n = find_body(neutral.skeleton, joint_map=joint_map)
+    body_s = find_body(styled.skeleton, joint_map=joint_map)
     if neutral.skeleton.names[body_n.hips] != styled.skeleton.names[body_s.hips]:
         raise ValueError("neutral and styled must have the same hips joint")
     gn, gs = analyse_gait(neutral, body=body_n), analyse_gait(styled, body=body_s)
@@ -289,6 +411,9 @@ def learn(
         "licence": licence,
         "bones": _bone_directions(neutral),
     }
+    names = neutral.skeleton.names
+    roles_n = body_roles(body_n)
+    frames = joint_frames(neutral, dn, np.arange(lo, hi + 1))
     return StylePreset(
         name=name,
         channels=tuple(channels),
@@ -296,6 +421,12 @@ def learn(
         timing_ratio=ratio,
         strength=float(strength),
         source=source,
+        roles={names[j]: roles_n[j] for j in dn.joints if j in roles_n and names[j] in reference},
+        frames={names[j]: q for j, q in frames.items() if names[j] in reference},
+        measures={
+            "leg_length": float(measure(neutral, body=body_n).leg_length),
+            "frame_time_s": float(neutral.frame_time_s),
+        },
     )
 
 
@@ -386,6 +517,7 @@ def embed(
     retime: bool = True,
     hand_over_s: float = 0.25,
     feet: bool = True,
+    joint_map=None,
 ) -> Motion:
     """Embed a characteristic into frames ``start .. end - 1`` of a walk: the paper's ``embed(elderly, 0, 44)``.
 
@@ -413,6 +545,17 @@ def embed(
         feet do not slide (:func:`~videoloop.mocap.feet.plant_feet`; the
         paper's feet IK controllers). The hips' mapped travel then only
         shows where no foot is planted.
+    joint_map : JointMap, optional
+        Names the walk's joints where the skeleton families do not.
+
+    A preset learned on another skeleton (other joint names, or bones
+    pointing elsewhere) is applied by joint *role*: each joint takes the map
+    of the preset's joint of the same role (spine and neck chains of other
+    lengths matched by height), its rotations turned from that joint's axes
+    into this one's through both joints' frames in the body's heading frame;
+    the channel values are taken relative to this walk's own mean rotation
+    (it stands in for the neutral walk), and the hips' travel maps are
+    rescaled by the leg lengths and frame times.
 
     Returns
     -------
@@ -437,48 +580,53 @@ def embed(
     if hand_over_s < 0:
         raise ValueError(f"hand_over_s must be >= 0, got {hand_over_s!r}")
     weighted = _weighted(style)
-    body = find_body(motion.skeleton)
-    for preset, _ in weighted:
-        _check_skeleton(motion, preset)
-        if not set(preset.reference) & set(motion.skeleton.names):
-            raise ValueError(
-                f"style {preset.name!r} maps joints {', '.join(sorted(preset.reference)[:4])}, ...; "
-                f"none of them is in this skeleton"
-            )
+    body = find_body(motion.skeleton, joint_map=joint_map)
+    roles = [_by_role(motion, preset) for preset, _ in weighted]
     allowed, with_travel = _part_joints(motion, body, parts)
     dec = decompose(motion, body=body)
     ramp = int(round(hand_over_s * motion.fps))
     h = _hand_over(T, start, end, ramp)
     rows = np.flatnonzero(h > 0)
     names = motion.skeleton.names
+    plans = [
+        _role_plan(motion, body, dec, p, rows) if by_role else _name_plan(motion, dec, p)
+        for (p, _), by_role in zip(weighted, roles)
+    ]
     rot = np.array(dec.rotations, copy=True)
     disp = np.array(dec.displacement, copy=True)
     for j in dec.joints:
-        jname = names[j]
-        if jname not in allowed:
+        if names[j] not in allowed:
             continue
         q = Rotation.from_quat(dec.rotations[rows, j])
         delta = np.zeros((rows.size, 3))
-        for preset, w in weighted:
-            ref = preset.reference.get(jname)
-            if ref is None:
+        for (preset, w), plan in zip(weighted, plans):
+            if j not in plan:
                 continue
-            c = relative_channels(dec.rotations[rows, j], ref)
-            styled = np.stack(
-                [preset.channel(jname, a).function(c[:, k]) for k, a in enumerate(_AXES)], axis=1
-            )
-            delta += w * (q.inv() * Rotation.from_quat(from_relative(styled, ref))).as_rotvec()
+            src, ref, axes, scale = plan[j]
+            c = relative_channels(dec.rotations[rows, j], ref) @ axes.T  # in the source joint's axes
+            styled = np.stack([preset.channel(src, a).function(c[:, k]) for k, a in enumerate(_AXES)], axis=1)
+            change = (
+                Rotation.from_rotvec(np.deg2rad(c)).inv() * Rotation.from_rotvec(np.deg2rad(styled))
+            ).as_rotvec()
+            delta += w * scale * (change @ axes)  # back in this joint's axes
         rot[rows, j] = (q * Rotation.from_rotvec(delta * (strength * h[rows])[:, None])).as_quat()
-    hips = names[body.hips]
     if with_travel:
+        leg_t = measure(motion, body=body).leg_length if any(roles) else 1.0
         for k, axis in enumerate(TRANSLATION_AXES):
             change = np.zeros(rows.size)
-            for preset, w in weighted:
-                try:
-                    f = preset.channel(hips, axis).function
-                except KeyError:
+            for (preset, w), by_role in zip(weighted, roles):
+                f = next(
+                    (c.function for c in preset.channels if c.kind == "translation" and c.axis == axis), None
+                )
+                if f is None:
                     continue
-                change += w * (f(dec.displacement[rows, k]) - dec.displacement[rows, k])
+                u = 1.0
+                if by_role and preset.measures:
+                    u = (preset.measures["leg_length"] / leg_t) * (
+                        preset.measures["frame_time_s"] / motion.frame_time_s
+                    )
+                d = dec.displacement[rows, k] * u
+                change += w * (f(d) - d) / u
             disp[rows, k] += strength * h[rows] * change
     out = compose(dec, rot, disp)
     if feet:

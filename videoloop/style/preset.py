@@ -2,15 +2,21 @@
 
 A preset file (``<library>/styles/<name>.json``) holds::
 
-    {"format": "videoloop-style-preset", "version": 1, "name": "elderly",
+    {"format": "videoloop-style-preset", "version": 2, "name": "elderly",
      "method": "...", "timing": {"ratio": 1.07, ...}, "strength": 0.3,
      "source": {"neutral": {...}, "styled": {...}, "licence": "...", ...},
      "reference": {"Hips": [x, y, z, w], ...},
+     "roles": {"Hips": "hips", "Spine": "spine.0", "UpperLeg_L": "left_upper_leg", ...},
+     "frames": {"Hips": [x, y, z, w], ...},
+     "measures": {"leg_length": 80.07, "frame_time_s": 0.0333333},
      "channels": [{"joint": "Spine", "kind": "rotation", "axis": "x",
                    "x": [...], "y": [...]}, ...]}
 
 Rotation maps are in degrees relative to the reference rotation, translation
-maps in file units per neutral frame. A damaged file raises
+maps in file units per neutral frame. ``roles`` and ``frames`` (version 2)
+let the preset apply to a skeleton of another family
+(:func:`~videoloop.style.characteristics.embed`); version 1 presets, without
+them, are still read and apply to their own skeleton. A damaged file raises
 :class:`~videoloop.errors.InputUnreadable` naming what is wrong.
 """
 
@@ -26,7 +32,7 @@ import numpy as np
 
 from ..errors import InputUnreadable
 from ..fsutil import atomic_file
-from .characteristics import FORMAT, VERSION, ChannelMap, StylePreset
+from .characteristics import FORMAT, READABLE_VERSIONS, VERSION, ChannelMap, StylePreset
 from .transfer import TransferFunction
 
 __all__ = [
@@ -64,6 +70,9 @@ def preset_to_dict(preset: StylePreset, *, digits: int = 4) -> dict:
         "strength": preset.strength,
         "source": preset.source,
         "reference": {k: [_num(v, 8) for v in q] for k, q in preset.reference.items()},
+        "roles": dict(preset.roles),
+        "frames": {k: [_num(v, 8) for v in q] for k, q in preset.frames.items()},
+        "measures": {k: _num(v, 8) for k, v in preset.measures.items()},
         "channels": [
             {"joint": c.joint, "kind": c.kind, "axis": c.axis, **_rounded_knots(c.function, digits)}
             for c in preset.channels
@@ -105,6 +114,16 @@ def _knots(ch, key, where):
     return np.array(v, dtype=np.float64)
 
 
+def _quats(d: dict, where: str) -> dict:
+    out = {}
+    for joint, q in d.items():
+        arr = np.array(q, dtype=np.float64) if isinstance(q, list) and len(q) == 4 else None
+        if arr is None or not np.isfinite(arr).all() or not 0.5 < np.linalg.norm(arr) < 1.5:
+            raise _Damaged(f"{where}[{joint!r}] must be a unit quaternion [x, y, z, w]")
+        out[joint] = arr / np.linalg.norm(arr)
+    return out
+
+
 def preset_from_dict(d: dict) -> StylePreset:
     """Rebuild a preset from :func:`preset_to_dict`'s dict.
 
@@ -116,9 +135,10 @@ def preset_from_dict(d: dict) -> StylePreset:
     try:
         if not isinstance(d, dict) or d.get("format") != FORMAT:
             raise _Damaged(f'not a style preset ("format" is not {FORMAT!r})')
-        if d.get("version") != VERSION:
+        if d.get("version") not in READABLE_VERSIONS:
             raise _Damaged(
-                f"preset version {d.get('version')!r} is not supported (this videoloop reads {VERSION})"
+                f"preset version {d.get('version')!r} is not supported (this videoloop reads "
+                f"{', '.join(map(str, READABLE_VERSIONS))})"
             )
         name = _need(d, "name", str, "preset")
         timing = _need(d, "timing", dict, "preset")
@@ -127,13 +147,17 @@ def preset_from_dict(d: dict) -> StylePreset:
             raise _Damaged(f"timing.ratio must be positive, got {ratio!r}")
         strength = _need(d, "strength", float, "preset")
         source = _need(d, "source", dict, "preset")
-        refs = _need(d, "reference", dict, "preset")
-        reference = {}
-        for joint, q in refs.items():
-            arr = np.array(q, dtype=np.float64) if isinstance(q, list) and len(q) == 4 else None
-            if arr is None or not np.isfinite(arr).all() or not 0.5 < np.linalg.norm(arr) < 1.5:
-                raise _Damaged(f"reference[{joint!r}] must be a unit quaternion [x, y, z, w]")
-            reference[joint] = arr / np.linalg.norm(arr)
+        reference = _quats(_need(d, "reference", dict, "preset"), "reference")
+        roles, frames, measures = {}, {}, {}
+        if d["version"] >= 2:
+            roles = _need(d, "roles", dict, "preset")
+            if not all(isinstance(v, str) for v in roles.values()):
+                raise _Damaged("roles must map joint names to role names")
+            frames = _quats(_need(d, "frames", dict, "preset"), "frames")
+            measures = {
+                k: _need(_need(d, "measures", dict, "preset"), k, float, "measures")
+                for k in ("leg_length", "frame_time_s")
+            }
         channels = []
         for i, ch in enumerate(_need(d, "channels", list, "preset")):
             where = f"channels[{i}]"
@@ -154,6 +178,9 @@ def preset_from_dict(d: dict) -> StylePreset:
             timing_ratio=ratio,
             strength=strength,
             source=source,
+            roles=roles,
+            frames=frames,
+            measures=measures,
         )
     except _Damaged as err:
         raise ValueError(str(err)) from None
