@@ -122,6 +122,9 @@ def info(bvh: Path, joint_map: Path | None, as_json: bool) -> None:
         out["metres_per_unit"] = round(meas.metres_per_unit, 5)
         out["hips"] = sk.names[body.hips]
         out["roles"] = {role: sk.names[j] for j, role in sorted(body_roles(body).items())}
+        from ..style.proportional.conceptual import classify_walk  # the four-pose model (issue 16)
+
+        out["conceptual"] = classify_walk(m, body=body).to_dict()
     else:
         out["measurements_units"] = None
         out["note"] = note
@@ -151,6 +154,8 @@ def info(bvh: Path, joint_map: Path | None, as_json: bool) -> None:
             + ", ".join(r.get(f"left_{k}", "-") for k in ("clavicle", "upper_arm", "lower_arm", "hand"))
             + f"; head {r['head']} (left side shown)"
         )
+        c = out["conceptual"]
+        click.echo(f"conceptual pose {c['pose']}: leads with the {c['centre_of_gravity']}, spine {c['spine']}")
     else:
         click.echo(out["note"])
 
