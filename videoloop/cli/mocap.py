@@ -155,7 +155,9 @@ def info(bvh: Path, joint_map: Path | None, as_json: bool) -> None:
             + f"; head {r['head']} (left side shown)"
         )
         c = out["conceptual"]
-        click.echo(f"conceptual pose {c['pose']}: leads with the {c['centre_of_gravity']}, spine {c['spine']}")
+        click.echo(
+            f"conceptual pose {c['pose']}: leads with the {c['centre_of_gravity']}; spine {c['spine']}"
+        )
     else:
         click.echo(out["note"])
 
