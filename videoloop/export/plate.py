@@ -146,6 +146,8 @@ class PlateConfig:
         Label each cell with its number in the loop and its source frame.
     grid_rows : int
         Measuring-grid squares over the cell height (``'muybridge'`` style).
+    caption_position : {'bottom', 'top'}
+        Where the caption goes (a contact sheet's header goes on top).
     page : PageConfig
         The PDF's paper (A4, Letter, A3 or the plate's own size), orientation
         and dpi; the dpi is also recorded in the PNG.
@@ -157,6 +159,7 @@ class PlateConfig:
     cell_height: int = 240
     labels: bool = True
     grid_rows: int = 12
+    caption_position: str = "bottom"
     page: PageConfig = PageConfig()
 
     def __post_init__(self):
@@ -170,6 +173,8 @@ class PlateConfig:
             raise ValueError(f"cell_height: must be in 16..4000 pixels, got {self.cell_height!r}")
         if self.grid_rows < 1:
             raise ValueError(f"grid_rows: must be >= 1, got {self.grid_rows!r}")
+        if self.caption_position not in ("bottom", "top"):
+            raise ValueError(f"caption_position: expected 'bottom' or 'top', got {self.caption_position!r}")
         if not isinstance(self.page, PageConfig):
             raise ValueError(f"page: expected a PageConfig, got {self.page!r}")
 
@@ -341,22 +346,28 @@ def plate_layout(
     cols = config.cols or auto_cols(n_cells, cw + m["gap"], step_h, aspect=aspect)
     cols = min(cols, n_cells)
     rows = math.ceil(n_cells / cols)
-    cells, labels = [], []
-    for k in range(n_cells):
-        r, c = divmod(k, cols)
-        top = m["margin"] + r * step_h
-        left = m["margin"] + c * (cw + m["gap"])
-        cells.append(Box(top, left, top + ch, left + cw))
-        labels.append(Box(top + ch, left, top + ch + m["label_h"], left + cw))
     width = 2 * m["margin"] + cols * cw + (cols - 1) * m["gap"]
-    grid_bottom = m["margin"] + rows * step_h - m["gap"]
     caption_h = 0
     if caption_lines:
         caption_h = round(m["title_size"] * 1.5 + (caption_lines - 1) * m["text_size"] * 1.45) + m["gap"]
-    caption = Box(
-        grid_bottom + m["gap"], m["margin"], grid_bottom + m["gap"] + caption_h, width - m["margin"]
-    )
-    height = caption.bottom + m["margin"]
+    on_top = config.caption_position == "top"
+    grid_top = m["margin"] + (caption_h + m["gap"] if on_top and caption_lines else 0)
+    cells, labels = [], []
+    for k in range(n_cells):
+        r, c = divmod(k, cols)
+        top = grid_top + r * step_h
+        left = m["margin"] + c * (cw + m["gap"])
+        cells.append(Box(top, left, top + ch, left + cw))
+        labels.append(Box(top + ch, left, top + ch + m["label_h"], left + cw))
+    grid_bottom = grid_top + rows * step_h - m["gap"]
+    if on_top:
+        caption = Box(m["margin"], m["margin"], m["margin"] + caption_h, width - m["margin"])
+        height = grid_bottom + m["margin"]
+    else:
+        caption = Box(
+            grid_bottom + m["gap"], m["margin"], grid_bottom + m["gap"] + caption_h, width - m["margin"]
+        )
+        height = caption.bottom + m["margin"]
     return PlateLayout(width, height, cols, rows, tuple(cells), tuple(labels), caption)
 
 
@@ -398,6 +409,7 @@ def render_plate(
     pivot_x: int | None = None,
     background: Background | None = None,
     config: PlateConfig = PlateConfig(),
+    cell_labels: Sequence[tuple[str, str]] | None = None,
 ) -> np.ndarray:
     """Render a photo plate of the loop's frames.
 
@@ -417,6 +429,9 @@ def render_plate(
         Replaces the style's cell backdrop (no grid); None or
         ``'transparent'`` keeps the style's.
     config : PlateConfig
+    cell_labels : sequence of (str, str), optional
+        Each cell's label as (left, right) text, replacing the number and
+        source frame (a contact sheet's timestamp and frame).
 
     Returns
     -------
@@ -430,6 +445,7 @@ def render_plate(
         pivot_x=pivot_x,
         background=background,
         config=config,
+        cell_labels=cell_labels,
     )
     return _lettered(plate)
 
@@ -499,6 +515,7 @@ def _render(
     pivot_x=None,
     background=None,
     aspect=1.5,
+    cell_labels=None,
 ):
     """The plate without its lettering, and the lettering (drawn by the PNG and PDF writers)."""
     from PIL import Image, ImageDraw
@@ -512,6 +529,8 @@ def _render(
     style = _STYLES[_style_name(config, cells)]
     if source_frames is not None and len(source_frames) != len(cells):
         raise ValueError(f"source_frames: {len(source_frames)} given for {len(cells)} frames")
+    if cell_labels is not None and len(cell_labels) != len(cells):
+        raise ValueError(f"cell_labels: {len(cell_labels)} given for {len(cells)} frames")
     fh, fw = frame_size
     scale = ch / fh
     ground_y = round((fh if ground_line is None else ground_line) * scale)
@@ -542,22 +561,32 @@ def _render(
         )
     texts = []
     if config.labels:
-        texts += _label_texts(draw, layout, source_frames, style=style, size=m["label_size"])
+        texts += _label_texts(
+            draw, layout, source_frames, style=style, size=m["label_size"], cell_labels=cell_labels
+        )
     if caption:
         texts += _caption_texts(draw, layout.caption, caption, style=style, m=m)
     return _Plate(np.asarray(image, dtype=np.uint8).copy(), layout, tuple(texts), tuple(style["paper"]))
 
 
-def _label_texts(draw, layout: PlateLayout, source_frames, *, style: dict, size: int) -> list[PlateText]:
+def _label_texts(
+    draw, layout: PlateLayout, source_frames, *, style: dict, size: int, cell_labels=None
+) -> list[PlateText]:
     bold, font = _font(size, True), _font(size)
     out = []
     for k, box in enumerate(layout.labels):
         y = box.top + (box.height - size) // 2 + max(1, size // 8)
-        number = str(k + 1)
+        if cell_labels is not None:
+            number, right = cell_labels[k]
+            choices = (right,)
+        else:
+            number = str(k + 1)
+            if source_frames is None:
+                choices = ()
+            else:
+                choices = (f"frame {source_frames[k]}", f"f{source_frames[k]}", f"{source_frames[k]}")
         out.append(PlateText(box.left + 2, y, number, size, True, style["text"]))
-        if source_frames is None:
-            continue
-        for text in (f"frame {source_frames[k]}", f"f{source_frames[k]}", f"{source_frames[k]}"):
+        for text in choices:
             room = box.width - 2 - draw.textlength(number, font=bold) - size * 0.6
             if draw.textlength(text, font=font) <= room:
                 out.append(PlateText(box.right - 2, y, text, size, False, style["subtext"], "right"))
@@ -679,13 +708,14 @@ def write_plate(
     pivot_x: int | None = None,
     background: Background | None = None,
     config: PlateConfig = PlateConfig(),
+    cell_labels: Sequence[tuple[str, str]] | None = None,
     force: bool = False,
 ) -> PlateInfo:
     """Render a plate (:func:`render_plate`) and write it as PNG and, optionally, PDF.
 
     Parameters
     ----------
-    frames_rgba, source_frames, caption, ground_line, pivot_x, background, config
+    frames_rgba, source_frames, caption, ground_line, pivot_x, background, config, cell_labels
         As for :func:`render_plate`.
     dest_png : str or Path
     dest_pdf : str or Path, optional
@@ -703,7 +733,13 @@ def write_plate(
     dest_png = Path(dest_png)
     dest_pdf = None if dest_pdf is None else Path(dest_pdf)
     frames = list(frames_rgba)
-    kw = dict(source_frames=source_frames, ground_line=ground_line, pivot_x=pivot_x, background=background)
+    kw = dict(
+        source_frames=source_frames,
+        ground_line=ground_line,
+        pivot_x=pivot_x,
+        background=background,
+        cell_labels=cell_labels,
+    )
     plate = _render(frames, caption=caption, config=config, **kw)
     image = Image.fromarray(_lettered(plate))
     pdf, page = (None, None) if dest_pdf is None else plate_pdf(frames, caption=caption, config=config, **kw)

@@ -1,0 +1,161 @@
+"""``videoloop sheet``: a contact sheet of any clip (frames at an interval, with timestamps)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import click
+
+from .options import InputPath, Progress, default_output, force_option, json_option, quiet_option
+
+__all__ = ["sheet"]
+
+SHEET_EPILOG = """\b
+Examples:
+  videoloop sheet clip.mp4 --every 0.5s
+  videoloop sheet clip.mp4 --count 30 --start 2s --end 0:12 -o walk.sheet.png --pdf
+  videoloop sheet clip.mp4 --every 12 --cols 6 --style clean --paper letter --pdf --force
+  videoloop sheet frames/%04d.png --fps 24 --every 1s
+"""
+
+
+class _SpanType(click.ParamType):
+    name = "TIME"
+
+    def convert(self, value, param, ctx):
+        from ..export.sheet import Span, parse_span
+
+        if isinstance(value, Span):
+            return value
+        try:
+            return parse_span(value)
+        except ValueError as err:
+            self.fail(str(err), param, ctx)
+
+
+@click.command(epilog=SHEET_EPILOG)
+@click.argument("source", type=InputPath())
+@click.option("--every", type=_SpanType(), help="One cell every 0.5s (seconds) or every 12 (frames).")
+@click.option("--count", type=click.IntRange(min=1), help="N cells spread evenly instead (default 24).")
+@click.option("--start", type=_SpanType(), help="First time shown: 2s, 0:02 or a frame number.")
+@click.option("--end", type=_SpanType(), help="Last time shown (inclusive).")
+@click.option("--fps", type=click.FloatRange(min=0, min_open=True), help="Frame rate of an image sequence.")
+@click.option("--cols", type=click.IntRange(min=1), help="Cells per row (default: automatic).")
+@click.option(
+    "--cell-height",
+    type=click.IntRange(16, 4000),
+    default=160,
+    show_default=True,
+    help="Height of each frame (px).",
+)
+@click.option(
+    "--style",
+    type=click.Choice(["muybridge", "clean"]),
+    default="muybridge",
+    show_default=True,
+    help="Dark mount or white for printing.",
+)
+@click.option("--pdf", "with_pdf", is_flag=True, help="Also write the sheet as a PDF beside the PNG.")
+@click.option("--paper", type=click.Choice(["a4", "letter", "a3", "fit"]), default="a4", show_default=True)
+@click.option(
+    "--orientation", type=click.Choice(["auto", "portrait", "landscape"]), default="auto", show_default=True
+)
+@click.option("--dpi", type=click.IntRange(36, 1200), default=300, show_default=True)
+@click.option(
+    "--max-cells",
+    type=click.IntRange(min=1),
+    default=400,
+    show_default=True,
+    help="Refuse more cells than this.",
+)
+@click.option(
+    "-o",
+    "--output",
+    type=click.Path(dir_okay=False, path_type=Path),
+    help="The PNG to write (default ./NAME.sheet.png); the PDF gets the same name with .pdf.",
+)
+@force_option
+@json_option
+@quiet_option
+def sheet(
+    source,
+    every,
+    count,
+    start,
+    end,
+    fps,
+    cols,
+    cell_height,
+    style,
+    with_pdf,
+    paper,
+    orientation,
+    dpi,
+    max_cells,
+    output,
+    force,
+    as_json,
+    quiet,
+):
+    """Write a contact sheet of SOURCE: frames at an interval, each with its timestamp and frame number.
+
+    Any clip `find` reads (video, GIF, image folder or pattern); the same
+    renderer as the loop plates, with the clip's facts as a header.
+    """
+    from ..export.pdf import PageConfig
+    from ..export.plate import PlateConfig
+    from ..export.sheet import SheetConfig, write_sheet
+
+    if every is not None and count is not None:
+        raise click.UsageError("give --every or --count, not both")
+    png = output or default_output(str(source), ".sheet.png")
+    if png.suffix.lower() != ".png":
+        raise click.BadParameter(
+            f"{png}: the sheet is a .png (add --pdf for a PDF beside it)", param_hint="-o"
+        )
+    try:
+        config = SheetConfig(
+            start=start,
+            end=end,
+            every=every,
+            count=count,
+            max_cells=max_cells,
+            plate=PlateConfig(
+                style=style,
+                ground="dark",
+                cols=cols,
+                cell_height=cell_height,
+                caption_position="top",
+                page=PageConfig(paper=paper, orientation=orientation, dpi=dpi),
+            ),
+        )
+    except ValueError as err:
+        raise click.BadParameter(str(err)) from err
+    progress = Progress(quiet=quiet or as_json)
+    try:
+        info = write_sheet(
+            source,
+            png,
+            png.with_suffix(".pdf") if with_pdf else None,
+            config=config,
+            fps=fps,
+            force=force,
+            progress=progress,
+        )
+    except ValueError as err:
+        raise click.UsageError(str(err)) from err
+    finally:
+        progress.done()
+    if as_json:
+        click.echo(json.dumps(info.as_dict(), indent=1))
+    elif not quiet:
+        click.echo(
+            f"{len(info.frames)} frames ({info.frames[0]}..{info.frames[-1]}) in {info.cols} columns x "
+            f"{info.rows} rows"
+        )
+        click.echo(f"wrote {info.png} ({info.width}x{info.height})")
+        if info.pdf is not None:
+            click.echo(
+                f"wrote {info.pdf} ({info.page['paper']} {info.page['orientation']}, {info.page['dpi']:g} dpi)"
+            )
