@@ -40,6 +40,9 @@ def _register() -> None:
     cli.add_command(_export.export)
     cli.add_command(_export.splice)
     cli.add_command(_export.composite)
+    from . import sheet as _sheet
+
+    cli.add_command(_sheet.sheet)
     from . import library as _library
 
     cli.add_command(_library.library)
