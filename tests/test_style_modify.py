@@ -238,22 +238,26 @@ def test_constant_speed_evens_the_hand_and_acceleration_sharpens_it(walk, body):
 
 def test_pose_difference_is_added_to_every_frame_and_scaled(walk):
     neutral = pose_at(walk, 0)
-    neck = walk.skeleton.index("Neck")
+    arm = walk.skeleton.index("UpperArm_L")  # it swings about X; the change turns about Z
     q = local_rotations(neutral)
-    q[0, neck] = (Rotation.from_euler("X", 20, degrees=True) * Rotation.from_quat(q[0, neck])).as_quat()
+    q[0, arm] = (Rotation.from_euler("Z", 20, degrees=True) * Rotation.from_quat(q[0, arm])).as_quat()
     from videoloop.mocap.motion import with_local_rotations
 
     expressive = with_local_rotations(neutral, q)
-    change = posture_difference(neutral, expressive, name="nod")
-    assert np.rad2deg(np.linalg.norm(change.rotvecs[neck])) == pytest.approx(20.0)
-    assert np.linalg.norm(np.delete(change.rotvecs, neck, axis=0)) < 1e-9
+    change = posture_difference(neutral, expressive, name="raise")
+    assert np.rad2deg(np.linalg.norm(change.rotvecs[arm])) == pytest.approx(20.0)
+    assert np.linalg.norm(np.delete(change.rotvecs, arm, axis=0)) < 1e-9
     for scale in (0.5, 1.0, -1.0):
         out = apply_posture(walk, [(change, scale)], fade=None)
         rel = (
-            Rotation.from_quat(local_rotations(out)[:, neck])
-            * Rotation.from_quat(local_rotations(walk)[:, neck]).inv()
+            Rotation.from_quat(local_rotations(out)[:, arm])
+            * Rotation.from_quat(local_rotations(walk)[:, arm]).inv()
         )
         np.testing.assert_allclose(np.rad2deg(rel.magnitude()), abs(20 * scale), atol=1e-6)
+        # added in the parent's frame: R'(t) = D^s R(t), the same turn in every frame
+        np.testing.assert_allclose(
+            rel.as_rotvec(), np.tile(scale * change.rotvecs[arm], (walk.n_frames, 1)), atol=1e-8
+        )
 
 
 def test_presets_are_built_on_the_bodys_proportions(walk, body):
