@@ -178,7 +178,8 @@ def test_key_is_estimated_from_the_borders(background):
     given = fit_matte(samples, MatteConfig(method="chroma", key=(10, 200, 30)))
     assert given.key.rgb == (10, 200, 30)
     other = {"green": "#2050c0", "blue": "#30a040"}[background]
-    assert fit_matte(samples, MatteConfig(key=other)).method == "difference"
+    # a key that the borders do not match: auto scores the mattes without a screen instead
+    assert fit_matte(samples, MatteConfig(key=other)).method in ("difference", "backdrop", "mog2", "knn")
 
 
 def test_named_key_restricts_the_hue():

@@ -13,9 +13,12 @@ __all__ = [
     "METHODS",
     "KEY_NAMES",
     "DEFAULT_TOLERANCES",
+    "CORRECTIONS",
 ]
 
-METHODS = ("auto", "chroma", "difference", "none")
+METHODS = ("auto", "chroma", "difference", "backdrop", "mog2", "knn", "none")
+#: Per-frame corrections of the background methods: on, off, or on when the pilots show the need.
+CORRECTIONS = ("auto", "on", "off")
 KEY_NAMES = ("auto", "green", "blue")
 #: A given key's channels must spread at least this much (0..255): grey cannot be keyed.
 MIN_KEY_CHROMA = 16
@@ -25,7 +28,13 @@ MIN_KEY_CHROMA = 16
 #: fraction of the key's own chroma (0 = the key, 1 = grey). Difference:
 #: colour difference from the background in units of the footage's noise
 #: (robust standard deviation per channel), shadows discounted.
-DEFAULT_TOLERANCES = {"chroma": (0.30, 0.55), "difference": (3.0, 7.0)}
+DEFAULT_TOLERANCES = {
+    "chroma": (0.30, 0.55),
+    "difference": (3.0, 7.0),
+    "backdrop": (3.0, 7.0),
+    "mog2": (0.25, 0.75),
+    "knn": (0.25, 0.75),
+}
 
 
 def parse_key(spec) -> str | tuple[int, int, int]:
@@ -96,13 +105,19 @@ class MatteConfig:
 
     Parameters
     ----------
-    method : {'auto', 'chroma', 'difference', 'none'}
+    method : {'auto', 'chroma', 'difference', 'backdrop', 'mog2', 'knn', 'none'}
         ``'chroma'`` keys out a coloured screen; ``'difference'`` compares
         each frame with a background (a clean plate, or the temporal median
-        of the samples); ``'auto'`` picks chroma when the frame borders are a
-        uniform saturated colour (matching `key` when one is given) and
-        difference otherwise, and difference whenever a `background` plate
-        is given; ``'none'`` makes every pixel subject.
+        of the samples); ``'backdrop'`` keys a plain dark or light
+        unsaturated backdrop (works when the subject never leaves its
+        spot); ``'mog2'`` / ``'knn'`` are OpenCV's background subtractors,
+        learnt on the samples (two passes) and then applied without
+        learning; ``'none'`` makes every pixel subject. ``'auto'`` picks
+        chroma when the frame borders are a uniform saturated colour
+        (matching `key` when one is given), difference whenever a
+        `background` plate is given, and otherwise scores each candidate
+        on the samples (:func:`~videoloop.matte.score.score_alphas`) and
+        takes the best, or ``'none'`` when none is plausible.
     key : {'auto', 'green', 'blue'} or str or (r, g, b)
         Chroma key colour. ``'auto'`` estimates it from the frame borders
         over time; ``'green'`` / ``'blue'`` estimate it among border pixels
@@ -151,6 +166,14 @@ class MatteConfig:
         the nearby subject and background colours (so a dark subject's edge
         is soft even though its chroma is the screen's); further out it is
         0, further in 1.
+    exposure : {'auto', 'on', 'off'}
+        Difference and backdrop mattes: divide each frame by its gain
+        against the background (exposure flicker, white-balance drift);
+        ``'auto'``: when a sample's gain is more than 4% off.
+    jitter : {'auto', 'on', 'off'}
+        Difference matte: move the background with each frame's global
+        shift (phase correlation; a shaking tripod); ``'auto'``: when the
+        samples move by more than half a pixel.
     shadow_floor : float
         Difference matte: the darkest a shadow can make the background, as a
         ratio of brightness; a pixel with the background's chromaticity and
@@ -185,6 +208,8 @@ class MatteConfig:
     margin_frac: float = 0.02
     edge_frac: float = 0.006
     shadow_floor: float = 0.5
+    exposure: str = "auto"
+    jitter: str = "auto"
 
     def __post_init__(self) -> None:
         if self.method not in METHODS:
@@ -225,6 +250,9 @@ class MatteConfig:
         _check_frac("margin_frac", self.margin_frac, 0.0, 0.25)
         _check_frac("edge_frac", self.edge_frac, 0.0, 0.1)
         _check_frac("shadow_floor", self.shadow_floor, 0.0, 1.0)
+        for name in ("exposure", "jitter"):
+            if getattr(self, name) not in CORRECTIONS:
+                raise ValueError(f"{name}: expected one of {CORRECTIONS}, got {getattr(self, name)!r}")
 
     def tolerances(self, method: str) -> tuple[float, float]:
         """``(inner, outer)`` for a resolved `method`, defaults filled in.

@@ -137,7 +137,14 @@ class DifferenceBackground:
     def shape(self) -> tuple[int, int]:
         return self.image.shape[:2]
 
-    def score(self, frame: np.ndarray, *, window: tuple[slice, slice] | None = None) -> np.ndarray:
+    def shifted(self, dx: float, dy: float) -> DifferenceBackground:
+        """The same background moved by ``(dx, dy)`` pixels (edges replicated)."""
+        m = np.float32([[1, 0, dx], [0, 1, dy]])
+        h, w = self.shape
+        image = cv2.warpAffine(self.image, m, (w, h), flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+        return DifferenceBackground(image, self.sigma, shadow_floor=self.shadow_floor)
+
+    def score(self, frame: np.ndarray, *, window: tuple[slice, slice] | None = None, gain=None) -> np.ndarray:
         """Difference of a frame from the background, shadows discounted.
 
         Parameters
@@ -146,6 +153,9 @@ class DifferenceBackground:
             Same size as the background, or as `window` of it.
         window : (slice, slice), keyword-only, optional
             Rows and columns of the background that `frame` covers.
+        gain : (3,) array_like of float, keyword-only, optional
+            The frame's exposure gain against the background (it is divided
+            out first).
 
         Returns
         -------
@@ -155,7 +165,10 @@ class DifferenceBackground:
         """
         win = (slice(None), slice(None)) if window is None else window
         bw, bb = self._bw[win], self._bb[win]
-        iw = cv2.multiply(_prepare(frame), self._inv_sigma_img[win])
+        inv = self._inv_sigma_img[win]
+        if gain is not None:
+            inv = inv / np.asarray(gain, np.float32).reshape(1, 1, 3)
+        iw = cv2.multiply(_prepare(frame), inv)
         ib = cv2.transform(cv2.multiply(iw, bw), _SUM)
         ii = cv2.transform(cv2.multiply(iw, iw), _SUM)
         beta = ib / bb

@@ -2,17 +2,21 @@
 
 from __future__ import annotations
 
+import dataclasses
+import threading
 import warnings
 
 import cv2
 import numpy as np
 
 from ..errors import InputUnreadable
+from .backdrop import backdrop_image, estimate_backdrop, frame_gain, frame_shift, shift_image
 from .chroma import INSET_FRAC, KeyEstimate, border_pixels, estimate_key, unspill
 from .cleanup import LABEL_SIDE, edge_radius, refine_edges, soft_ramp, static_garbage, subject_mask
 from .colour import KeyAxes
 from .config import MatteConfig
 from .difference import DifferenceBackground, match_exposure, median_background, noise_sigma
+from .score import MIN_PLAUSIBLE, score_alphas
 
 __all__ = ["MatteModel", "fit_matte", "AUTO_MIN_SATURATION", "AUTO_MIN_MATCH", "MAX_ASPECT_MISMATCH"]
 
@@ -25,6 +29,13 @@ MAX_ASPECT_MISMATCH = 0.02
 #: :meth:`MatteModel.anything_outside` looks at about this many pixels
 #: along the frame's longer side.
 COARSE_SIDE = 100
+#: ``jitter='auto'`` corrects the shift when a sample moves more than this (px) ...
+JITTER_PX = 0.5
+#: ... and ``exposure='auto'`` the gain when a sample's differs by more than this.
+EXPOSURE_SPREAD = 0.04
+#: Auto keeps the difference matte unless another candidate scores this much higher.
+AUTO_PREFER_DIFFERENCE = 0.1
+_SUBTRACTORS = ("mog2", "knn")
 
 
 class MatteModel:
@@ -57,6 +68,10 @@ class MatteModel:
         garbage=None,
         border_match=None,
         plate_gain=(1.0, 1.0, 1.0),
+        exposure=False,
+        jitter=False,
+        subtractor=None,
+        candidates=None,
     ):
         self.method = method
         self.config = config
@@ -73,6 +88,11 @@ class MatteModel:
         self._background_cache: dict[tuple[int, int], np.ndarray] = {}
         self._coarse_cache: dict[int, DifferenceBackground] = {}
         self._plate_gain = np.asarray(plate_gain, dtype=np.float32)
+        self._exposure = bool(exposure)
+        self._jitter = bool(jitter)
+        self._subtractor = subtractor
+        self._lock = threading.Lock()
+        self.candidates = list(candidates or [])
 
     # -- alpha ---------------------------------------------------------------
 
@@ -147,7 +167,9 @@ class MatteModel:
             ]
         win = (slice(window.top, window.bottom), slice(window.left, window.right))
         _check_aspect(frame.shape, self._fit_shape, what="frame")
-        if self.method == "difference" and frame.shape[:2] != self._background.shape:
+        if self.method != "chroma" and (
+            frame.shape[:2] != self._background.shape or self._jitter or self._subtractor is not None
+        ):
             return self._difference_alpha(frame)[win]
         sub = frame[win]
         garbage = self._garbage_at((h, w))
@@ -156,8 +178,9 @@ class MatteModel:
             raw = soft_ramp(self._axes.distance(sub), *self._tol)
             background = None
         else:
-            raw = soft_ramp(self._background.score(sub, window=win), *self._tol)
-            background = self._background.image[win]
+            gain = frame_gain(frame, self._background.image) if self._exposure else None
+            raw = soft_ramp(self._background.score(sub, window=win, gain=gain), *self._tol)
+            background = self._gained(self._background.image, gain)[win]
         cfg = self.config
         mask = subject_mask(
             raw,
@@ -190,13 +213,16 @@ class MatteModel:
         """
         if self.method == "none":
             return False
+        if self.method != "chroma" and (self._jitter or self._subtractor is not None):
+            return True  # the whole frame is matted: alpha_in crops it
         h, w = frame.shape[:2]
         step = max(1, max(h, w) // COARSE_SIDE)
         sub = np.ascontiguousarray(frame[::step, ::step])
         if self.method == "chroma":
             raw = self._axes.distance(sub)
         elif (h, w) == self._background.shape:
-            raw = self._coarse_background(step).score(sub)
+            gain = frame_gain(frame, self._background.image) if self._exposure else None
+            raw = self._coarse_background(step).score(sub, gain=gain)
         else:
             return True
         core = soft_ramp(raw, *self._tol) >= 0.5
@@ -276,15 +302,43 @@ class MatteModel:
         shape = frame.shape[:2]
         work_shape = self._background.shape
         work = _resize(frame, work_shape)
-        raw = soft_ramp(self._background.score(work), *self._tol)
+        background, gain, (dx, dy) = self._for_frame(work)
+        raw = self._raw(work, background, gain)
         mask = self._mask(raw, work)
         if shape == work_shape:
-            return self._refine(frame, raw, mask, background=self._background.image)
+            return self._refine(frame, raw, mask, background=self._gained(background.image, gain))
         size = (shape[1], shape[0])
         raw = cv2.resize(raw, size, interpolation=cv2.INTER_LINEAR)
         soft = cv2.resize(mask.astype(np.float32), size, interpolation=cv2.INTER_LINEAR)
         mask = (soft >= 0.5).astype(np.uint8)
-        return self._refine(frame, raw, mask, background=self._background_at(shape))
+        plate = self._background_at(shape)
+        if dx or dy:
+            plate = shift_image(plate, dx * shape[1] / work_shape[1], dy * shape[0] / work_shape[0])
+        return self._refine(frame, raw, mask, background=self._gained(plate, gain))
+
+    def _for_frame(self, work: np.ndarray):
+        """The background for one frame (moved with it), its gain, and the shift."""
+        background, gain, shift = self._background, None, (0.0, 0.0)
+        if self._jitter:
+            dx, dy = frame_shift(work, background.image)
+            if abs(dx) > 0.25 or abs(dy) > 0.25:
+                background, shift = background.shifted(dx, dy), (dx, dy)
+        if self._exposure:
+            gain = frame_gain(work, background.image)
+        return background, gain, shift
+
+    def _raw(self, work: np.ndarray, background, gain) -> np.ndarray:
+        if self._subtractor is None:
+            return soft_ramp(background.score(work, gain=gain), *self._tol)
+        with self._lock:  # OpenCV's subtractors are not thread-safe
+            fg = self._subtractor.apply(cv2.cvtColor(work, cv2.COLOR_RGB2BGR), learningRate=0)
+        return (fg == 255).astype(np.float32)  # 127 marks a shadow
+
+    @staticmethod
+    def _gained(image: np.ndarray, gain) -> np.ndarray:
+        if gain is None:
+            return image
+        return np.clip(image.astype(np.float32) * gain + 0.5, 0, 255).astype(np.uint8)
 
     def _clean(self, frame, raw) -> np.ndarray:
         return self._refine(frame, raw, self._mask(raw, frame))
@@ -417,6 +471,8 @@ class MatteModel:
             discarded.
         """
         out: dict = {"method": self.method, "picked": self.picked}
+        if self.candidates:
+            out["candidates"] = self.candidates
         if self.method == "none":
             return out
         inner, outer = self._tol
@@ -441,7 +497,9 @@ class MatteModel:
         else:
             out.update(self._background_desc)
             out["noise_sigma"] = [round(float(s), 2) for s in self._background.sigma]
-            out["shadow_floor"] = self.config.shadow_floor
+            out["shadow_floor"] = self._background.shadow_floor
+            out["exposure_corrected"] = self._exposure
+            out["jitter_corrected"] = self._jitter
         out.update(
             inner=inner,
             outer=outer,
@@ -507,6 +565,10 @@ def fit_matte(samples: np.ndarray, config: MatteConfig) -> MatteModel:
         return MatteModel(method="none", config=config, picked="requested: --matte none", fit_shape=fit_shape)
     if config.method == "difference":
         return _fit_difference(samples, config, "requested: --matte difference")
+    if config.method == "backdrop":
+        return _fit_backdrop(samples, config, "requested: --matte backdrop", estimate_backdrop(samples))
+    if config.method in _SUBTRACTORS:
+        return _fit_subtractor(samples, config, f"requested: --matte {config.method}", config.method)
     if config.method == "auto" and config.background is not None:
         return _fit_difference(samples, config, "auto: a background plate was given")
 
@@ -532,8 +594,49 @@ def fit_matte(samples: np.ndarray, config: MatteConfig) -> MatteModel:
         why.append(f"saturation below {AUTO_MIN_SATURATION:.2f}")
     if match < AUTO_MIN_MATCH:
         why.append(f"match below {AUTO_MIN_MATCH:.0%}")
-    picked = f"auto: borders are not a uniform saturated key colour (best {described}: {', '.join(why)})"
-    return _fit_difference(samples, config, picked)
+    why_not = f"borders are not a uniform saturated key colour (best {described}: {', '.join(why)})"
+    return _auto_without_screen(samples, config, why_not)
+
+
+def _auto_without_screen(samples, config, why_not: str) -> MatteModel:
+    """Score each candidate matte on the samples; the best plausible one, else ``none``."""
+    est = estimate_backdrop(samples)
+    makers = [("difference", lambda p: _fit_difference(samples, config, p))]
+    if est.plain:
+        makers.append(("backdrop", lambda p: _fit_backdrop(samples, config, p, est)))
+    makers += [(m, lambda p, m=m: _fit_subtractor(samples, config, p, m)) for m in _SUBTRACTORS]
+    tried = []
+    for name, make in makers:
+        model = make("")
+        score = score_alphas(model.alpha_batch(samples))
+        tried.append((name, model, score))
+    candidates = [{"method": n, **sc.as_dict()} for n, _, sc in tried]
+    candidates.append({"method": "chroma", "score": 0.0, "why": why_not})
+    if not est.plain:
+        candidates.append({"method": "backdrop", "score": 0.0, "why": f"not a plain backdrop ({est.why})"})
+    best_name, best, best_score = max(tried, key=lambda t: t[2].score)
+    diff = tried[0]
+    if best_name != "difference" and best_score.score < diff[2].score + AUTO_PREFER_DIFFERENCE:
+        best_name, best, best_score = diff
+    if best_score.score < MIN_PLAUSIBLE:
+        scores = ", ".join(f"{n} {sc.score:.2f}" for n, _, sc in tried)
+        picked = (
+            f"auto: no matte is plausible (scores {scores}, all below {MIN_PLAUSIBLE}): "
+            "the whole frame is the subject"
+        )
+        candidates.append({"method": "none", "score": None, "why": "fallback"})
+        return MatteModel(
+            method="none", config=config, picked=picked, fit_shape=samples.shape[1:3], candidates=candidates
+        )
+    parts = best_score.as_dict()
+    picked = (
+        f"auto: {why_not}; {best_name} scored best ({best_score.score:.2f}: one piece {parts['dominant']:.0%}, "
+        f"area stable {parts['stable']:.2f}, inside the frame {parts['inside']:.0%}, "
+        f"shape consistent {parts['consistent']:.2f})"
+    )
+    best.picked = picked
+    best.candidates = candidates
+    return best
 
 
 def _border_key(samples, config) -> tuple[KeyEstimate, float]:
@@ -573,6 +676,26 @@ def _fit_chroma(samples, config, key, match, picked) -> MatteModel:
     )
 
 
+def _corrections(samples, image, config):
+    """Whether to correct exposure and jitter, the samples aligned, and the background again."""
+    shifts = np.array([frame_shift(x, image) for x in samples]) if config.jitter != "off" else None
+    jitter = config.jitter == "on" or (
+        config.jitter == "auto" and shifts is not None and float(np.abs(shifts).max()) > JITTER_PX
+    )
+    aligned = samples
+    if jitter:
+        aligned = np.stack([shift_image(x, -dx, -dy) for x, (dx, dy) in zip(samples, shifts)])
+    gains = np.array([frame_gain(x, image) for x in aligned]) if config.exposure != "off" else None
+    exposure = config.exposure == "on" or (
+        config.exposure == "auto" and gains is not None and float(np.abs(gains - 1.0).max()) > EXPOSURE_SPREAD
+    )
+    if exposure:
+        aligned = np.stack(
+            [np.clip(x.astype(np.float32) / g + 0.5, 0, 255).astype(np.uint8) for x, g in zip(aligned, gains)]
+        )
+    return exposure, jitter, aligned
+
+
 def _fit_difference(samples, config, picked) -> MatteModel:
     shape = samples.shape[1:3]
     gain = np.ones(3, dtype=np.float32)
@@ -584,24 +707,76 @@ def _fit_difference(samples, config, picked) -> MatteModel:
             "plate": config.background_name,
             "plate_gain": [round(float(g), 3) for g in gain],
         }
+        exposure, jitter, aligned = _corrections(samples, image, config)
     else:
         image = median_background(samples)
+        exposure, jitter, aligned = _corrections(samples, image, config)
+        if exposure or jitter:  # the median again, of the corrected samples
+            image = median_background(aligned)
         desc = {"background": f"median of {len(samples)} frames"}
+    return _background_model(
+        "difference", aligned, config, picked, image, desc, config.shadow_floor, exposure, jitter, gain
+    )
+
+
+def _fit_backdrop(samples, config, picked, est) -> MatteModel:
+    image = backdrop_image(samples, est)
+    exposure, _, aligned = _corrections(samples, image, dataclasses.replace(config, jitter="off"))
+    # on a light backdrop a light subject is only a little darker: only a faint shadow is shadow
+    floor = max(config.shadow_floor, 0.9) if est.kind == "light" else config.shadow_floor
+    desc = {"background": "backdrop", "backdrop": est.why}
+    return _background_model("backdrop", aligned, config, picked, image, desc, floor, exposure, False)
+
+
+def _fit_subtractor(samples, config, picked, kind) -> MatteModel:
+    history = max(50, 2 * len(samples))
+    if kind == "mog2":
+        sub = cv2.createBackgroundSubtractorMOG2(history=history, varThreshold=16, detectShadows=True)
+    else:
+        sub = cv2.createBackgroundSubtractorKNN(history=history, dist2Threshold=400.0, detectShadows=True)
+    bgr = [cv2.cvtColor(x, cv2.COLOR_RGB2BGR) for x in samples]
+    for _ in range(2):  # learn, then learn again with the model settled
+        for x in bgr:
+            sub.apply(x)
+    image = cv2.cvtColor(sub.getBackgroundImage(), cv2.COLOR_BGR2RGB)
+    desc = {"background": f"{kind} learnt on {len(samples)} frames (two passes)"}
+    return _background_model(
+        kind, samples, config, picked, image, desc, config.shadow_floor, False, False, subtractor=sub
+    )
+
+
+def _background_model(
+    method,
+    samples,
+    config,
+    picked,
+    image,
+    desc,
+    floor,
+    exposure,
+    jitter,
+    gain=(1.0, 1.0, 1.0),
+    subtractor=None,
+) -> MatteModel:
     sigma = noise_sigma(samples, image)
-    background = DifferenceBackground(image, sigma, shadow_floor=config.shadow_floor)
-    inner, outer = config.tolerances("difference")
-    raw = np.stack([soft_ramp(background.score(s), inner, outer) for s in samples])
-    garbage = static_garbage(raw, margin_frac=config.margin_frac)
-    return MatteModel(
-        method="difference",
+    background = DifferenceBackground(image, sigma, shadow_floor=floor)
+    model = MatteModel(
+        method=method,
         config=config,
         picked=picked,
-        fit_shape=shape,
+        fit_shape=samples.shape[1:3],
         background=background,
         background_desc=desc,
-        garbage=garbage,
         plate_gain=gain,
+        exposure=False,
+        jitter=False,
+        subtractor=subtractor,
     )
+    # the fringe from the (already corrected) samples, then the corrections on
+    raw = np.stack([model._raw(x, background, None) for x in samples])
+    model._garbage = static_garbage(raw, margin_frac=config.margin_frac)
+    model._exposure, model._jitter = exposure, jitter
+    return model
 
 
 def _check_frame(frame, name: str) -> np.ndarray:
