@@ -341,6 +341,61 @@ def _mix_ratio(weighted, strength: float, proportional: bool) -> float:
 
 
 @style.command(
+    epilog="""\b
+Examples:
+  videoloop style editor walk.bvh -o styled.bvh
+  videoloop style editor walk.bvh -o styled.bvh --library ~/mocap-library --port 8765 --no-open
+"""
+)
+@click.argument("bvh", type=click.Path(path_type=Path))
+@click.option(
+    "-o", "--output", type=click.Path(path_type=Path), required=True, help="BVH file the page writes."
+)
+@click.option("--library", type=click.Path(path_type=Path), help=_LIBRARY_HELP)
+@click.option(
+    "--port", type=click.IntRange(0, 65535), default=0, show_default=True, help="Port (0: any free one)."
+)
+@click.option(
+    "--open/--no-open", "open_browser", default=True, show_default=True, help="Open the page in a browser."
+)
+@force_option
+def editor(bvh: Path, output: Path, library: Path | None, port: int, open_browser: bool, force: bool) -> None:
+    """Edit a walk's style in the browser: one slider per preset, a live side view, a Write BVH button.
+
+    Serves a page on 127.0.0.1 only (the printed address carries a token the
+    page needs); stop with Ctrl-C. The page writes OUTPUT atomically; an
+    existing file is replaced only with --force or once this session wrote it.
+    """
+    from ..fsutil import check_writable_target
+    from ..mocap import read_bvh
+    from ..style.proportional.editor import EditorSession, serve_editor
+
+    check_writable_target(output, force=True)  # the folder must be writable; existence is checked per write
+    m = read_bvh(bvh)
+    try:
+        session = EditorSession(m, library, output, force=force)
+    except ValueError as err:
+        raise click.UsageError(str(err)) from None
+    try:
+        server = serve_editor(session, port=port)
+    except OSError as err:
+        raise click.UsageError(f"cannot listen on 127.0.0.1:{port} ({err.strerror or err})") from None
+    usable = sum(1 for e in session.entries if e["enabled"])
+    click.echo(f"style editor for {bvh} ({usable} of {len(session.entries)} presets usable): {server.url}")
+    click.echo("Ctrl-C to stop", err=True)
+    if open_browser:
+        import webbrowser
+
+        webbrowser.open(server.url)
+    try:
+        threading_event = __import__("threading").Event()
+        threading_event.wait()
+    finally:
+        server.shutdown()
+        server.server_close()
+
+
+@style.command(
     name="list",
     epilog="""\b
 Examples:

@@ -1,0 +1,150 @@
+"""The style editor: its API, and the page in real headless Chromium (Playwright, /usr/bin/chromium)."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import urllib.error
+import urllib.request
+
+import numpy as np
+import pytest
+
+from videoloop.mocap import read_bvh
+from videoloop.mocap.synth import synthetic_walk
+from videoloop.style.proportional import ProportionalPreset, learn_proportional, save_proportional
+from videoloop.style.proportional.editor import EditorSession, serve_editor
+
+CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
+FLAGS = [
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+]
+
+
+def _made(walk, name, hip_drop, bend):
+    p = learn_proportional(walk, walk, name=name)
+    styled = {f: p.neutral[f].copy() for f in p.neutral}
+    rot = {f: np.zeros_like(r) for f, r in p.rotations.items()}
+    for f in styled:
+        styled[f][:, 1] -= hip_drop
+        rot[f][:, 1] = [bend, 0.0, 0.0]
+    return ProportionalPreset(name, p.neutral, styled, rot, p.phases, p.timing, p.source, p.conceptual)
+
+
+@pytest.fixture(scope="module")
+def editor(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("editor")
+    walk = synthetic_walk(n_strides=4, stride_frames=36).motion
+    lib = tmp / "lib"
+    save_proportional(_made(walk, "droop", 0.04, 20.0), lib / "styles" / "droop.json")
+    save_proportional(_made(walk, "<b>bold</b>", -0.01, -8.0), lib / "styles" / "bold.json")
+    (lib / "styles" / "broken.json").write_text("{not json")
+    session = EditorSession(walk, lib, tmp / "out.bvh")
+    server = serve_editor(session)
+    yield session, server
+    server.shutdown()
+    server.server_close()
+
+
+def _wait(page, expression, timeout_s=60.0):
+    """Poll a JS expression until truthy (the page's CSP forbids the eval wait_for_function uses)."""
+    import time
+
+    end = time.monotonic() + timeout_s
+    while not page.evaluate(expression):
+        if time.monotonic() > end:
+            raise AssertionError(f"timed out waiting for {expression}")
+        page.wait_for_timeout(50)
+
+
+def _call(url, *, token=None, body=None, host=None):
+    req = urllib.request.Request(url, data=None if body is None else json.dumps(body).encode())
+    if token:
+        req.add_header("X-Videoloop-Token", token)
+    if host:
+        req.add_header("Host", host)
+    try:
+        with urllib.request.urlopen(req, timeout=30) as r:
+            return r.status, r.read()
+    except urllib.error.HTTPError as err:
+        return err.code, err.read()
+
+
+def test_api_needs_the_token_and_the_local_host(editor):
+    session, server = editor
+    base = server.url.split("/?")[0]
+    assert server.server_address[0] == "127.0.0.1"
+    assert _call(base + "/")[0] == 403
+    assert _call(base + "/api/state")[0] == 403
+    assert _call(base + "/api/preview", token="wrong", body={})[0] == 403
+    assert _call(server.url, host="evil.example:80")[0] == 403
+    status, body = _call(base + "/api/state", token=session.token)
+    state = json.loads(body)
+    assert status == 200
+    names = {p["name"]: p for p in state["presets"]}
+    assert names["droop"]["enabled"] and names["broken"]["enabled"] is False
+    assert _call(base + "/api/preview", token=session.token, body={"weights": {"nope": 1}})[0] == 400
+    assert _call(base + "/api/preview", token=session.token, body={"weights": {"droop": "x"}})[0] == 400
+
+
+def test_weights_change_the_preview_and_the_file(editor, tmp_path):
+    session, _ = editor
+    zero, one = session.styled({}), session.styled({"droop": 1.0})
+    assert np.array_equal(zero.values, session.motion.values)
+    assert np.abs(one.values - zero.values).max() > 1.0
+
+
+@pytest.mark.skipif(
+    not shutil.which(CHROMIUM) and not __import__("os").path.exists(CHROMIUM), reason="no chromium"
+)
+def test_page_in_headless_chromium(editor, tmp_path):
+    sync_api = pytest.importorskip("playwright.sync_api")
+    session, server = editor
+    with sync_api.sync_playwright() as pw:
+        browser = pw.chromium.launch(executable_path=CHROMIUM, headless=True, args=FLAGS)
+        try:
+            page = browser.new_page()
+            page.goto(server.url)
+            _wait(page, "+document.getElementById('view').dataset.version >= 1")
+            sliders = page.locator("input[type=range][data-name]")
+            assert sliders.count() == 3
+            # names from files are shown as text, not markup
+            assert page.locator("#presets b").count() == 0
+            assert "<b>bold</b>" in page.locator("#presets").inner_text()
+            assert page.locator("input[data-name='broken']").is_disabled()
+            page.click("#play")  # pause, then hold one frame
+            page.evaluate(
+                "f => { const e = document.getElementById('frame'); e.value = f; e.dispatchEvent(new Event('input')); }",
+                20,
+            )
+            before = page.evaluate("document.getElementById('view').toDataURL()")
+            page.click("#write")
+            _wait(page, "document.getElementById('status').dataset.writes === '1'")
+            neutral_file = read_bvh(session.output)
+            assert np.allclose(neutral_file.values, session.motion.values, atol=1e-4)
+            v = page.evaluate("document.getElementById('view').dataset.version")
+            page.locator("input[data-name='droop']").fill("1")
+            _wait(page, f"+document.getElementById('view').dataset.version > {v}")
+            page.evaluate(
+                "f => { const e = document.getElementById('frame'); e.value = f; e.dispatchEvent(new Event('input')); }",
+                20,
+            )
+            after = page.evaluate("document.getElementById('view').toDataURL()")
+            assert after != before  # the pose drawn changed
+            page.click("#write")
+            _wait(page, "document.getElementById('status').dataset.writes === '2'")
+            styled_file = read_bvh(session.output)
+            expected = session.styled({"droop": 1.0})
+            assert styled_file.n_frames == expected.n_frames
+            assert np.allclose(styled_file.values, expected.values, atol=1e-4)
+            assert not np.allclose(styled_file.values[: neutral_file.n_frames], neutral_file.values, atol=0.1)
+            page.screenshot(path=str(tmp_path / "editor.png"))
+        finally:
+            browser.close()

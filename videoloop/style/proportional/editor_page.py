@@ -1,0 +1,147 @@
+"""The style editor's page (HTML, CSS and script in one string; no outside resources).
+
+Everything shown that comes from files (preset names, reasons, paths) is
+put into the page with ``textContent``, never as HTML.
+"""
+
+PAGE = r"""<!doctype html>
+<html lang="en">
+<head>
+<meta charset="utf-8">
+<title>__TITLE__</title>
+<style>
+ body { font: 14px system-ui, sans-serif; margin: 0; display: flex; height: 100vh; color: #222; }
+ #side { width: 330px; padding: 14px; overflow-y: auto; background: #f4f4f2; border-right: 1px solid #ccc; }
+ #main { flex: 1; display: flex; flex-direction: column; align-items: center; padding: 10px; }
+ h1 { font-size: 17px; margin: 0 0 6px 0; }
+ .preset { margin: 10px 0; }
+ .preset label { display: flex; justify-content: space-between; }
+ .preset input[type=range] { width: 100%; }
+ .preset.disabled { color: #999; }
+ .note { font-size: 12px; color: #666; }
+ canvas { background: #fff; border: 1px solid #bbb; }
+ #controls { margin: 8px; display: flex; gap: 10px; align-items: center; }
+ button { font-size: 14px; padding: 5px 12px; }
+ #status { margin-top: 10px; min-height: 1.4em; }
+ .error { color: #b00; }
+</style>
+</head>
+<body>
+<div id="side">
+ <h1>Style editor</h1>
+ <div class="note" id="walk"></div>
+ <div id="presets"></div>
+ <div class="preset"><label><span>strength</span><span id="strength-value">1.00</span></label>
+  <input type="range" id="strength" min="0" max="2" step="0.01" value="1"></div>
+ <button id="write">Write BVH</button>
+ <div class="note" id="output"></div>
+ <div id="status"></div>
+</div>
+<div id="main">
+ <canvas id="view" width="760" height="520" data-version="0"></canvas>
+ <div id="controls">
+  <button id="play">Pause</button>
+  <input type="range" id="frame" min="0" max="0" value="0" style="width: 420px">
+  <span id="frame-label" class="note"></span>
+ </div>
+ <div class="note">Side view, in place: black the styled walk, grey the walk as loaded. Leg lengths from the floor.</div>
+</div>
+<script>
+"use strict";
+const TOKEN = __TOKEN__;
+const weights = {};
+let view = null, base = null, frame = 0, playing = true, version = 0, pending = null, last = 0, writes = 0;
+const canvas = document.getElementById("view"), ctx = canvas.getContext("2d");
+const statusEl = document.getElementById("status");
+
+function api(path, body) {
+  const opts = {headers: {"X-Videoloop-Token": TOKEN, "Content-Type": "application/json"}};
+  if (body !== undefined) { opts.method = "POST"; opts.body = JSON.stringify(body); }
+  return fetch(path, opts).then(r => r.json().then(j => { if (!r.ok) throw new Error(j.error || r.statusText); return j; }));
+}
+function say(text, isError) { statusEl.textContent = text; statusEl.className = isError ? "error" : ""; }
+function request() {
+  const w = {}; const s = parseFloat(document.getElementById("strength").value);
+  for (const k in weights) { if (weights[k] !== 0) w[k] = weights[k] * s; }
+  return w;
+}
+function preview() {
+  if (pending) clearTimeout(pending);
+  pending = setTimeout(() => {
+    pending = null;
+    const sent = JSON.stringify(request());
+    api("/api/preview", {weights: JSON.parse(sent)}).then(v => {
+      if (JSON.stringify(request()) !== sent) return;  // a newer request is on its way
+      view = v; if (!base) base = v;
+      const f = document.getElementById("frame"); f.max = v.n_frames - 1;
+      frame = Math.min(frame, v.n_frames - 1);
+      version += 1; draw(); canvas.dataset.version = String(version);
+      say("");
+    }).catch(e => say(e.message, true));
+  }, 120);
+}
+function drawSkeleton(v, i, colour, width) {
+  const F = v.frames[Math.min(i, v.frames.length - 1)];
+  const s = canvas.height * 0.36, x0 = canvas.width / 2, y0 = canvas.height - 40;
+  ctx.strokeStyle = colour; ctx.lineWidth = width; ctx.lineCap = "round";
+  ctx.beginPath();
+  for (const [a, b] of v.bones) {
+    ctx.moveTo(x0 + F[a][0] * s, y0 - F[a][1] * s); ctx.lineTo(x0 + F[b][0] * s, y0 - F[b][1] * s);
+  }
+  ctx.stroke();
+}
+function draw() {
+  ctx.fillStyle = "#fff"; ctx.fillRect(0, 0, canvas.width, canvas.height);
+  ctx.strokeStyle = "#8a8"; ctx.lineWidth = 2; ctx.beginPath();
+  ctx.moveTo(0, canvas.height - 40); ctx.lineTo(canvas.width, canvas.height - 40); ctx.stroke();
+  if (base) drawSkeleton(base, Math.round(frame * base.n_frames / Math.max(1, view.n_frames)), "#bbb", 5);
+  if (view) drawSkeleton(view, frame, "#111", 4);
+  document.getElementById("frame").value = frame;
+  document.getElementById("frame-label").textContent = view ? `frame ${frame} / ${view.n_frames - 1}` : "";
+}
+function tick(t) {
+  if (playing && view && t - last >= 1000 / view.fps) { frame = (frame + 1) % view.n_frames; last = t; draw(); }
+  requestAnimationFrame(tick);
+}
+function addSlider(p) {
+  const div = document.createElement("div"); div.className = "preset" + (p.enabled ? "" : " disabled");
+  const label = document.createElement("label"), name = document.createElement("span"), val = document.createElement("span");
+  name.textContent = p.name + (p.method ? ` (${p.method}${p.pose ? ", pose " + p.pose : ""})` : "");
+  val.textContent = "0.00";
+  label.append(name, val);
+  const input = document.createElement("input");
+  Object.assign(input, {type: "range", min: "-0.5", max: "1.5", step: "0.01", value: "0", disabled: !p.enabled});
+  input.dataset.name = p.name;
+  input.addEventListener("input", () => {
+    weights[p.name] = parseFloat(input.value); val.textContent = (+input.value).toFixed(2); preview();
+  });
+  div.append(label, input);
+  if (!p.enabled) {
+    const n = document.createElement("div"); n.className = "note"; n.textContent = p.reason || "not usable"; div.append(n);
+  }
+  document.getElementById("presets").append(div);
+}
+document.getElementById("strength").addEventListener("input", e => {
+  document.getElementById("strength-value").textContent = (+e.target.value).toFixed(2); preview();
+});
+document.getElementById("play").addEventListener("click", e => {
+  playing = !playing; e.target.textContent = playing ? "Pause" : "Play";
+});
+document.getElementById("frame").addEventListener("input", e => { frame = parseInt(e.target.value, 10); draw(); });
+document.getElementById("write").addEventListener("click", () => {
+  say("writing ...");
+  api("/api/write", {weights: request()})
+    .then(r => { say(`wrote ${r.path} (${r.frames} frames)`); statusEl.dataset.writes = String(++writes); })
+    .catch(e => say(e.message, true));
+});
+api("/api/state").then(st => {
+  document.getElementById("walk").textContent = `${st.walk.name}: ${st.walk.frames} frames at ${st.walk.fps} fps`;
+  document.getElementById("output").textContent = `writes ${st.output}`;
+  if (!st.presets.length) say("no presets in the library: learn some with `videoloop style learn`", true);
+  st.presets.forEach(addSlider);
+  preview(); requestAnimationFrame(tick);
+}).catch(e => say(e.message, true));
+</script>
+</body>
+</html>
+"""
