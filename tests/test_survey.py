@@ -107,6 +107,7 @@ def test_recognition_rates_equal_hand_computed(known):
     study, answers = known
     (rec,) = analyse(study, answers, config=AnalysisConfig(n_boot=300)).recognition
     assert rec.groups == ("neutral: n", "happy", "sad (modified)")
+    assert rec.intended == ("neutral", "happy", "sad")
     # neutral chosen by p1, p2 (index 2) of 3; happy by p1, p3 of 3; sad by p1, p2 of 3
     np.testing.assert_allclose(rec.rate, [2 / 3, 2 / 3, 2 / 3])
     np.testing.assert_allclose(rec.shares[1], [1 / 3, 2 / 3, 0.0])

@@ -148,6 +148,8 @@ class Recognition:
     options : tuple of str
     groups : tuple of str
         The intended styles (as the confusion matrix's columns).
+    intended : tuple of str
+        Each group's intended style.
     shares : (G, O) ndarray of float64
         Share of each group's answers naming each option.
     counts : (G,) ndarray of int
@@ -160,6 +162,7 @@ class Recognition:
     question: str
     options: tuple
     groups: tuple
+    intended: tuple
     shares: np.ndarray
     counts: np.ndarray
     rate: np.ndarray
@@ -438,6 +441,7 @@ def recognition(study, values, *, config: AnalysisConfig, rng) -> tuple:
                 q.id,
                 q.options,
                 tuple(g[0] for g in groups),
+                tuple(g[1] for g in groups),
                 shares,
                 counts.sum(axis=0).astype(int),
                 rate,

@@ -96,7 +96,7 @@ def report_images(result: SurveyResult) -> dict:
             title=f"Forced choice '{rec.question}': share of answers per option",
             vmin=0,
             vmax=1,
-            marked=np.array([[o == g.split(" ")[0] for o in rec.options] for g in rec.groups], bool),
+            marked=np.array([[o == i for o in rec.options] for i in rec.intended], bool),
         )
     return images
 
