@@ -226,6 +226,8 @@ def modify(
         neutral=neutral_pose,
         skeleton=m.skeleton,
     )
+    if not quiet and not as_json:
+        click.echo(f"modifying {m.n_frames} frames...", err=True)
     try:
         out = modify_walk(m, config=cfg, neutral=neutral_pose)
     except ValueError as err:

@@ -188,8 +188,8 @@ def band_gains(edges_hz: np.ndarray, bands_hz, gain: float) -> np.ndarray:
 
     Examples
     --------
-    >>> band_gains(band_edges(100.0), (1.0, 12.5), 2.0).tolist()
-    [1.0, 1.0, 2.0, 2.0, 2.0, 2.0, 1.0, 1.0]
+    >>> band_gains(band_edges(100.0), (1.0, 12.5), 2.0).tolist()  # 0.78-12.5 Hz of 50-0.39 Hz
+    [1.0, 1.0, 2.0, 2.0, 2.0, 2.0, 1.0]
     """
     e = np.asarray(edges_hz, dtype=np.float64)
     centres = np.sqrt(e[:-1] * e[1:])

@@ -150,8 +150,8 @@ def frame_durations(displacement: np.ndarray, *, fps: float, config: TimingConfi
     Examples
     --------
     >>> d = frame_durations(np.array([1.0, 3.0, 0.0, 4.0]), fps=30, config=TimingConfig(mode="constant"))
-    >>> np.round(d, 3).tolist()  # proportional to the displacement; the pause kept at 0.2 of the median
-    [0.486, 1.459, 0.097, 1.946]
+    >>> np.round(d, 3).tolist()  # proportional to the displacement; the pause kept at 0.2 x the median
+    [0.476, 1.429, 0.19, 1.905]
     """
     s = np.asarray(displacement, dtype=np.float64)
     n = len(s)
