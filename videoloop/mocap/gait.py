@@ -3,11 +3,12 @@
 A foot is in contact while its ankle or toe is near its lowest height and
 nearly still. A *step* runs from one foot's heel strike to the other's. Each
 step has the four key poses of Williams' walk (as used by Angare & De
-Martino): **contact** (the front foot strikes), **down** (pelvis lowest,
-between contact and passing), **passing** (the swing foot passes the planted
-one), **up** (pelvis highest, between passing and the next contact). The
-walk's cycle (one stride, two steps) is chosen by the same selection as for
-video, :func:`videoloop.loop.best_loop_from_features`, on
+Martino): **contact** (the front foot's heel strikes: the first frame it is
+down and slowing, a few frames before it is flat and still), **down** (pelvis
+lowest after contact, before passing), **passing** (the swing foot passes the
+planted one), **up** (pelvis highest, between passing and the next contact).
+The walk's cycle (one stride, two steps) is chosen by the same selection as
+for video, :func:`videoloop.loop.best_loop_from_features`, on
 :func:`~videoloop.mocap.pose.pose_features`.
 """
 
@@ -228,7 +229,8 @@ def find_steps(
     of a step from ``contact`` (the heel strike, see
     :attr:`GaitConfig.strike_speed_tol`) to ``end``: ``passing``, where the
     swing foot passes the planted one; ``down``, the lowest hips point after
-    contact and before passing; ``up``, the highest between passing and end.
+    contact and before passing; ``up``, the highest after passing and before
+    the end (so ``contact < down < passing < up < end``).
 
     Returns
     -------
@@ -248,7 +250,7 @@ def find_steps(
     hips_h = P[:, body.hips, UP_AXIS]
     steps = []
     for (c, foot), (e, other) in zip(strikes, strikes[1:]):
-        if foot == other or e - c < 3:
+        if foot == other or e - c < 4:
             continue
         stance = (body.left_leg if foot == "left" else body.right_leg).foot
         swing = (body.right_leg if foot == "left" else body.left_leg).foot
@@ -260,9 +262,9 @@ def find_steps(
             passing = c + k + (1 if abs(ahead[k + 1]) < abs(ahead[k]) else 0)
         else:
             passing = c + int(np.argmin(np.abs(ahead)))
-        passing = int(min(max(passing, c + 2), e - 1))
+        passing = int(min(max(passing, c + 2), e - 2))
         down = c + 1 + int(np.argmin(hips_h[c + 1 : passing]))
-        up = passing + int(np.argmax(hips_h[passing:e]))
+        up = passing + 1 + int(np.argmax(hips_h[passing + 1 : e]))
         steps.append(Step(foot=foot, contact=c, down=down, passing=passing, up=up, end=e))
     return tuple(steps)
 
