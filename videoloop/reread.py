@@ -70,7 +70,7 @@ def iter_loop_rgba(
     Parameters
     ----------
     report : LoopReport
-        From :func:`videoloop.report.load_report` (or ``LoopReport(path=..., data=report_dict(result))``).
+        From :func:`videoloop.report.load_report` (or ``LoopReport(path=..., report=result.to_report())``).
     frames : sequence of int, optional
         Source frames to yield, in order; default the loop's.
     source : str or Path, optional

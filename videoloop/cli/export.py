@@ -15,8 +15,10 @@ EXPORT_EPILOG = """\b
 Examples:
   videoloop export walk.loop --plate --gif
   videoloop export walk.loop --plate --style clean --cell-height 600 --cols 8
+  videoloop export walk.loop --plate --paper letter --orientation landscape --dpi 300
   videoloop export walk.loop --gif --every 3 --start-at contact --max-size 320
   videoloop export walk.loop --movie --repeat 4 --background '#202020'
+  videoloop export walk.loop --gif --movie --crossfade 4 --flip -o faced-right --force
   videoloop export walk.loop --movie --background transparent      # loop.webm with alpha
   videoloop export walk.loop --rotoscope -o ~/shots/walk --force
   videoloop export walk.loop --gif --source /new/place/clip.mp4    # the clip moved
@@ -66,6 +68,20 @@ def _background_option(help_text):
     show_default=True,
     help="Keep every K-th frame (a stylised cycle, played at fps/K).",
 )
+@click.option(
+    "--crossfade",
+    type=click.IntRange(min=0),
+    default=0,
+    show_default=True,
+    metavar="N",
+    help="GIF, movie and frames: blend the seam over N frames with the footage next to the loop "
+    "(the loop keeps its length).",
+)
+@click.option(
+    "--flip",
+    is_flag=True,
+    help="Mirror left to right (plates, GIF, movie, frames and their pivot, rotoscope).",
+)
 @_background_option(
     "Background of the plate, GIF and movie (frames and rotoscope keep alpha). "
     "Default: the plate's style, white GIF and movie."
@@ -85,6 +101,34 @@ def _background_option(help_text):
     default="muybridge",
     show_default=True,
     help="Plate: dark with a measuring grid, or white for printing.",
+)
+@click.option(
+    "--ground",
+    type=click.Choice(["auto", "dark", "light"]),
+    default="auto",
+    show_default=True,
+    help="Plate (muybridge style): the cells' ground; auto picks the one the subject stands out on.",
+)
+@click.option(
+    "--paper",
+    type=click.Choice(["a4", "letter", "a3", "fit"]),
+    default="a4",
+    show_default=True,
+    help="plate.pdf: paper size (fit: the page is the plate at --dpi).",
+)
+@click.option(
+    "--orientation",
+    type=click.Choice(["auto", "portrait", "landscape"]),
+    default="auto",
+    show_default=True,
+    help="plate.pdf: page orientation (auto: the one the plate fills more of).",
+)
+@click.option(
+    "--dpi",
+    type=click.IntRange(36, 1200),
+    default=300,
+    show_default=True,
+    help="plate.pdf: pixels per inch of the plate on paper (also recorded in plate.png).",
 )
 @click.option(
     "--cell-height",
@@ -128,10 +172,16 @@ def export(
     frames_,
     rotoscope,
     every,
+    crossfade,
+    flip,
     background,
     start_at,
     cols,
     style,
+    ground,
+    paper,
+    orientation,
+    dpi,
     cell_height,
     max_size,
     repeat,
@@ -149,6 +199,7 @@ def export(
     so when the clip has moved or changed: give --source). Outputs go into
     LOOP_DIR (or -o DIR); existing ones are replaced only with --force.
     """
+    from ..export.pdf import PageConfig
     from ..export.plate import PlateConfig
     from ..export.run import ExportConfig, export_loop
     from ..report import load_report
@@ -176,7 +227,13 @@ def export(
             every=every,
             start_at=start_at,
             background=background,
-            plate=PlateConfig(style=style, cols=cols, cell_height=cell_height),
+            plate=PlateConfig(
+                style=style,
+                ground=ground,
+                cols=cols,
+                cell_height=cell_height,
+                page=PageConfig(paper=paper, orientation=orientation, dpi=dpi),
+            ),
             max_size=max_size,
             repeat=repeat,
             duration_s=duration,
@@ -187,9 +244,22 @@ def export(
     report = load_report(loop_dir)
     progress = Progress(quiet=quiet or as_json)
     try:
-        result = export_loop(
-            report, output or loop_dir, config=config, source=source, force=force, progress=progress
-        )
+        if crossfade or flip:
+            from ..export.variants import VariantConfig, export_variant
+
+            result = export_variant(
+                report,
+                output or loop_dir,
+                config=config,
+                variant=VariantConfig(crossfade=crossfade, flip=flip),
+                source=source,
+                force=force,
+                progress=progress,
+            )
+        else:
+            result = export_loop(
+                report, output or loop_dir, config=config, source=source, force=force, progress=progress
+            )
     except ValueError as err:
         raise click.UsageError(str(err)) from err
     finally:
@@ -202,7 +272,18 @@ def export(
             f"{len(result.source_frames)} frames at {result.fps:.4g} fps, starting at source frame "
             f"{result.source_frames[0]} (loop position {result.start_position}){thinned}"
         )
+        variant = result.outputs.get("variant")
+        if variant and variant["crossfade"]:
+            click.echo(
+                f"seam crossfaded over {variant['crossfade']} frames with source frames "
+                f"{variant['blended_source_frames'][0]}..{variant['blended_source_frames'][-1]} "
+                f"({variant['side']} the loop) in {', '.join(variant['crossfaded'])}"
+            )
+        if variant and variant["flip"]:
+            click.echo("mirrored left to right")
         for name, out in result.outputs.items():
+            if name == "variant":
+                continue
             where = out.get("png") or out.get("path")
             extra = f", {out['size_bytes'] / 1024:.0f} KB" if "size_bytes" in out else ""
             size = f", {out['width']}x{out['height']}" if "width" in out else ""
