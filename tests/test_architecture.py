@@ -46,6 +46,7 @@ LAYERS: list[tuple[str, tuple[str, ...]]] = [
             "videoloop.mocap.feet",
             "videoloop.mocap.ik",
             "videoloop.mocap.synth",
+            "videoloop.mocap.walking",
         ),
     ),
     ("writers", ("videoloop.export",)),  # the package's writers; its readers are below
@@ -58,6 +59,8 @@ LAYERS: list[tuple[str, tuple[str, ...]]] = [
             "videoloop.export.run",
             "videoloop.export.loop_folder",
             "videoloop.export.splice",
+            "videoloop.export.crossfade",
+            "videoloop.export.variants",
             "videoloop.analyse",
         ),
     ),
