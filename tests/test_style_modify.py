@@ -339,3 +339,26 @@ def test_the_papers_recipes_letter_for_letter():
     assert set(MODIFICATIONS) == set("ABCDEFGHIJ")
     with pytest.raises(ValueError, match="unknown recipe"):
         recipe_config("happy")  # the paper made none
+
+
+def test_variants_blend_at_run_time(walk):
+    from videoloop.style.modify import blend_variants, precompute_variants
+
+    v = precompute_variants(walk)
+    assert len(v.motions) == 9
+    assert _same(blend_variants(v), walk)
+    assert _same(blend_variants(v, paths=-1.0), v.motions[("short", "original")])
+    assert _same(blend_variants(v, paths=1.0, timing=1.0), v.motions[("long", "accel")])
+    assert _same(blend_variants(v, timing=-1.0), v.motions[("original", "constant")])
+    mid = blend_variants(v, paths=0.4, timing=-0.7, postures=(("head_down", 0.5),))
+    np.testing.assert_allclose(_bones(mid), _bones(walk), atol=1e-9)
+    # half way to the long version swings about as the gain half way
+    hand = find_body(walk.skeleton).left_arm.hand
+
+    def swing(m):
+        return float(np.ptp(body_positions(m)[:, hand, 2]))
+
+    half = swing(blend_variants(v, paths=0.5))
+    assert swing(walk) < half < swing(v.motions[("long", "original")])
+    with pytest.raises(ValueError):
+        blend_variants(v, paths=1.5)

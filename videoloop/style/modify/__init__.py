@@ -13,7 +13,9 @@ one; none needs a styled reference take.
   (:func:`apply_posture`);
 - :mod:`.recipes`: the paper's intended styles as named recipes, and
   :func:`modify`, which applies a whole :class:`ModifyConfig` in the paper's
-  order (paths, feet, timing, posture).
+  order (paths, feet, timing, posture); :func:`precompute_variants` and
+  :func:`blend_variants`, the paper's off-line versions and their run-time
+  interpolation.
 
 Example::
 
@@ -44,8 +46,11 @@ from .recipes import (
     TIMING_AMOUNTS,
     ModifyConfig,
     Recipe,
+    Variants,
+    blend_variants,
     interpolate,
     modify,
+    precompute_variants,
     recipe_config,
 )
 from .timing import (
@@ -97,4 +102,7 @@ __all__ = [
     "recipe_config",
     "modify",
     "interpolate",
+    "Variants",
+    "precompute_variants",
+    "blend_variants",
 ]

@@ -35,6 +35,9 @@ __all__ = [
     "recipe_config",
     "modify",
     "interpolate",
+    "Variants",
+    "precompute_variants",
+    "blend_variants",
 ]
 
 #: Band gains of the paper's path modifications A, B, C.
@@ -242,3 +245,115 @@ def interpolate(a: Motion, b: Motion, weight: float) -> Motion:
     qa, qb = local_rotations(a), local_rotations(b)
     q = quat_slerp(qa, qb, np.full(qa.shape[:-1], w))
     return with_local_rotations(mixed, q)
+
+
+#: Row and column keys of :class:`Variants`.
+_PATH_KEYS = ("short", "original", "long")
+_TIMING_KEYS = ("constant", "original", "accel")
+_FADE = FadeConfig()
+
+
+@dataclass(frozen=True, eq=False)
+class Variants:
+    """The off-line versions of a walk that the paper interpolates between at run time (3.5).
+
+    Parameters
+    ----------
+    motions : dict of (str, str) to Motion
+        ``(paths, timing)`` -> motion, ``paths`` in ``('short', 'original',
+        'long')`` (feet repaired), ``timing`` in ``('constant', 'original',
+        'accel')``.
+    short_gain, long_gain : float
+        The band gains of the short and long versions.
+    """
+
+    motions: dict
+    short_gain: float
+    long_gain: float
+
+    @property
+    def original(self) -> Motion:
+        """The unmodified walk."""
+        return self.motions[("original", "original")]
+
+
+def precompute_variants(
+    motion: Motion,
+    *,
+    short_gain: float = PATH_GAINS["short"],
+    long_gain: float = PATH_GAINS["long"],
+    feet: bool = True,
+    constant: float = TIMING_AMOUNTS["constant"],
+    accel: float = TIMING_AMOUNTS["accel"],
+    bands_hz: tuple = PathConfig().bands_hz,
+) -> Variants:
+    """Short- and long-path versions of a walk (feet repaired), each with three timings: 9 motions.
+
+    The off-line half of the paper's combination; :func:`blend_variants` is
+    the run-time half.
+    """
+    body = find_body(motion.skeleton)
+    rows = {"original": motion}
+    for key, gain in (("short", short_gain), ("long", long_gain)):
+        m = modify_paths(motion, config=PathConfig(gain=gain, bands_hz=bands_hz))
+        rows[key] = repair_feet(m, motion, body=body) if feet else m
+    out = {}
+    for pk, m in rows.items():
+        out[(pk, "original")] = m
+        out[(pk, "constant")] = retime(m, config=TimingConfig(mode="constant", amount=constant), body=body)
+        out[(pk, "accel")] = retime(m, config=TimingConfig(mode="accel", amount=accel), body=body)
+    return Variants(motions=out, short_gain=float(short_gain), long_gain=float(long_gain))
+
+
+def _pick(value: float, keys, name: str):
+    if not -1.0 <= value <= 1.0:
+        raise ValueError(f"{name} must be in -1..1, got {value!r}")
+    return (keys[1], keys[0], -value) if value < 0 else (keys[1], keys[2], value)
+
+
+def blend_variants(
+    variants: Variants,
+    *,
+    paths: float = 0.0,
+    timing: float = 0.0,
+    postures=(),
+    fade: FadeConfig | None = _FADE,
+    neutral: Motion | None = None,
+) -> Motion:
+    """A walk interpolated between precomputed variants, with the posture added last.
+
+    Parameters
+    ----------
+    variants : Variants
+    paths : float
+        -1 the short-path version, 0 the original, +1 the long-path version.
+    timing : float
+        -1 constant speed, 0 the original timing, +1 added acceleration.
+    postures : sequence of (str or PostureChange, float)
+        As :attr:`ModifyConfig.postures`.
+    fade : FadeConfig or None
+    neutral : Motion, optional
+        Pose the presets are built on (default: the original's mean key pose).
+
+    Returns
+    -------
+    Motion
+        Bilinear in ``paths`` and ``timing`` (slerp for rotations).
+    """
+    p0, p1, wp = _pick(float(paths), _PATH_KEYS, "paths")
+    t0, t1, wt = _pick(float(timing), _TIMING_KEYS, "timing")
+    mv = variants.motions
+    a = interpolate(mv[(p0, t0)], mv[(p0, t1)], wt)
+    b = interpolate(mv[(p1, t0)], mv[(p1, t1)], wt)
+    out = interpolate(a, b, wp)
+    if postures:
+        original = variants.original
+        body = find_body(original.skeleton)
+        changes = []
+        for p, s in postures:
+            if isinstance(p, str):
+                neutral = neutral if neutral is not None else mean_key_pose(original, body=body)
+                p = posture_preset(p, neutral, body=body)
+            changes.append((p, float(s)))
+        out = apply_posture(out, changes, fade=fade, body=body)
+    return out.replace(name=variants.original.name)
