@@ -257,8 +257,16 @@ def export(
                 progress=progress,
             )
         else:
+            from ..export.splice import is_splice, read_spliced
+
             result = export_loop(
-                report, output or loop_dir, config=config, source=source, force=force, progress=progress
+                report,
+                output or loop_dir,
+                config=config,
+                source=source,
+                force=force,
+                progress=progress,
+                loop=read_spliced(report) if is_splice(report) else None,
             )
     except ValueError as err:
         raise click.UsageError(str(err)) from err
@@ -322,6 +330,11 @@ Examples:
     help="Longest run taken from each loop (1 allows a whole cycle).",
 )
 @click.option(
+    "--max-seam",
+    type=click.FloatRange(min=0, min_open=True),
+    help="Largest seam ratio of a good splice (default: A's report's, as find's --max-seam, 1.5).",
+)
+@click.option(
     "--source-a", type=click.Path(path_type=Path), help="Where A's source clip is now, if it moved."
 )
 @click.option(
@@ -330,16 +343,21 @@ Examples:
 @force_option
 @json_option
 @quiet_option
-def splice(loop_a, loop_b, output, min_fraction, max_fraction, source_a, source_b, force, as_json, quiet):
+def splice(
+    loop_a, loop_b, output, min_fraction, max_fraction, max_seam, source_a, source_b, force, as_json, quiet
+):
     """Join two loops of the same motion (two takes) into one longer loop with two seams.
 
     Frames are compared with the distances `find` uses (same features, same
     filter over neighbouring frames); the runs of A and B and the two seams
     A->B and B->A are chosen to make both seams as smooth as possible. B is
-    scaled to A's subject height and set on A's ground line.
+    scaled to A's subject height and set on A's ground line. The folder gets
+    a report.json that export, composite and splice read; when a seam ratio
+    is over --max-seam the splice is not good: exit 3, with the verdict, and
+    no loop.gif (as find does).
     """
-    from ..export.run import read_loop_frames
-    from ..export.splice import SpliceConfig, splice_loops, write_splice
+    from ..errors import EXIT_NO_LOOP
+    from ..export.splice import SpliceConfig, read_frames_of, splice_loops, write_splice
     from ..fsutil import check_writable_target
     from ..report import load_report
 
@@ -352,17 +370,22 @@ def splice(loop_a, loop_b, output, min_fraction, max_fraction, source_a, source_
             max_fraction=max_fraction,
             filter_m=int(params.get("filter_m", 2)),
             feature_size=int(params.get("features", {}).get("size", 80)),
+            max_seam=float(
+                max_seam if max_seam is not None else (ra.data.get("thresholds") or {}).get("max_seam", 1.5)
+            ),
         )
     except ValueError as err:
         raise click.BadParameter(str(err)) from err
     progress = Progress(quiet=quiet or as_json)
     try:
-        a = read_loop_frames(ra, source=source_a, progress=progress)
-        b = read_loop_frames(rb, source=source_b, progress=progress)
+        a = read_frames_of(ra, source=source_a, progress=progress)
+        b = read_frames_of(rb, source=source_b, progress=progress)
     finally:
         progress.done()
     result = splice_loops(a, b, config=config)
-    doc = write_splice(result, output, a_name=str(loop_a), b_name=str(loop_b), force=force)
+    doc = write_splice(
+        result, output, a_name=str(loop_a), b_name=str(loop_b), a_report=ra, b_report=rb, force=force
+    )
     if as_json:
         click.echo(json.dumps(doc, indent=1))
     elif not quiet:
@@ -376,6 +399,11 @@ def splice(loop_a, loop_b, output, min_fraction, max_fraction, source_a, source_
             f"seam B {ba.from_frame} -> A {ba.to_frame}: ratio {ba.seam_ratio:.2f}"
         )
         click.echo(f"wrote {output}/")
+    if not result.good:
+        if not quiet:
+            click.echo(f"videoloop: splice not good: {result.verdict}", err=True)
+        return EXIT_NO_LOOP
+    return 0
 
 
 COMPOSITE_EPILOG = """\b
@@ -475,7 +503,8 @@ def composite(background, output, duration, fps, max_size, force, as_json, quiet
     picture) are drawn over farther ones.
     """
     from ..export.composite import Sprite, measured_travel, write_composite
-    from ..export.run import read_loop_frames, select_frames
+    from ..export.run import select_frames
+    from ..export.splice import read_frames_of
     from ..fsutil import check_writable_target
     from ..report import load_report
 
@@ -487,7 +516,7 @@ def composite(background, output, duration, fps, max_size, force, as_json, quiet
         for spec in specs:
             report = load_report(spec["loop"])
             loop = select_frames(
-                read_loop_frames(report, source=spec.get("source"), progress=progress), every=spec["every"]
+                read_frames_of(report, source=spec.get("source"), progress=progress), every=spec["every"]
             )
             placed.append((report, loop, spec))
     finally:

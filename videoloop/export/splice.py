@@ -21,15 +21,29 @@ cycles allowed the best splice is often both loops in full, joined twice at
 their single best-matching pair of frames.
 
 The seam ratio of each seam is its filtered distance over the median
-filtered distance between consecutive frames within the two loops (1.0 is
-as smooth as an ordinary step of the footage).
+filtered distance between consecutive frames within the smoother of the
+two loops (1.0 is as smooth as an ordinary step of either take; measured:
+two takes of CASIA subject 001, 0.97; CASIA 001 against the izzy90 walker,
+1.55, where the median over both takes' steps gave 1.39, hiding the change of
+person behind the noisier take's steps). As with ``find``, a splice is
+good when both ratios are at most ``max_seam`` (1.5); otherwise its
+``verdict`` says which seam failed (two different people, or two different
+motions, cannot be joined smoothly).
+
+A spliced folder holds a ``report.json`` (the same version-1 report as
+``find`` writes, with ``source.kind = 'splice'``: its frames are the folder's
+own ``frames/``, and ``splice`` holds the takes and seams), so ``export``,
+``composite`` and ``splice`` read it like any loop folder
+(:func:`read_frames_of`).
 """
 
 from __future__ import annotations
 
 import dataclasses
+import datetime
 import math
 import warnings
+from pathlib import Path
 
 import cv2
 import numpy as np
@@ -45,7 +59,11 @@ __all__ = [
     "loop_features",
     "cross_distances",
     "splice_loops",
+    "splice_report",
     "write_splice",
+    "is_splice",
+    "read_spliced",
+    "read_frames_of",
 ]
 
 
@@ -61,12 +79,15 @@ class SpliceConfig:
         Diagonal filter half-width (``find``'s ``--filter-m``).
     feature_size : int
         Longer side of the feature image (``find``'s ``--feature-size``).
+    max_seam : float
+        Largest seam ratio of a good splice (``find``'s ``--max-seam``).
     """
 
     min_fraction: float = 0.5
     max_fraction: float = 1.0
     filter_m: int = 2
     feature_size: int = 80
+    max_seam: float = 1.5
 
     def __post_init__(self):
         if not 0 < self.min_fraction <= self.max_fraction <= 1:
@@ -78,6 +99,8 @@ class SpliceConfig:
             raise ValueError(f"filter_m: must be in 0..8, got {self.filter_m!r}")
         if not 8 <= self.feature_size <= 512:
             raise ValueError(f"feature_size: must be in 8..512, got {self.feature_size!r}")
+        if not (math.isfinite(self.max_seam) and self.max_seam > 0):
+            raise ValueError(f"max_seam: must be a positive number, got {self.max_seam!r}")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -113,6 +136,8 @@ class Splice:
         ``A -> B`` then ``B -> A``.
     b_scale : float
         Scale applied to B's frames.
+    max_seam : float
+        The threshold the seams were held to.
     """
 
     loop: LoopFrames
@@ -121,9 +146,38 @@ class Splice:
     b_positions: tuple
     seams: tuple
     b_scale: float
+    max_seam: float = 1.5
+
+    @property
+    def worst_seam_ratio(self) -> float:
+        return max(s.seam_ratio for s in self.seams)
+
+    @property
+    def good(self) -> bool:
+        return self.worst_seam_ratio <= self.max_seam
+
+    @property
+    def verdict(self) -> str:
+        """Why the splice is not good ("" when it is)."""
+        bad = [s for s in self.seams if s.seam_ratio > self.max_seam]
+        if not bad:
+            return ""
+        parts = [
+            f"seam {s.from_take.upper()} {s.from_frame} -> {s.to_take.upper()} {s.to_frame} has ratio "
+            f"{s.seam_ratio:.2f}"
+            for s in bad
+        ]
+        return (
+            "; ".join(parts) + f", over the threshold {self.max_seam:.2f}: the takes do not meet smoothly "
+            "(a different subject, motion or viewpoint?)"
+        )
 
     def as_dict(self) -> dict:
         return {
+            "good": self.good,
+            "verdict": self.verdict,
+            "max_seam": self.max_seam,
+            "worst_seam_ratio": round(self.worst_seam_ratio, 4),
             "length": len(self.takes),
             "fps": self.loop.fps,
             "a_positions": list(self.a_positions),
@@ -274,8 +328,10 @@ def splice_loops(a: LoopFrames, b: LoopFrames, *, config: SpliceConfig = SpliceC
     seam1 = np.roll(ab, -1, axis=0)  # seam1[p, q] = ab[p+1, q]
     seam2 = np.roll(ab, -1, axis=1)  # seam2[s, r] = ab[s, r+1]
     runs_a, runs_b = np.array(_bounds(la, config)), np.array(_bounds(lb, config))
-    steps = np.concatenate([np.diagonal(np.roll(aa, -1, axis=1)), np.diagonal(np.roll(bb, -1, axis=1))])
-    step = float(np.median(steps)) or 1e-9
+    # a seam must be as smooth as an ordinary step of either take: of the smoother one
+    step_a = float(np.median(np.diagonal(np.roll(aa, -1, axis=1))))
+    step_b = float(np.median(np.diagonal(np.roll(bb, -1, axis=1))))
+    step = min(step_a, step_b) or 1e-9
     eps = 1e-6 * step  # among equal costs, prefer the longer loop
     lengths = runs_a[:, None] + runs_b[None, :]
     best = (math.inf, None)
@@ -299,14 +355,128 @@ def splice_loops(a: LoopFrames, b: LoopFrames, *, config: SpliceConfig = SpliceC
     sources = tuple([a.source_frames[i] for i in a_pos] + [b.source_frames[i] for i in b_pos])
     loop = LoopFrames(frames, sources, a.fps, a.ground_line, a.pivot_x)
     return Splice(
-        loop, tuple(["a"] * len(a_pos) + ["b"] * len(b_pos)), tuple(a_pos), tuple(b_pos), seams, scale
+        loop,
+        tuple(["a"] * len(a_pos) + ["b"] * len(b_pos)),
+        tuple(a_pos),
+        tuple(b_pos),
+        seams,
+        scale,
+        config.max_seam,
     )
 
 
+def _clip_facts(report) -> dict:
+    if report is None:
+        return {}
+    src = report.source
+    return {"path": src.get("path"), "name": src.get("name"), "loop": report.loop}
+
+
+def splice_report(splice: Splice, *, a_report=None, b_report=None, a_name: str, b_name: str) -> dict:
+    """The spliced loop's ``report.json`` (version 1, ``source.kind = 'splice'``).
+
+    ``a_report``/``b_report`` (LoopReports) give the takes' facts and their
+    ground speeds (B's scaled like its frames); without them the speed is 0.
+    """
+    from .. import __version__
+    from ..report import REPORT_VERSION
+
+    loop = splice.loop
+    n = len(loop.frames)
+    h, w = loop.frames[0].shape[:2]
+    travel = 0.0
+    if a_report is not None and b_report is not None:
+        from .composite import measured_travel
+
+        n_a = len(splice.a_positions)
+        travel = (
+            measured_travel(a_report) * n_a + measured_travel(b_report) * splice.b_scale * (n - n_a)
+        ) / n
+    worst = max(splice.seams, key=lambda s: s.seam_ratio)
+    good = splice.good
+    doc_loop = {
+        "start": 0,
+        "stop": n - 1,
+        "length": n,
+        "seconds": round(n / loop.fps, 4),
+        "cost": round(worst.distance, 6),
+        "seam_ratio": round(worst.seam_ratio, 4),
+        "kind": "splice",
+        "good": good,
+        "cycles": 1,
+    }
+    ab, ba = splice.seams
+    return {
+        "version": REPORT_VERSION,
+        "tool": f"videoloop {__version__}",
+        "created": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
+        "source": {
+            "path": "frames",
+            "name": f"splice of {Path(a_name).stem} and {Path(b_name).stem}",
+            "kind": "splice",
+            "fps": loop.fps,
+            "fps_assumed": False,
+            "total_frames": n,
+            "width": w,
+            "height": h,
+            "duration_s": round(n / loop.fps, 4),
+            "clips": {
+                "a": {"folder": a_name, **_clip_facts(a_report)},
+                "b": {"folder": b_name, **_clip_facts(b_report)},
+            },
+        },
+        "summary": (
+            f"Spliced: {len(splice.a_positions)} frames of A + {len(splice.b_positions)} of B = {n} frames, "
+            f"seam ratios {ab.seam_ratio:.2f} (A->B) and {ba.seam_ratio:.2f} (B->A)"
+        ),
+        "loop": doc_loop,
+        "alternatives": [],
+        "compound": None,
+        "verdict": splice.verdict,
+        "period": None,
+        "thresholds": {"max_seam": splice.max_seam, "min_length": n, "max_length": n},
+        "usable": [[0, n - 1]],
+        "track": [
+            {
+                "frame": k,
+                "box": [0, 0, h, w],
+                "usable": True,
+                "reason": "",
+                "ground_speed_px": round(travel, 4),
+            }
+            for k in range(n)
+        ],
+        "crop": {
+            "width": w,
+            "height": h,
+            "ground_line": loop.ground_line,
+            "margin": 0,
+            "align": "feet",
+            "floor_y": None,
+        },
+        "matte": {"method": "none", "picked": "the spliced takes' own mattes (RGBA frames in frames/)"},
+        "params": {"splice": {"max_seam": splice.max_seam}},
+        "splice": splice.as_dict(),
+        "files": {"frames": "frames/", **({"gif": "loop.gif"} if good else {}), "splice": "splice.json"},
+    }
+
+
 def write_splice(
-    splice: Splice, dest, *, a_name: str, b_name: str, force: bool = False, gif_background: str = "#ffffff"
+    splice: Splice,
+    dest,
+    *,
+    a_name: str,
+    b_name: str,
+    a_report=None,
+    b_report=None,
+    force: bool = False,
+    gif_background: str = "#ffffff",
 ) -> dict:
-    """Write a spliced loop folder: ``splice.json``, ``frames/`` (RGBA + sidecar) and ``loop.gif``.
+    """Write a spliced loop folder: ``report.json``, ``splice.json``, ``frames/`` and, when good, ``loop.gif``.
+
+    A splice that is not good (:attr:`Splice.good`) gets its report, its
+    ``splice.json`` and its frames, but no GIF (as ``find`` writes no GIF of
+    a loop that is not good).
 
     Returns
     -------
@@ -314,7 +484,6 @@ def write_splice(
         The ``splice.json`` content.
     """
     import json
-    from pathlib import Path
 
     from ..fsutil import atomic_dir
     from .frames import write_frames
@@ -322,6 +491,7 @@ def write_splice(
 
     dest = Path(dest)
     loop = splice.loop
+    report = splice_report(splice, a_report=a_report, b_report=b_report, a_name=a_name, b_name=b_name)
     with atomic_dir(dest, force=force) as tmp:
         write_frames(
             loop.frames,
@@ -332,15 +502,60 @@ def write_splice(
             source_frames=loop.source_frames,
             extra={"takes": list(splice.takes), "clips": {"a": a_name, "b": b_name}},
         )
-        gif = write_gif(loop.frames, tmp / "loop.gif", fps=loop.fps, background=gif_background, max_size=360)
-        doc = {
-            "version": 1,
-            "kind": "splice",
-            "a": a_name,
-            "b": b_name,
-            **splice.as_dict(),
-            "files": {"frames": "frames/", "gif": "loop.gif"},
-            "gif_size_bytes": gif.size_bytes,
-        }
+        doc = {"version": 1, "kind": "splice", "a": a_name, "b": b_name, **splice.as_dict()}
+        doc["files"] = {"frames": "frames/", "report": "report.json"}
+        if splice.good:
+            gif = write_gif(
+                loop.frames, tmp / "loop.gif", fps=loop.fps, background=gif_background, max_size=360
+            )
+            doc["files"]["gif"] = "loop.gif"
+            doc["gif_size_bytes"] = report["gif_size_bytes"] = gif.size_bytes
         (tmp / "splice.json").write_text(json.dumps(doc, indent=1) + "\n")
+        (tmp / "report.json").write_text(json.dumps(report, indent=1) + "\n")
     return doc
+
+
+def is_splice(report) -> bool:
+    """Whether a LoopReport is a spliced folder's (its frames are its own ``frames/``)."""
+    return report.source.get("kind") == "splice"
+
+
+def read_spliced(report) -> LoopFrames:
+    """A spliced folder's loop, read from its ``frames/`` (RGBA, in play order).
+
+    Raises
+    ------
+    InputUnreadable
+        ``frames/`` or its sidecar is missing or damaged.
+    """
+    import json
+
+    from PIL import Image, UnidentifiedImageError
+
+    from ..errors import InputUnreadable
+
+    folder = report.folder / "frames"
+    try:
+        meta = json.loads((folder / "loop.json").read_text())
+        frames = []
+        for name in meta["files"]:
+            with Image.open(folder / name) as im:
+                frames.append(np.asarray(im.convert("RGBA"), dtype=np.uint8).copy())
+        return LoopFrames(
+            tuple(frames),
+            tuple(int(i) for i in meta["source_frames"]),
+            float(meta["fps"]),
+            int(meta["ground_line"]),
+            int(meta["pivot_x"]),
+        )
+    except (OSError, ValueError, KeyError, TypeError, UnidentifiedImageError) as err:
+        raise InputUnreadable(folder, f"the spliced loop's frames are missing or damaged ({err})") from err
+
+
+def read_frames_of(report, *, source=None, model=None, progress=None) -> LoopFrames:
+    """Any loop folder's frames: a splice's from its ``frames/``, others re-read from their clip."""
+    if is_splice(report):
+        return read_spliced(report)
+    from .run import read_loop_frames
+
+    return read_loop_frames(report, source=source, model=model, progress=progress)

@@ -89,15 +89,16 @@ def export_variant(
     from ..pipeline import refit_matte
     from ..report import check_source
     from .crossfade import seam_neighbours
-    from .run import ExportResult, export_loop, read_loop_frames
+    from .run import ExportResult, export_loop
+    from .splice import read_frames_of
 
     dest_dir = Path(dest_dir)
     for target in _targets(dest_dir, config):
         check_writable_target(target, force=force)
     model = None
-    if report.source.get("kind") != "bvh":
+    if report.source.get("kind") not in ("bvh", "splice"):
         model = refit_matte(report, check_source(report, source))
-    loop = read_loop_frames(report, source=source, model=model, progress=progress)
+    loop = read_frames_of(report, source=source, model=model, progress=progress)
     fades = [o for o in config.outputs if o in CROSSFADED] if variant.crossfade else []
     side, blended = seam_neighbours(report, loop.source_frames, variant.crossfade) if fades else (None, [])
     faded = crossfade_loop(report, loop, variant.crossfade, source=source, model=model) if fades else loop
