@@ -85,7 +85,11 @@ class AnswerStore:
         self._all: list = []
         self._lock = threading.Lock()
         self._ph = "%s" if self.postgres else "?"
-        self._setup(study_digest, study_name)
+        try:
+            self._setup(study_digest, study_name)
+        except BaseException:
+            self.close()
+            raise
 
     # ------------------------------------------------------------ connections
 
@@ -115,6 +119,8 @@ class AnswerStore:
 
     def _con(self):
         con = getattr(self._local, "con", None)
+        if con is not None and self.postgres and (con.closed or con.broken):
+            con = None  # the server went away and came back: connect again
         if con is None:
             con = self._connect()
             self._local.con = con
