@@ -362,3 +362,17 @@ def test_variants_blend_at_run_time(walk):
     assert swing(walk) < half < swing(v.motions[("long", "original")])
     with pytest.raises(ValueError):
         blend_variants(v, paths=1.5)
+
+
+@pytest.mark.parametrize("family", ["bandai", "cmu", "cmu_upleg", "blender", "rigify", "mixamo"])
+def test_every_skeleton_family(family):
+    from videoloop.mocap.synth import as_family
+
+    m = as_family(synthetic_walk(n_strides=2.5, pelvis_yaw_deg=6.0).motion, family)
+    leg = measure(m).leg_length
+    contacts = foot_contacts(m)
+    long = modify(m, config=ModifyConfig(paths=PathConfig(gain=1.5)))
+    assert foot_slide(long, contacts, reference=m).worst < 0.01 * leg
+    assert foot_slide(modify_paths(m, config=PathConfig(gain=1.5)), contacts, reference=m).worst > 0.03 * leg
+    weak = modify(m, config=recipe_config("weak"))
+    np.testing.assert_allclose(_bones(weak), _bones(m), atol=1e-9)
