@@ -38,6 +38,8 @@ class LoadResult:
     ----------
     latencies_s : list of float
         Every request's response time.
+    answer_latencies_s : list of float
+        The answer POSTs' alone (the writes).
     acknowledged : list of (token, clip_key, dict)
         Answers the server acknowledged (303), with the values sent.
     tokens : list of str
@@ -50,6 +52,7 @@ class LoadResult:
     """
 
     latencies_s: list
+    answer_latencies_s: list
     acknowledged: list
     tokens: list
     finished: int
@@ -130,6 +133,7 @@ def _participant(study, host, port, rng, result, lock, stop, *, max_clips, timeo
             status, _, _, dt = b.request("POST", f"/p/{token}/answer", body)
             with lock:
                 result.latencies_s.append(dt)
+                result.answer_latencies_s.append(dt)
             if status != 303:
                 raise RuntimeError(f"answer: status {status}")
             with lock:
@@ -178,7 +182,7 @@ def simulate(
     parts = urlsplit(base_url)
     if parts.hostname not in _LOOPBACK:
         raise ValueError(f"base_url: the load simulation only targets loopback, got {base_url!r}")
-    result = LoadResult([], [], [], 0, [], 0.0)
+    result = LoadResult([], [], [], [], 0, [], 0.0)
     lock, stop = threading.Lock(), threading.Event()
     tokens = list(resume_tokens) if resume_tokens is not None else [None] * participants
     threads = [
