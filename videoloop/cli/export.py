@@ -409,6 +409,9 @@ def splice(
 COMPOSITE_EPILOG = """\b
 Examples:
   videoloop composite --background street.png walk.loop --at 900,600 -o scene.mp4 --duration 6
+  videoloop composite --background street.png walk.loop --at 900,600 --travel auto \
+      --wrap -o crossing.mp4 --frames 300
+  videoloop composite --background studio.png walk.loop --at 400,500 --travel 0 -o inplace.gif --cycles 2
   videoloop composite --background field.png \\
       walk.loop --at 1200,620 --travel auto \\
       walk.loop --at 1500,560 --scale 0.8 --offset 7 --travel auto \\
@@ -483,7 +486,18 @@ def _parse_sprites(args):
     type=click.Path(dir_okay=False, path_type=Path),
     help="scene.mp4 (H.264), .webm, .mov or .gif.",
 )
-@click.option("--duration", type=click.FloatRange(min=0, min_open=True), required=True, help="Seconds.")
+@click.option("--duration", type=click.FloatRange(min=0, min_open=True), help="Length in seconds.")
+@click.option("--frames", "n_frames", type=click.IntRange(min=1), help="Length in output frames.")
+@click.option(
+    "--cycles",
+    type=click.IntRange(min=1),
+    help="Length in whole cycles of the first loop (in-place sprites then loop seamlessly).",
+)
+@click.option(
+    "--wrap",
+    is_flag=True,
+    help="A sprite that walks off one side re-enters on the other (keeps crossing).",
+)
 @click.option(
     "--fps", type=click.FloatRange(min=0, min_open=True), help="Output rate (default: the first loop's)."
 )
@@ -494,7 +508,9 @@ def _parse_sprites(args):
 @json_option
 @quiet_option
 @click.argument("sprites", nargs=-1, type=click.UNPROCESSED)
-def composite(background, output, duration, fps, max_size, force, as_json, quiet, sprites):
+def composite(
+    background, output, duration, n_frames, cycles, wrap, fps, max_size, force, as_json, quiet, sprites
+):
     """Composite loop sprites (LOOP_DIR --at X,Y [...] ...) over a background image.
 
     Each loop is placed with its feet at X,Y; with --travel auto it crosses
@@ -508,6 +524,8 @@ def composite(background, output, duration, fps, max_size, force, as_json, quiet
     from ..fsutil import check_writable_target
     from ..report import load_report
 
+    if sum(v is not None for v in (duration, n_frames, cycles)) != 1:
+        raise click.UsageError("give the output's length: one of --duration, --frames, --cycles")
     specs = _parse_sprites(sprites)
     check_writable_target(output, force=force)
     progress = Progress(quiet=quiet or as_json)
@@ -539,6 +557,7 @@ def composite(background, output, duration, fps, max_size, force, as_json, quiet
                 scale=spec["scale"],
                 offset=spec["offset"],
                 travel=travel,
+                wrap=wrap,
             )
         )
         described.append(
@@ -551,9 +570,19 @@ def composite(background, output, duration, fps, max_size, force, as_json, quiet
                 "frames": len(loop.frames),
             }
         )
+    if cycles is not None:
+        first = placed[0][1]
+        n_frames = max(1, round(cycles * len(first.frames) * out_fps / first.fps))
     try:
         info = write_composite(
-            background, sprites_, output, fps=out_fps, duration_s=duration, max_size=max_size, force=force
+            background,
+            sprites_,
+            output,
+            fps=out_fps,
+            duration_s=duration,
+            n_frames=n_frames,
+            max_size=max_size,
+            force=force,
         )
     except ValueError as err:
         raise click.UsageError(str(err)) from err

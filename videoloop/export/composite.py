@@ -9,7 +9,9 @@ subject's box moved per frame over whole cycles), a walker crosses the scene
 at its own ground speed, so its feet do not slide.
 
 Sprites are drawn back to front: the one whose feet are highest in the
-picture (furthest away) first.
+picture (furthest away) first. A sprite with ``wrap`` re-enters on the other
+side once it has wholly left the scene (its path is a loop of the scene's
+width plus its own), so a walker keeps crossing however long the output.
 """
 
 from __future__ import annotations
@@ -45,6 +47,8 @@ class Sprite:
         Loop frames to skip at the start (desynchronises copies of one loop).
     travel : float
         Background pixels per output frame, + to the right.
+    wrap : bool
+        Re-enter on the other side after leaving the scene.
     """
 
     frames: tuple
@@ -55,6 +59,7 @@ class Sprite:
     scale: float = 1.0
     offset: int = 0
     travel: float = 0.0
+    wrap: bool = False
 
     def __post_init__(self):
         if not self.frames:
@@ -93,9 +98,27 @@ def measured_travel(report, *, loop_frames: Sequence[int] | None = None) -> floa
     return float(np.median(speeds)) if speeds else 0.0
 
 
-def sprite_position(sprite: Sprite, t: int) -> tuple[float, float]:
-    """Background ``(x, y)`` of the sprite's feet at output frame ``t``."""
-    return (sprite.at[0] + sprite.travel * t, float(sprite.at[1]))
+def sprite_position(sprite: Sprite, t: int, *, scene_width: int | None = None) -> tuple[float, float]:
+    """Background ``(x, y)`` of the sprite's feet at output frame ``t``.
+
+    With ``sprite.wrap`` and a ``scene_width``, x wraps so that the sprite's
+    left edge stays in ``[-sprite width, scene_width)``: it re-enters on the
+    other side as soon as it has wholly left.
+
+    Examples
+    --------
+    >>> s = Sprite(frames=(np.zeros((10, 20, 4), np.uint8),), fps=25, ground_line=9, pivot_x=10,
+    ...            at=(90, 50), travel=5, wrap=True)
+    >>> sprite_position(s, 0, scene_width=100), sprite_position(s, 4, scene_width=100)
+    ((90.0, 50.0), (-10.0, 50.0))
+    """
+    x = sprite.at[0] + sprite.travel * t
+    if sprite.wrap and scene_width is not None:
+        width = sprite.frames[0].shape[1] * sprite.scale
+        left = x - sprite.pivot_x * sprite.scale
+        left = (left + width) % (scene_width + width) - width
+        x = left + sprite.pivot_x * sprite.scale
+    return (float(x), float(sprite.at[1]))
 
 
 def _scaled_frames(sprite: Sprite) -> list[np.ndarray]:
@@ -154,7 +177,7 @@ def render_composite(
             sp = sprites[i]
             frames = scaled[i]
             k = (int(math.floor(t * sp.fps / fps + 1e-9)) + sp.offset) % len(frames)
-            x, y = sprite_position(sp, t)
+            x, y = sprite_position(sp, t, scene_width=bg.shape[1])
             top = int(round(y - sp.ground_line * sp.scale))
             left = int(round(x - sp.pivot_x * sp.scale))
             _paste(canvas, frames[k], top, left)
@@ -167,11 +190,14 @@ def write_composite(
     dest,
     *,
     fps: float,
-    duration_s: float,
+    duration_s: float | None = None,
+    n_frames: int | None = None,
     max_size: int | None = None,
     force: bool = False,
 ) -> dict:
     """Render the scene and write it as ``.mp4``/``.webm``/``.mov`` or ``.gif``.
+
+    Its length is ``duration_s`` seconds or ``n_frames`` frames (give one).
 
     Returns
     -------
@@ -181,9 +207,13 @@ def write_composite(
     from .gif import write_gif
     from .movie import write_movie
 
-    if not duration_s > 0:
+    if (duration_s is None) == (n_frames is None):
+        raise ValueError("duration_s/n_frames: give one of them")
+    if duration_s is not None and not duration_s > 0:
         raise ValueError(f"duration_s: must be positive, got {duration_s!r}")
-    n = max(1, round(duration_s * fps))
+    if n_frames is not None and n_frames < 1:
+        raise ValueError(f"n_frames: must be >= 1, got {n_frames!r}")
+    n = n_frames if n_frames is not None else max(1, round(duration_s * fps))
     dest = Path(dest)
 
     def rgba_frames():
