@@ -339,3 +339,40 @@ def test_the_papers_recipes_letter_for_letter():
     assert set(MODIFICATIONS) == set("ABCDEFGHIJ")
     with pytest.raises(ValueError, match="unknown recipe"):
         recipe_config("happy")  # the paper made none
+
+
+def test_variants_blend_at_run_time(walk):
+    from videoloop.style.modify import blend_variants, precompute_variants
+
+    v = precompute_variants(walk)
+    assert len(v.motions) == 9
+    assert _same(blend_variants(v), walk)
+    assert _same(blend_variants(v, paths=-1.0), v.motions[("short", "original")])
+    assert _same(blend_variants(v, paths=1.0, timing=1.0), v.motions[("long", "accel")])
+    assert _same(blend_variants(v, timing=-1.0), v.motions[("original", "constant")])
+    mid = blend_variants(v, paths=0.4, timing=-0.7, postures=(("head_down", 0.5),))
+    np.testing.assert_allclose(_bones(mid), _bones(walk), atol=1e-9)
+    # half way to the long version swings about as the gain half way
+    hand = find_body(walk.skeleton).left_arm.hand
+
+    def swing(m):
+        return float(np.ptp(body_positions(m)[:, hand, 2]))
+
+    half = swing(blend_variants(v, paths=0.5))
+    assert swing(walk) < half < swing(v.motions[("long", "original")])
+    with pytest.raises(ValueError):
+        blend_variants(v, paths=1.5)
+
+
+@pytest.mark.parametrize("family", ["bandai", "cmu", "cmu_upleg", "blender", "rigify", "mixamo"])
+def test_every_skeleton_family(family):
+    from videoloop.mocap.synth import as_family
+
+    m = as_family(synthetic_walk(n_strides=2.5, pelvis_yaw_deg=6.0).motion, family)
+    leg = measure(m).leg_length
+    contacts = foot_contacts(m)
+    long = modify(m, config=ModifyConfig(paths=PathConfig(gain=1.5)))
+    assert foot_slide(long, contacts, reference=m).worst < 0.01 * leg
+    assert foot_slide(modify_paths(m, config=PathConfig(gain=1.5)), contacts, reference=m).worst > 0.03 * leg
+    weak = modify(m, config=recipe_config("weak"))
+    np.testing.assert_allclose(_bones(weak), _bones(m), atol=1e-9)
