@@ -86,7 +86,7 @@ def export_variant(
         As for ``export_loop``.
     """
     from ..fsutil import check_writable_target
-    from ..pipeline import refit_matte
+    from ..reread import refit_matte
     from ..report import check_source
     from .crossfade import seam_neighbours
     from .run import ExportResult, export_loop
