@@ -410,3 +410,53 @@ def _cwd(path):
             os.chdir(old)
 
     return cm()
+
+
+REPO = __import__("pathlib").Path(__file__).resolve().parents[1]
+BANDAI = REPO / ".." / "shared" / "data" / "mocap" / "bandai-namco-1"
+
+
+def test_library_loop_is_used_as_it_is_and_mocap_entry_rendered(tmp_path):
+    import av
+
+    from videoloop.library import Library
+    from videoloop.survey import CreateConfig, create_study
+    from videoloop.survey.create import ClipSpec
+
+    lib = REPO / "library"
+    entry = Library(lib).get("walker-on-a-green-screen")
+    specs = [ClipSpec("library:walker-on-a-green-screen"), ClipSpec("library:procedural-walk-bvh", "neutral")]
+    study = create_study(
+        tmp_path / "s", specs, config=CreateConfig(name="lib", width=96, height=72, library=lib)
+    )
+    loop, walk = study.clips
+    assert (loop.kind, loop.loop, walk.kind, walk.loop) == ("video", True, "bvh", False)
+    assert (tmp_path / "s" / loop.media["mp4"]).read_bytes() == entry.file("movie").read_bytes()
+    with av.open(str(entry.file("movie"))) as f:
+        n = sum(1 for _ in f.decode(video=0))
+    with av.open(str(tmp_path / "s" / loop.media["webm"])) as f:
+        assert sum(1 for _ in f.decode(video=0)) == n == loop.frames
+    with av.open(str(tmp_path / "s" / walk.media["webm"])) as f:
+        assert f.streams.video[0].width == 96
+
+
+@pytest.mark.skipif(not BANDAI.is_dir(), reason="Bandai Namco walks not present in ../shared/data")
+def test_real_bandai_walks_as_stimuli(tmp_path):
+    import av
+
+    from videoloop.cli import main
+
+    normal, sad = BANDAI / "dataset-1_walk_normal_001.bvh", BANDAI / "dataset-1_walk_sad_001.bvh"
+    with pytest.raises(SystemExit) as exc:
+        main(["survey", "create", str(tmp_path / "s"), "-q", "--camera", "follow", "--size", "160x120",
+              "--clip", str(normal), "--clip", f"{sad}:intended=sad,source={normal.name}"])  # fmt: skip
+    assert exc.value.code == 0
+    data = json.loads((tmp_path / "s" / "study.json").read_text())
+    assert [c["frames"] for c in data["clips"]] == [195, 347]  # every frame of each take
+    for clip in data["clips"]:
+        with av.open(str(tmp_path / "s" / clip["media"]["mp4"])) as f:
+            frames = [x.to_ndarray(format="rgb24").astype(int) for x in f.decode(video=0)]
+        assert len(frames) == clip["frames"]
+        for frame in frames[:: len(frames) // 4]:
+            rows = np.flatnonzero((np.abs(frame - frame[0, 0]).sum(axis=2) > 60).any(axis=1))
+            assert rows[-1] - rows[0] > 0.6 * 120  # a whole figure, drawn large by the follow camera

@@ -110,11 +110,20 @@ Examples:
     "--size", default="480x360", callback=_size, show_default=True, help="Size of rendered BVH walks."
 )
 @click.option(
+    "--camera",
+    type=click.Choice(["fixed", "follow"]),
+    default="fixed",
+    show_default=True,
+    help="BVH walks: a fixed view of the whole walk (the paper's), or following the hips (walking in place).",
+)
+@click.option(
     "--library", type=click.Path(path_type=Path), default=None, help="Library for library:ID clips."
 )
 @force_option
 @quiet_option
-def create(study, clips, title, scales, use_sliders, choice, questions_file, size, library, force, quiet):
+def create(
+    study, clips, title, scales, use_sliders, choice, questions_file, size, camera, library, force, quiet
+):
     """Make the study folder STUDY: the clips encoded for the browser (MP4 and WebM) and study.json."""
     from ..survey.create import CreateConfig, create_study, parse_clip_spec
 
@@ -125,7 +134,9 @@ def create(study, clips, title, scales, use_sliders, choice, questions_file, siz
     questions = _questions(scales, use_sliders, choice, questions_file)
     name = title if title is not None else study.resolve().name
     try:
-        config = CreateConfig(name=name, questions=questions, width=size[0], height=size[1], library=library)
+        config = CreateConfig(
+            name=name, questions=questions, width=size[0], height=size[1], camera=camera, library=library
+        )
         say = None if quiet else (lambda line: click.echo(line, err=True))
         made = create_study(study, specs, config=config, force=force, progress=say)
     except ValueError as err:

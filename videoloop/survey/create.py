@@ -1,7 +1,8 @@
 """``survey create``: a study folder with its stimuli encoded for the browser.
 
 BVH walks are drawn with :mod:`videoloop.mocap.render` (capsule limbs and a
-head disc, no face or hands, as the paper's figure), from a fixed camera, all
+head disc, no face or hands, as the paper's figure), from a fixed camera (or one
+following the hips), all
 at one scale so that no figure looks bigger than another, on a plain
 background. Video loops (a library entry's movie, or a movie file) are used as
 they are: the MP4 is copied and a WebM encoded from its frames.
@@ -95,6 +96,9 @@ class CreateConfig:
         Default: the paper's six five-step bipolar scales.
     width, height : int
         Size of the rendered BVH stimuli (even; 480x360 by default).
+    camera : {'fixed', 'follow'}
+        ``'fixed'`` (the paper's): the view frames the whole walk, the figure crosses it;
+        ``'follow'``: the hips stay centred (the figure walks in place, drawn larger).
     background : str
         Colour behind the rendered figure.
     crf : int, optional
@@ -108,6 +112,7 @@ class CreateConfig:
     questions: tuple = paper_scales()
     width: int = 480
     height: int = 360
+    camera: str = "fixed"
     background: str = "#3b4048"
     crf: int | None = None
     library: Path | None = None
@@ -117,6 +122,8 @@ class CreateConfig:
     def __post_init__(self):
         if self.width < 16 or self.height < 16 or self.width % 2 or self.height % 2:
             raise ValueError(f"size: width and height must be even and >= 16, got {self.width}x{self.height}")
+        if self.camera not in ("fixed", "follow"):
+            raise ValueError(f"camera: must be 'fixed' or 'follow', got {self.camera!r}")
 
 
 def _clip_id(spec: ClipSpec, taken: set) -> str:
@@ -186,7 +193,7 @@ def _encode_video(movie: Path, folder: Path, key: str, crf) -> tuple[int, float]
 def _common_scale(motions, config) -> float:
     from ..mocap.render import RenderConfig, render_layout
 
-    rc = RenderConfig(width=config.width, height=config.height, camera="fixed")
+    rc = RenderConfig(width=config.width, height=config.height, camera=config.camera)
     return min(render_layout(m, config=rc).scale for m in motions)
 
 
@@ -239,7 +246,7 @@ def create_study(dest, clips, *, config: CreateConfig, force: bool = False, prog
     resolved = [_resolve(s, config.library) for s in clips]
     motions = {i: read_bvh(path) for i, (kind, path) in enumerate(resolved) if kind == "bvh"}
     scale = _common_scale(list(motions.values()), config) if motions else None
-    rc = RenderConfig(width=config.width, height=config.height, camera="fixed", scale=scale)
+    rc = RenderConfig(width=config.width, height=config.height, camera=config.camera, scale=scale)
     built = []
     with atomic_dir(dest, force=force) as tmp:
         media = tmp / "media"
