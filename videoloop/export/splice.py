@@ -378,7 +378,7 @@ def splice_report(splice: Splice, *, a_report=None, b_report=None, a_name: str, 
     ``a_report``/``b_report`` (LoopReports) give the takes' facts and their
     ground speeds (B's scaled like its frames); without them the speed is 0.
     """
-    from .. import __version__
+    from .._version import __version__
     from ..report import REPORT_VERSION
 
     loop = splice.loop
