@@ -58,9 +58,6 @@ def test_pose_features_ignore_heading_and_place_but_not_phase():
 
 
 def test_walk_cycle_is_one_stride():
-    loop = pytest.importorskip("videoloop.loop")
-    if not hasattr(loop, "best_loop_from_features"):
-        pytest.skip("videoloop.loop.best_loop_from_features not there yet")
     from videoloop.mocap.gait import walk_cycle
 
     sel = walk_cycle(synthetic_walk(n_strides=4, stride_frames=36).motion)

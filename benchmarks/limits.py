@@ -1,4 +1,14 @@
-"""Very large frames and very long clips: streamed, never all held; memory bounded."""
+"""Memory ceilings: very large frames and very long clips are streamed, never all held.
+
+``python -m benchmarks.limits`` runs the whole ``videoloop find`` command in a
+fresh process on (1) a 100 000-frame clip of tiny frames, which must take the
+banded distances and stay under 1 GiB, and (2) ten 8K frames (1 GB of pixels),
+which must stay under 0.6 GiB; it prints each peak and exits 1 when a ceiling
+is broken. These were unit tests; they took two minutes of the suite, and a
+ceiling is a measurement, so they live here (STYLE.md: speed and memory in
+benchmarks). pytest still collects ``test_*`` here when asked for explicitly:
+``python -m pytest benchmarks/limits.py``.
+"""
 
 import json
 import subprocess
@@ -76,8 +86,10 @@ def test_a_long_clip_of_tiny_frames_uses_the_band(tmp_path):
     report = json.loads((tmp_path / "t.loop" / "report.json").read_text())
     assert report["source"]["decoded_frames"] == 100_000
     assert report["loop"]["length"] == 20
-    assert report["params"]["dense_limit"] < 100_000  # the banded distances were used
+    # the banded distances were used: more usable frames than the dense limit
+    assert report["params"]["dense_limit"] < report["source"]["decoded_frames"]
     assert peak is not None and peak < 1 * GIB, f"peak {peak / GIB:.2f} GiB"
+    print(f"  100 000 tiny frames: peak {peak / GIB:.2f} GiB (ceiling 1 GiB)")
 
 
 def test_8k_frames_are_streamed_not_held(tmp_path):
@@ -101,3 +113,24 @@ def test_8k_frames_are_streamed_not_held(tmp_path):
     assert report["source"]["width"] == w and report["source"]["decoded_frames"] == 10
     # ten 8K frames are 1 GB; the run holds far less
     assert peak is not None and peak < 0.6 * GIB, f"peak {peak / GIB:.2f} GiB"
+    print(f"  ten 8K frames: peak {peak / GIB:.2f} GiB (ceiling 0.6 GiB)")
+
+
+def main() -> int:
+    import tempfile
+    from pathlib import Path
+
+    failed = 0
+    for test in (test_a_long_clip_of_tiny_frames_uses_the_band, test_8k_frames_are_streamed_not_held):
+        with tempfile.TemporaryDirectory() as tmp:
+            try:
+                test(Path(tmp))
+                print(f"PASS {test.__name__}")
+            except AssertionError as err:
+                failed += 1
+                print(f"FAIL {test.__name__}: {err}")
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
