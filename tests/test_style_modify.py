@@ -268,8 +268,20 @@ def test_presets_are_built_on_the_bodys_proportions(walk, body):
         B = body_positions(p, body=body)[0]
         return float(B[body.left_leg.foot, 0] - B[body.right_leg.foot, 0])
 
-    assert ankles_apart(preset_pose(n, "feet_apart")) == pytest.approx(2.0 * hw, abs=1e-6)
+    sep = ankles_apart(n)
+    assert hw / 2 < sep < 1.5 * hw
+    assert ankles_apart(preset_pose(n, "feet_apart")) == pytest.approx(max(sep + hw, 2.0 * hw), abs=1e-6)
     assert ankles_apart(preset_pose(n, "feet_close")) == pytest.approx(0.2 * hw, abs=1e-6)
+    wide = preset_pose(n, "feet_apart")
+    assert ankles_apart(preset_pose(wide, "feet_apart")) == pytest.approx(ankles_apart(wide) + hw, abs=1e-6)
+    from videoloop.mocap.synth import as_family
+
+    small = mean_key_pose(as_family(walk, "cmu", scale=0.4))  # a small figure on another skeleton
+    sb = find_body(small.skeleton)
+    B = body_positions(preset_pose(small, "feet_apart"), body=sb)[0]
+    B0 = body_positions(small, body=sb)[0]
+    sep0 = B0[sb.left_leg.foot, 0] - B0[sb.right_leg.foot, 0]
+    assert B[sb.left_leg.foot, 0] - B[sb.right_leg.foot, 0] == pytest.approx(sep0 + 0.4 * hw, abs=1e-6)
     B0 = body_positions(n, body=body)[0]
     down = body_positions(preset_pose(n, "head_down"), body=body)[0]
     assert down[body.head, 2] > B0[body.head, 2] + 2.0  # the head goes forward and down

@@ -60,8 +60,8 @@ __all__ = [
 POSTURE_PRESETS: dict[str, str] = {
     "hands_close": "hands close to the body: elbows in at the sides, hands in front of the belly",
     "hands_away": "opposite of hands_close: arms held away from the sides",
-    "feet_close": "feet close to each other: ankles 0.2 hip widths apart, nearly on one line",
-    "feet_apart": "feet more apart: ankles 2 hip widths apart",
+    "feet_close": "feet close to each other: ankles 0.2 hip widths apart (nearly on one line) or closer",
+    "feet_apart": "feet more apart: each ankle half a hip width farther out, at least 2 hip widths apart",
     "head_down": "head looking down: neck and head bent 40 degrees forward",
     "head_up": "opposite of head_down: neck and head tilted 25 degrees back",
     "elbows_out": "elbows broadly out to the sides, hands near the hips",
@@ -269,12 +269,13 @@ def _elbows_in(P: _Poser):
         P.aim(a.lower, a.hand, P.point(0.45 * sw, ey - 0.4 * arm, ez + 0.35 * arm, side=side))
 
 
-def _feet(P: _Poser, lateral: float):
+def _feet(P: _Poser, lateral):
+    """Move each ankle sideways to ``lateral(current)`` from the midline (hip abduction, sole kept)."""
     for side, leg in (("left", P.body.left_leg), ("right", P.body.right_leg)):
         a = P.p(leg.foot) - P.p(leg.upper)
         f = float(a @ P.fwd)
         hx = P.coords(leg.upper, side)[0]
-        x_t = lateral - hx  # the ankle's lateral offset from its hip joint
+        x_t = lateral(P.coords(leg.foot, side)[0]) - hx  # the ankle's lateral offset from its hip joint
         y2 = max(float(a @ a) - f * f - x_t * x_t, 1e-9)
         sign = 1.0 if side == "left" else -1.0
         target = sign * x_t * P.left - np.sqrt(y2) * P.up + f * P.fwd
@@ -294,8 +295,8 @@ def _head(P: _Poser, degrees: float):
 _PRESET_FNS = {
     "hands_close": _hands_close,
     "hands_away": _hands_away,
-    "feet_close": lambda P: _feet(P, 0.1 * P.meas.hip_width),
-    "feet_apart": lambda P: _feet(P, 1.0 * P.meas.hip_width),
+    "feet_close": lambda P: _feet(P, lambda x: min(x, 0.1 * P.meas.hip_width)),
+    "feet_apart": lambda P: _feet(P, lambda x: max(x + 0.5 * P.meas.hip_width, 1.0 * P.meas.hip_width)),
     "head_down": lambda P: _head(P, 40.0),
     "head_up": lambda P: _head(P, -25.0),
     "elbows_out": _elbows_out,
