@@ -13,7 +13,7 @@ from videoloop.report import load_report
 
 
 def run(args, cwd):
-    """Run the CLI in a subprocess-free way and return (exit code, stdout, stderr)."""
+    """Run the CLI in a real subprocess (start-up, signals, exit codes) and return (exit code, stdout, stderr)."""
     proc = subprocess.run(
         [sys.executable, "-m", "videoloop", *args], cwd=cwd, capture_output=True, text=True, timeout=300
     )
