@@ -396,6 +396,28 @@ def editor(bvh: Path, output: Path, library: Path | None, port: int, open_browse
 
 
 @style.command(
+    name="blender-addon",
+    epilog="""\b
+Examples:
+  videoloop style blender-addon -o videoloop_styles.py
+  (then in Blender: Edit > Preferences > Add-ons > Install..., the file; 3D view side bar, tab videoloop)
+""",
+)
+@click.option(
+    "-o", "--output", type=click.Path(path_type=Path), required=True, help="Add-on file to write (.py)."
+)
+@force_option
+def blender_addon(output: Path, force: bool) -> None:
+    """Write the Blender add-on: the library's presets as sliders on the active armature."""
+    from ..fsutil import atomic_file
+    from ..style.proportional import blender_addon as addon
+
+    with atomic_file(output, force=force) as tmp:
+        Path(tmp).write_text(Path(addon.__file__).read_text(encoding="utf-8"), encoding="utf-8")
+    click.echo(f"wrote {output}")
+
+
+@style.command(
     name="list",
     epilog="""\b
 Examples:
