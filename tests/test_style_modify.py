@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
 from videoloop.mocap import find_body, forward_kinematics, local_rotations, measure
@@ -94,6 +96,22 @@ def test_band_split_sums_back_to_the_signal():
     assert s.bands.shape == (5, 150, 4)
     np.testing.assert_allclose(s.total(), x, atol=1e-9)
     assert np.abs(s.bands).max() > 0.1  # the bands do hold something
+
+
+@settings(derandomize=True, max_examples=30, deadline=None)
+@given(
+    n=st.integers(min_value=1, max_value=240),
+    fps=st.sampled_from([24.0, 29.97, 30.0, 60.0, 100.0, 120.0]),
+    seed=st.integers(min_value=0, max_value=2**31),
+    gain=st.floats(min_value=0.0, max_value=3.0),
+)
+def test_band_split_sums_back_for_any_length_rate_and_gain(n, fps, seed, gain):
+    x = np.random.default_rng(seed).normal(size=(n, 2)) * 10
+    s = band_split(x, fps=fps)
+    np.testing.assert_allclose(s.total(), x, atol=1e-9)
+    np.testing.assert_allclose(filter_signal(x, fps=fps, config=PathConfig(gain=1.0)), x, atol=1e-9)
+    gains = band_gains(s.edges_hz, (1.0, 12.5), gain)
+    np.testing.assert_allclose(s.total(gains), s.residual + (gains[:, None, None] * s.bands).sum(axis=0))
 
 
 def test_a_straight_line_has_no_band_content():
