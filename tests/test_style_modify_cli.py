@@ -68,6 +68,13 @@ def test_pose_from_a_bvh_frame(walk_file, tmp_path):
     assert r.exit_code == 0, r.output
     q0, q1 = local_rotations(read_bvh(walk_file)), local_rotations(read_bvh(tmp_path / "p2.bvh"))
     assert np.abs(np.abs(np.sum(q0 * q1, axis=-1)) - 1).max() > 1e-4  # the posture changed
+    # a walk's own mean key pose against itself (the default neutral): no change either
+    r = _run(
+        ["style", "modify", walk_file, "--pose", f"{walk_file}:mean", "-o", tmp_path / "p3.bvh", "--json"]
+    )
+    assert r.exit_code == 0, r.output
+    assert json.loads(r.output)["postures"][0]["name"].endswith("mean-key-pose")
+    np.testing.assert_allclose(read_bvh(tmp_path / "p3.bvh").values, read_bvh(walk_file).values, atol=1e-4)
 
 
 def test_existing_output_needs_force(walk_file, tmp_path, capsys):
