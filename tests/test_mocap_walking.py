@@ -95,6 +95,10 @@ def test_fixed_camera_frames_the_walk_with_a_large_figure():
         boxes.append((rows[-1] - rows[0]) / h)
         assert 0.3 * h < (rows[0] + rows[-1]) / 2 < 0.7 * h  # centred, not at the bottom of an empty frame
     assert min(boxes) > 0.6
+    # at a size the walk does not fit, the walk's extent is still centred (not a figure at the bottom)
+    small = next(render_rgba(m.replace(values=m.values[::24]), config=RenderConfig(width=640, height=480)))
+    rows = np.flatnonzero(small[..., 3].max(axis=1) > 0)
+    assert 0.4 * 480 < (rows[0] + rows[-1]) / 2 < 0.6 * 480
     first, last = frames[0][..., 3].max(axis=0), frames[-1][..., 3].max(axis=0)
     assert np.flatnonzero(first)[0] < 0.15 * w and np.flatnonzero(last)[-1] > 0.85 * w  # it crosses the frame
 
@@ -156,3 +160,18 @@ def test_a_bandai_keyframe_preset_applies_to_the_cmu_walk(style, tmp_path):
     assert float((x * y).sum() / np.sqrt((x * x).sum() * (y * y).sum())) > 0.9
     # frames outside the range are untouched
     assert np.allclose(out.values[: a - 40], cmu.values[: a - 40])
+
+
+@needs_bandai
+def test_the_seam_ratio_means_the_same_at_30_and_120_fps():
+    from videoloop.mocap.gait import walk_cycle
+    from videoloop.mocap.motion import resample_at
+
+    m = read_bvh(BANDAI / "dataset-1_walk_normal_001.bvh")
+    fast = resample_at(m, np.arange(4 * (m.n_frames - 1) + 1) / 4.0, frame_time_s=m.frame_time_s / 4)
+    assert fast.fps == 120.0
+    slow_sel, fast_sel = walk_cycle(m), walk_cycle(fast)
+    assert fast_sel.good and slow_sel.good
+    assert fast_sel.best.length == pytest.approx(4 * slow_sel.best.length, abs=4)
+    # judged at ~30 fps: the same seam (a 120 fps frame-to-frame step is 4x smaller)
+    assert fast_sel.best.seam_ratio == pytest.approx(slow_sel.best.seam_ratio, abs=0.25)

@@ -389,7 +389,7 @@ _FAMILY_EXTRA: dict[str, tuple[tuple[str, str], ...]] = {
     "cmu": (("LHipJoint", "UpperLeg_L"), ("RHipJoint", "UpperLeg_R"), ("lowerneck", "Neck")),
     "cmu_upleg": (("LHipJoint", "UpperLeg_L"), ("RHipJoint", "UpperLeg_R"), ("Neck1", "Head")),
     "mixamo": (("mixamorig:Spine1", "Chest"),),
-    "blender": (),
+    "blender": (("forearm_twist.L", "Hand_L"), ("forearm_twist.R", "Hand_R")),  # at the elbows
     "rigify": (("spine.002", "Chest"), ("spine.005", "Head")),
 }
 
