@@ -61,29 +61,15 @@ def build_config(
     compound=None,
 ):
     """Options -> :class:`~videoloop.pipeline.FindConfig` (lengths in seconds stay seconds)."""
-
     plate = load_plate(background) if background is not None else None
     matte_kw = {"background_name": str(background)} if background is not None else {}
     matte_cfg = MatteConfig(method=matte, key=key, background=plate, **matte_kw)
-    loop_kw = {"cycles": cycles, "gait": gait, "max_seam": max_seam}
-    for name, value in (("min", min_length), ("max", max_length)):
-        if value is None:
-            continue
-        unit, number = value
-        if unit == "s":
-            loop_kw[f"{name}_seconds"] = number
-            if name == "min" and max_length is None:
-                loop_kw["max_seconds"] = max(LoopConfig.max_seconds, number)
-            if name == "max" and min_length is None:
-                loop_kw["min_seconds"] = min(LoopConfig.min_seconds, number)
-        else:
-            loop_kw[f"{name}_length"] = number
     return FindConfig(
         matte=matte_cfg,
         similarity=SimilarityConfig(
             features=FeatureConfig(size=feature_size), filter_m=filter_m, sigma=sigma
         ),
-        loop=LoopConfig(**loop_kw),
+        loop=LoopConfig.from_limits(min_length, max_length, cycles=cycles, gait=gait, max_seam=max_seam),
         fps=fps,
         start=start,
         end=end,

@@ -64,6 +64,39 @@ class LoopConfig:
         if not self.max_seam > 0:
             raise ValueError(f"max_seam must be positive, got {self.max_seam!r}")
 
+    @classmethod
+    def from_limits(cls, min_length=None, max_length=None, **fields) -> LoopConfig:
+        """A config from length limits as a user gives them: frames or seconds.
+
+        Parameters
+        ----------
+        min_length, max_length : (unit, number), optional
+            ``('s', 0.4)`` for seconds, ``('f', 12)`` for frames (``--min-length 0.4s``).
+            A limit in seconds given alone moves the other default just enough
+            to stay consistent (``--min-length 5s`` raises the 4 s maximum to 5 s).
+        **fields
+            Any other :class:`LoopConfig` field.
+
+        >>> LoopConfig.from_limits(min_length=("s", 5.0)).max_seconds
+        5.0
+        >>> LoopConfig.from_limits(max_length=("f", 30)).max_length
+        30
+        """
+        kw = dict(fields)
+        for name, value, other in (("min", min_length, max_length), ("max", max_length, min_length)):
+            if value is None:
+                continue
+            unit, number = value
+            if unit == "s":
+                kw[f"{name}_seconds"] = number
+                if other is None and name == "min":
+                    kw["max_seconds"] = max(cls.max_seconds, number)
+                if other is None and name == "max":
+                    kw["min_seconds"] = min(cls.min_seconds, number)
+            else:
+                kw[f"{name}_length"] = int(number)
+        return cls(**kw)
+
     def length_limits(self, fps: float, n_frames: int) -> tuple[int, int]:
         """``(min_length, max_length)`` in frames for a clip."""
         lo = (
