@@ -1,12 +1,17 @@
-"""Which joint is which: hips, spine, head, arms and legs of a humanoid skeleton.
+"""Which joint is which: hips, spine, head, arms and legs of a biped skeleton.
 
-BVH files name joints freely (``Foot_L``, ``LeftFoot``, ``l_ankle``,
-``mixamorig:LeftFoot``). :func:`find_body` finds the feet, hands and head by
-name, then everything else by the hierarchy: a leg is the foot, its parent
-(knee) and grandparent (hip joint); the hips joint is the lowest common
+BVH files name joints freely (``Foot_L``, ``LeftFoot``, ``LeftAnkle``,
+``mixamorig:LeftFoot``, ``foot.L``). :func:`find_body` finds the feet, hands
+and head by name (the families and words are in
+:mod:`videoloop.mocap.skeletons`), then everything else by the hierarchy,
+skipping zero-length joints: a leg is the foot, the joint above it (knee)
+and the one above that (hip joint); the hips joint is the lowest common
 ancestor of the two legs; the spine is the chain from the hips to the head.
-The body parts that style edits can be limited to (``torso``, ``head_neck``,
-``arms``, ``legs``) follow from that.
+A :class:`~videoloop.mocap.skeletons.JointMap` names what the families do
+not; :func:`body_roles` gives every found joint its role name. The body
+parts that style edits can be limited to (``torso``, ``head_neck``,
+``arms``, ``legs``) follow from that. :func:`measure` measures the body and
+guesses its length unit.
 """
 
 from __future__ import annotations
