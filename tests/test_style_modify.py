@@ -406,3 +406,17 @@ def test_every_skeleton_family(family):
     assert foot_slide(modify_paths(m, config=PathConfig(gain=1.5)), contacts, reference=m).worst > 0.03 * leg
     weak = modify(m, config=recipe_config("weak"))
     np.testing.assert_allclose(_bones(weak), _bones(m), atol=1e-9)
+
+
+def test_a_leg_posture_keeps_planted_feet_still(walk, body, leg):
+    contacts = foot_contacts(walk)
+    apart = modify(walk, config=ModifyConfig(postures=(("feet_apart", 1.0),)))
+    loose = modify(walk, config=ModifyConfig(postures=(("feet_apart", 1.0),), feet=False))
+    assert foot_slide(apart, contacts, reference=walk).worst < 0.001 * leg
+    assert foot_slide(loose, contacts, reference=walk).worst > 0.008 * leg  # the pelvis' turn carries the foot
+
+    def spread(m):
+        B = body_positions(m, body=body)
+        return float(np.mean(B[:, body.left_leg.foot, 0] - B[:, body.right_leg.foot, 0]))
+
+    assert spread(apart) > spread(walk) + 0.8 * measure(walk).hip_width  # still apart

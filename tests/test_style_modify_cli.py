@@ -36,7 +36,7 @@ def test_recipe_written_equals_the_api(walk_file, tmp_path):
     r = _run(["style", "modify", walk_file, "--recipe", "sad", "-o", out, "--json"])
     assert r.exit_code == 0, r.output
     info = json.loads(r.output)
-    assert info["recipe"] == "sad" and info["paths"]["gain"] == 0.5 and info["feet_repaired"]
+    assert info["recipe"] == "sad" and info["paths"]["gain"] == 0.5 and info["feet_repair"]
     assert [p["name"] for p in info["postures"]] == ["head_down"]
     assert info["paths"]["bands_hz"][0] == [7.5, 15.0]  # 30 fps: the bands follow the frame rate
     api = modify(read_bvh(walk_file), config=recipe_config("sad"))
@@ -51,7 +51,7 @@ def test_options_override_and_add_to_a_recipe(walk_file, tmp_path):
     )
     assert r.exit_code == 0, r.output
     info = json.loads(r.output)
-    assert info["paths"]["gain"] == 1.2 and not info["feet_repaired"]
+    assert info["paths"]["gain"] == 1.2 and not info["feet_repair"]
     assert info["timing"] == {"mode": "constant", "amount": 0.5}
     assert info["postures"] == [{"name": "elbows_out", "scale": 1.0}, {"name": "head_up", "scale": 0.5}]
 

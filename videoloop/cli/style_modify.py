@@ -249,7 +249,7 @@ def modify(
                 if gains[k] != 1.0
             ],
         },
-        "feet_repaired": bool(cfg.feet and cfg.paths.gain != 1.0),
+        "feet_repair": bool(cfg.feet),  # after a path change, and after a posture that moves the legs
         "timing": {
             "mode": cfg.timing.mode,
             "amount": cfg.timing.amount if cfg.timing.mode != "none" else 0.0,
@@ -264,9 +264,7 @@ def modify(
         if cfg.paths.gain != 1.0:
             lo_hi = info["paths"]["bands_hz"]
             span = f"{lo_hi[-1][0]:g}-{lo_hi[0][1]:g} Hz" if lo_hi else "no band"
-            what.append(
-                f"paths x{cfg.paths.gain:g} ({span}{', feet repaired' if info['feet_repaired'] else ''})"
-            )
+            what.append(f"paths x{cfg.paths.gain:g} ({span}{', feet repaired' if cfg.feet else ''})")
         if cfg.timing.mode != "none":
             what.append(f"timing {cfg.timing.mode}={cfg.timing.amount:g}")
         what += [f"{d['name']}={d['scale']:g}" for d in info["postures"]]

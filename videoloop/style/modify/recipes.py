@@ -223,8 +223,26 @@ def modify(motion: Motion, *, config: ModifyConfig = ModifyConfig(), neutral: Mo
                 neutral = neutral if neutral is not None else mean_key_pose(motion, body=body)
                 p = posture_preset(p, neutral, body=body)
             changes.append((p, s))
-        out = apply_posture(out, changes, fade=config.fade, body=body)
+        out = _posture_last(
+            out, changes, fade=config.fade, body=body, feet=config.feet, feet_config=config.feet_config
+        )
     return out.replace(name=motion.name)
+
+
+def _posture_last(out, changes, *, fade, body, feet: bool, feet_config: FeetConfig | None = None):
+    """The posture added last; when it moves the legs, the planted feet are kept where they were.
+
+    A posture change is constant in each joint's parent frame, so as the
+    pelvis turns during a step, or as the fade-out varies, a changed leg would
+    carry a planted foot along: the feet are repaired against the motion
+    before the posture (its support periods, its ankles).
+    """
+    posed = apply_posture(out, changes, fade=fade, body=body)
+    legs = set(body.parts["legs"])
+    moved = any(np.linalg.norm(c.rotvecs[j]) * abs(s) > 1e-9 for c, s in changes for j in legs)
+    if feet and moved:
+        return repair_feet(posed, out, config=feet_config or FeetConfig(), body=body)
+    return posed
 
 
 def interpolate(a: Motion, b: Motion, weight: float) -> Motion:
@@ -319,6 +337,7 @@ def blend_variants(
     postures=(),
     fade: FadeConfig | None = _FADE,
     neutral: Motion | None = None,
+    feet: bool = True,
 ) -> Motion:
     """A walk interpolated between precomputed variants, with the posture added last.
 
@@ -334,6 +353,8 @@ def blend_variants(
     fade : FadeConfig or None
     neutral : Motion, optional
         Pose the presets are built on (default: the original's mean key pose).
+    feet : bool
+        Keep planted feet where they were when the posture moves the legs.
 
     Returns
     -------
@@ -355,5 +376,5 @@ def blend_variants(
                 neutral = neutral if neutral is not None else mean_key_pose(original, body=body)
                 p = posture_preset(p, neutral, body=body)
             changes.append((p, float(s)))
-        out = apply_posture(out, changes, fade=fade, body=body)
+        out = _posture_last(out, changes, fade=fade, body=body, feet=feet)
     return out.replace(name=variants.original.name)
