@@ -12,8 +12,9 @@ Every recipe of the paper's Fig. 7 is applied to ``normal_001``
   to the hips in the body's frame, per second, as a ratio to the neutral's,
   and its change in leg lengths per second;
 - **feet**: the largest slide of a planted ankle (against the neutral's own
-  motion over the same support period) with the repair and without it, in
-  % of the leg length;
+  motion over the same support period) after the path change with the repair
+  and without it, and after the whole recipe (for those without a timing
+  change, whose feet plant at other frames), in % of the leg length;
 - **closeness to the real take**: for the recipes with a styled take of the
   same name (sad, tired, feminine, masculine -> ``masculinity``, angry; and
   ``proud``, which has no recipe in the paper, against ``strong``, the
@@ -124,6 +125,10 @@ def evaluate(data: Path) -> dict:
             row["slide_unrepaired_pct"] = round(
                 100 * foot_slide(raw, contacts, reference=n, body=body).worst / leg, 2
             )
+        if cfg.timing.mode == "none":  # a retimed walk plants its feet at other frames
+            row["slide_recipe_pct"] = round(
+                100 * foot_slide(out, contacts, reference=n, body=body).worst / leg, 3
+            )
         style = TAKES.get(name)
         if style:
             t = takes[style]
@@ -140,16 +145,17 @@ def evaluate(data: Path) -> dict:
 
 def _table(res) -> str:
     head = (
-        f"{'recipe':<18}{'mods':<5}{'posture':>8}{'paths':>7}{'d paths':>8}{'slide':>7}{'unrep.':>7}"
+        f"{'recipe':<18}{'mods':<5}{'posture':>8}{'paths':>7}{'d paths':>8}{'slide':>7}{'unrep.':>7}{'recipe':>7}"
         f"   {'take':<12}{'gap n':>7}{'gap r':>7}{'close':>7}  take paths"
     )
     lines = [head, "-" * len(head)]
     for r in res["rows"]:
         slide = f"{r['slide_repaired_pct']:7.2f}" if "slide_repaired_pct" in r else f"{'-':>7}"
         unrep = f"{r['slide_unrepaired_pct']:7.1f}" if "slide_unrepaired_pct" in r else f"{'-':>7}"
+        whole = f"{r['slide_recipe_pct']:7.2f}" if "slide_recipe_pct" in r else f"{'-':>7}"
         line = (
             f"{r['recipe']:<18}{r['letters']:<5}{r['posture_change_leg']:8.3f}{r['path_ratio']:7.2f}"
-            f"{r['path_change_leg_per_s']:8.2f}{slide}{unrep}"
+            f"{r['path_change_leg_per_s']:8.2f}{slide}{unrep}{whole}"
         )
         if "take" in r:
             tp = " / ".join(f"{x:.2f}" for x in r["take_path_ratio"])
@@ -163,7 +169,8 @@ def _table(res) -> str:
         "d paths: leg lengths/s;"
     )
     lines.append(
-        "slide / unrep.: worst planted-ankle slide with / without the repair, % of the leg; "
+        "slide / unrep.: worst planted-ankle slide of the path change with / without the repair, recipe: "
+        "of the whole recipe (untimed ones), % of the leg; "
         "close = 1 - gap r / gap n (mean of both takes)"
     )
     return "\n".join(lines)
