@@ -269,6 +269,46 @@ def timing_plot(motion, *, size=(900, 420)) -> np.ndarray:
     return np.asarray(img)
 
 
+def preset_plate(neutral_walk, *, cell=(170, 230)) -> np.ndarray:
+    """Each posture preset on the walk's mean key pose, from the side (top) and the front (bottom)."""
+    import dataclasses
+
+    from videoloop.mocap import forward_kinematics
+    from videoloop.mocap.pose import facing
+    from videoloop.mocap.render import GREEN_SCREEN, RenderConfig, render_layout, render_rgba
+    from videoloop.style.modify import POSTURE_PRESETS, mean_key_pose, preset_pose
+
+    body = find_body(neutral_walk.skeleton)
+    n = mean_key_pose(neutral_walk, body=body)
+    cfg = RenderConfig(width=cell[0], height=cell[1], camera="follow")
+    cfg = dataclasses.replace(cfg, scale=render_layout(n, config=cfg).scale)
+    green = np.array([int(GREEN_SCREEN[i : i + 2], 16) for i in (1, 3, 5)], np.float32)
+
+    def front(p):
+        lay = render_layout(p, config=cfg, body=body)
+        P = forward_kinematics(p).positions
+        fwd = facing(P, body, fps=1.0, smooth_s=0.0)[0]
+        left = np.cross([0.0, 1.0, 0.0], fwd)
+        lay = dataclasses.replace(
+            lay, forward=-left, centre=np.array([-P[0, body.hips] @ left]), depth=-(P @ fwd)
+        )
+        object.__setattr__(lay, "screen", lay.project(P))
+        return lay
+
+    rows = []
+    for view in ("side", "front"):
+        cells = []
+        for name in ("neutral", *POSTURE_PRESETS):
+            p = n if name == "neutral" else preset_pose(n, name, body=body)
+            f = next(render_rgba(p, config=cfg, layout=front(p) if view == "front" else None, body=body))
+            a = f[..., 3:] / 255.0
+            im = Image.fromarray((f[..., :3] * a + green * (1 - a) + 0.5).astype(np.uint8))
+            ImageDraw.Draw(im).text((4, 4), f"{name} ({view})", fill=(255, 255, 255))
+            cells.append(np.asarray(im))
+        rows.append(np.concatenate(cells, axis=1))
+    return np.concatenate(rows, axis=0)
+
+
 def pictures(data: Path, out: Path, *, cells: int = 8) -> list[tuple[Path, int]]:
     out.mkdir(parents=True, exist_ok=True)
     n = _read(data, "normal_001")
@@ -289,6 +329,8 @@ def pictures(data: Path, out: Path, *, cells: int = 8) -> list[tuple[Path, int]]
         recipes[f"{name}: {r.describe()}"] = modify(n, config=recipe_config(name))
     p = out / "procedural_recipes.png"
     written.append((p, _save_small(_plate_rows(recipes, cells=6, cell_height=150), p)))
+    p = out / "procedural_presets.png"
+    written.append((p, _save_small(preset_plate(n), p)))
     p = out / "procedural_timing.png"
     written.append((p, _save_small(timing_plot(n), p)))
     return written
