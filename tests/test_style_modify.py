@@ -413,7 +413,8 @@ def test_a_leg_posture_keeps_planted_feet_still(walk, body, leg):
     apart = modify(walk, config=ModifyConfig(postures=(("feet_apart", 1.0),)))
     loose = modify(walk, config=ModifyConfig(postures=(("feet_apart", 1.0),), feet=False))
     assert foot_slide(apart, contacts, reference=walk).worst < 0.001 * leg
-    assert foot_slide(loose, contacts, reference=walk).worst > 0.008 * leg  # the pelvis' turn carries the foot
+    # without the repair the pelvis' turn carries the planted foot along
+    assert foot_slide(loose, contacts, reference=walk).worst > 0.008 * leg
 
     def spread(m):
         B = body_positions(m, body=body)
