@@ -78,7 +78,8 @@ class SteadyWalk:
     ----------
     start, stop : int
         First and last frame (inclusive): the first step's strike and the
-        last step's end.
+        last step's end, or the clip's first (last) frame when that is
+        within a step of it (the clip starts or ends mid-walk).
     steps : tuple of Step
     step_frames : float
         Median step duration in the run, frames.
@@ -133,7 +134,7 @@ def steady_walk(
     >>> m = synthetic_walk(n_strides=4, stride_frames=40).motion
     >>> w = steady_walk(m, analyse_gait(m))
     >>> w.start, w.stop, len(w.steps), w.stride_frames
-    (19, 139, 6, 40.0)
+    (0, 159, 6, 40.0)
     """
     body = body or find_body(motion.skeleton)
     P = forward_kinematics(motion).positions if positions is None else positions
@@ -162,9 +163,16 @@ def steady_walk(
     steps = tuple(best[1])
     step_frames = float(np.median([s.frames for s in steps]))
     strides = [b.end - a.contact for a, b in zip(steps, steps[1:])]
+    # a clip that starts (or ends) within a step of the first (last) regular strike starts mid-walk:
+    # its first frames are walking too
+    start, stop = steps[0].contact, steps[-1].end
+    if start <= step_frames:
+        start = 0
+    if motion.n_frames - 1 - stop <= step_frames:
+        stop = motion.n_frames - 1
     return SteadyWalk(
-        start=steps[0].contact,
-        stop=steps[-1].end,
+        start=start,
+        stop=stop,
         steps=steps,
         step_frames=step_frames,
         stride_frames=float(np.median(strides)) if strides else 2 * step_frames,
