@@ -11,6 +11,25 @@ from .options import force_option, json_option, quiet_option
 
 __all__ = ["style"]
 
+
+def _joint_map_option(f):
+    return click.option(
+        "--joint-map",
+        "joint_map",
+        type=click.Path(path_type=Path),
+        default=None,
+        help="JSON file from role to joint name, for skeletons the joint finder does not know.",
+    )(f)
+
+
+def _joint_map(path: Path | None):
+    if path is None:
+        return None
+    from ..mocap.skeletons import load_joint_map
+
+    return load_joint_map(path)
+
+
 _LIBRARY_HELP = "Library folder (presets live in <library>/styles/); default $VIDEOLOOP_LIBRARY or ./library."
 
 
@@ -80,6 +99,7 @@ Examples:
     "--licence",
     help="Licence of the source motions, kept in the preset (default: a LICENSE file beside them).",
 )
+@_joint_map_option
 @force_option
 @json_option
 @quiet_option
@@ -92,6 +112,7 @@ def learn(
     library: Path | None,
     strength: float,
     licence: str | None,
+    joint_map: Path | None,
     force: bool,
     as_json: bool,
     quiet: bool,
@@ -113,8 +134,9 @@ def learn(
     dest = output if output is not None else styles_dir(library) / f"{name}.json"
     check_writable_target(dest, force=force)
     n, s = read_bvh(neutral), read_bvh(styled)
+    jm = _joint_map(joint_map)
     if method == "proportional":
-        _learn_proportional(n, s, name, neutral, styled, dest, licence, force, as_json, quiet)
+        _learn_proportional(n, s, name, neutral, styled, dest, licence, jm, force, as_json, quiet)
         return
     try:
         preset = learn_style(
@@ -125,6 +147,7 @@ def learn(
             neutral_path=neutral,
             styled_path=styled,
             licence=licence or _licence_beside(neutral, styled),
+            joint_map=jm,
         )
     except ValueError as err:
         raise click.UsageError(str(err)) from None
@@ -146,7 +169,7 @@ def learn(
         )
 
 
-def _learn_proportional(n, s, name, neutral, styled, dest, licence, force, as_json, quiet) -> None:
+def _learn_proportional(n, s, name, neutral, styled, dest, licence, jm, force, as_json, quiet) -> None:
     from ..style.proportional import learn_proportional, save_proportional
 
     try:
@@ -157,6 +180,7 @@ def _learn_proportional(n, s, name, neutral, styled, dest, licence, force, as_js
             neutral_path=neutral,
             styled_path=styled,
             licence=licence or _licence_beside(neutral, styled),
+            joint_map=jm,
         )
     except ValueError as err:
         raise click.UsageError(str(err)) from None
@@ -236,6 +260,7 @@ Examples:
 )
 @click.option("-o", "--output", type=click.Path(path_type=Path), required=True, help="BVH file to write.")
 @click.option("--library", type=click.Path(path_type=Path), help=_LIBRARY_HELP)
+@_joint_map_option
 @force_option
 @json_option
 @quiet_option
@@ -250,6 +275,7 @@ def embed(
     feet: bool,
     output: Path,
     library: Path | None,
+    joint_map: Path | None,
     force: bool,
     as_json: bool,
     quiet: bool,
@@ -281,6 +307,7 @@ def embed(
         weighted.append((resolve_style(name, library), w))
     check_writable_target(output, force=force)
     m = read_bvh(bvh)
+    jm = _joint_map(joint_map)
     stop = m.n_frames if end is None else end
     if not start < stop <= m.n_frames:
         raise click.BadParameter(
@@ -301,10 +328,20 @@ def embed(
             from ..style.proportional import EmbedConfig, embed_proportional
 
             cfg = EmbedConfig(strength=strength, retime=retime, start=start, end=stop)
-            out = embed_proportional(m, weighted, config=cfg)
+            from ..mocap.body import find_body
+
+            out = embed_proportional(m, weighted, config=cfg, body=find_body(m.skeleton, joint_map=jm))
         else:
             out = embed_style(
-                m, weighted, start, stop, strength=strength, parts=part_list, retime=retime, feet=feet
+                m,
+                weighted,
+                start,
+                stop,
+                strength=strength,
+                parts=part_list,
+                retime=retime,
+                feet=feet,
+                joint_map=jm,
             )
     except ValueError as err:
         raise click.UsageError(str(err)) from None

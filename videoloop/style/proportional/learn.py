@@ -130,8 +130,12 @@ def learn_proportional(
     neutral_path=None,
     styled_path=None,
     licence: str | None = None,
+    joint_map=None,
 ) -> ProportionalPreset:
     """Learn an emotion from a neutral walk and an emotional walk of the same performer.
+
+    ``joint_map`` (a :class:`videoloop.mocap.skeletons.JointMap`) names joints
+    the finder cannot, on both skeletons.
 
     Returns
     -------
@@ -153,8 +157,8 @@ def learn_proportional(
     """
     from .conceptual import classify_walk
 
-    mn = measure_walk(neutral, body=find_body(neutral.skeleton))
-    ms = measure_walk(styled, body=find_body(styled.skeleton))
+    mn = measure_walk(neutral, body=find_body(neutral.skeleton, joint_map=joint_map))
+    ms = measure_walk(styled, body=find_body(styled.skeleton, joint_map=joint_map))
     for meas in (mn, ms):
         have = [f for f in FEET if not np.isnan(meas.values[f]).any()]
         _fill(meas.values, have[0])
@@ -178,5 +182,10 @@ def learn_proportional(
         phases={f: ms.phases[f] for f in FEET},
         timing=Timing(mn.step_s, ms.step_s, mn.step_length, ms.step_length),
         source=source,
-        conceptual={"neutral": classify_walk(neutral).to_dict(), "styled": classify_walk(styled).to_dict()},
+        conceptual={
+            "neutral": classify_walk(
+                neutral, body=find_body(neutral.skeleton, joint_map=joint_map)
+            ).to_dict(),
+            "styled": classify_walk(styled, body=find_body(styled.skeleton, joint_map=joint_map)).to_dict(),
+        },
     )
