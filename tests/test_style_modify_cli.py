@@ -125,3 +125,41 @@ def test_style_list_shows_recipes_and_presets(tmp_path):
     for name in list(RECIPES) + list(POSTURE_PRESETS):
         assert f"  {name} " in r.output
     assert "B H" in r.output  # sad = short paths + head down
+
+
+def test_a_joint_map_for_a_skeleton_named_otherwise(walk_file, tmp_path, capsys):
+    from videoloop.mocap import Skeleton
+
+    m = read_bvh(walk_file)
+    sk = m.skeleton
+    odd = m.replace(
+        skeleton=Skeleton(
+            names=tuple(f"jnt{j:02d}" for j in range(sk.n_joints)),
+            parents=sk.parents,
+            offsets=sk.offsets,
+            channels=sk.channels,
+            end_sites=sk.end_sites,
+        )
+    )
+    bvh = write_bvh(odd, tmp_path / "odd.bvh")
+    idx = {n: f"jnt{j:02d}" for j, n in enumerate(sk.names)}
+    mapping = {
+        "left_foot": idx["Foot_L"],
+        "right_foot": idx["Foot_R"],
+        "left_hand": idx["Hand_L"],
+        "right_hand": idx["Hand_R"],
+        "head": idx["Head"],
+        "neck": [idx["Neck"]],
+        "left_toe": idx["Toes_L"],
+        "right_toe": idx["Toes_R"],
+    }
+    jm = tmp_path / "joints.json"
+    jm.write_text(json.dumps(mapping))
+    code, err = _exit_code(["style", "modify", bvh, "--recipe", "sad", "-o", tmp_path / "x.bvh"], capsys)
+    assert code == 4 and len(err) == 1 and "--joint-map" in err[0]
+    out = tmp_path / "sad.bvh"
+    r = _run(["style", "modify", bvh, "--recipe", "sad", "--joint-map", jm, "-o", out])
+    assert r.exit_code == 0, r.output
+    same = tmp_path / "sad_named.bvh"
+    assert _run(["style", "modify", walk_file, "--recipe", "sad", "-o", same]).exit_code == 0
+    np.testing.assert_allclose(read_bvh(out).values, read_bvh(same).values, atol=1e-6)

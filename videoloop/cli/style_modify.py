@@ -44,7 +44,12 @@ def _timing(ctx, param, value):
     return mode, (_scale(amount, "--timing") if amount else None)
 
 
-def _read_pose(spec: str, *, what: str):
+def _read_pose(spec: str, *, what: str, walk=None, body=None):
+    """A one-frame pose from ``FILE.bvh:FRAME`` or ``FILE.bvh:mean`` and its scale (``=SCALE``).
+
+    ``body`` (the walk's joint roles) is used for a mean key pose when the
+    file has the walk's joints.
+    """
     from ..errors import InputUnreadable
     from ..mocap import read_bvh
     from ..style.modify import mean_key_pose, pose_at
@@ -58,7 +63,11 @@ def _read_pose(spec: str, *, what: str):
     motion = read_bvh(path)
     frame = m.group("frame").lower()
     try:
-        pose = mean_key_pose(motion) if frame == "mean" else pose_at(motion, int(frame))
+        same = walk is not None and motion.skeleton.names == walk.skeleton.names
+        if frame == "mean":
+            pose = mean_key_pose(motion, body=body if same else None)
+        else:
+            pose = pose_at(motion, int(frame))
     except ValueError as err:
         if frame != "mean":
             raise click.BadParameter(f"{spec!r}: {err}", param_hint=what) from None
@@ -68,7 +77,18 @@ def _read_pose(spec: str, *, what: str):
 
 
 def build_config(
-    *, recipe, paths, bands, timing, postures, feet: bool, fade: bool, poses=(), neutral=None, skeleton=None
+    *,
+    recipe,
+    paths,
+    bands,
+    timing,
+    postures,
+    feet: bool,
+    fade: bool,
+    poses=(),
+    neutral=None,
+    skeleton=None,
+    body=None,
 ):
     """The :class:`~videoloop.style.modify.ModifyConfig` of the command's options.
 
@@ -113,7 +133,7 @@ def build_config(
             raise click.BadParameter(
                 f"{pose.name}: the pose's skeleton has other joints than the walk's", param_hint="--pose"
             )
-        extra.append((posture_difference(neutral, pose, name=pose.name or f"pose{k}"), scale))
+        extra.append((posture_difference(neutral, pose, name=pose.name or f"pose{k}", body=body), scale))
     return dataclasses.replace(
         cfg,
         paths=pc,
@@ -133,6 +153,7 @@ Examples:
   videoloop style modify walk.bvh --posture head_down=0.5 --posture hands_close -o shy.bvh
   videoloop style modify walk.bvh --pose poses.bvh:12 --neutral poses.bvh:0 -o posed.bvh
   videoloop style modify walk.bvh --recipe strong --posture elbows_out=1.5 -o stronger.bvh --force
+  videoloop style modify robot.bvh --joint-map robot_joints.json --recipe tired -o tired_robot.bvh
 """
 )
 @click.argument("walk", type=click.Path(path_type=Path))
@@ -172,6 +193,12 @@ Examples:
     show_default=True,
     help="Fade the posture change out where a limb is far from its neutral place.",
 )
+@click.option(
+    "--joint-map",
+    "joint_map",
+    type=click.Path(path_type=Path),
+    help="JSON file from role to joint name, for skeletons the joint finder does not know.",
+)
 @click.option("-o", "--output", type=click.Path(path_type=Path), required=True, help="BVH file to write.")
 @force_option
 @json_option
@@ -187,6 +214,7 @@ def modify(
     recipe,
     feet: bool,
     fade: bool,
+    joint_map: Path | None,
     output: Path,
     force: bool,
     as_json: bool,
@@ -200,20 +228,27 @@ def modify(
     from ..style.modify import modify as modify_walk
 
     check_writable_target(output, force=force)
+    jm = None
+    if joint_map is not None:
+        from ..mocap.skeletons import load_joint_map
+
+        jm = load_joint_map(joint_map)
     m = read_bvh(walk)
     try:
-        find_body(m.skeleton)
+        body = find_body(m.skeleton, joint_map=jm)
     except ValueError as err:
-        raise InputUnreadable(walk, f"not a biped skeleton the style tools know: {err}") from None
-    pose_list = [_read_pose(p, what="--pose") for p in poses]
+        raise InputUnreadable(
+            walk, f"not a biped skeleton the style tools know: {err} (a --joint-map can name the joints)"
+        ) from None
+    pose_list = [_read_pose(p, what="--pose", walk=m, body=body) for p in poses]
     if neutral is not None:
-        neutral_pose, _ = _read_pose(neutral, what="--neutral")
+        neutral_pose, _ = _read_pose(neutral, what="--neutral", walk=m, body=body)
         if neutral_pose.skeleton.names != m.skeleton.names:
             raise click.BadParameter(
                 "the neutral pose's skeleton has other joints than the walk's", param_hint="--neutral"
             )
     else:
-        neutral_pose = mean_key_pose(m) if (poses or postures or recipe) else None
+        neutral_pose = mean_key_pose(m, body=body) if (poses or postures or recipe) else None
     cfg = build_config(
         recipe=recipe,
         paths=paths,
@@ -225,11 +260,12 @@ def modify(
         poses=pose_list,
         neutral=neutral_pose,
         skeleton=m.skeleton,
+        body=body,
     )
     if not quiet and not as_json:
         click.echo(f"modifying {m.n_frames} frames...", err=True)
     try:
-        out = modify_walk(m, config=cfg, neutral=neutral_pose)
+        out = modify_walk(m, config=cfg, neutral=neutral_pose, body=body)
     except ValueError as err:
         raise click.UsageError(str(err)) from None
     write_bvh(out, output, force=force)

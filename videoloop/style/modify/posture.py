@@ -151,8 +151,14 @@ def _remove_turn(rotvec: np.ndarray) -> np.ndarray:
     return swing.as_rotvec()
 
 
-def posture_difference(neutral: Motion, expressive: Motion, *, name: str = "pose") -> PostureChange:
+def posture_difference(
+    neutral: Motion, expressive: Motion, *, name: str = "pose", body: BodyMap | None = None
+) -> PostureChange:
     """The posture change from a ``neutral`` pose to an ``expressive`` one (first frames).
+
+    ``body`` (default: found on the neutral's skeleton) says which joint is the
+    hips: joints above it get no change, and the hips' turn about the
+    vertical is dropped.
 
     Raises
     ------
@@ -161,7 +167,7 @@ def posture_difference(neutral: Motion, expressive: Motion, *, name: str = "pose
     """
     if neutral.skeleton.names != expressive.skeleton.names:
         raise ValueError("the neutral and expressive poses must have the same joints (names and order)")
-    body = find_body(neutral.skeleton)
+    body = body or find_body(neutral.skeleton)
     qn = local_rotations(neutral.replace(values=neutral.values[:1]))[0]
     qe = local_rotations(expressive.replace(values=expressive.values[:1]))[0]
     D = matrices(qe) @ np.swapaxes(matrices(qn), -1, -2)
@@ -316,7 +322,8 @@ def preset_pose(neutral: Motion, name: str, *, body: BodyMap | None = None) -> M
 
 def posture_preset(name: str, neutral: Motion, *, body: BodyMap | None = None) -> PostureChange:
     """The posture change of preset ``name`` on this neutral pose (see :data:`POSTURE_PRESETS`)."""
-    return posture_difference(neutral, preset_pose(neutral, name, body=body), name=name)
+    body = body or find_body(neutral.skeleton)
+    return posture_difference(neutral, preset_pose(neutral, name, body=body), name=name, body=body)
 
 
 # ------------------------------------------------------------------ applying

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ...mocap.body import find_body
+from ...mocap.body import BodyMap, find_body
 from ...mocap.motion import Motion, local_rotations, quat_slerp, with_local_rotations
 from .feet import FeetConfig, repair_feet
 from .paths import PathConfig, modify_paths
@@ -184,7 +184,13 @@ def recipe_config(name: str, *, base: ModifyConfig = ModifyConfig()) -> ModifyCo
     )
 
 
-def modify(motion: Motion, *, config: ModifyConfig = ModifyConfig(), neutral: Motion | None = None) -> Motion:
+def modify(
+    motion: Motion,
+    *,
+    config: ModifyConfig = ModifyConfig(),
+    neutral: Motion | None = None,
+    body: BodyMap | None = None,
+) -> Motion:
     """A new motion with the configured modifications: paths, feet, timing, then posture.
 
     Parameters
@@ -195,6 +201,9 @@ def modify(motion: Motion, *, config: ModifyConfig = ModifyConfig(), neutral: Mo
     neutral : Motion, optional
         The neutral pose (one frame) that posture presets are built on and
         fade-outs measured from; default the motion's mean key pose.
+    body : BodyMap, optional
+        The joints' roles (default: :func:`~videoloop.mocap.find_body`; give
+        one found with a joint map for a skeleton it does not know).
 
     Returns
     -------
@@ -209,7 +218,7 @@ def modify(motion: Motion, *, config: ModifyConfig = ModifyConfig(), neutral: Mo
     >>> sad.n_frames == w.n_frames
     True
     """
-    body = find_body(motion.skeleton)
+    body = body or find_body(motion.skeleton)
     out = motion
     if config.paths.gain != 1.0:
         out = modify_paths(out, config=config.paths)
@@ -304,13 +313,14 @@ def precompute_variants(
     constant: float = TIMING_AMOUNTS["constant"],
     accel: float = TIMING_AMOUNTS["accel"],
     bands_hz: tuple = PathConfig().bands_hz,
+    body: BodyMap | None = None,
 ) -> Variants:
     """Short- and long-path versions of a walk (feet repaired), each with three timings: 9 motions.
 
     The off-line half of the paper's combination; :func:`blend_variants` is
     the run-time half.
     """
-    body = find_body(motion.skeleton)
+    body = body or find_body(motion.skeleton)
     rows = {"original": motion}
     for key, gain in (("short", short_gain), ("long", long_gain)):
         m = modify_paths(motion, config=PathConfig(gain=gain, bands_hz=bands_hz))
@@ -338,6 +348,7 @@ def blend_variants(
     fade: FadeConfig | None = _FADE,
     neutral: Motion | None = None,
     feet: bool = True,
+    body: BodyMap | None = None,
 ) -> Motion:
     """A walk interpolated between precomputed variants, with the posture added last.
 
@@ -369,7 +380,7 @@ def blend_variants(
     out = interpolate(a, b, wp)
     if postures:
         original = variants.original
-        body = find_body(original.skeleton)
+        body = body or find_body(original.skeleton)
         changes = []
         for p, s in postures:
             if isinstance(p, str):
