@@ -10,8 +10,8 @@ with the admin token (``Authorization: Bearer``, or ``/admin?token=`` once, whic
 Safety: every form carries an anti-forgery token (an HMAC of a per-browser ``SameSite=Strict``
 cookie), and a POST whose ``Origin`` is another site is refused; every value is checked against its
 question; media are served only by their clip key from the study's ``media/`` folder; HTML is
-escaped (Jinja2 autoescape); pages forbid framing, scripts from elsewhere and sending the URL (with
-its token) as a referrer.
+escaped (Jinja2 autoescape); pages forbid framing and scripts from elsewhere, and never send their URL
+(with its token) to another site as a referrer.
 """
 
 from __future__ import annotations

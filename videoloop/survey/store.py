@@ -40,6 +40,10 @@ class StudyMismatch(InputUnreadable):
     """The database holds answers to another study (or another version of its questions)."""
 
 
+def _one_line(err) -> str:
+    return " ".join(str(err).split())
+
+
 def _now() -> str:
     return _dt.datetime.now(_dt.UTC).isoformat(timespec="milliseconds")
 
@@ -100,7 +104,9 @@ class AnswerStore:
             try:
                 return psycopg.connect(self.url, connect_timeout=10)
             except psycopg.Error as err:
-                raise InputUnreadable(self._safe_url(), f"cannot connect to PostgreSQL ({err})") from None
+                raise InputUnreadable(
+                    self._safe_url(), f"cannot connect to PostgreSQL ({_one_line(err)})"
+                ) from None
         try:
             con = sqlite3.connect(self.url, timeout=30, isolation_level=None, check_same_thread=False)
             con.execute("PRAGMA busy_timeout = 30000")
@@ -185,7 +191,9 @@ class AnswerStore:
             try:
                 found = self._write(make)
             except psycopg.Error as err:
-                raise InputUnreadable(self._safe_url(), f"cannot set up the answers tables ({err})") from None
+                raise InputUnreadable(
+                    self._safe_url(), f"cannot set up the answers tables ({_one_line(err)})"
+                ) from None
         else:
             try:
                 found = self._write(make)
