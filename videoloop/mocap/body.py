@@ -388,8 +388,10 @@ class Measurements:
     metres_per_unit: float = float("nan")
 
 
-def measure(motion: Motion, *, body: BodyMap | None = None) -> Measurements:
-    """Measure a skeleton from its forward kinematics.
+def measure(
+    motion: Motion, *, body: BodyMap | None = None, positions: np.ndarray | None = None
+) -> Measurements:
+    """Measure a skeleton from its forward kinematics (``positions``, ``(T, J, 3)``, when already computed).
 
     Examples
     --------
@@ -401,7 +403,7 @@ def measure(motion: Motion, *, body: BodyMap | None = None) -> Measurements:
     from .conventions import UP_AXIS
 
     body = body or find_body(motion.skeleton)
-    P = forward_kinematics(motion).positions
+    P = forward_kinematics(motion).positions if positions is None else positions
 
     def dist(a, b):
         return np.linalg.norm(P[:, a] - P[:, b], axis=-1)

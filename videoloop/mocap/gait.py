@@ -176,7 +176,7 @@ def foot_contacts(
     """
     body = body or find_body(motion.skeleton)
     P = forward_kinematics(motion).positions if positions is None else positions
-    leg = measure(motion, body=body).leg_length
+    leg = measure(motion, body=body, positions=P).leg_length
     fps = motion.fps
     n = max(0, int(round(config.min_run_s * fps / 2)))
     out = {}
@@ -239,7 +239,7 @@ def find_steps(
     """
     body = body or find_body(motion.skeleton)
     P = forward_kinematics(motion).positions if positions is None else positions
-    leg = measure(motion, body=body).leg_length
+    leg = measure(motion, body=body, positions=P).leg_length
     strikes = sorted(
         [
             (int(f), side)

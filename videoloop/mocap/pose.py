@@ -202,7 +202,7 @@ def pose_features(motion: Motion, *, body: BodyMap | None = None, velocity_s: fl
     body = body or find_body(motion.skeleton)
     fk = forward_kinematics(motion)
     P = fk.positions
-    scale = measure(motion, body=body).leg_length
+    scale = measure(motion, body=body, positions=P).leg_length
     fwd = facing(P, body, fps=motion.fps)
     joints = feature_joints(body)
     rel = to_body_frame(P[:, joints] - P[:, body.hips : body.hips + 1], fwd) / scale

@@ -157,7 +157,7 @@ def render_layout(
     sx = figure @ fwd
     sy = figure[..., UP_AXIS]
     ground = float(np.percentile(sy.min(axis=1), 2))
-    leg = measure(motion, body=body).leg_length
+    leg = measure(motion, body=body, positions=P).leg_length
     top = float(sy.max()) + 0.25 * leg  # room for the head disc
     pad = 0.6 * config.thickness * leg
     W, H = config.width, config.height
@@ -221,7 +221,7 @@ def fixed_frame_size(
     fwd = travel_direction(P, body)
     figure = P[:, motion.skeleton.descendants(body.hips)]
     sx, sy = figure @ fwd, figure[..., UP_AXIS]
-    leg = measure(motion, body=body).leg_length
+    leg = measure(motion, body=body, positions=P).leg_length
     ground = float(np.percentile(sy.min(axis=1), 2))
     pad = 0.6 * config.thickness * leg
     tall = float(sy.max()) + 0.25 * leg - ground + pad
@@ -305,7 +305,7 @@ def render_rgba(
     fk = forward_kinematics(motion)
     layout = layout or render_layout(motion, config=config, body=body, positions=fk.positions)
     bones = _bones(motion, body)
-    leg = measure(motion, body=body).leg_length
+    leg = measure(motion, body=body, positions=fk.positions).leg_length
     radius = 0.5 * config.thickness * leg * layout.scale
     sub = config.supersample
     W, H = config.width, config.height

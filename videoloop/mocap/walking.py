@@ -138,7 +138,7 @@ def steady_walk(
     """
     body = body or find_body(motion.skeleton)
     P = forward_kinematics(motion).positions if positions is None else positions
-    leg = measure(motion, body=body).leg_length
+    leg = measure(motion, body=body, positions=P).leg_length
     good = [_is_step(s, P, body, leg=leg, fps=motion.fps, config=config) for s in gait.steps]
     runs, cur = [], []
     for s, ok in zip(gait.steps, good):
