@@ -1,10 +1,14 @@
 """Combining the modifications, and the paper's intended styles as named recipes (3.5, Fig. 7).
 
 The order is the paper's: motion paths are changed, the sliding feet are
-repaired, the timing is changed, and the posture is changed last.
-:func:`interpolate` blends two versions of a motion (the paper precomputes
-short- and long-path versions and their timing variants off-line, then
-interpolates between them and adds the posture at run time).
+repaired, the timing is changed, and the posture is changed last (:func:`modify`).
+One addition: when the posture moves the legs (feet close or apart, a pose),
+the feet are repaired once more against the walk before the posture, or the
+pelvis' turn within a step would carry planted feet along.
+:func:`interpolate` blends two versions of a motion; :func:`precompute_variants`
+and :func:`blend_variants` are the paper's interactive scheme (short- and
+long-path versions and their timing variants made off-line, interpolated at
+run time, the posture added last).
 
 The recipes are the paper's Fig. 7, letter for letter; the paper gives no
 magnitudes, so the gains of "very short", "short" and "long" motion paths
