@@ -29,6 +29,7 @@ import time
 from pathlib import Path
 from typing import ClassVar
 
+import cv2
 import numpy as np
 
 from ._version import __version__
@@ -79,6 +80,7 @@ from .track import (
     crop_window,
     make_track,
     plan_crop,
+    usable_runs,
 )
 
 __all__ = ["FindConfig", "LoopResult", "find_loop", "Progress"]
@@ -155,24 +157,27 @@ class FindConfig:
             if f.name != "background"
         }
         sim = self.similarity
-        return {
-            "matte": _jsonable(matte),
-            "track": dataclasses.asdict(self.track),
-            "features": dataclasses.asdict(sim.features),
-            "loop": dataclasses.asdict(self.loop),
-            "fps": self.fps,
-            "start": self.start,
-            "end": self.end,
-            "analysis_size": self.analysis_size,
-            "margin_frac": self.margin_frac,
-            "align": self.align,
-            "filter_m": sim.filter_m,
-            "sigma": sim.sigma,
-            "dense_limit": sim.dense_limit,
-            "pilot_frames": self.pilot_frames,
-            "background_path": self.background_path,
-            "compound_length": self.compound_length,
-        }
+        # tuples become lists, as JSON holds them, so a report reads back equal
+        return _jsonable(
+            {
+                "matte": _jsonable(matte),
+                "track": dataclasses.asdict(self.track),
+                "features": dataclasses.asdict(sim.features),
+                "loop": dataclasses.asdict(self.loop),
+                "fps": self.fps,
+                "start": self.start,
+                "end": self.end,
+                "analysis_size": self.analysis_size,
+                "margin_frac": self.margin_frac,
+                "align": self.align,
+                "filter_m": sim.filter_m,
+                "sigma": sim.sigma,
+                "dense_limit": sim.dense_limit,
+                "pilot_frames": self.pilot_frames,
+                "background_path": self.background_path,
+                "compound_length": self.compound_length,
+            }
+        )
 
 
 def _jsonable(obj):
@@ -303,7 +308,7 @@ class LoopResult:
             thresholds=Thresholds(sel.max_seam, sel.length_limits[0], sel.length_limits[1]),
             verdict=sel.verdict,
             usable=tuple((int(a), int(b)) for a, b in self.track.runs()),
-            track=TrackColumns.of(self.track),
+            track=TrackColumns.of(self.track, loop_frames=self.loop_frames() or None),
             crop=self.crop,
             matte=MatteFacts.of(self.matte.describe(), pilot_frames=self.pilot_frames),
             sigma=self.sigma,
@@ -367,6 +372,7 @@ def find_loop(source, config: FindConfig = FindConfig(), *, progress: Progress |
             progress=progress,
             timings=timings,
             buffered=buffered,
+            torso_band=config.track.torso_band,
         )
     if not scan.frames:
         raise InputUnreadable(info.path, "no frame could be decoded")
@@ -376,24 +382,22 @@ def find_loop(source, config: FindConfig = FindConfig(), *, progress: Progress |
     track_cfg = config.track
     if model.method == "none":  # the whole frame is the subject: it always touches the edge
         track_cfg = dataclasses.replace(track_cfg, require_inside=False)
-    track_a = make_track(scan.frames, scan.boxes, scan.areas, frame_size=(a_w, a_h), config=track_cfg)
+    torso = None if model.method == "none" else scan.torso
+    track_a = make_track(
+        scan.frames, scan.boxes, scan.areas, frame_size=(a_w, a_h), config=track_cfg, torso=torso
+    )
     _require_subject(track_a, decoded)
     to_full = info.width / a_w
-    track = Track(
-        frames=track_a.frames,
-        boxes=tuple(_scale_box(b, to_full, (info.width, info.height)) for b in track_a.boxes),
-        usable=track_a.usable,
-        reasons=track_a.reasons,
-        ground_speed_px=track_a.ground_speed_px * to_full,
-        frame_size=(info.width, info.height),
-    )
+    track = track_a.scaled(to_full, (info.width, info.height))
     crop = plan_crop(track, margin_frac=config.margin_frac, align=config.align)
-    features = _features(scan.thumbs, track_a, scale, config)
+    features, legs = _features(scan.thumbs, track_a, scale, config)
     timings["features"] = time.perf_counter() - t2
 
     t3 = time.perf_counter()
     _, hi = config.loop.length_limits(info.fps, decoded)
     dp, dp_lags = _filtered_distances(features, track.usable, max_lag=max(2, hi + 1), config=config)
+    # the legs' silhouettes alone: the step-or-stride decision looks at them
+    _, shape_lags = _filtered_distances(legs, track.usable, max_lag=max(2, hi + 1), config=config)
     sigma = (
         config.similarity.sigma
         if config.similarity.sigma is not None
@@ -403,7 +407,12 @@ def find_loop(source, config: FindConfig = FindConfig(), *, progress: Progress |
 
     t4 = time.perf_counter()
     # rows are consecutive source frames from the first analysed one
-    sel = _offset_selection(select_loop(dp_lags, fps=info.fps, config=config.loop), scan.frames[0])
+    sel = _offset_selection(
+        select_loop(
+            dp_lags, fps=info.fps, config=config.loop, shape_lags=shape_lags, crossing=_crosses(track_a)
+        ),
+        scan.frames[0],
+    )
     if info.kind == "gif" and not sel.good:
         sel = _whole_gif_loop(features, track.usable, scan.frames, sel, config) or sel
     compound = None
@@ -469,23 +478,63 @@ def _require_subject(track: Track, decoded: int) -> None:
     raise NoSubjectFound(decoded, "the subject is never whole and in view (it always touches the frame edge)")
 
 
-def _features(thumbs: list, track_a: Track, scale: float, config: FindConfig) -> np.ndarray:
+def _features(thumbs: list, track_a: Track, scale: float, config: FindConfig):
     """Every thumbnail placed on one aligned canvas (feet on the ground line), flattened.
 
-    Empties ``thumbs`` as it goes.
+    Also the legs' silhouettes alone (the alpha of the canvas' lower half,
+    halved in size), for the step-or-stride decision. Empties ``thumbs`` as
+    it goes.
     """
     plan_a = plan_crop(track_a, margin_frac=config.margin_frac, align=config.align)
     canvas = (max(1, int(round(plan_a.width * scale))), max(1, int(round(plan_a.height * scale))))
     placements = []
-    for box in track_a.boxes:
+    for k, box in enumerate(track_a.boxes):
         if box is None:
             placements.append((0, 0))
             continue
-        win = crop_window(box, plan_a)
+        win = crop_window(box, plan_a, track_a.pivot_at(k))
         placements.append(
             (int(round((box.top - win.top) * scale)), int(round((box.left - win.left) * scale)))
         )
-    return features_from_thumbnails(thumbs, placements, canvas_size=canvas, config=config.similarity.features)
+    legs = _leg_silhouettes(thumbs, placements, canvas)
+    feats = features_from_thumbnails(
+        thumbs, placements, canvas_size=canvas, config=config.similarity.features
+    )
+    return feats, legs
+
+
+def _leg_silhouettes(thumbs: list, placements: list, canvas: tuple[int, int]) -> np.ndarray:
+    """``(N, d)`` float32: each thumbnail's alpha on the canvas, lower half, at half size."""
+    cw, ch = canvas
+    top = ch // 2
+    out_w, out_h = max(1, cw // 2), max(1, (ch - top) // 2)
+    legs = np.zeros((len(thumbs), out_h * out_w), np.float32)
+    for k, (t, (y, x)) in enumerate(zip(thumbs, placements)):
+        if t is None:
+            continue
+        board = np.zeros((ch, cw), np.float32)
+        a = t[..., 3].astype(np.float32) / 255.0
+        y0, x0 = max(0, y), max(0, x)
+        y1, x1 = min(ch, y + a.shape[0]), min(cw, x + a.shape[1])
+        if y1 > y0 and x1 > x0:
+            board[y0:y1, x0:x1] = a[y0 - y : y1 - y, x0 - x : x1 - x]
+        legs[k] = cv2.resize(board[top:], (out_w, out_h), interpolation=cv2.INTER_AREA).reshape(-1)
+    return legs
+
+
+def _crosses(track: Track) -> bool:
+    """Whether the subject travels more than its own width within a run of usable frames."""
+    widths = [b.width for b, u in zip(track.boxes, track.usable) if u and b is not None]
+    if not widths:
+        return False
+    x = np.array(
+        [
+            np.nan if b is None else (track.pivot_at(k) if track.pivot_at(k) is not None else b.center_x)
+            for k, b in enumerate(track.boxes)
+        ]
+    )
+    travel = [np.nanmax(x[a : b + 1]) - np.nanmin(x[a : b + 1]) for a, b in usable_runs(track.usable)]
+    return bool(max(travel) > float(np.median(widths)))
 
 
 def _filtered_distances(features, usable, *, max_lag: int, config: FindConfig):

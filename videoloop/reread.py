@@ -103,6 +103,7 @@ def iter_loop_rgba(
     plan = report.crop_plan()
     wanted = list(report.loop_frames() if frames is None else frames)
     boxes = report.boxes()
+    pivots = report.pivots()  # the steady torso pivot each crop is centred on
     for index in wanted:
         if boxes.get(index) is None:
             raise InputUnreadable(report.path, f"frame {index} has no subject box in the report")
@@ -115,7 +116,7 @@ def iter_loop_rgba(
         with open_source(path, fps=report.source.fps) as src:
             big = 3 * src.info.width * src.info.height > config.one_at_a_time_bytes
             workers = 1 if big else max(1, min(config.threads, os.cpu_count() or 1))
-            yield from _matted_crops(src, wanted, boxes, plan, model, workers, config)
+            yield from _matted_crops(src, wanted, boxes, plan, model, workers, config, pivots)
 
     # all that runs a frame or two ahead of the caller (who is usually
     # encoding the previous frame)
@@ -125,13 +126,22 @@ def iter_loop_rgba(
             progress("reading loop frames", done, len(wanted))
 
 
-def _matted_crops(src, wanted, boxes, plan, model, workers: int, config: RereadConfig):
+def _matted_crops(src, wanted, boxes, plan, model, workers: int, config: RereadConfig, pivots=None):
     """``(index, rgba)`` of each wanted frame, matted by `workers` threads, in order."""
     with concurrent.futures.ThreadPoolExecutor(workers, thread_name_prefix="videoloop-export") as pool:
         pending: collections.deque = collections.deque()
         for index, frame in src.iter_selected(wanted):
             pending.append(
-                (index, pool.submit(_export_crop, model, frame, crop_window(boxes[index], plan), config))
+                (
+                    index,
+                    pool.submit(
+                        _export_crop,
+                        model,
+                        frame,
+                        crop_window(boxes[index], plan, (pivots or {}).get(index)),
+                        config,
+                    ),
+                )
             )
             if len(pending) > workers:
                 index, job = pending.popleft()

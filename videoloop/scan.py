@@ -26,7 +26,7 @@ from collections.abc import Callable
 import numpy as np
 
 from .similarity import thumbnail
-from .track import Box, box_from_alpha
+from .track import Box, box_from_alpha, torso_x
 
 __all__ = ["ScanConfig", "Scan", "Analyser", "scan_clip", "pilot_frames", "next_window", "Progress"]
 
@@ -98,13 +98,15 @@ def pilot_frames(src, *, count: int, analysis_size: int, config: ScanConfig, tim
 
 @dataclasses.dataclass
 class Scan:
-    """Per analysed frame: its source index, the subject's box (None: none), matted area, thumbnail."""
+    """Per analysed frame: its source index, the subject's box (None: none), matted area, thumbnail,
+    and the torso's x (:func:`videoloop.track.torso_x`; NaN without a box)."""
 
     frames: list
     boxes: list
     areas: list
     thumbs: list
     full_frames: int = 0
+    torso: list = dataclasses.field(default_factory=list)
 
 
 class Analyser:
@@ -120,9 +122,14 @@ class Analyser:
 
     _TO_BYTES = np.array([1, 1, 1, 255], np.float32)
 
-    def __init__(self, model, scale: float, *, alpha_threshold: float, config: ScanConfig):
+    def __init__(
+        self, model, scale: float, *, alpha_threshold: float, config: ScanConfig, torso_band=(0.2, 0.5)
+    ):
         self.model, self.scale, self.config = model, scale, config
         self.threshold = alpha_threshold
+        self.torso_band = torso_band
+        #: the torso's x of the last frame (:func:`videoloop.track.torso_x`), NaN without a box
+        self.last_torso = float("nan")
         self.window: Box | None = None
         self.previous: Box | None = None
         self.since_full = 0
@@ -148,6 +155,7 @@ class Analyser:
         self.since_full += 1
         sub_box, area = box_from_alpha(alpha, threshold=self.threshold)
         box = thumb = None
+        self.last_torso = float("nan")
         if sub_box is not None:
             box = Box(
                 sub_box.top + window.top,
@@ -157,6 +165,9 @@ class Analyser:
             )
             inner = (slice(sub_box.top, sub_box.bottom), slice(sub_box.left, sub_box.right))
             sub_alpha = alpha[inner]
+            self.last_torso = window.left + torso_x(
+                alpha, sub_box, threshold=self.threshold, band=self.torso_band
+            )
             colour = model.premultiplied(frame[box.top : box.bottom, box.left : box.right], sub_alpha)
             t = thumbnail(
                 colour, sub_alpha, Box(0, 0, box.height, box.width), scale=self.scale, premultiplied=True
@@ -178,6 +189,7 @@ def scan_clip(
     progress: Progress | None = None,
     timings: dict | None = None,
     buffered: list | None = None,
+    torso_band=(0.2, 0.5),
 ) -> Scan:
     """The analysis pass: matte, box and a small premultiplied thumbnail per frame.
 
@@ -189,15 +201,16 @@ def scan_clip(
     total = len(src.indices) if buffered is None else len(buffered)
     t1 = time.perf_counter()
     if buffered is not None:
-        _scan_buffered(buffered, model, scale, alpha_threshold, config, progress, scan)
+        _scan_buffered(buffered, model, scale, alpha_threshold, config, progress, scan, torso_band)
         timings["decode_wait"] = 0.0
         timings["matte_track_thumbnails"] = time.perf_counter() - t1
         return scan
     busy = 0.0
-    analyse = Analyser(model, scale, alpha_threshold=alpha_threshold, config=config)
+    analyse = Analyser(model, scale, alpha_threshold=alpha_threshold, config=config, torso_band=torso_band)
     for index, frame in src.iter_frames(max_side=analysis_size, prefetch=config.prefetch):
         tm = time.perf_counter()
         box, area, thumb = analyse(frame)
+        scan.torso.append(analyse.last_torso)
         busy += time.perf_counter() - tm
         scan.frames.append(index)
         scan.boxes.append(box)
@@ -212,7 +225,14 @@ def scan_clip(
 
 
 def _scan_buffered(
-    buffered: list, model, scale: float, alpha_threshold: float, config: ScanConfig, progress, scan: Scan
+    buffered: list,
+    model,
+    scale: float,
+    alpha_threshold: float,
+    config: ScanConfig,
+    progress,
+    scan: Scan,
+    torso_band=(0.2, 0.5),
 ) -> None:
     """:func:`scan_clip` of decoded frames: one :class:`Analyser` per contiguous part, in threads.
 
@@ -228,11 +248,13 @@ def _scan_buffered(
     stop = threading.Event()
 
     def part(lo: int, hi: int) -> int:
-        analyse = Analyser(model, scale, alpha_threshold=alpha_threshold, config=config)
+        analyse = Analyser(
+            model, scale, alpha_threshold=alpha_threshold, config=config, torso_band=torso_band
+        )
         for k in range(lo, hi):
             if stop.is_set():
                 break
-            results[k] = analyse(buffered[k][1])
+            results[k] = (*analyse(buffered[k][1]), analyse.last_torso)
             buffered[k] = (buffered[k][0], None)
             with lock:
                 done[0] += 1
@@ -250,11 +272,12 @@ def _scan_buffered(
             stop.set()
             raise
         scan.full_frames = sum(f.result() for f in futures)
-    for (index, _), (box, area, thumb) in zip(buffered, results):
+    for (index, _), (box, area, thumb, torso) in zip(buffered, results):
         scan.frames.append(index)
         scan.boxes.append(box)
         scan.areas.append(area)
         scan.thumbs.append(thumb)
+        scan.torso.append(torso)
     buffered.clear()
 
 

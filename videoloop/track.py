@@ -99,7 +99,11 @@ class TrackConfig:
     alpha_threshold : float
         Alpha above this counts as subject for the box.
     min_area_frac : float
-        A subject smaller than this fraction of the frame is "missing".
+        A subject smaller than this fraction of the frame is "small" (a
+        25-px-tall walker in a 320x240 frame covers about 0.0025) ...
+    rel_min_area : float
+        ... and so is one smaller than this fraction of its median area
+        over the clip (partly out of view, or the matte lost a part).
     edge_px : int
         A box within this many pixels of the frame edge "touches" it.
     require_inside : bool
@@ -108,6 +112,10 @@ class TrackConfig:
     cut_frac : float
         A side touched in at least this fraction of the frames that have a
         box is a framing cut: touching it does not make a frame unusable.
+    cut_frac_in_place : float
+        The same for a subject that stays in place (its box centre moves
+        less than half its median width): arms out to the sides reach them
+        in part of every cycle.
     outlier_ratio : float
         A box whose width or height is more than this many times the median
         of its neighbours' (or whose height is less than its inverse) is an
@@ -120,10 +128,12 @@ class TrackConfig:
     """
 
     alpha_threshold: float = 0.3
-    min_area_frac: float = 0.002
+    min_area_frac: float = 0.0005
+    rel_min_area: float = 0.35
     edge_px: int = 1
     require_inside: bool = True
     cut_frac: float = 0.85
+    cut_frac_in_place: float = 0.2
     outlier_ratio: float = 1.8
     outlier_window: int = 6
     torso_band: tuple[float, float] = (0.2, 0.5)
@@ -137,6 +147,10 @@ class TrackConfig:
             raise ValueError(f"edge_px must be >= 0, got {self.edge_px!r}")
         if not 0.5 <= self.cut_frac <= 1.0:
             raise ValueError(f"cut_frac must be in [0.5, 1], got {self.cut_frac!r}")
+        if not 0.0 < self.cut_frac_in_place <= 1.0:
+            raise ValueError(f"cut_frac_in_place must be in (0, 1], got {self.cut_frac_in_place!r}")
+        if not 0.0 <= self.rel_min_area < 1.0:
+            raise ValueError(f"rel_min_area must be in [0, 1), got {self.rel_min_area!r}")
         if not self.outlier_ratio > 1.0:
             raise ValueError(f"outlier_ratio must be > 1, got {self.outlier_ratio!r}")
         if not 1 <= self.outlier_window <= 50:
@@ -223,14 +237,22 @@ class Track:
             return None
         return float(self.pivot[k])
 
-    def sway_px(self) -> float:
+    def sway_px(self, frames=None) -> float:
         """Residual sway: how far the torso strays from the pivot, peak to peak, over usable frames.
+
+        Parameters
+        ----------
+        frames : iterable of int, optional
+            Only these source frames (a loop's); default all.
 
         0.0 without torso measurements.
         """
         if self.torso is None or self.pivot is None:
             return 0.0
-        d = (self.torso - self.pivot)[self.usable]
+        keep = self.usable.copy()
+        if frames is not None:
+            keep &= np.isin(np.asarray(self.frames), np.fromiter(frames, dtype=np.int64))
+        d = (self.torso - self.pivot)[keep]
         d = d[np.isfinite(d)]
         return float(np.ptp(d)) if d.size else 0.0
 
@@ -396,6 +418,16 @@ def _touches(box: Box, width: int, height: int, e: int) -> tuple[bool, bool, boo
     return (box.top < e, box.bottom > height - e, box.left < e, box.right > width - e)
 
 
+def _in_place(boxes: Sequence[Box | None]) -> bool:
+    """Whether the box centre stays within half the median box width over the clip."""
+    present = [b for b in boxes if b is not None]
+    if len(present) < 3:
+        return False
+    centres = np.array([b.center_x for b in present])
+    lo, hi = np.percentile(centres, [5, 95])
+    return bool(hi - lo < 0.5 * float(np.median([b.width for b in present])))
+
+
 def _outliers(boxes: Sequence[Box | None], ratio: float, window: int) -> np.ndarray:
     """Boxes far wider, far taller or far shorter than the median of their neighbours'."""
     n = len(boxes)
@@ -443,7 +475,11 @@ def make_track(
         centre on the box (the thesis).
     """
     width, height = frame_size
-    min_area = config.min_area_frac * width * height
+    present_areas = [a for b, a in zip(boxes, areas) if b is not None]
+    min_area = max(
+        config.min_area_frac * width * height,
+        config.rel_min_area * (float(np.median(present_areas)) if present_areas else 0.0),
+    )
     e = config.edge_px
     touch = np.array(
         [_touches(b, width, height, e) if b is not None else (False,) * 4 for b in boxes], bool
@@ -451,9 +487,13 @@ def make_track(
     present = np.array([b is not None for b in boxes], bool)
     cut = np.zeros(4, bool)
     if config.require_inside and present.sum() >= 3:
-        cut = touch[present].mean(axis=0) >= config.cut_frac
-        # a subject cut on two opposite sides fills the frame: nothing to crop
-        if (cut[0] and cut[1]) or (cut[2] and cut[3]):
+        frac = touch[present].mean(axis=0)
+        cut = frac >= config.cut_frac
+        if _in_place(boxes):
+            cut |= frac >= config.cut_frac_in_place
+        # cut at the top and the bottom, or on three sides, it fills the frame:
+        # that is a matte of everything, not a framing
+        if (cut[0] and cut[1]) or cut.sum() >= 3:
             cut[:] = False
     outlier = _outliers(boxes, config.outlier_ratio, config.outlier_window)
     usable = np.zeros(len(boxes), bool)

@@ -11,7 +11,9 @@ from ..analyse import find_to_folder, no_loop_error
 from ..export.run import OUTPUTS, ExportConfig
 from ..fsutil import check_writable_target
 from ..loop import LoopConfig
+from ..loop.config import GAITS
 from ..matte import MatteConfig
+from ..matte.config import METHODS as MATTE_METHODS
 from ..pipeline import FindConfig
 from ..report import Report
 from ..similarity import FeatureConfig, SimilarityConfig
@@ -138,10 +140,12 @@ def _export_hook(text: str):
 @click.option("--end", type=click.IntRange(min=0), help="Last frame to use (0-based, inclusive).")
 @click.option(
     "--matte",
-    type=click.Choice(["auto", "chroma", "difference", "none"]),
+    type=click.Choice(list(MATTE_METHODS)),
     default=MatteConfig.method,
     show_default=True,
-    help="How to cut the subject out: chroma key, difference against a background, or none.",
+    help="How to cut the subject out: chroma key, difference against a background, a plain dark or "
+    "light backdrop, OpenCV's mog2/knn background subtractors, or none; auto scores the candidates "
+    "on pilot frames (report.json matte.candidates).",
 )
 @click.option(
     "--key",
@@ -167,10 +171,11 @@ def _export_hook(text: str):
 )
 @click.option(
     "--gait",
-    type=click.Choice(["biped", "any"]),
+    type=click.Choice(list(GAITS)),
     default=LoopConfig.gait,
     show_default=True,
-    help="biped: the cycle is a whole stride (two steps); any: the first repeat is the cycle.",
+    help="biped: the cycle is a whole stride (two steps); any: the first repeat is the cycle; "
+    "auto: decided from the motion (a dip at half the first repeat, crossing the frame, legs swapped seen).",
 )
 @click.option(
     "--max-seam",
@@ -273,7 +278,7 @@ def find(
     still written, the loop marked not good).
     """
     dest = output or default_output(source, ".loop")
-    check_writable_target(dest, force=force)
+    check_writable_target(dest, force=force, inputs=(source, background))
     try:
         config = build_config(
             fps=fps,

@@ -7,6 +7,9 @@ import math
 
 import numpy as np
 
+#: ``LoopConfig.gait`` choices.
+GAITS = ("auto", "biped", "any")
+
 
 @dataclasses.dataclass(frozen=True)
 class LoopConfig:
@@ -21,8 +24,10 @@ class LoopConfig:
         Used when the frame limits are not given.
     cycles : int
         Cycles in the loop (``--cycles``).
-    gait : {'biped', 'any'}
-        ``'biped'``: the cycle is a whole stride (two steps).
+    gait : {'auto', 'biped', 'any'}
+        ``'biped'``: the cycle is a whole stride (two steps); ``'any'``: the
+        first repeat is the cycle; ``'auto'``: decided from the motion (see
+        :func:`videoloop.loop.estimate_period`).
     max_seam : float
         A loop whose seam ratio exceeds this is not good; nor is any loop
         when the lag profile has no minimum at all (nothing repeats).
@@ -40,15 +45,15 @@ class LoopConfig:
     min_seconds: float = 0.25
     max_seconds: float = 4.0
     cycles: int = 1
-    gait: str = "biped"
+    gait: str = "auto"
     max_seam: float = 1.5
     alternatives: int = 4
     period_tolerance: float = 0.12
     two_cycle_gain: float = 0.7
 
     def __post_init__(self):
-        if self.gait not in ("biped", "any"):
-            raise ValueError(f"gait must be 'biped' or 'any', got {self.gait!r}")
+        if self.gait not in GAITS:
+            raise ValueError(f"gait must be one of {GAITS}, got {self.gait!r}")
         if self.cycles < 1:
             raise ValueError(f"cycles must be >= 1, got {self.cycles!r}")
         for name in ("min_length", "max_length"):

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from .config import PeriodEstimate
@@ -104,10 +106,45 @@ def _near(minima: list[int], target: float, tol: float) -> int | None:
     return best
 
 
+#: ``gait='auto'``: the first minimum is a biped's step when the profile
+#: there is this many times the profile at twice the lag (plus a little):
+#: the legs swapped are seen.
+_STEP_CONTRAST = 1.5
+
+
 def estimate_period(
-    dp_lags: np.ndarray, *, min_length: int, max_length: int, gait: str = "biped", tolerance: float = 0.12
+    dp_lags: np.ndarray,
+    *,
+    min_length: int,
+    max_length: int,
+    gait: str = "biped",
+    tolerance: float = 0.12,
+    shape_lags: np.ndarray | None = None,
+    crossing: bool | None = None,
 ) -> PeriodEstimate | None:
     """Find the motion's cycle length from the lag profile (see module docs).
+
+    Parameters
+    ----------
+    dp_lags : (N, L + 1) ndarray
+        ``D'`` in lag form.
+    gait : {'auto', 'biped', 'any'}
+        ``'biped'``: the cycle is a whole stride; ``'any'``: the first
+        minimum is the cycle; ``'auto'``: decided from the motion (below).
+    shape_lags : (N, L + 1) ndarray, optional
+        Distances of the legs' silhouettes alone, in lag form. A dip at half
+        the first minimum there means the first minimum is already a whole
+        stride (the legs swapped match in shape even when their colours
+        differ), for ``'biped'`` and ``'auto'``.
+    crossing : bool, optional
+        Whether the subject crosses the frame (walkers do; a jumping jack,
+        a pendulum or a gallop filmed tracking the horse do not).
+
+    With ``gait='auto'``, the first minimum ``m`` is a whole stride when
+    there is a dip at ``m / 2`` (colours or leg silhouettes); else it is a
+    biped's step when the subject crosses the frame, or when the profile at
+    ``m`` is clearly above that at ``2 m`` (legs swapped tell apart);
+    otherwise the motion repeats once a cycle and ``m`` is the cycle.
 
     Returns None when no lag in the limits has a valid pair.
     """
@@ -127,6 +164,44 @@ def estimate_period(
             lag, None, (), shown, f"the lag profile has no clear minimum; the lowest lag in range is {lag}"
         )
     first = minima[0]
+    shape_half = None
+    if shape_lags is not None and gait != "any":
+        sprof = lag_profile(shape_lags)
+        shape_half = _dip_near_half(sprof, first)
+    if gait == "auto":
+        half = _dip_near_half(prof, first)
+        twice = _near(minima, 2 * first, tolerance)
+        at_twice = prof[twice] if twice is not None else np.nan
+        contrast = bool(np.isfinite(at_twice) and prof[first] > _STEP_CONTRAST * at_twice + 0.05)
+        if (half is not None and half >= 2) or (shape_half is not None and shape_half >= 2):
+            gait_note = "auto: biped (a dip at half the first minimum)"
+            gait = "biped"
+        elif crossing or contrast:
+            why = (
+                "the subject crosses the frame"
+                if crossing
+                else (
+                    f"the profile at {first} ({prof[first]:.2f}) is well above that at {twice} ({at_twice:.2f}): "
+                    "the legs swapped are seen"
+                )
+            )
+            gait_note = f"auto: biped ({why})"
+            gait = "biped"
+        else:
+            gait_note = (
+                "auto: one repeat per cycle (no dip at half the first minimum, the subject stays in "
+                "place, and the first minimum matches as well as twice it)"
+            )
+            gait = "any"
+        est = estimate_period(
+            dp_lags,
+            min_length=min_length,
+            max_length=max_length,
+            gait=gait,
+            tolerance=tolerance,
+            shape_lags=shape_lags,
+        )
+        return None if est is None else dataclasses.replace(est, choice=f"{gait_note}; {est.choice}")
     if gait == "any":
         period = first
         twice = _near(minima, 2 * first, tolerance)
@@ -137,7 +212,14 @@ def estimate_period(
         return PeriodEstimate(period, None, tuple(minima), shown, choice)
     # biped: is the first minimum a step or already a stride?
     half = _dip_near_half(prof, first)
-    if half is not None and half >= 2:
+    if (half is None or half < 2) and shape_half is not None and shape_half >= 2:
+        half = shape_half
+        step, stride = half, first
+        choice = (
+            f"lag profile minima at {minima}; the legs' silhouettes dip at {half}: steps of {half} "
+            f"frames (the legs swapped differ in colour, not in shape), so the stride is {first}"
+        )
+    elif half is not None and half >= 2:
         step, stride = half, first
         choice = (
             f"lag profile minima at {minima} and a dip at {half}: steps of {half} frames, "

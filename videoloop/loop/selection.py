@@ -55,7 +55,14 @@ def _window(target: float, tol: float, lo: int, hi: int) -> range:
     return range(a, b + 1)
 
 
-def select_loop(dp_lags: np.ndarray, *, fps: float, config: LoopConfig | None = None) -> Selection:
+def select_loop(
+    dp_lags: np.ndarray,
+    *,
+    fps: float,
+    config: LoopConfig | None = None,
+    shape_lags: np.ndarray | None = None,
+    crossing: bool | None = None,
+) -> Selection:
     """Pick the best loop from filtered distances in lag form.
 
     Parameters
@@ -65,6 +72,10 @@ def select_loop(dp_lags: np.ndarray, *, fps: float, config: LoopConfig | None = 
         every candidate lies in one run of usable frames.
     fps : float
     config : LoopConfig
+    shape_lags, crossing : optional
+        The legs' silhouette distances in lag form and whether the subject
+        crosses the frame, for the step-or-stride decision (see
+        :func:`~videoloop.loop.period.estimate_period`).
 
     Returns
     -------
@@ -78,7 +89,13 @@ def select_loop(dp_lags: np.ndarray, *, fps: float, config: LoopConfig | None = 
     lag1 = dp_lags[:, 1] if dp_lags.shape[1] > 1 else np.full(n, np.nan, np.float32)
     period = (
         estimate_period(
-            dp_lags, min_length=lo, max_length=hi, gait=config.gait, tolerance=config.period_tolerance
+            dp_lags,
+            min_length=lo,
+            max_length=hi,
+            gait=config.gait,
+            tolerance=config.period_tolerance,
+            shape_lags=shape_lags,
+            crossing=crossing,
         )
         if hi >= lo
         else None
@@ -107,6 +124,17 @@ def select_loop(dp_lags: np.ndarray, *, fps: float, config: LoopConfig | None = 
         )
     best = main[0] if main else None
     note = ""
+    if best is None and period.step_frames and k == 1:
+        # the stride does not fit (too long for the usable frames or the
+        # limits) but a cycle of the first minimum's length does: take it
+        # rather than nothing, and say so
+        step = _window_candidates(dp_lags, lag1, _window(period.step_frames, tol, lo, hi), "cycle")
+        if step and step[0].seam_ratio <= config.max_seam:
+            best = step[0]
+            note = (
+                f"no stride of {p} frames fits the usable frames; a cycle of the first minimum's "
+                f"length ({period.step_frames}) does"
+            )
     if k == 1 and pool["2 cycles"]:
         two = pool["2 cycles"][0]
         if best is None or two.seam_ratio < config.two_cycle_gain * best.seam_ratio:

@@ -437,24 +437,44 @@ class Thresholds:
 
 @dataclasses.dataclass(frozen=True)
 class TrackColumns:
-    """The per-frame track as columns: source frame, box (None: no subject), usable, why not, ground speed."""
+    """The per-frame track as columns: source frame, box (None: no subject), usable, why not, ground speed.
+
+    Also the torso's x and the pivot each crop is centred on (None: the box
+    centre; empty in reports made before them), and the residual sway of the
+    torso around the pivot over the usable frames (px).
+    """
 
     frames: tuple[int, ...] = ()
     boxes: tuple[Box | None, ...] = ()
     usable: tuple[bool, ...] = ()
     reasons: tuple[str, ...] = ()
     ground_speed_px: tuple[float | None, ...] = ()
+    torso_x: tuple[float | None, ...] = ()
+    pivot_x: tuple[float | None, ...] = ()
+    sway_px: float | None = None
 
     @classmethod
-    def of(cls, track) -> TrackColumns:
-        """The columns of a :class:`~videoloop.track.Track` (speeds rounded to 0.001 px)."""
+    def of(cls, track, *, loop_frames=None) -> TrackColumns:
+        """The columns of a :class:`~videoloop.track.Track` (speeds rounded to 0.001 px).
+
+        The sway is measured over `loop_frames` when given (the loop's), else
+        over every usable frame.
+        """
+        torso = getattr(track, "torso", None)
+        pivot = getattr(track, "pivot", None)
         return cls(
             frames=tuple(int(f) for f in track.frames),
             boxes=tuple(track.boxes),
             usable=tuple(bool(u) for u in track.usable),
             reasons=tuple(track.reasons),
             ground_speed_px=tuple(_round(float(s), 3) for s in track.ground_speed_px),
+            torso_x=() if torso is None else tuple(_round(float(x), 2) for x in torso),
+            pivot_x=() if pivot is None else tuple(_round(float(x), 2) for x in pivot),
+            sway_px=None if pivot is None else _round(track.sway_px(loop_frames), 2),
         )
+
+    def pivot_of(self) -> dict[int, float | None]:
+        return dict(zip(self.frames, self.pivot_x)) if self.pivot_x else {}
 
     def box_of(self) -> dict[int, Box | None]:
         return dict(zip(self.frames, self.boxes))
@@ -469,6 +489,8 @@ class TrackColumns:
             "usable": list(self.usable),
             "reason": list(self.reasons),
             "ground_speed_px": list(self.ground_speed_px),
+            **({"torso_x": list(self.torso_x)} if self.torso_x else {}),
+            **({"pivot_x": list(self.pivot_x), "sway_px": self.sway_px} if self.pivot_x else {}),
         }
 
     @classmethod
@@ -495,6 +517,9 @@ class TrackColumns:
         n = len(frames)
         columns = {k: _list(_get(d, k, "track"), f"track.{k}") for k in ("box", "usable", "reason")}
         columns["ground_speed_px"] = _list(d.get("ground_speed_px", [None] * n), "track.ground_speed_px")
+        for k in ("torso_x", "pivot_x"):
+            if k in d:
+                columns[k] = _list(d[k], f"track.{k}")
         for k, v in columns.items():
             if len(v) != n:
                 raise ReportDamaged(f"track.{k}", f"has {len(v)} items for {n} frames")
@@ -506,6 +531,9 @@ class TrackColumns:
             ground_speed_px=tuple(
                 _float(s, "track.ground_speed_px[]", none=True) for s in columns["ground_speed_px"]
             ),
+            torso_x=tuple(_float(x, "track.torso_x[]", none=True) for x in columns.get("torso_x", ())),
+            pivot_x=tuple(_float(x, "track.pivot_x[]", none=True) for x in columns.get("pivot_x", ())),
+            sway_px=_float(d.get("sway_px"), "track.sway_px", none=True) if isinstance(d, dict) else None,
         )
 
 

@@ -75,6 +75,10 @@ class LoopReport:
     def ground_speed(self) -> dict[int, float | None]:
         return self.report.track.speed_of()
 
+    def pivots(self) -> dict[int, float | None]:
+        """The x each frame's crop is centred on (empty or None: the box centre)."""
+        return self.report.track.pivot_of()
+
     def usable(self) -> dict[int, bool]:
         return dict(zip(self.report.track.frames, self.report.track.usable))
 
