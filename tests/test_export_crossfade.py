@@ -58,8 +58,9 @@ def test_crossfade_keeps_length_and_blends_the_continuation_in():
 
 
 def _report(usable):
+    frames = list(usable)
     return types.SimpleNamespace(
-        data={"track": [{"frame": i, "usable": True, "box": [0, 0, 1, 1]} for i in usable]}
+        usable=lambda: {i: True for i in frames}, boxes=lambda: {i: (0, 0, 1, 1) for i in frames}
     )
 
 
@@ -149,8 +150,9 @@ def test_cli_flip_mirrors_frames_plate_and_pivot(walk, tmp_path):
 
 def test_cli_crossfade_too_long_is_a_usage_error(walk, tmp_path):
     loop_dir, _ = walk
+    length = json.loads((loop_dir / "report.json").read_text())["loop"]["length"]
     res = CliRunner().invoke(
-        cli, ["export", str(loop_dir), "--gif", "--crossfade", "24", "-o", str(tmp_path / "x")]
+        cli, ["export", str(loop_dir), "--gif", "--crossfade", str(length), "-o", str(tmp_path / "x")]
     )
     assert res.exit_code == 2 and "not shorter than the loop" in res.output
     assert not (tmp_path / "x" / "loop.gif").exists()

@@ -97,7 +97,8 @@ def test_good_splice_writes_a_report_export_and_composite_read(takes, tmp_path):
     assert doc["good"] and doc["verdict"] == "" and doc["worst_seam_ratio"] <= 1.5
     report = load_report(spliced)
     assert is_splice(report) and report.loop["good"] and report.loop["length"] == doc["length"]
-    assert report.source["total_frames"] == doc["length"] and report.data["splice"]["seams"] == doc["seams"]
+    assert report.source.total_frames == doc["length"]
+    assert report.report.params["splice"]["seams"] == doc["seams"]
     assert (spliced / "loop.gif").is_file()
     loop = read_spliced(report)
     assert len(loop.frames) == doc["length"] and loop.source_frames[: len(doc["a_frames"])] == tuple(
@@ -117,7 +118,7 @@ def test_good_splice_writes_a_report_export_and_composite_read(takes, tmp_path):
     )  # fmt: skip
     assert res.exit_code == 0, res.output
     res = run("splice", spliced, takes["walk"], "-o", tmp_path / "aba.loop")
-    assert res.exit_code in (0, 3) and load_report(tmp_path / "aba.loop").loop["length"] > 0
+    assert res.exit_code in (0, 3) and load_report(tmp_path / "aba.loop").loop.length > 0
 
 
 def test_splice_of_another_person_exits_3_with_a_verdict(takes, tmp_path):
@@ -126,7 +127,7 @@ def test_splice_of_another_person_exits_3_with_a_verdict(takes, tmp_path):
     assert res.exit_code == 3, res.output
     assert "splice not good" in res.output and "over the threshold 1.50" in res.output
     report = load_report(spliced)
-    assert report.loop["good"] is False and report.data["verdict"].startswith("seam ")
+    assert report.loop.good is False and report.report.verdict.startswith("seam ")
     assert not (spliced / "loop.gif").exists() and (spliced / "frames" / "loop.json").is_file()
     splice_doc = json.loads((spliced / "splice.json").read_text())
     assert splice_doc["good"] is False and splice_doc["worst_seam_ratio"] > 1.5

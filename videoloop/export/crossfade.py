@@ -114,7 +114,8 @@ def seam_neighbours(report, loop_source_frames: Sequence[int], n: int) -> tuple[
         raise ValueError(
             f"crossfade: {n} frames is not shorter than the loop ({len(loop_source_frames)} frames)"
         )
-    usable = {int(t["frame"]) for t in report.data.get("track", []) if t.get("usable") and t.get("box")}
+    boxes = report.boxes()
+    usable = {int(f) for f, ok in report.usable().items() if ok and boxes.get(f) is not None}
     last, first = int(loop_source_frames[-1]), int(loop_source_frames[0])
     after = list(range(last + 1, last + 1 + n))
     before = list(range(first - n, first))

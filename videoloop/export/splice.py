@@ -368,18 +368,25 @@ def splice_loops(a: LoopFrames, b: LoopFrames, *, config: SpliceConfig = SpliceC
 def _clip_facts(report) -> dict:
     if report is None:
         return {}
-    src = report.source
-    return {"path": src.get("path"), "name": src.get("name"), "loop": report.loop}
+    loop = report.loop
+    return {
+        "path": report.source.path,
+        "name": report.source.name,
+        "loop": None if loop is None else loop.to_json(),
+    }
 
 
-def splice_report(splice: Splice, *, a_report=None, b_report=None, a_name: str, b_name: str) -> dict:
-    """The spliced loop's ``report.json`` (version 1, ``source.kind = 'splice'``).
+def splice_report(splice: Splice, *, a_report=None, b_report=None, a_name: str, b_name: str):
+    """The spliced loop's report (a typed :class:`~videoloop.report.Report`, ``source.kind = 'splice'``).
 
-    ``a_report``/``b_report`` (LoopReports) give the takes' facts and their
-    ground speeds (B's scaled like its frames); without them the speed is 0.
+    Its source is the folder's own ``frames/``; ``params['splice']`` holds
+    the takes, their facts and the seams. ``a_report``/``b_report``
+    (LoopReports) give the takes' ground speeds (B's scaled like its frames);
+    without them the speed is 0.
     """
     from .._version import __version__
-    from ..report import REPORT_VERSION
+    from ..report.schema import Candidate, MatteFacts, Report, SourceFacts, Thresholds, TrackColumns
+    from ..track import Box, CropPlan
 
     loop = splice.loop
     n = len(loop.frames)
@@ -393,72 +400,68 @@ def splice_report(splice: Splice, *, a_report=None, b_report=None, a_name: str, 
             measured_travel(a_report) * n_a + measured_travel(b_report) * splice.b_scale * (n - n_a)
         ) / n
     worst = max(splice.seams, key=lambda s: s.seam_ratio)
-    good = splice.good
-    doc_loop = {
-        "start": 0,
-        "stop": n - 1,
-        "length": n,
-        "seconds": round(n / loop.fps, 4),
-        "cost": round(worst.distance, 6),
-        "seam_ratio": round(worst.seam_ratio, 4),
-        "kind": "splice",
-        "good": good,
-        "cycles": 1,
-    }
     ab, ba = splice.seams
-    return {
-        "version": REPORT_VERSION,
-        "tool": f"videoloop {__version__}",
-        "created": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
-        "source": {
-            "path": "frames",
-            "name": f"splice of {Path(a_name).stem} and {Path(b_name).stem}",
-            "kind": "splice",
-            "fps": loop.fps,
-            "fps_assumed": False,
-            "total_frames": n,
-            "width": w,
-            "height": h,
-            "duration_s": round(n / loop.fps, 4),
-            "clips": {
-                "a": {"folder": a_name, **_clip_facts(a_report)},
-                "b": {"folder": b_name, **_clip_facts(b_report)},
-            },
+    seconds = round(n / loop.fps, 4)
+    source = SourceFacts(
+        path="frames",
+        name=f"splice of {Path(a_name).stem} and {Path(b_name).stem}",
+        kind="splice",
+        fps=loop.fps,
+        fps_assumed=False,
+        total_frames=n,
+        decoded_frames=n,
+        width=w,
+        height=h,
+        duration_s=seconds,
+        frame_delays_s=None,
+        trim_start=0,
+        trim_end=n - 1,
+    )
+    candidate = Candidate(
+        start=0,
+        stop=n - 1,
+        length=n,
+        seconds=seconds,
+        cost=round(worst.distance, 6),
+        seam_ratio=round(worst.seam_ratio, 4),
+        kind="splice",
+        good=splice.good,
+        cycles=1,
+    )
+    track = TrackColumns(
+        frames=tuple(range(n)),
+        boxes=tuple(Box(0, 0, h, w) for _ in range(n)),
+        usable=(True,) * n,
+        reasons=("",) * n,
+        ground_speed_px=(round(travel, 4),) * n,
+    )
+    facts = {
+        "takes": {
+            "a": {"folder": a_name, **_clip_facts(a_report)},
+            "b": {"folder": b_name, **_clip_facts(b_report)},
         },
-        "summary": (
+        **splice.as_dict(),
+    }
+    return Report(
+        source=source,
+        loop=candidate,
+        alternatives=(),
+        period=None,
+        thresholds=Thresholds(max_seam=splice.max_seam, min_length=n, max_length=n),
+        verdict=splice.verdict,
+        usable=((0, n - 1),),
+        track=track,
+        crop=CropPlan(width=w, height=h, ground_line=loop.ground_line, margin=0),
+        matte=MatteFacts(method="none", picked="the spliced takes' own mattes (RGBA frames in frames/)"),
+        params={"splice": facts},
+        summary=(
             f"Spliced: {len(splice.a_positions)} frames of A + {len(splice.b_positions)} of B = {n} frames, "
             f"seam ratios {ab.seam_ratio:.2f} (A->B) and {ba.seam_ratio:.2f} (B->A)"
         ),
-        "loop": doc_loop,
-        "alternatives": [],
-        "compound": None,
-        "verdict": splice.verdict,
-        "period": None,
-        "thresholds": {"max_seam": splice.max_seam, "min_length": n, "max_length": n},
-        "usable": [[0, n - 1]],
-        "track": [
-            {
-                "frame": k,
-                "box": [0, 0, h, w],
-                "usable": True,
-                "reason": "",
-                "ground_speed_px": round(travel, 4),
-            }
-            for k in range(n)
-        ],
-        "crop": {
-            "width": w,
-            "height": h,
-            "ground_line": loop.ground_line,
-            "margin": 0,
-            "align": "feet",
-            "floor_y": None,
-        },
-        "matte": {"method": "none", "picked": "the spliced takes' own mattes (RGBA frames in frames/)"},
-        "params": {"splice": {"max_seam": splice.max_seam}},
-        "splice": splice.as_dict(),
-        "files": {"frames": "frames/", **({"gif": "loop.gif"} if good else {}), "splice": "splice.json"},
-    }
+        files={"frames": "frames/", "splice": "splice.json", **({"gif": "loop.gif"} if splice.good else {})},
+        tool=f"videoloop {__version__}",
+        created=datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
+    )
 
 
 def write_splice(
@@ -486,6 +489,8 @@ def write_splice(
     import json
 
     from ..fsutil import atomic_dir
+    from ..report import write_report
+    from ..report.schema import GifFacts
     from .frames import write_frames
     from .gif import write_gif
 
@@ -509,9 +514,12 @@ def write_splice(
                 loop.frames, tmp / "loop.gif", fps=loop.fps, background=gif_background, max_size=360
             )
             doc["files"]["gif"] = "loop.gif"
-            doc["gif_size_bytes"] = report["gif_size_bytes"] = gif.size_bytes
+            doc["gif_size_bytes"] = gif.size_bytes
+            report = report.replace(
+                gif=GifFacts(gif.size_bytes, gif.width, gif.height, round(gif.duration_s, 4))
+            )
         (tmp / "splice.json").write_text(json.dumps(doc, indent=1) + "\n")
-        (tmp / "report.json").write_text(json.dumps(report, indent=1) + "\n")
+        write_report(report, tmp / "report.json")
     return doc
 
 

@@ -86,8 +86,8 @@ def export_variant(
         As for ``export_loop``.
     """
     from ..fsutil import check_writable_target
-    from ..reread import refit_matte
     from ..report import check_source
+    from ..reread import refit_matte
     from .crossfade import seam_neighbours
     from .run import ExportResult, export_loop
     from .splice import read_frames_of
