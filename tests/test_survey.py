@@ -460,3 +460,33 @@ def test_real_bandai_walks_as_stimuli(tmp_path):
         for frame in frames[:: len(frames) // 4]:
             rows = np.flatnonzero((np.abs(frame - frame[0, 0]).sum(axis=2) > 60).any(axis=1))
             assert rows[-1] - rows[0] > 0.6 * 120  # a whole figure, drawn large by the follow camera
+
+
+def test_values_accepted_exactly_on_the_scale():
+    from hypothesis import given, settings
+    from hypothesis import strategies as st
+
+    q = paper_scales()[0]
+
+    @settings(derandomize=True, max_examples=200, deadline=None)
+    @given(st.one_of(st.integers(-10, 10), st.floats(allow_nan=True, allow_infinity=True)))
+    def check(v):
+        ok = float(v) == float(v) and abs(float(v)) != float("inf") and float(v) == int(v) and -2 <= v <= 2
+        if ok:
+            assert q.check_value(str(v)) == float(v)
+        else:
+            with pytest.raises(ValueError):
+                q.check_value(str(v))
+
+    check()
+
+
+def test_analysis_does_not_depend_on_participant_names_or_answer_order(known):
+    study, answers = known
+    renamed = [("z" + a[0][::-1], *a[1:]) for a in reversed(answers)]
+    a = analyse(study, answers, config=AnalysisConfig(n_boot=0))
+    b = analyse(study, renamed, config=AnalysisConfig(n_boot=0))
+    np.testing.assert_array_equal(a.confusion.mean, b.confusion.mean)
+    np.testing.assert_array_equal(a.differences.mean, b.differences.mean)
+    np.testing.assert_array_equal(a.differences.p, b.differences.p)
+    np.testing.assert_array_equal(a.recognition[0].rate, b.recognition[0].rate)

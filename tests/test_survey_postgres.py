@@ -98,3 +98,60 @@ def test_server_on_postgres_under_load_and_sigkill(database, tmp_path):
     assert len({(t, c, q) for t, c, q, _ in rows}) == len(rows)
     done = {t for t, c, q, _ in rows}
     assert set(result.tokens) <= done
+
+
+def test_report_and_export_read_postgres(database, tmp_path):
+    import csv
+    import json
+
+    from videoloop.cli import main
+    from videoloop.survey import open_store
+
+    study_dir = make_example_study(tmp_path, name="pg-report")
+    study = load_study(study_dir)
+    store = open_store(database, study=study, folder=study_dir)
+    for p in range(5):
+        store.start(f"participant-{p:010d}", [c.id for c in study.clips])
+        for k, c in enumerate(study.clips):
+            store.submit(
+                f"participant-{p:010d}",
+                c.id,
+                {q.id: float((p + k) % 3 - 1) for q in study.questions},
+                n_clips=3,
+            )
+    store.close()
+    out = tmp_path / "rep"
+    with pytest.raises(SystemExit) as exc:
+        main(
+            [
+                "survey",
+                "report",
+                str(study_dir),
+                "--database",
+                database,
+                "-o",
+                str(out),
+                "--bootstrap",
+                "50",
+                "-q",
+            ]
+        )
+    assert exc.value.code == 0
+    assert json.loads((out / "report.json").read_text())["answers"] == 5 * 3 * len(study.questions)
+    with pytest.raises(SystemExit) as exc:
+        main(
+            [
+                "survey",
+                "export",
+                str(study_dir),
+                "--database",
+                database,
+                "--csv",
+                str(tmp_path / "a.csv"),
+                "-q",
+            ]
+        )
+    assert exc.value.code == 0
+    assert len(list(csv.DictReader((tmp_path / "a.csv").read_text().splitlines()))) == 5 * 3 * len(
+        study.questions
+    )

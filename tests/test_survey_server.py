@@ -214,6 +214,8 @@ def test_forged_cross_site_posts_are_refused_and_change_nothing(served):
         ({"sad-happy": "-3"}, "off the scale"),
         ({"weak-strong": "1.5"}, "whole number"),
         ({"weak-strong": "abc"}, "not a number"),
+        ({"weak-strong": "inf"}, "whole number"),
+        ({"weak-strong": "-Infinity"}, "whole number"),
         ({"characteristic": "3"}, "off the scale"),
         ({"sad-happy": ""}, "not answered"),
         ({"clip": "deadbeef0000"}, "Unknown clip"),

@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 import re
 from pathlib import Path
 
@@ -147,7 +148,7 @@ class Question:
             value = float(raw)
         except (TypeError, ValueError):
             raise ValueError(f"{self.id}: not a number: {str(raw)[:40]!r}") from None
-        if value != value or value != int(value):
+        if not math.isfinite(value) or value != int(value):
             raise ValueError(f"{self.id}: must be a whole number, got {str(raw)[:40]!r}")
         lo, hi = self.bounds
         if not lo <= value <= hi:
