@@ -43,6 +43,8 @@ def preset(walk):
         styled[f][:, 1] -= 0.03  # hips 3 % of the leg lower
         styled[f][:, 10] -= 0.05  # left wrist lower by 5 % of the arm
         styled[f][:, 13] -= 0.05
+        styled[f][:, 5] += [0.06, 0.02, -0.04, 0.0, 0.05]  # the left ankle's lead changes over the step
+        styled[f][:, 6] += 0.04  # the right foot further out
     rot = {f: np.zeros_like(r) for f, r in p.rotations.items()}
     for f in rot:
         rot[f][:, 1] = [12.0, 0, 0]  # the spine bends 12 degrees about the left axis (forward)
