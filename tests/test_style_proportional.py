@@ -302,3 +302,13 @@ def test_cli_learn_and_embed(tmp_path, walk, preset):
     assert "keyframe (the default)" in r.output
     r = CliRunner().invoke(cli, ["style", "list", "--library", str(lib)])
     assert "made" in r.output and "DAMAGED" not in r.output
+
+
+def test_mocap_info_reports_the_conceptual_pose(tmp_path, walk):
+    w = write_bvh(walk, tmp_path / "walk.bvh")
+    r = CliRunner().invoke(cli, ["mocap", "info", str(w)])
+    assert r.exit_code == 0, r.output
+    assert f"conceptual pose {classify_walk(walk).pose}" in r.output
+    r = CliRunner().invoke(cli, ["mocap", "info", str(w), "--json"])
+    c = json.loads(r.output)["conceptual"]
+    assert c["pose"] in "ABCD" and {"centre_of_gravity", "spine", "lean", "curve"} <= set(c)
