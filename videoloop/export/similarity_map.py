@@ -14,7 +14,7 @@ import cv2
 import numpy as np
 from PIL import Image, ImageDraw, ImageFont
 
-__all__ = ["render_similarity_map"]
+__all__ = ["render_similarity_map", "tick_step", "wrap_text"]
 
 _CYAN = (0, 220, 255)
 _ORANGE = (255, 150, 40)
@@ -83,11 +83,78 @@ def render_similarity_map(result) -> np.ndarray:
         x, y = to_px(s, e + 1)
         draw.line([x - 8, y - 8, x + 8, y + 8], fill=_CYAN, width=3)
         draw.line([x - 8, y + 8, x + 8, y - 8], fill=_CYAN, width=3)
-    body = np.asarray(pil)
+    body = _with_axes(np.asarray(pil), to_px, first=first, n=len(usable), dense=dense, result=result)
     caption = _caption(result, dense)
     profile = _profile_strip(result, body.shape[1])
     head = _text_strip(caption, body.shape[1], font)
     return np.vstack([head, body, profile])
+
+
+_AXIS_LEFT, _AXIS_BOTTOM = 44, 30
+
+
+def tick_step(span: int, *, target: int = 8) -> int:
+    """A round step (1, 2, 5, 10, 20, 50, ...) giving about ``target`` ticks over ``span``.
+
+    Examples
+    --------
+    >>> tick_step(11), tick_step(100), tick_step(354), tick_step(4000)
+    (2, 20, 50, 500)
+    """
+    raw = max(1.0, span / max(1, target))
+    base = 10 ** int(np.floor(np.log10(raw)))
+    for m in (1, 2, 5, 10):
+        if m * base >= raw - 1e-9:
+            return int(m * base)
+    return int(10 * base)
+
+
+def _ticks(lo: int, hi: int) -> list[int]:
+    step = tick_step(hi - lo)
+    start = int(np.ceil(lo / step) * step)
+    return list(range(start, hi + 1, step))
+
+
+def _with_axes(body: np.ndarray, to_px, *, first: int, n: int, dense: bool, result) -> np.ndarray:
+    """The heat map with frame ticks: source frames across (and down, or lags down for the band)."""
+    h, w = body.shape[:2]
+    pil = Image.new("RGB", (w + _AXIS_LEFT, h + _AXIS_BOTTOM), (20, 20, 20))
+    pil.paste(Image.fromarray(body), (_AXIS_LEFT, 0))
+    d = ImageDraw.Draw(pil)
+    font = load_font(11)
+    for frame in _ticks(first, first + n - 1):  # across: frame j (dense) or start frame (band)
+        x, _ = to_px(frame - first, frame - first)
+        x += _AXIS_LEFT
+        d.line([x, h, x, h + 4], fill=_TEXT)
+        label = str(frame)
+        d.text((x - d.textlength(label, font=font) / 2, h + 6), label, fill=_TEXT, font=font)
+    if dense:
+        rows = [(frame, to_px(0, frame - first)[1]) for frame in _ticks(first, first + n - 1)]
+    else:
+        lags = result.dp_lags.shape[1]
+        rows = [(lag, to_px(0, lag)[1]) for lag in _ticks(0, lags - 1)]
+    for value, y in rows:
+        d.line([_AXIS_LEFT - 4, y, _AXIS_LEFT, y], fill=_TEXT)
+        label = str(value)
+        top = min(max(0, y - 6), h - 12)  # the first and last labels stay inside the picture
+        d.text((_AXIS_LEFT - 6 - d.textlength(label, font=font), top), label, fill=_TEXT, font=font)
+    d.text((_AXIS_LEFT, h + 18), "frame" if dense else "start frame", fill=_TEXT, font=font)
+    return np.asarray(pil)
+
+
+def wrap_text(line: str, width: float, font) -> list[str]:
+    """``line`` broken at spaces into lines no wider than ``width`` pixels (a longer word stays whole)."""
+    words, out, current = line.split(" "), [], ""
+    probe = ImageDraw.Draw(Image.new("RGB", (1, 1)))
+    for word in words:
+        trial = word if not current else current + " " + word
+        if current and probe.textlength(trial, font=font) > width:
+            out.append(current)
+            current = word
+        else:
+            current = trial
+    out.append(current)
+    return out
 
 
 def _dense_image(dp: np.ndarray, usable: np.ndarray):
@@ -156,6 +223,7 @@ def _caption(result, dense: bool) -> list[str]:
 
 
 def _text_strip(lines: list[str], width: int, font) -> np.ndarray:
+    lines = [part for line in lines for part in wrap_text(line, width - 12, font)]
     h = 8 + 17 * len(lines)
     pil = Image.new("RGB", (width, h), (20, 20, 20))
     d = ImageDraw.Draw(pil)
@@ -179,7 +247,12 @@ def _profile_strip(result, width: int) -> np.ndarray:
         return np.asarray(pil)
     lo, hi = lags[0], lags[-1]
     vmax = float(np.nanmax(prof)) or 1.0
-    x0, x1, y0, y1 = 40, width - 10, 22, h - 22
+    title = (
+        f"lag profile (D' at each lag / ordinary step), lags {lo}..{hi}; cyan: cycle "
+        f"{period.period_frames} frames"
+    )
+    title_lines = wrap_text(title, width - 12, font)[:2]
+    x0, x1, y0, y1 = _AXIS_LEFT, width - 10, 9 + 13 * len(title_lines), h - 22
 
     def pt(lag, v):
         return x0 + (lag - lo) / max(1, hi - lo) * (x1 - x0), y1 - (v / vmax) * (y1 - y0)
@@ -192,11 +265,6 @@ def _profile_strip(result, width: int) -> np.ndarray:
         d.text((x - 6, y + 4), str(m), fill=_ORANGE, font=font)
     x, _ = pt(period.period_frames, 0)
     d.line([x, y0, x, y1], fill=_CYAN, width=1)
-    d.text(
-        (6, 4),
-        f"lag profile (D' at each lag / ordinary step), lags {lo}..{hi}; cyan: cycle "
-        f"{period.period_frames} frames",
-        fill=_TEXT,
-        font=font,
-    )
+    for k, part in enumerate(title_lines):
+        d.text((6, 4 + 13 * k), part, fill=_TEXT, font=font)
     return np.asarray(pil)
