@@ -19,7 +19,7 @@ import os
 import shutil
 from pathlib import Path
 
-from ..errors import InputUnreadable, NoLoopFound
+from ..errors import InputUnreadable, NoLoopFound, VideoloopError
 from .assets import add_standard_exports, bvh_facts, loop_facts, mocap_cycle, write_mocap_preview
 from .entry import Entry, check_slug
 from .safeio import copy_tree, read_json
@@ -302,6 +302,16 @@ def add_loop_folder(library: Library, loop_dir, meta: EntryMeta, *, progress=Non
         )
 
 
+def _conceptual(motion) -> dict | None:
+    """The walk's pose in the four-pose conceptual model (issue 16), None for a skeleton that is not a biped's."""
+    from ..style.proportional.conceptual import classify_walk
+
+    try:
+        return classify_walk(motion).to_dict()
+    except (ValueError, VideoloopError):
+        return None
+
+
 def add_bvh(library: Library, path, meta: EntryMeta, *, preview: bool = True) -> Entry:
     """File a motion-capture clip: the BVH file, its facts, its walk cycle, a preview GIF.
 
@@ -326,7 +336,7 @@ def add_bvh(library: Library, path, meta: EntryMeta, *, preview: bool = True) ->
         shutil.copyfile(path, staged / bvh_name)
         files = {"bvh": bvh_name}
         cycle = mocap_cycle(motion)
-        extra = {"cycle": cycle}
+        extra = {"cycle": cycle, "conceptual": _conceptual(motion)}
         if preview:
             extra["preview"] = write_mocap_preview(motion, staged / "preview.gif", cycle=cycle)
             files["gif"] = "preview.gif"
