@@ -152,13 +152,11 @@ def _kill_a_busy_worker(cluster, killed: list):
     return client, hook
 
 
-@pytest.fixture(scope="module")
-def full_run(archive, cluster, tmp_path_factory):
+def _full_run(archive, cluster, lib):
     """The whole archive, with one worker SIGKILLed while it runs a clip."""
     from videoloop.batch import run_batch
 
     root, expect = archive
-    lib = tmp_path_factory.mktemp("lib")
     events, killed = [], []
     client, kill = _kill_a_busy_worker(cluster, killed)
 
@@ -173,7 +171,7 @@ def full_run(archive, cluster, tmp_path_factory):
     return lib, result, events, killed
 
 
-def test_every_good_clip_lands_once_and_failures_are_recorded(archive, full_run):
+def _every_good_clip_lands_once_and_failures_are_recorded(archive, full_run):
     root, expect = archive
     lib, result, events, killed = full_run
     assert len(expect) >= 30
@@ -203,7 +201,7 @@ def test_every_good_clip_lands_once_and_failures_are_recorded(archive, full_run)
     assert events[0].kind == "start" and events[-1].kind == "end"
 
 
-def test_a_worker_killed_mid_clip_is_retried_and_leaves_nothing_half_done(archive, full_run):
+def _a_worker_killed_mid_clip_is_retried_and_leaves_nothing_half_done(archive, full_run):
     """The fixture SIGKILLed a worker while it ran a clip: Dask retried that clip elsewhere, and
     every clip still landed exactly once (checked above and by _check_consistent)."""
     lib, result, events, killed = full_run
@@ -219,7 +217,7 @@ def test_a_worker_killed_mid_clip_is_retried_and_leaves_nothing_half_done(archiv
     _check_consistent(lib)
 
 
-def test_rerun_does_nothing_and_status_says_so(archive, full_run, cluster, capsys):
+def _rerun_does_nothing_and_status_says_so(archive, full_run, cluster, capsys):
     from videoloop.batch import batch_status, run_batch
 
     root, expect = archive
@@ -244,7 +242,7 @@ def test_rerun_does_nothing_and_status_says_so(archive, full_run, cluster, capsy
     assert f"done        {N_GOOD}" in out and "pending      0" in out and "broken/corrupt.mp4: exit 4" in out
 
 
-def test_a_lost_state_is_recovered_from_the_library(archive, full_run, cluster):
+def _a_lost_state_is_recovered_from_the_library(archive, full_run, cluster):
     """Filed but not recorded (a crash between the two): the entry's fingerprint and
     options are found in the library, and nothing is filed twice."""
     from videoloop.batch import run_batch
@@ -263,6 +261,19 @@ def test_a_lost_state_is_recovered_from_the_library(archive, full_run, cluster):
         state.write_bytes(kept)
 
 
+def test_a_whole_archive(archive, cluster, tmp_path, capsys):
+    """One story on one cluster (so that xdist does not run it twice): the archive with a worker
+    killed mid-run, then a rerun, --status, a lost state, the command with other options."""
+    (tmp_path / "lib").mkdir()
+    run = _full_run(archive, cluster, tmp_path / "lib")
+    _every_good_clip_lands_once_and_failures_are_recorded(archive, run)
+    _a_worker_killed_mid_clip_is_retried_and_leaves_nothing_half_done(archive, run)
+    _rerun_does_nothing_and_status_says_so(archive, run, cluster, capsys)
+    _a_lost_state_is_recovered_from_the_library(archive, run, cluster)
+    (tmp_path / "cli").mkdir()
+    _the_command_on_a_cluster_and_options_key_the_work(archive, cluster, tmp_path / "cli", capsys)
+
+
 def _batch_cmd(*args) -> list[str]:
     return [
         sys.executable,
@@ -273,33 +284,16 @@ def _batch_cmd(*args) -> list[str]:
     ]
 
 
-def _descendants(pid: int) -> set[int]:
-    """Process ids below ``pid`` (from /proc)."""
-    children: dict = {}
-    for stat in Path("/proc").glob("[0-9]*/stat"):
-        try:
-            fields = stat.read_text().rsplit(")", 1)[1].split()
-        except OSError:
-            continue
-        children.setdefault(int(fields[1]), []).append(int(stat.parent.name))
-    out, todo = set(), [pid]
-    while todo:
-        for c in children.get(todo.pop(), []):
-            out.add(c)
-            todo.append(c)
-    return out
-
-
 def test_ctrl_c_of_the_client_then_rerun(archive, cluster, tmp_path):
-    """SIGINT to a real `videoloop batch` process (its own 2-worker LocalCluster): exit 130, one
-    line, no worker process left, a consistent library; the rerun completes it."""
+    """SIGINT to a real `videoloop batch` process (on the shared cluster, whose workers are warm):
+    exit 130, one line, a consistent library, the run marked interrupted; the rerun completes it."""
     root, expect = archive
     want = {k: v for k, v in expect.items() if k.split("/")[0] in ("b", "c")}
     lib = tmp_path / "lib"
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    cmd = _batch_cmd(str(root), "--library", str(lib), "--glob", "[bc]/*.mp4", "--workers", "2")
+    cmd = _batch_cmd(str(root), "--library", str(lib), "--glob", "[bc]/*.mp4", "--tag", "synthetic")
     proc = subprocess.Popen(
-        [*cmd, "--memory-limit", "1GiB", "--tag", "synthetic"],
+        [*cmd, "--scheduler", cluster.scheduler_address],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
@@ -313,24 +307,19 @@ def test_ctrl_c_of_the_client_then_rerun(archive, cluster, tmp_path):
             break
         time.sleep(0.05)
     assert proc.poll() is None, proc.communicate()
-    below = _descendants(proc.pid)
-    assert below, "the batch started no worker processes"
     os.kill(proc.pid, signal.SIGINT)
     out, err = proc.communicate(timeout=60)
     assert proc.returncode == 130, err
     assert err.strip().splitlines()[-1].startswith("videoloop: interrupted"), err
     assert "Traceback" not in err
-    for _ in range(100):
-        alive = {p for p in below if Path(f"/proc/{p}").exists()}
-        if not alive:
-            break
-        time.sleep(0.1)
-    assert not alive, f"worker processes left behind: {alive}"
     _check_consistent(lib)
     done = {r["rel"] for r in _state(lib)}
     assert 3 <= len(done) < len(want)
     run_json = json.loads(next((lib / "batch" / "runs").glob("*/run.json")).read_text())
     assert run_json["interrupted"] is True
+    from videoloop.batch import batch_status
+
+    assert batch_status(lib).pending == len(want) - len(done)
     # the rerun (on the shared cluster) completes it, nothing twice
     from videoloop.batch import run_batch
 
@@ -341,3 +330,35 @@ def test_ctrl_c_of_the_client_then_rerun(archive, cluster, tmp_path):
     assert final == want
     _check_consistent(lib)
     assert len(_entries(lib)) == len(want)
+
+
+def _the_command_on_a_cluster_and_options_key_the_work(archive, cluster, tmp_path, capsys):
+    """`videoloop batch --scheduler ... --json`: a clip filed by `library add` is found in the
+    library; other --find-option settings are other work (found and filed again), the same
+    ones are skipped."""
+    from videoloop.cli import main
+
+    root, _ = archive
+    lib = tmp_path / "lib"
+    base = ["batch", str(root), "--library", str(lib), "--scheduler", cluster.scheduler_address]
+    base += ["--glob", "a/walker-00.mp4", "--tag", "casia", "--no-gallery", "--json"]
+
+    def run(*extra):
+        with pytest.raises(SystemExit) as exit_:
+            main([*base, *extra])
+        assert exit_.value.code == 0
+        return json.loads(capsys.readouterr().out)["counts"]
+
+    clip = root / "a" / "walker-00.mp4"
+    with pytest.raises(SystemExit) as exit_:  # filed by hand first, with `library add`'s defaults
+        main(["library", "--library", str(lib), "add", str(clip), "--subject", "other", "--motion", "walk"])
+    assert exit_.value.code == 0
+    capsys.readouterr()
+    assert (run()["in_library"], run()["skipped"]) == (1, 1)
+    assert run("--find-option", "max-seam=1.4")["added"] == 1
+    assert run("--find-option", "--max-seam 1.4")["skipped"] == 1
+    entries = _entries(lib)
+    assert len(entries) == 2 and sorted(e["tags"] for e in entries) == [[], ["casia"]]
+    params = [json.loads((lib / "entries" / e["id"] / "report.json").read_text())["params"] for e in entries]
+    assert sorted(p["loop"]["max_seam"] for p in params) == [1.4, 1.5]
+    assert not (lib / "site").exists()

@@ -5,8 +5,8 @@ before the batch moves on, so a crash loses at most the clip being written
 and never tears an earlier line (a torn last line is ignored on reading).
 Records are keyed by the clip's **source fingerprint** (size and a hash of
 its head and tail, as the library's entries record it) and the **options
-hash** (of the ``FindConfig`` the clip was found with); the last record of a
-key wins. One batch at a time may write a library's state (a file lock).
+hash** (of the ``find`` settings that differ from the defaults,
+:func:`params_hash`); the last record of a key wins. One batch at a time may write a library's state (a file lock).
 """
 
 from __future__ import annotations
@@ -42,14 +42,34 @@ FINAL_STATUSES = ("added", "in-library", "no-loop")
 _INPUT_FAILURES = (EXIT_INPUT, EXIT_NO_SUBJECT)
 
 
+def _leaves(obj, prefix=""):
+    if isinstance(obj, dict):
+        for k, v in obj.items():
+            yield from _leaves(v, f"{prefix}{k}.")
+    else:
+        yield prefix.rstrip("."), obj
+
+
 def params_hash(params: dict) -> str:
-    """A short hash of a ``FindConfig.params()`` dict (or of the same dict read back from JSON)."""
-    text = json.dumps(params, sort_keys=True, allow_nan=True, default=repr)
+    """A short hash of the settings in a ``FindConfig.params()`` dict that differ from ``find``'s defaults.
+
+    Only the settings this version of videoloop has and that differ from its
+    defaults count, compared after a JSON round trip: so the same dict read
+    back from a ``report.json`` hashes the same, and a report written by
+    another version (with a setting more or less) still matches when its
+    settings are the defaults.
+    """
+    from ..pipeline import FindConfig
+
+    defaults = dict(_leaves(json.loads(json.dumps(FindConfig().params(), default=repr))))
+    given = dict(_leaves(json.loads(json.dumps(params, allow_nan=True, default=repr))))
+    changed = sorted((k, v) for k, v in given.items() if k in defaults and v != defaults[k])
+    text = json.dumps(changed, allow_nan=True, default=repr)
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
 def options_hash(config) -> str:
-    """The options hash of a :class:`~videoloop.pipeline.FindConfig` (its recorded ``params``)."""
+    """The options hash of a :class:`~videoloop.pipeline.FindConfig` (:func:`params_hash` of its ``params``)."""
     return params_hash(config.params())
 
 

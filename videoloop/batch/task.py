@@ -1,7 +1,9 @@
 """The work one Dask task does on a worker: ``find`` on one clip, in a private folder.
 
-:func:`find_clip` runs the same ``find`` as ``videoloop find`` and, for a
-good loop, writes the same loop folder (:func:`~videoloop.export.loop_folder.write_loop_folder`)
+:func:`find_clip` runs the same ``find`` as ``videoloop find``
+(:func:`videoloop.analyse.find_any`) and, for a good video loop, writes the
+same loop folder (:func:`~videoloop.export.loop_folder.write_loop_folder`, what
+:func:`~videoloop.analyse.find_to_folder` writes)
 into a private temporary folder on the worker, packs it into bytes and
 removes it. Nothing is written anywhere else: the client alone files results
 in the library, so a worker killed mid-clip leaves nothing a reader sees.
@@ -20,7 +22,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from ..errors import EXIT_NO_LOOP, EXIT_USAGE, VideoloopError
+from ..errors import EXIT_NO_LOOP, VideoloopError
 
 __all__ = ["ClipOutcome", "find_clip", "unpack_loop_folder", "LOOP_FOLDER_NAME"]
 
@@ -96,13 +98,6 @@ def _finite(x) -> float | None:
     return None if x is None or not math.isfinite(float(x)) else round(float(x), 4)
 
 
-def _find_bvh(path: str, config) -> tuple:
-    from ..mocap.find import find_mocap_loop
-
-    result = find_mocap_loop(path, config.loop, filter_m=config.similarity.filter_m)
-    return result, "pose", result.motion.n_frames
-
-
 def find_clip(clip, config) -> ClipOutcome:
     """Run ``find`` on one clip (the Dask task).
 
@@ -114,9 +109,10 @@ def find_clip(clip, config) -> ClipOutcome:
     Returns
     -------
     ClipOutcome
-        A user's failure (:class:`~videoloop.errors.VideoloopError`, or a
-        setting that does not fit this clip) is an outcome with its exit
-        code; anything else is raised, for Dask to retry.
+        A user's failure (any :class:`~videoloop.errors.VideoloopError`:
+        unreadable, no subject, a setting that does not fit this clip) is an
+        outcome with its exit code; anything else (a bug, no memory) is
+        raised, for Dask to retry and the client to record as an error.
     """
     t0 = time.perf_counter()
     worker = f"{socket.gethostname()}:{os.getpid()}"
@@ -124,18 +120,16 @@ def find_clip(clip, config) -> ClipOutcome:
     def done(status, code, reason="", **kw):
         return ClipOutcome(status, code, reason, seconds=time.perf_counter() - t0, worker=worker, **kw)
 
-    try:
-        if clip.kind == "bvh":
-            result, matte, frames = _find_bvh(clip.path, config)
-        else:
-            from ..pipeline import find_loop
+    from ..analyse import find_any
 
-            result = find_loop(clip.path, config)
-            matte, frames = result.matte.method, result.info.n_frames
-    except VideoloopError as err:
+    try:
+        result = find_any(clip.path, config)  # the engine `videoloop find` picks (BVH: pose features)
+    except VideoloopError as err:  # the clip's own failure (or a setting that does not fit it)
         return done("failed", err.exit_code, str(err))
-    except ValueError as err:  # e.g. --start beyond this clip's frames
-        return done("failed", EXIT_USAGE, str(err))
+    if clip.kind == "bvh":
+        matte, frames = "pose", result.motion.n_frames
+    else:
+        matte, frames = result.matte.method, result.info.n_frames
     loop = result.loop
     facts = {
         "loop_length": None if loop is None else int(loop.length),
