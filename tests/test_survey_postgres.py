@@ -155,3 +155,33 @@ def test_report_and_export_read_postgres(database, tmp_path):
     assert len(list(csv.DictReader((tmp_path / "a.csv").read_text().splitlines()))) == 5 * 3 * len(
         study.questions
     )
+
+
+def test_two_servers_on_one_database(database, tmp_path):
+    """A lab's setup: two servers of the same study folder behind one address, one database."""
+    import threading
+
+    study_dir = make_example_study(tmp_path, name="two")
+    study = load_study(study_dir)
+    servers = [None, None]
+
+    def start(k):
+        servers[k] = ServerProcess(study_dir, database=database)
+
+    threads = [threading.Thread(target=start, args=(k,)) for k in range(2)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join(120)
+    try:
+        assert all(servers), "both servers start at once on the empty database"
+        first = simulate(servers[0].url, study, participants=10, seed=7, max_clips=1)
+        rest = simulate(servers[1].url, study, seed=8, resume_tokens=first.tokens)  # continue on the other
+    finally:
+        for s in servers:
+            if s is not None:
+                s.stop()
+    assert first.errors == [] and rest.errors == [] and rest.finished == 10
+    with psycopg.connect(database) as con:
+        per = con.execute("SELECT token, COUNT(DISTINCT clip) FROM answers GROUP BY token").fetchall()
+    assert sorted(n for _, n in per) == [3] * 10

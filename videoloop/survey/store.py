@@ -175,6 +175,8 @@ class AnswerStore:
 
     def _setup(self, digest: str, name: str) -> None:
         def make(cur):
+            if self.postgres:  # several servers may start at once on one database: one sets it up
+                cur.execute("SELECT pg_advisory_xact_lock(7211804)")
             for stmt in _SCHEMA:
                 cur.execute(stmt)
             cur.execute("SELECT value FROM meta WHERE key = 'study_digest'")
