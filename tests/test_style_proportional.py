@@ -319,13 +319,15 @@ def test_library_entries_carry_the_conceptual_pose(tmp_path, walk):
     from videoloop.mocap.synth import turning_joint
 
     lib = Library(tmp_path / "lib")
-    entry = add_bvh(lib, write_bvh(walk, tmp_path / "walk.bvh"), EntryMeta(motion="walk"), preview=False)
+    entry = add_bvh(
+        lib, write_bvh(walk, tmp_path / "walk.bvh"), EntryMeta(subject="person", motion="walk"), preview=False
+    )
     c = entry.data["mocap"]["conceptual"]
     assert c["pose"] == classify_walk(walk).pose and c["centre_of_gravity"]
     arm = add_bvh(
         lib,
         write_bvh(turning_joint(n_frames=20), tmp_path / "arm.bvh"),
-        EntryMeta(motion="wave"),
+        EntryMeta(subject="other", motion="wave"),
         preview=False,
     )
     assert arm.data["mocap"]["conceptual"] is None  # not a biped
