@@ -81,6 +81,17 @@ EXPECTED = {
         "hand.L",
         "head",
     ),
+    "unreal": (
+        "pelvis",
+        "thigh_l",
+        "calf_l",
+        "foot_l",
+        "ball_l",
+        "clavicle_l",
+        "upperarm_l",
+        "hand_l",
+        "head",
+    ),
     "rigify": (
         "spine",
         "thigh.L",
@@ -155,6 +166,32 @@ def test_real_cmu_and_bandai_skeletons():
     assert [roles[r] for r in ROLES] == list(EXPECTED["bandai"])
     assert "joint_Root" not in roles.values()
     assert measure(bandai).units == "cm" and bandai.fps == 30.0
+
+
+def test_rig_helpers_are_not_taken_for_limbs(walk):
+    """An Unreal-style skeleton with IK targets hanging off the root (``ik_foot_l``, ``ik_hand_r``)."""
+    m = as_family(walk, "unreal")
+    sk = m.skeleton
+    names, parents = list(sk.names), list(sk.parents)
+    offsets, channels, ends = list(sk.offsets), list(sk.channels), list(sk.end_sites)
+    for group, kids in (
+        ("ik_foot_root", ("ik_foot_l", "ik_foot_r")),
+        ("ik_hand_root", ("ik_hand_l", "ik_hand_r")),
+    ):
+        (
+            names.append(group),
+            parents.append(0),
+            offsets.append(np.zeros(3)),
+            channels.append(()),
+            ends.append(None),
+        )
+        g = len(names) - 1
+        for k, kid in enumerate(kids):
+            names.append(kid), parents.append(g), channels.append(()), ends.append(None)
+            offsets.append(np.array([10.0 - 20 * k, 5.0, 0.0]))
+    rigged = m.replace(skeleton=Skeleton(names, parents, np.array(offsets), channels, ends))
+    assert tuple(_named_roles(rigged)[r] for r in ROLES) == EXPECTED["unreal"]
+    assert _named_roles(rigged)["right_hand"] == "hand_r"
 
 
 def _odd(walk):

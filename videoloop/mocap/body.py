@@ -16,6 +16,7 @@ guesses its length unit.
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 
 import numpy as np
@@ -142,6 +143,17 @@ def _shallowest(sk: Skeleton, cands: list[int]) -> int | None:
     return min(cands, key=lambda j: (len(_ancestors(sk, j)), j)) if cands else None
 
 
+_HELPER = re.compile(r"^(ik|fk|mch|ctrl|org)|target|pole|ctrl|control|helper|locator|effector")
+
+
+def _limb_end(sk: Skeleton, cands: list[int], rest: np.ndarray, tol: float) -> int | None:
+    """The shallowest candidate that ends a limb: not a rig helper (``ik_foot_l``, ``hand_target``),
+    with at least three joints at other places above it (two limb joints and the body)."""
+    real = [j for j in cands if not _HELPER.search(base_name(sk.names[j]))]
+    limbs = [j for j in real if len(_distinct_ancestors(sk, j, rest, tol)) >= 3]
+    return _shallowest(sk, limbs or real or cands)
+
+
 def _named(sk: Skeleton, joint_map: JointMap | None, role: str):
     """The index (or tuple for chains) a joint map gives a role, or None."""
     if joint_map is None or role not in joint_map.roles:
@@ -227,10 +239,12 @@ def find_body(skeleton: Skeleton, *, joint_map: JointMap | None = None) -> BodyM
     for side in ("left", "right"):
         for role, words in (("foot", ROLE_WORDS["foot"]), ("hand", ROLE_WORDS["hand"])):
             j = _named(sk, joint_map, f"{side}_{role}")
-            found[f"{side}_{role}"] = j if j is not None else _shallowest(sk, _by_words(sk, words, side))
+            found[f"{side}_{role}"] = (
+                j if j is not None else _limb_end(sk, _by_words(sk, words, side), rest, tol)
+            )
     head = _named(sk, joint_map, "head")
     if head is None:
-        head = _shallowest(sk, _by_words(sk, ROLE_WORDS["head"], None))
+        head = _limb_end(sk, _by_words(sk, ROLE_WORDS["head"], None), rest, tol)
     if head is None and found["left_hand"] is not None and found["right_hand"] is not None:
         head = _head_by_structure(sk, found["left_hand"], found["right_hand"])
     found["head"] = head

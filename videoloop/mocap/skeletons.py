@@ -21,6 +21,11 @@ hand        Hand_L           LeftWrist / LeftHand    mixamorig:LeftHand   hand.L
 head        Head             Head                    mixamorig:Head       head
 ==========  ===============  ======================  ===================  ============
 
+Unreal-style names (``pelvis``, ``thigh_l``, ``calf_l``, ``foot_l``, ``ball_l``,
+``clavicle_l``, ``upperarm_l``, ``lowerarm_l``, ``hand_l``) read the same way;
+rig helpers such as ``ik_foot_l`` or ``hand_target`` are never taken for a
+limb's end, nor is a joint with fewer than three joints above it.
+
 Only the ends (feet, hands, head) need their names; knees, hips, elbows and
 shoulders follow from the hierarchy, skipping joints of zero length (CMU's
 ``LHipJoint``), and the names in :data:`ROLE_WORDS` settle the rest. For

@@ -378,6 +378,29 @@ _FAMILY_NAMES: dict[str, dict[str, str]] = {
         "Toes_R": "toe.R",
     },
 }
+_FAMILY_NAMES["unreal"] = {
+    "Hips": "pelvis",
+    "Spine": "spine_01",
+    "Chest": "spine_03",
+    "Neck": "neck_01",
+    "Head": "head",
+    "Shoulder_L": "clavicle_l",
+    "UpperArm_L": "upperarm_l",
+    "LowerArm_L": "lowerarm_l",
+    "Hand_L": "hand_l",
+    "Shoulder_R": "clavicle_r",
+    "UpperArm_R": "upperarm_r",
+    "LowerArm_R": "lowerarm_r",
+    "Hand_R": "hand_r",
+    "UpperLeg_L": "thigh_l",
+    "LowerLeg_L": "calf_l",
+    "Foot_L": "foot_l",
+    "Toes_L": "ball_l",
+    "UpperLeg_R": "thigh_r",
+    "LowerLeg_R": "calf_r",
+    "Foot_R": "foot_r",
+    "Toes_R": "ball_r",
+}
 _FAMILY_NAMES["mixamo"] = {
     k: "mixamorig:" + v
     for k, v in {**_FAMILY_NAMES["cmu_upleg"], "Hips": "Hips", "Spine": "Spine", "Chest": "Spine2"}.items()
@@ -391,6 +414,7 @@ _FAMILY_EXTRA: dict[str, tuple[tuple[str, str], ...]] = {
     "mixamo": (("mixamorig:Spine1", "Chest"),),
     "blender": (("forearm_twist.L", "Hand_L"), ("forearm_twist.R", "Hand_R")),  # at the elbows
     "rigify": (("spine.002", "Chest"), ("spine.005", "Head")),
+    "unreal": (("root", "Hips"), ("spine_02", "Chest")),
 }
 
 #: The skeleton families :func:`as_family` can dress the synthetic walker in.
@@ -404,7 +428,8 @@ def as_family(motion: Motion, family: str, *, scale: float = 1.0) -> Motion:
     (``LeftHip``/``LeftAnkle``/``LeftWrist``), ``'cmu_upleg'``
     (``LeftUpLeg``/``LeftFoot``/``LeftHand``), ``'mixamo'``
     (``mixamorig:LeftUpLeg``), ``'blender'`` (``thigh.L``), ``'rigify'``
-    (``spine.006`` for the head)); the family's extra joints (CMU's
+    (``spine.006`` for the head), ``'unreal'`` (``thigh_l``, ``calf_l``,
+    ``ball_l`` under a ``root``)); the family's extra joints (CMU's
     ``LHipJoint``, Bandai's dummy ``joint_Root``) are inserted with zero
     offset and zero rotation, so every joint moves exactly as before. Lengths
     are multiplied by ``scale`` (0.3937 for inches, 0.01 for metres).
