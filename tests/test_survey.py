@@ -94,6 +94,37 @@ def test_differences_and_paired_test_equal_hand_computed(known):
     np.testing.assert_allclose(d.p_holm[:, 0], holm(d.p[:, 0]))
 
 
+def test_report_files_hold_the_hand_computed_numbers(known, tmp_path):
+    from videoloop.survey import write_report
+
+    study, answers = known
+    out = write_report(study, analyse(study, answers, config=AnalysisConfig(n_boot=100)), tmp_path / "r")
+    rows = list(csv.reader((out / "confusion.csv").read_text().splitlines()))
+    assert rows[0] == ["description", "neutral: n", "happy", "sad (modified)"]
+    assert rows[1] == ["sad", "0.3333", "0.0000", "1.6667"] and rows[4] == [
+        "strong",
+        "0.3333",
+        "1.0000",
+        "0.0000",
+    ]
+    diff = {
+        (r["description"], r["modified"]): r
+        for r in csv.DictReader((out / "differences.csv").read_text().splitlines())
+    }
+    assert (
+        diff[("sad", "s (sad)")]["mean_difference"] == "1.3333"
+        and diff[("sad", "s (sad)")]["n_participants"] == "3"
+    )
+    rec = list(csv.DictReader((out / "recognition-characteristic.csv").read_text().splitlines()))
+    assert [r["recognition_rate"] for r in rec] == ["0.6667"] * 3
+    rep = json.loads((out / "report.json").read_text())
+    assert rep["confusion"]["mean"][0] == [0.3333, 0.0, 1.6667] and rep["participants"] == 3
+    from PIL import Image
+
+    with Image.open(out / "confusion.png") as im:
+        assert im.width > 300 and im.height > 200
+
+
 def test_wilcoxon_exact_on_distinct_differences():
     from videoloop.survey.analysis import _wilcoxon
 
@@ -250,6 +281,8 @@ def bvh_clips(tmp_path_factory):
 @pytest.fixture(scope="module")
 def cli_study(bvh_clips):
     study = bvh_clips / "study1"
+    consent = bvh_clips / "consent.txt"
+    consent.write_text("  We ask <b>nothing</b> personal.\n")
     result = CliRunner().invoke(
         cli,
         [
@@ -266,6 +299,8 @@ def cli_study(bvh_clips):
             "160x120",
             "--choice",
             "sad,happy,neutral",
+            "--consent",
+            str(consent),
         ],
         catch_exceptions=False,
     )
@@ -278,6 +313,7 @@ def test_create_writes_media_and_study(cli_study):
 
     data = json.loads((cli_study / "study.json").read_text())
     assert data["schema"] == "videoloop.survey.study" and data["study_version"] == 1
+    assert data["consent"] == "We ask <b>nothing</b> personal."
     assert [q["id"] for q in data["questions"]][:6] == [f"{a}-{b}" for a, b in PAPER_SCALES]
     assert len(data["questions"]) == 7 and data["questions"][-1]["kind"] == "choice"
     neutral, sad = data["clips"]

@@ -36,6 +36,18 @@ def _size(ctx, param, value):
     return int(m.group(1)), int(m.group(2))
 
 
+def _text(path: Path) -> str:
+    from ..errors import InputUnreadable
+
+    try:
+        text = path.read_text(encoding="utf-8").strip()
+    except (OSError, UnicodeDecodeError) as err:
+        raise InputUnreadable(path, f"cannot read the text ({err})") from None
+    if not text:
+        raise InputUnreadable(path, "is empty")
+    return text
+
+
 def _questions(scales: bool, use_sliders: bool, choice: str | None, questions_file: Path | None) -> tuple:
     from ..errors import InputUnreadable
     from ..survey.study import ANGARE_CHOICES, Question, forced_choice, paper_scales, sliders
@@ -119,10 +131,37 @@ Examples:
 @click.option(
     "--library", type=click.Path(path_type=Path), default=None, help="Library for library:ID clips."
 )
+@click.option(
+    "--consent",
+    "consent_file",
+    type=InputPath("file"),
+    default=None,
+    help="A text file: the consent page's text.",
+)
+@click.option(
+    "--instructions",
+    "instructions_file",
+    type=InputPath("file"),
+    default=None,
+    help="A text file: the instructions shown before the first clip.",
+)
 @force_option
 @quiet_option
 def create(
-    study, clips, title, scales, use_sliders, choice, questions_file, size, camera, library, force, quiet
+    study,
+    clips,
+    title,
+    scales,
+    use_sliders,
+    choice,
+    questions_file,
+    size,
+    camera,
+    library,
+    consent_file,
+    instructions_file,
+    force,
+    quiet,
 ):
     """Make the study folder STUDY: the clips encoded for the browser (MP4 and WebM) and study.json."""
     from ..survey.create import CreateConfig, create_study, parse_clip_spec
@@ -134,8 +173,19 @@ def create(
     questions = _questions(scales, use_sliders, choice, questions_file)
     name = title if title is not None else study.resolve().name
     try:
+        texts = {
+            key: _text(path)
+            for key, path in (("consent", consent_file), ("instructions", instructions_file))
+            if path
+        }
         config = CreateConfig(
-            name=name, questions=questions, width=size[0], height=size[1], camera=camera, library=library
+            name=name,
+            questions=questions,
+            width=size[0],
+            height=size[1],
+            camera=camera,
+            library=library,
+            **texts,
         )
         say = None if quiet else (lambda line: click.echo(line, err=True))
         made = create_study(study, specs, config=config, force=force, progress=say)
