@@ -581,7 +581,9 @@ def embed(
         raise ValueError(f"hand_over_s must be >= 0, got {hand_over_s!r}")
     weighted = _weighted(style)
     body = find_body(motion.skeleton, joint_map=joint_map)
-    roles = [_by_role(motion, preset) for preset, _ in weighted]
+    roles = []
+    for preset, _ in weighted:  # a loop, not a comprehension: the warning's stacklevel counts frames
+        roles.append(_by_role(motion, preset))
     allowed, with_travel = _part_joints(motion, body, parts)
     dec = decompose(motion, body=body)
     ramp = int(round(hand_over_s * motion.fps))
