@@ -307,3 +307,25 @@ def test_html_is_escaped_everywhere(served):
         "POST", f"/p/{ptoken}/answer", {"csrf": csrf, "clip": key, "sad-happy": "<script>x</script>"}
     )
     assert status == 400 and "<script>x</script>" not in text and "&lt;script&gt;x&lt;/script&gt;" in text
+
+
+def test_changed_questions_are_refused_on_the_same_database(tmp_path):
+    import json
+
+    from videoloop.survey import make_app
+    from videoloop.survey.store import StudyMismatch
+
+    study_dir = make_study(tmp_path, name="versioned")
+    app = make_app(study_dir)  # creates the database, recording the study's digest
+    app.state.survey.store.close()
+    path = study_dir / "study.json"
+    data = json.loads(path.read_text())
+    data["study_version"] = 2
+    data["consent"] = "New wording."
+    path.write_text(json.dumps(data))
+    app = make_app(study_dir)  # wording and version may change: answers still mean the same
+    app.state.survey.store.close()
+    data["questions"][0]["steps"] = 7
+    path.write_text(json.dumps(data))
+    with pytest.raises(StudyMismatch, match="different study or to other questions"):
+        make_app(study_dir)
