@@ -213,44 +213,21 @@ Examples:
 @click.option("--access-log", is_flag=True, help="Log every request on stderr.")
 def serve(study, host, port, database, access_log):
     """Serve the questionnaire of STUDY; prints the participant URL and the admin URL with its token."""
-    import socket
-
-    from ..errors import OutputRefused
     from ..survey.deps import require
+    from ..survey.server import ServeConfig, serve_study
 
     require("starlette", "uvicorn", "jinja2")
     if database and database.startswith(("postgresql://", "postgres://")):
         require("psycopg")
-    import uvicorn
 
-    from ..survey.server import make_app
+    def announce(urls: dict) -> None:
+        click.echo(f"participants: {urls['participants']}")
+        click.echo(f"admin:        {urls['admin']}")
+        click.echo(f"answers:      {urls['database']}")
+        sys.stdout.flush()
 
-    app = make_app(study, database=database)
-    family = socket.AF_INET6 if ":" in host else socket.AF_INET
-    sock = socket.socket(family, socket.SOCK_STREAM)
-    sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
-    try:
-        sock.bind((host, port))
-    except OSError as err:
-        sock.close()
-        raise OutputRefused(f"{host}:{port}", f"cannot listen there ({err.strerror or err})") from None
-    bound = sock.getsockname()[1]
-    shown = f"[{host}]" if ":" in host else host
-    base = f"http://{shown}:{bound}"
-    survey_app = app.state.survey
-    click.echo(f"participants: {base}/")
-    click.echo(f"admin:        {base}/admin?token={survey_app.admin_token}")
-    click.echo(f"answers:      {survey_app.store._safe_url()}")
-    sys.stdout.flush()
-    config = uvicorn.Config(
-        app, log_level="info" if access_log else "warning", access_log=access_log, lifespan="off"
-    )
-    server = uvicorn.Server(config)
-    try:
-        server.run(sockets=[sock])
-    finally:
-        survey_app.store.close()
-        sock.close()
+    config = ServeConfig(host=host, port=port, database=database, access_log=access_log)
+    serve_study(study, config=config, announce=announce)
 
 
 def _load(study, database):

@@ -16,6 +16,7 @@ escaped (Jinja2 autoescape); pages forbid framing and scripts from elsewhere, an
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import hmac
 import re
@@ -26,7 +27,7 @@ from ..errors import InputUnreadable
 from .store import open_store
 from .study import load_study
 
-__all__ = ["make_app", "SurveyApp", "read_secret"]
+__all__ = ["make_app", "SurveyApp", "read_secret", "ServeConfig", "serve_study"]
 
 _TOKEN = re.compile(r"^[A-Za-z0-9_-]{16,64}$")
 _MEDIA = re.compile(r"^([0-9a-f]{8,32})\.(mp4|webm)$")
@@ -362,3 +363,78 @@ class _SecurityHeaders:
             await send(message)
 
         await self.app(scope, receive, send_with_headers)
+
+
+@dataclasses.dataclass(frozen=True)
+class ServeConfig:
+    """Where and how ``survey serve`` listens.
+
+    Parameters
+    ----------
+    host : str
+        ``127.0.0.1`` unless the lab says otherwise (an IPv6 address works too).
+    port : int
+        0: any free port.
+    database : str, optional
+        A SQLite path or ``postgresql://`` URL (default ``STUDY/answers.sqlite``).
+    access_log : bool
+        Log every request on stderr.
+    """
+
+    host: str = "127.0.0.1"
+    port: int = 8000
+    database: str | None = None
+    access_log: bool = False
+
+    def __post_init__(self):
+        if not 0 <= self.port <= 65535:
+            raise ValueError(f"port: must be 0-65535, got {self.port!r}")
+
+
+def serve_study(folder, *, config: ServeConfig = ServeConfig(), announce=None) -> None:
+    """Serve the study in ``folder`` under uvicorn until interrupted.
+
+    The socket is bound first, so ``announce`` (called with a dict of ``participants``,
+    ``admin`` and ``database``) gets the real port when ``config.port`` is 0.
+
+    Raises
+    ------
+    OutputRefused
+        The address cannot be listened on (in use, not this machine's).
+    InputUnreadable
+        Not a study folder, or a database that cannot be opened or holds another study.
+    """
+    import socket
+
+    import uvicorn
+
+    from ..errors import OutputRefused
+
+    app = make_app(folder, database=config.database)
+    survey = app.state.survey
+    host = config.host
+    sock = socket.socket(socket.AF_INET6 if ":" in host else socket.AF_INET, socket.SOCK_STREAM)
+    try:
+        sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        try:
+            sock.bind((host, config.port))
+        except OSError as err:
+            raise OutputRefused(
+                f"{host}:{config.port}", f"cannot listen there ({err.strerror or err})"
+            ) from None
+        shown = f"[{host}]" if ":" in host else host
+        base = f"http://{shown}:{sock.getsockname()[1]}"
+        if announce is not None:
+            announce(
+                {
+                    "participants": f"{base}/",
+                    "admin": f"{base}/admin?token={survey.admin_token}",
+                    "database": survey.store._safe_url(),
+                }
+            )
+        log_level = "info" if config.access_log else "warning"
+        server_config = uvicorn.Config(app, log_level=log_level, access_log=config.access_log, lifespan="off")
+        uvicorn.Server(server_config).run(sockets=[sock])
+    finally:
+        survey.store.close()
+        sock.close()
