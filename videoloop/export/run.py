@@ -217,7 +217,9 @@ def export_loop(
     model : MatteModel, optional
         The fitted matte (``find`` passes its own; otherwise it is refitted).
     force : bool
-        Replace existing outputs.
+        Replace existing outputs. Without it, outputs videoloop made itself
+        (``find``'s, earlier exports'; :mod:`videoloop.export.ownership`) are
+        replaced and any other existing file is refused.
     progress : callable(stage, done, total), optional
     loop : LoopFrames, optional
         Frames already read (skips reading the source).
@@ -233,7 +235,9 @@ def export_loop(
     OutputRefused
         An output exists without ``force``.
     """
+    from ..errors import OutputRefused
     from ..fsutil import check_writable_target
+    from .ownership import made_by_videoloop, record_exports
 
     dest_dir = Path(dest_dir)
     bg = None if config.background is None else resolve_background(config.background)
@@ -246,9 +250,17 @@ def export_loop(
         "frames": ["frames"],
         "rotoscope": ["rotoscope"],
     }
+    # outputs videoloop made itself (find's loop.gif and frames/, earlier exports) are replaced
+    # without --force; a file the user made or changed is refused (see export.ownership)
+    ours = {n: force or made_by_videoloop(report, dest_dir / n) for o in config.outputs for n in targets[o]}
     for output in config.outputs:
         for name in targets[output]:
-            check_writable_target(dest_dir / name, force=force)  # fail before reading anything
+            if not ours[name]:
+                raise OutputRefused(
+                    dest_dir / name, "already exists and is not one videoloop made; use --force to replace it"
+                )
+            check_writable_target(dest_dir / name, force=True)  # fail before reading anything
+    may = {o: all(ours[n] for n in targets[o]) for o in config.outputs}
     if loop is None:
         loop = read_loop_frames(report, source=source, model=model, progress=progress)
     chosen = select_frames(loop, start_at=config.start_at, every=config.every)
@@ -278,7 +290,7 @@ def export_loop(
             pivot_x=chosen.pivot_x,
             background=bg,
             config=config.plate,
-            force=force,
+            force=may["plate"],
         )
         outputs["plate"] = {
             "png": str(info.png),
@@ -297,7 +309,7 @@ def export_loop(
             fps=chosen.fps,
             background=gif_bg,
             max_size=config.max_size,
-            force=force,
+            force=may["gif"],
         )
         outputs["gif"] = {
             "path": str(g.path),
@@ -317,7 +329,7 @@ def export_loop(
             repeat=config.repeat,
             duration_s=config.duration_s,
             max_size=config.max_size,
-            force=force,
+            force=may["movie"],
         )
         outputs["movie"] = {
             "path": str(m.path),
@@ -338,7 +350,7 @@ def export_loop(
             ground_line=chosen.ground_line,
             pivot_x=chosen.pivot_x,
             source_frames=sources,
-            force=force,
+            force=may["frames"],
             extra={"clip": name, "every": chosen.every},
         )
         outputs["frames"] = {"path": str(path), "frames": len(frames)}
@@ -351,7 +363,7 @@ def export_loop(
             pivot_x=chosen.pivot_x,
             source_frames=sources,
             clip=name,
-            force=force,
+            force=may["rotoscope"],
         )
         outputs["rotoscope"] = {
             "path": str(r.folder),
@@ -359,4 +371,5 @@ def export_loop(
             "blender": str(r.blender_script),
             "maya": str(r.maya_script),
         }
+    record_exports(dest_dir, [dest_dir / n for o in config.outputs for n in targets[o]])
     return ExportResult(outputs, tuple(sources), chosen.start_position, chosen.every, chosen.fps)

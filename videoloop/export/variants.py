@@ -89,12 +89,13 @@ def export_variant(
     from ..report import check_source
     from ..reread import refit_matte
     from .crossfade import seam_neighbours
+    from .ownership import made_by_videoloop
     from .run import ExportResult, export_loop
     from .splice import read_frames_of
 
     dest_dir = Path(dest_dir)
     for target in _targets(dest_dir, config):
-        check_writable_target(target, force=force)
+        check_writable_target(target, force=force or made_by_videoloop(report, target))
     model = None
     if report.source.get("kind") not in ("bvh", "splice"):
         model = refit_matte(report, check_source(report, source))
