@@ -298,6 +298,12 @@ def test_cli_learn_and_embed(tmp_path, walk, preset):
         ],
     )
     assert r.exit_code == 2 and "keyframe presets only" in r.output
+    r = CliRunner().invoke(
+        cli,
+        ["style", "embed", str(w), "--style", "made", "--values", "emotion", "-o", str(tmp_path / "e.bvh")]
+        + ["--library", str(lib), "--no-retime"],
+    )
+    assert r.exit_code == 0, r.output
     r = CliRunner().invoke(cli, ["style", "learn", "--help"])
     assert "keyframe (the default)" in r.output
     r = CliRunner().invoke(cli, ["style", "list", "--library", str(lib)])
@@ -331,3 +337,25 @@ def test_library_entries_carry_the_conceptual_pose(tmp_path, walk):
         preview=False,
     )
     assert arm.data["mocap"]["conceptual"] is None  # not a biped
+
+
+def test_offset_or_emotion_values_on_a_walk_of_its_own():
+    a = synthetic_walk(n_strides=5, pelvis_height=88.0).motion
+    low = synthetic_walk(n_strides=5, pelvis_height=82.0).motion  # the "emotion": a lower walk
+    b = synthetic_walk(
+        n_strides=5, pelvis_height=85.0, stride_frames=32
+    ).motion  # a target with its own height
+    p = learn_proportional(a, low, name="low")
+    mb = measure_walk(b)
+    got = {}
+    for values in ("offset", "emotion"):
+        out = embed_proportional(b, p, config=EmbedConfig(retime=False, values=values))
+        got[values] = measure_walk(out, steps=list(mb.steps)).values["left"][:, 1].mean()
+    asked = p.offsets("left")[:, 1].mean()
+    assert got["offset"] - mb.values["left"][:, 1].mean() == pytest.approx(
+        asked, abs=0.01
+    )  # b moved by the change
+    assert got["emotion"] == pytest.approx(
+        p.styled["left"][:, 1].mean(), abs=0.01
+    )  # b at the emotion's height
+    assert abs(got["offset"] - got["emotion"]) > 0.02

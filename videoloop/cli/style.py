@@ -258,6 +258,14 @@ Examples:
     show_default=True,
     help="Keep the feet on the ground and unslipping (proportional presets always do, by IK).",
 )
+@click.option(
+    "--values",
+    type=click.Choice(["offset", "emotion"]),
+    default="offset",
+    show_default=True,
+    help="Proportional presets: add the emotion's change from its own neutral walk (offset), or move "
+    "the walk's key-pose positions to the emotion's own proportional values (emotion).",
+)
 @click.option("-o", "--output", type=click.Path(path_type=Path), required=True, help="BVH file to write.")
 @click.option("--library", type=click.Path(path_type=Path), help=_LIBRARY_HELP)
 @_joint_map_option
@@ -273,6 +281,7 @@ def embed(
     parts: str | None,
     retime: bool,
     feet: bool,
+    values: str,
     output: Path,
     library: Path | None,
     joint_map: Path | None,
@@ -327,7 +336,7 @@ def embed(
         if proportional:
             from ..style.proportional import EmbedConfig, embed_proportional
 
-            cfg = EmbedConfig(strength=strength, retime=retime, start=start, end=stop)
+            cfg = EmbedConfig(strength=strength, retime=retime, start=start, end=stop, values=values)
             from ..mocap.body import find_body
 
             out = embed_proportional(m, weighted, config=cfg, body=find_body(m.skeleton, joint_map=jm))
