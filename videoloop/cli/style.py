@@ -38,6 +38,9 @@ _LIBRARY_HELP = "Library folder (presets live in <library>/styles/); default $VI
 Examples:
   videoloop style learn normal.bvh old.bvh --name elderly
   videoloop style embed walk.bvh --style elderly --start 0 --end 44 -o old_walk.bvh
+  videoloop style learn normal.bvh sad.bvh --name sad --method proportional
+  videoloop style embed cmu_walk.bvh --style sad=0.3 -o a_little_sad.bvh
+  videoloop style editor walk.bvh -o styled.bvh
   videoloop style list
 """
 )
