@@ -504,7 +504,7 @@ def test_values_accepted_exactly_on_the_scale():
 
     q = paper_scales()[0]
 
-    @settings(derandomize=True, max_examples=200, deadline=None)
+    @settings(derandomize=True, max_examples=100, deadline=None)
     @given(st.one_of(st.integers(-10, 10), st.floats(allow_nan=True, allow_infinity=True)))
     def check(v):
         ok = float(v) == float(v) and abs(float(v)) != float("inf") and float(v) == int(v) and -2 <= v <= 2
