@@ -114,12 +114,20 @@ def test_add_folder_does_not_copy_links(tmp_path):
     assert "similarity.png: a link; not copied" in res.stderr and "notes: a link; not copied" in res.stderr
 
 
+def _private(tmp_path) -> Path:
+    """A small private folder outside the library (never the output's own folder: a copy that
+    followed a link to it would recurse without end)."""
+    private = tmp_path / "private"
+    private.mkdir()
+    (private / "secret.txt").write_text("SECRET")
+    return private
+
+
 def test_export_does_not_follow_links(lib, tmp_path):
-    secret = tmp_path / "secret.txt"
-    secret.write_text("SECRET")
+    private = _private(tmp_path)
     entry = lib / "entries" / LOOP_ID
-    (entry / "rotoscope" / "extra.png").symlink_to(secret)
-    (entry / "linked-dir").symlink_to(tmp_path, target_is_directory=True)
+    (entry / "rotoscope" / "extra.png").symlink_to(private / "secret.txt")
+    (entry / "linked-dir").symlink_to(private, target_is_directory=True)
     dest = tmp_path / "out"
     res = run(*lib_args(lib, "export", LOOP_ID, dest))
     assert res.exit_code == 0, res.output
@@ -132,10 +140,9 @@ def test_export_does_not_follow_links(lib, tmp_path):
 def test_gallery_zip_does_not_follow_links(lib, tmp_path):
     import zipfile
 
-    secret = tmp_path / "secret.txt"
-    secret.write_text("SECRET")
-    (lib / "entries" / LOOP_ID / "rotoscope" / "zz.png").symlink_to(secret)
-    (lib / "entries" / LOOP_ID / "rotoscope" / "sub").symlink_to(tmp_path, target_is_directory=True)
+    private = _private(tmp_path)
+    (lib / "entries" / LOOP_ID / "rotoscope" / "zz.png").symlink_to(private / "secret.txt")
+    (lib / "entries" / LOOP_ID / "rotoscope" / "sub").symlink_to(private, target_is_directory=True)
     site = tmp_path / "site"
     res = run(*lib_args(lib, "gallery", "-o", site))
     assert res.exit_code == 0, res.output

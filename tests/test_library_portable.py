@@ -23,7 +23,6 @@ from click.testing import CliRunner
 
 from videoloop.cli import main
 from videoloop.library import Library
-from videoloop.library.sources import record_location
 
 ROOT = Path(__file__).resolve().parent.parent
 LOOPS = ("walker-on-a-green-screen", "walker-in-a-room-no-screen")
@@ -103,6 +102,9 @@ def test_export_reads_an_entry_folder_of_a_clone_directly(clone, tmp_path, monke
     """The entry's own report.json names its clip from beside the entry folder."""
     monkeypatch.chdir(tmp_path)
     entry = clone / "library" / "entries" / "walker-on-a-green-screen"
+    source = json.loads((entry / "report.json").read_text())["source"]
+    assert not Path(source["path"]).is_absolute()  # never the path of the machine that built it
+    assert _inside(entry.parent / source["relative_path"], clone / "samples")
     res = run("export", entry, "--gif", "-o", "direct")
     assert res.exit_code == 0, res.output
     assert _gif_frames(tmp_path / "direct" / "loop.gif") == 24
@@ -111,13 +113,14 @@ def test_export_reads_an_entry_folder_of_a_clone_directly(clone, tmp_path, monke
 # ------------------------------------------------------------------ no machine path committed
 
 
+# (each pattern is split in two literals so that this file does not match itself)
 _MACHINE = [
-    r"/home/[^/\s\"']+/",
-    r"/Users/[^/\s\"']+/",
-    r"(?<![\w.~-])/root/",
-    r"/tmp/(?:pytest-of-|tmp[a-z0-9_]{4,})",
-    r"/work/main/",
-    r"[A-Za-z]:\\\\Users\\\\",
+    r"/" r"home/[^/\s\"']+/",
+    r"/" r"Users/[^/\s\"']+/",
+    r"(?<![\w.~-])/" r"root/",
+    r"/" r"tmp/(?:pytest-of-|tmp[a-z0-9_]{4,})",
+    r"/" r"work/main/",
+    r"[A-Za-z]:\\\\" r"Users\\\\",
 ]
 
 
@@ -125,7 +128,7 @@ def _committed_files(root: Path) -> list[Path]:
     if shutil.which("git") and (root / ".git").exists():
         out = subprocess.run(["git", "ls-files", "-z"], cwd=root, capture_output=True, check=True).stdout
         return [root / p for p in out.decode().split("\0") if p]
-    return [p for p in root.rglob("*") if p.is_file() and ".git" not in p.parts]
+    return [p for p in root.rglob("*") if p.is_file() and not any(q.startswith(".") for q in p.parts)]
 
 
 def machine_paths(root: Path) -> list[str]:
@@ -149,6 +152,8 @@ def machine_paths(root: Path) -> list[str]:
 
 
 def test_no_committed_file_names_a_machine_path():
+    if shutil.which("git") is None or not (ROOT / ".git").exists():
+        pytest.skip("needs git and a git checkout (to know which files are committed)")
     hits = machine_paths(ROOT)
     assert hits == [], "\n".join(hits[:20])
 
@@ -423,6 +428,8 @@ def test_relink_waits_for_the_librarys_lock(bare, tmp_path):
     ],
 )
 def test_record_location(tmp_path, clip, want):
+    from videoloop.library.sources import record_location
+
     root = tmp_path / "proj" / "library"
     root.mkdir(parents=True)
     got = record_location(tmp_path / clip, root)
@@ -433,6 +440,8 @@ def test_record_location(tmp_path, clip, want):
 
 
 def test_record_location_through_a_link_to_the_library(tmp_path):
+    from videoloop.library.sources import record_location
+
     (tmp_path / "proj" / "library").mkdir(parents=True)
     (tmp_path / "alias").symlink_to(tmp_path / "proj", target_is_directory=True)
     assert record_location(tmp_path / "proj" / "samples" / "a.mp4", tmp_path / "alias" / "library") == {

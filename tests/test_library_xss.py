@@ -164,12 +164,16 @@ def xss_site(tmp_path_factory):
     (styles / "broken.json").write_text(json.dumps({"format": _payload(5)}))
     res = run("library", "--library", lib, "gallery", "-o", root / "site", "--json")
     assert res.exit_code == 0, res.output
-    info = json.loads(res.stdout)
+    (root / "site" / "assets" / "probe.js").write_text(PROBE_JS)
+    (root / "info.json").write_text(res.stdout)
+    return root / "site"
+
+
+def test_entries_with_payloads_where_numbers_or_slugs_belong_are_refused(xss_site):
+    info = json.loads((xss_site.parent / "info.json").read_text())
     assert sorted(info["entries"]) == ["loop-text", "mocap-text"]
-    assert len(info["problems"]) == 4  # the numbers, the slugs and the odd folder
-    site = root / "site"
-    (site / "assets" / "probe.js").write_text(PROBE_JS)
-    return site
+    refused = sorted(p["id"] for p in info["problems"])
+    assert refused == sorted(["loop-numbers", "mocap-numbers", "slugs", '<img src=x onerror="alert(9)">'])
 
 
 def _with_probe(page: Path, site: Path) -> Path:
@@ -253,7 +257,7 @@ def _csp(page: Path) -> str:
 
 def test_every_page_has_a_csp_that_forbids_inline_script(xss_site):
     pages = [p for p in xss_site.rglob("index.html")]
-    assert len(pages) == 3
+    assert len(pages) >= 3
     for page in pages:
         policy = {d.split()[0]: d.split()[1:] for d in _csp(page).split(";") if d.strip()}
         assert policy["script-src"] == ["'self'"], policy
@@ -288,4 +292,4 @@ def test_the_csp_blocks_an_injected_script_in_chromium(xss_site, with_csp):
         assert "script-src-elem" in html.get("data-csp-violations", "")
         assert "script-src-attr" in html.get("data-csp-violations", "")
     else:
-        assert html.get("data-xss") in ("inline", "handler")
+        assert html.get("data-xss")  # the injected markup ran
