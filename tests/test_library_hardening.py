@@ -587,3 +587,31 @@ def test_fuzz_entry_json_through_the_cli(fuzz_library, tmp_path_factory, edits, 
         if args[-1] == "--json":
             json.loads(res.stdout)
     assert snapshot(fuzz_library) == before
+
+
+@pytest.mark.parametrize("content", [DEEP, "[1, 2]", '{"source": {"fps": NaN}}'])
+def test_export_with_a_damaged_report_copies_it_as_it_is(lib, tmp_path, content):
+    report = lib / "entries" / LOOP_ID / "report.json"
+    report.write_text(content)
+    res = run(*lib_args(lib, "export", LOOP_ID, tmp_path / "out"))
+    assert res.exit_code == 0, res.output
+    assert (tmp_path / "out" / "report.json").read_text() == content
+    assert "copied as it is" in res.stderr and one_line(res.stderr.split("wrote")[0])
+
+
+def test_relink_with_a_damaged_report_is_one_line_and_changes_nothing(lib, tmp_path):
+    moved = tmp_path / "moved"
+    moved.mkdir()
+    shutil.copyfile(ROOT / "samples" / "walker_green.mp4", moved / "clip.mp4")
+    (lib / "entries" / LOOP_ID / "report.json").write_text(DEEP)
+    before = snapshot(lib)
+    res = run("library", "relink", lib, "--search", moved)
+    assert res.exit_code == 4, res.output
+    assert "Traceback" not in res.output and "not relinked" in res.stderr
+    assert [ln for ln in res.stderr.splitlines() if ln.startswith("videoloop:")] == res.stderr.splitlines()[
+        -1:
+    ]
+    after = snapshot(lib)
+    after.pop("index.json", None)  # rebuilt under the lock
+    after.pop(".lock", None)
+    assert after == before

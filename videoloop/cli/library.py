@@ -502,7 +502,8 @@ def relink(ctx, library_arg, search, dry_run, as_json, quiet):
 
     LIB defaults to --library. Entries whose clip is still where they say are
     left alone; the others are updated atomically under the library's lock.
-    Exit 4 when some remain missing (the ones found are still recorded).
+    Exit 4 when some remain missing or an entry could not be rewritten (the
+    others found are still recorded).
     """
     from ..errors import InputUnreadable
     from ..library import Library
@@ -521,6 +522,10 @@ def relink(ctx, library_arg, search, dry_run, as_json, quiet):
             f"({res.files_checked} files looked at)",
             err=True,
         )
+    if res.problems:
+        i, why = res.problems[0]
+        more = f" (and {len(res.problems) - 1} more)" if len(res.problems) > 1 else ""
+        raise InputUnreadable(lib.root / "entries" / i, f"not relinked: {_safe(why)}{more}")
     if res.missing:
         names = ", ".join(f"{i} ({r})" for i, r, _ in res.missing[:5])
         more = f" and {len(res.missing) - 5} more" if len(res.missing) > 5 else ""

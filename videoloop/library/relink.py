@@ -21,6 +21,7 @@ from pathlib import Path
 from ..errors import InputUnreadable
 from ..fsutil import atomic_file
 from .entry import ENTRY_FILE, entry_from_dict, load_entry
+from .safeio import read_json
 from .sources import entry_locations, fingerprint, locate, record_location, recorded_location, report_paths
 from .store import Library
 
@@ -76,6 +77,8 @@ class RelinkResult:
     files_checked : int
         Files and folders looked at in the search folders.
     dry_run : bool
+    problems : tuple of (entry_id, reason)
+        Entries found but not rewritten (changed meanwhile, or a damaged report.json).
     """
 
     relinked: tuple
@@ -83,6 +86,7 @@ class RelinkResult:
     ok: int
     files_checked: int
     dry_run: bool = False
+    problems: tuple = ()
 
     def as_dict(self) -> dict:
         return {
@@ -91,6 +95,7 @@ class RelinkResult:
             "ok": self.ok,
             "files_checked": self.files_checked,
             "dry_run": self.dry_run,
+            "problems": [{"id": i, "reason": r} for i, r in self.problems],
         }
 
 
@@ -162,13 +167,19 @@ def _apply(library: Library, entry_id: str, changes: dict) -> None:
     report_rel = entry.files.get("report")
     if report_rel:
         report_file = entry.folder / report_rel
-        report = json.loads(report_file.read_text(encoding="utf-8"))
-        if "source" in changes and isinstance(report.get("source"), dict):
-            report["source"]["path"], report["source"]["relative_path"] = report_paths(data["source"])
-        if "background" in changes and isinstance(report.get("params"), dict):
-            report["params"]["background_path"] = report_paths(data["background"])[0]
+        try:
+            report = read_json(report_file, what="report.json")
+            if not isinstance(report, dict):
+                raise ValueError(f"report.json holds {type(report).__name__}, not an object")
+            if "source" in changes and isinstance(report.get("source"), dict):
+                report["source"]["path"], report["source"]["relative_path"] = report_paths(data["source"])
+            if "background" in changes and isinstance(report.get("params"), dict):
+                report["params"]["background_path"] = report_paths(data["background"])[0]
+            text = json.dumps(report, indent=1, allow_nan=False) + "\n"
+        except ValueError as err:
+            raise InputUnreadable(report_file, f"damaged, not relinked: {err}") from None
         with atomic_file(report_file, force=True) as tmp:
-            tmp.write_text(json.dumps(report, indent=1, allow_nan=False) + "\n", encoding="utf-8")
+            tmp.write_text(text, encoding="utf-8")
     with atomic_file(entry.folder / ENTRY_FILE, force=True) as tmp:
         tmp.write_text(json.dumps(data, indent=1, allow_nan=False) + "\n", encoding="utf-8")
 
@@ -214,10 +225,15 @@ def relink(library: Library, search, *, dry_run: bool = False) -> RelinkResult:
         new = record_location(path, library.root)
         found.setdefault(entry_id, {})[role] = path
         relinked.append(Relinked(entry_id, role, recorded_location(section), next(iter(new.values())), path))
+    problems = []
     if found and not dry_run:
         with library.lock():
             for entry_id, changes in found.items():
-                _apply(library, entry_id, changes)
+                try:
+                    _apply(library, entry_id, changes)
+                except (InputUnreadable, ValueError) as err:  # changed since the scan, or its report damaged
+                    problems.append((entry_id, str(err)))
+                    relinked = [r for r in relinked if r.entry_id != entry_id]
             library._write_index(library.scan())
     return RelinkResult(
         relinked=tuple(relinked),
@@ -225,4 +241,5 @@ def relink(library: Library, search, *, dry_run: bool = False) -> RelinkResult:
         ok=ok,
         files_checked=finder.checked if finder else 0,
         dry_run=dry_run,
+        problems=tuple(problems),
     )

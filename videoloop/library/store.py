@@ -469,7 +469,7 @@ class Library:
         statuses = {st.role: st for st in self.source_status(entry)}
         with atomic_dir(dest, force=force) as tmp:
             copy_tree(entry.folder, tmp, warn=warn)
-            _repoint_copy(entry, self.root, tmp, dest, statuses)
+            _repoint_copy(entry, self.root, tmp, dest, statuses, warn)
         return dest
 
     def reindex(self) -> ReindexResult:
@@ -519,7 +519,7 @@ def _absolute(section: dict, root: Path, status) -> str | None:
     return section.get("path")
 
 
-def _repoint_copy(entry: Entry, root: Path, tmp: Path, dest: Path, statuses: dict) -> None:
+def _repoint_copy(entry: Entry, root: Path, tmp: Path, dest: Path, statuses: dict, warn=None) -> None:
     """Name the source (and plate) of an exported copy where they are now, absolutely."""
     from .sources import entry_locations
 
@@ -531,15 +531,23 @@ def _repoint_copy(entry: Entry, root: Path, tmp: Path, dest: Path, statuses: dic
     if "report" in entry.files and report_file.is_file() and not report_file.is_symlink():
         from ..report import relative_source
 
-        report = json.loads(report_file.read_text(encoding="utf-8"))
-        src = report.get("source") if isinstance(report.get("source"), dict) else None
-        if src is not None and places.get("source"):
-            src["path"] = places["source"]
-            src["relative_path"] = relative_source(places["source"], dest)
-        params = report.get("params") if isinstance(report.get("params"), dict) else None
-        if params is not None and places.get("background"):
-            params["background_path"] = places["background"]
-        report_file.write_text(json.dumps(report, indent=1, allow_nan=False) + "\n", encoding="utf-8")
+        try:
+            report = read_json(report_file, what="report.json")
+            if not isinstance(report, dict):
+                raise ValueError(f"report.json holds {type(report).__name__}, not an object")
+            src = report.get("source") if isinstance(report.get("source"), dict) else None
+            if src is not None and places.get("source"):
+                src["path"] = places["source"]
+                src["relative_path"] = relative_source(places["source"], dest)
+            params = report.get("params") if isinstance(report.get("params"), dict) else None
+            if params is not None and places.get("background"):
+                params["background_path"] = places["background"]
+            text = json.dumps(report, indent=1, allow_nan=False) + "\n"
+        except ValueError as err:  # damaged: copied as it is
+            if warn is not None:
+                warn(f"{entry.folder / 'report.json'}: {err}; copied as it is (its source not re-pointed)")
+        else:
+            report_file.write_text(text, encoding="utf-8")
     data = json.loads((tmp / ENTRY_FILE).read_text(encoding="utf-8"))
     for role, place in places.items():
         section = data.get(role)
