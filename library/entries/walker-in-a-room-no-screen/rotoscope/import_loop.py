@@ -70,7 +70,7 @@ CONFIG = {'files': ['loop.0001.png',
  'height': 126,
  'n_frames': 24,
  'name': 'loop',
- 'pivot_x': 39,
+ 'pivot_x': 45,
  'plane_height': 2.0,
  'plane_height_cm': 200.0,
  'scene_start': 1,
@@ -98,7 +98,7 @@ CONFIG = {'files': ['loop.0001.png',
                    75,
                    76,
                    77],
- 'width': 78}
+ 'width': 90}
 
 SHADERS = ("emission", "principled", "shadeless")
 ALPHA_MODES = ("blend", "clip", "hashed")

@@ -49,7 +49,7 @@ CONFIG = {'files': ['loop.0001.png',
  'height': 126,
  'n_frames': 24,
  'name': 'loop',
- 'pivot_x': 39,
+ 'pivot_x': 45,
  'plane_height': 2.0,
  'plane_height_cm': 200.0,
  'scene_start': 1,
@@ -77,7 +77,7 @@ CONFIG = {'files': ['loop.0001.png',
                    75,
                    76,
                    77],
- 'width': 78}
+ 'width': 90}
 
 _TIME_UNITS = {24.0: "film", 25.0: "pal", 30.0: "ntsc", 48.0: "show", 50.0: "palf", 60.0: "ntscf",
                15.0: "game", 23.976: "23.976fps", 29.97: "29.97fps", 59.94: "59.94fps"}

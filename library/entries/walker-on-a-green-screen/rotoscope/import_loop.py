@@ -70,12 +70,11 @@ CONFIG = {'files': ['loop.0001.png',
  'height': 126,
  'n_frames': 24,
  'name': 'loop',
- 'pivot_x': 39,
+ 'pivot_x': 45,
  'plane_height': 2.0,
  'plane_height_cm': 200.0,
  'scene_start': 1,
- 'source_frames': [27,
-                   28,
+ 'source_frames': [28,
                    29,
                    30,
                    31,
@@ -97,8 +96,9 @@ CONFIG = {'files': ['loop.0001.png',
                    47,
                    48,
                    49,
-                   50],
- 'width': 78}
+                   50,
+                   51],
+ 'width': 90}
 
 SHADERS = ("emission", "principled", "shadeless")
 ALPHA_MODES = ("blend", "clip", "hashed")
