@@ -33,7 +33,7 @@ import cv2
 import numpy as np
 
 from ._version import __version__
-from .errors import InputUnreadable, NoLoopFound, NoSubjectFound
+from .errors import InputUnreadable, NoSubjectFound
 from .loop import (
     CompoundLoop,
     LoopCandidate,
@@ -43,6 +43,7 @@ from .loop import (
     compound_loop,
     primitive_loops,
     select_loop,
+    stride_lengths_near,
     thesis_line,
 )
 from .matte import MatteConfig, fit_matte
@@ -417,14 +418,20 @@ def find_loop(source, config: FindConfig = FindConfig(), *, progress: Progress |
         sel = _whole_gif_loop(features, track.usable, scan.frames, sel, config) or sel
     compound = None
     if config.compound_length is not None:
-        compound = _compound(dp_lags, sel, scan.frames[0], config)
+        compound, why = _compound(dp_lags, sel, scan.frames[0], config)
+        if compound is None:  # still a report, with the plain loop and the reason (exit 3)
+            sel = dataclasses.replace(sel, verdict=why)
     timings["selection"] = time.perf_counter() - t4
     timings["total"] = time.perf_counter() - t0
     return LoopResult(
         info=info,
         decoded_frames=decoded,
         loop=sel.best,
-        good=sel.good if compound is None else bool(compound.worst_seam_ratio <= config.loop.max_seam),
+        good=(
+            sel.good
+            if config.compound_length is None
+            else bool(compound is not None and compound.worst_seam_ratio <= config.loop.max_seam)
+        ),
         selection=sel,
         compound=compound,
         track=track,
@@ -591,21 +598,25 @@ def _whole_gif_loop(features, usable, frames, sel: Selection, config: FindConfig
     )
 
 
-def _compound(dp_lags, sel: Selection, first: int, config: FindConfig) -> CompoundLoop:
+def _compound(dp_lags, sel: Selection, first: int, config: FindConfig) -> tuple[CompoundLoop | None, str]:
+    """The compound loop of whole cycles (the stride rule of plain loops), or None and why not."""
     lo, hi = sel.length_limits
     prims = [
         dataclasses.replace(c, start=c.start + first, stop=c.stop + first)
         for c in primitive_loops(dp_lags, min_length=lo, max_length=hi)
     ]
-    compound = compound_loop(prims, length=config.compound_length)
-    if compound is None:
-        raise NoLoopFound(
-            None,
-            config.loop.max_seam,
-            f"no compound loop of {config.compound_length} frames can be built from the "
-            f"cheapest primitive loops",
-        )
-    return compound
+    length = config.compound_length
+    period = sel.period.period_frames if sel.period is not None else None
+    compound = compound_loop(prims, length=length, period_frames=period)
+    if compound is not None:
+        return compound, ""
+    if period is None:
+        return None, f"no compound loop of {length} frames can be built from the cheapest primitive loops"
+    near = " or ".join(str(n) for n in stride_lengths_near(length, period))
+    return None, (
+        f"no compound loop of {length} frames can be built from primitive loops of whole cycles "
+        f"({period} frames each; shorter ones would swap the legs): try --compound {near}"
+    )
 
 
 def _offset_selection(sel: Selection, first: int) -> Selection:

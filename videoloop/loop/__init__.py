@@ -17,7 +17,7 @@ stride). With ``gait='any'`` the first minimum is the cycle. Either way two
 cycles win over one only when their seam is clearly better.
 """
 
-from .compound import CompoundLoop, compound_loop, schedule_transitions
+from .compound import CompoundLoop, compound_loop, schedule_transitions, stride_lengths_near, whole_strides
 from .config import LoopCandidate, LoopConfig, PeriodEstimate, Selection, thesis_line
 from .period import estimate_period, lag_profile
 from .selection import best_loop_from_features, primitive_loops, select_loop
@@ -35,5 +35,7 @@ __all__ = [
     "CompoundLoop",
     "schedule_transitions",
     "compound_loop",
+    "whole_strides",
+    "stride_lengths_near",
     "primitive_loops",
 ]

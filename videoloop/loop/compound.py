@@ -73,8 +73,48 @@ def schedule_transitions(loops) -> tuple[tuple[LoopCandidate, ...], tuple[int, .
     return tuple(order), tuple(frames)
 
 
+#: A primitive loop counts as whole strides when its length is within this fraction of the cycle
+#: (at least one frame) of a whole number of cycles.
+STRIDE_TOLERANCE = 0.06
+
+
+def whole_strides(length: int, period_frames: float, *, tolerance: float = STRIDE_TOLERANCE) -> bool:
+    """Whether a loop of ``length`` frames is a whole number (>= 1) of cycles of ``period_frames``.
+
+    A loop of half a walk cycle swaps the legs at its seam: a compound loop
+    must be built from primitive loops that obey the same stride rule as a
+    plain loop.
+
+    Examples
+    --------
+    >>> whole_strides(38, 38.2), whole_strides(77, 38.2), whole_strides(20, 41), whole_strides(60, 41)
+    (True, True, False, False)
+    """
+    k = round(length / period_frames)
+    return k >= 1 and abs(length - k * period_frames) <= max(1.0, tolerance * period_frames)
+
+
+def stride_lengths_near(length: int, period_frames: float) -> tuple[int, ...]:
+    """The whole-stride lengths (k cycles, rounded) just below and above ``length``.
+
+    Examples
+    --------
+    >>> stride_lengths_near(96, 38), stride_lengths_near(20, 41)
+    ((76, 114), (41,))
+    """
+    k = length / period_frames
+    out = sorted({max(1, int(k)), max(1, int(k) + 1)})
+    return tuple(round(n * period_frames) for n in out if round(n * period_frames) != length)
+
+
 def compound_loop(
-    primitives, *, length: int, tolerance: int = 0, max_primitives: int = 24, keep: int = 6
+    primitives,
+    *,
+    length: int,
+    tolerance: int = 0,
+    max_primitives: int = 24,
+    keep: int = 6,
+    period_frames: float | None = None,
 ) -> CompoundLoop | None:
     """The cheapest compound loop of a requested length, by dynamic programming.
 
@@ -90,6 +130,10 @@ def compound_loop(
     keep : int
         Multisets kept per length in the table (the DP over (length,
         transitions) keeps the cheapest few, since some cannot be scheduled).
+    period_frames : float, optional
+        The motion's cycle (a biped's stride): only primitive loops of whole
+        cycles are used (:func:`whole_strides`), so that no jump swaps the
+        legs. None uses every primitive.
 
     Returns
     -------
@@ -98,6 +142,8 @@ def compound_loop(
     """
     if length < 2:
         raise ValueError(f"length must be >= 2, got {length!r}")
+    if period_frames is not None:
+        primitives = [c for c in primitives if whole_strides(c.length, period_frames)]
     prims = sorted(primitives, key=lambda c: c.cost)[:max_primitives]
     if not prims:
         return None
