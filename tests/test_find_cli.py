@@ -31,7 +31,13 @@ def test_find_writes_the_loop_folder(walker_loop):
     cwd, code, out, err = walker_loop
     assert code == 0, err
     folder = cwd / "walker_green.loop"
-    assert sorted(p.name for p in folder.iterdir()) == ["frames", "loop.gif", "report.json", "similarity.png"]
+    assert sorted(p.name for p in folder.iterdir()) == [
+        ".videoloop",
+        "frames",
+        "loop.gif",
+        "report.json",
+        "similarity.png",
+    ]
     assert (
         "Total frames: 100, best frames:" in out and "range: 23" in out and "wrote walker_green.loop/" in out
     )

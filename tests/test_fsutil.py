@@ -23,7 +23,7 @@ def test_atomic_dir_replaces_only_when_complete(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out.loop"]  # no temporaries left
     with atomic_dir(dest, force=True) as tmp:
         (tmp / "b.txt").write_text("two")
-    assert sorted(p.name for p in dest.iterdir()) == ["b.txt"]
+    assert sorted(p.name for p in dest.iterdir()) == [".videoloop", "b.txt"]  # the marker: ours
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out.loop"]
 
 

@@ -26,6 +26,7 @@ import numpy as np
 import pytest
 
 from tests.conftest import ROOT, SAMPLES
+from videoloop.fsutil import MARKER
 
 SIGNALS = [(signal.SIGINT, 130, "interrupted"), (signal.SIGTERM, 143, "terminated")]
 SIGNAL_IDS = ["ctrl-c", "sigterm"]
@@ -122,13 +123,14 @@ def work(tmp_path_factory):
 
 
 def _earlier(out: Path, names) -> None:
-    """Earlier outputs ``out/NAME``: files, or folders with a file in them."""
+    """Earlier outputs ``out/NAME``: files, or folders videoloop wrote (its marker) with a file in them."""
     out.mkdir()
     for name in names:
         if Path(name).suffix:
             (out / name).write_bytes(EARLIER + name.encode())
         else:
             (out / name).mkdir()
+            (out / name / MARKER).write_bytes(b"")
             (out / name / "loop.0001.png").write_bytes(EARLIER + name.encode())
 
 

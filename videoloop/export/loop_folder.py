@@ -57,9 +57,11 @@ def write_loop_folder(result, dest, *, force: bool = False, progress=None, after
     """
     dest = Path(dest)
     t0 = time.perf_counter()
-    with atomic_dir(dest, force=force) as tmp:
-        files = {"report": "report.json", "similarity": "similarity.png"}
-        report = result.to_report(files=files)
+    report = result.to_report(files={"report": "report.json", "similarity": "similarity.png"})
+    # the clip and the clean plate are never what --force replaces
+    inputs = (report.source.path, report.params.get("background_path"))
+    with atomic_dir(dest, force=force, inputs=inputs) as tmp:
+        files = dict(report.files)
         rel = relative_source(report.source.path, dest)
         if rel is not None:
             report = report.replace(source=dataclasses.replace(report.source, relative_path=rel))
