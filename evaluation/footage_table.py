@@ -70,7 +70,7 @@ def _row(name, true, run) -> dict:
         "matte": m["method"],
         "why": m["picked"],
         "cut": ",".join(res.track.cut_sides) or "-",
-        "sway": round(res.track.sway_px(), 1),
+        "sway": round(res.track.sway_px(res.loop_frames() or None), 1),
         "result": res,
         "s": time.perf_counter() - t0,
     }
@@ -89,7 +89,9 @@ def synthetic_rows(tmp: Path) -> list[dict]:
         clip = make_footage(name)
         folder = _write_png_sequence(tmp / name, clip.frames)
         row = _row(
-            f"synthetic/{name}", clip.period_frames, lambda: find_loop(folder, FindConfig(fps=clip.fps))
+            f"synthetic/{name}",
+            clip.period_frames,
+            lambda f=folder, c=clip: find_loop(f, FindConfig(fps=c.fps)),
         )
         if "result" in row:
             res = row["result"]

@@ -263,12 +263,14 @@ def test_real_muybridge_gallop_is_its_own_cycle(tmp_path):
 
 def test_real_newtons_cradle_hints_at_matte_none(tmp_path):
     gif = shared("video/classic/newtonscradle.gif")
-    # the auto matte keys out the backdrop, the swinging balls touch the frame
-    # edge in about half the frames, and no stretch of whole frames holds a loop
+    # issue 12: the auto matte scores its candidates, finds none plausible (the
+    # swinging balls are no compact subject) and falls back to the whole frame
     code, out, err = run(["find", str(gif), "-o", "c.loop"], tmp_path)
-    assert code == 3
-    assert "touches the frame edge in 17 of 36 frames" in err and "--matte none" in err
-    assert len(err.strip().splitlines()) == 1
+    assert code == 0, err
+    report = json.loads((tmp_path / "c.loop" / "report.json").read_text())
+    assert report["matte"]["method"] == "none" and "no matte is plausible" in report["matte"]["picked"]
+    assert {c["method"] for c in report["matte"]["candidates"]} >= {"difference", "mog2", "knn", "none"}
+    assert report["loop"]["length"] == 36
     # as told: the whole frame is the subject and the GIF is its own 36-frame cycle
     code, out, err = run(["find", str(gif), "--matte", "none", "-o", "c.loop", "--force"], tmp_path)
     assert code == 0, err

@@ -74,11 +74,13 @@ from .similarity import (
 from .source import VideoInfo, open_source
 from .track import (
     Box,
+    Cadence,
     CropPlan,
     Track,
     TrackConfig,
     box_from_alpha,
     crop_window,
+    drawn_cadence,
     make_track,
     plan_crop,
     usable_runs,
@@ -247,6 +249,7 @@ class LoopResult:
     config: FindConfig
     pilot_frames: tuple[int, ...] = ()
     compound: CompoundLoop | None = None
+    cadence: Cadence | None = None
 
     @property
     def period(self) -> PeriodEstimate | None:
@@ -309,7 +312,7 @@ class LoopResult:
             thresholds=Thresholds(sel.max_seam, sel.length_limits[0], sel.length_limits[1]),
             verdict=sel.verdict,
             usable=tuple((int(a), int(b)) for a, b in self.track.runs()),
-            track=TrackColumns.of(self.track, loop_frames=self.loop_frames() or None),
+            track=TrackColumns.of(self.track, loop_frames=self.loop_frames() or None, cadence=self.cadence),
             crop=self.crop,
             matte=MatteFacts.of(self.matte.describe(), pilot_frames=self.pilot_frames),
             sigma=self.sigma,
@@ -392,6 +395,7 @@ def find_loop(source, config: FindConfig = FindConfig(), *, progress: Progress |
     track = track_a.scaled(to_full, (info.width, info.height))
     crop = plan_crop(track, margin_frac=config.margin_frac, align=config.align)
     features, legs = _features(scan.thumbs, track_a, scale, config)
+    cadence = drawn_cadence(np.stack(scan.glimpses), info.fps) if scan.glimpses else None
     timings["features"] = time.perf_counter() - t2
 
     t3 = time.perf_counter()
@@ -414,8 +418,18 @@ def find_loop(source, config: FindConfig = FindConfig(), *, progress: Progress |
         ),
         scan.frames[0],
     )
-    if info.kind == "gif" and not sel.good:
-        sel = _whole_gif_loop(features, track.usable, scan.frames, sel, config) or sel
+    if info.kind == "gif":
+        # a GIF is made to loop: the whole clip wins when no loop inside it is
+        # good, or when its own seam is about as smooth as the best one inside
+        whole = _whole_gif_loop(features, track.usable, scan.frames, sel, config)
+        if whole is not None and (
+            not sel.good or sel.best is None or whole.best.seam_ratio <= _GIF_WHOLE_GAIN * sel.best.seam_ratio
+        ):
+            sel = whole
+    if cadence is not None and cadence.label and sel.period is not None:
+        sel = dataclasses.replace(
+            sel, period=dataclasses.replace(sel.period, choice=f"{sel.period.choice}; {cadence.label}")
+        )
     compound = None
     if config.compound_length is not None:
         compound, why = _compound(dp_lags, sel, scan.frames[0], config)
@@ -444,6 +458,7 @@ def find_loop(source, config: FindConfig = FindConfig(), *, progress: Progress |
         timings_s={k: round(v, 4) for k, v in timings.items()},
         config=config,
         pilot_frames=tuple(int(i) for i in pilot_idx),
+        cadence=cadence,
     )
 
 
@@ -553,6 +568,11 @@ def _filtered_distances(features, usable, *, max_lag: int, config: FindConfig):
     return None, filter_lags(banded_distances(features, max_lag=max_lag, valid=usable), m=sim.filter_m)
 
 
+#: A GIF's whole clip is its loop when its seam ratio is at most this many
+#: times the best loop's inside it.
+_GIF_WHOLE_GAIN = 1.15
+
+
 def _whole_gif_loop(features, usable, frames, sel: Selection, config: FindConfig) -> Selection | None:
     """A GIF is made to loop: when no loop inside it is good, try the whole clip as the cycle.
 
@@ -582,8 +602,13 @@ def _whole_gif_loop(features, usable, frames, sel: Selection, config: FindConfig
             period,
             choice=period.choice
             + (
-                f"; no loop inside the clip is good ({sel.verdict}), but the GIF loops as a whole: "
-                f"its last-to-first jump is {ratio:.2f} ordinary steps"
+                (
+                    f"; no loop inside the clip is good ({sel.verdict}), but the GIF loops as a whole: "
+                    if not sel.good
+                    else f"; the GIF loops as a whole about as smoothly as the best loop inside it "
+                    f"({sel.best.seam_ratio:.2f}; a GIF is made to loop): "
+                )
+                + f"its last-to-first jump is {ratio:.2f} ordinary steps"
             ),
         )
     return dataclasses.replace(

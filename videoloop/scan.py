@@ -23,6 +23,7 @@ import threading
 import time
 from collections.abc import Callable
 
+import cv2
 import numpy as np
 
 from .similarity import thumbnail
@@ -107,6 +108,21 @@ class Scan:
     thumbs: list
     full_frames: int = 0
     torso: list = dataclasses.field(default_factory=list)
+    #: a tiny grey copy of each whole frame (held drawings and blends show there)
+    glimpses: list = dataclasses.field(default_factory=list)
+
+
+#: :func:`glimpse` shrinks a frame to about this many pixels across.
+GLIMPSE_SIDE = 48
+
+
+def glimpse(frame: np.ndarray) -> np.ndarray:
+    """A tiny grey float32 copy of a whole frame, about ``GLIMPSE_SIDE`` px on its longer side."""
+    h, w = frame.shape[:2]
+    f = GLIMPSE_SIDE / max(h, w)
+    size = (max(1, int(round(w * f))), max(1, int(round(h * f))))
+    grey = cv2.cvtColor(frame, cv2.COLOR_RGB2GRAY)
+    return cv2.resize(grey, size, interpolation=cv2.INTER_AREA).astype(np.float32).reshape(-1)
 
 
 class Analyser:
@@ -130,6 +146,8 @@ class Analyser:
         self.torso_band = torso_band
         #: the torso's x of the last frame (:func:`videoloop.track.torso_x`), NaN without a box
         self.last_torso = float("nan")
+        #: the last frame, grey, about ``GLIMPSE_SIDE`` px wide
+        self.last_glimpse = None
         self.window: Box | None = None
         self.previous: Box | None = None
         self.since_full = 0
@@ -139,6 +157,7 @@ class Analyser:
         """``(box, area, thumbnail)`` of the next frame; box and thumbnail None without a subject."""
         model = self.model
         h, w = frame.shape[:2]
+        self.last_glimpse = glimpse(frame)
         window, alpha = self.window, None
         if (
             window is not None
@@ -211,6 +230,7 @@ def scan_clip(
         tm = time.perf_counter()
         box, area, thumb = analyse(frame)
         scan.torso.append(analyse.last_torso)
+        scan.glimpses.append(analyse.last_glimpse)
         busy += time.perf_counter() - tm
         scan.frames.append(index)
         scan.boxes.append(box)
@@ -254,7 +274,7 @@ def _scan_buffered(
         for k in range(lo, hi):
             if stop.is_set():
                 break
-            results[k] = (*analyse(buffered[k][1]), analyse.last_torso)
+            results[k] = (*analyse(buffered[k][1]), analyse.last_torso, analyse.last_glimpse)
             buffered[k] = (buffered[k][0], None)
             with lock:
                 done[0] += 1
@@ -272,12 +292,13 @@ def _scan_buffered(
             stop.set()
             raise
         scan.full_frames = sum(f.result() for f in futures)
-    for (index, _), (box, area, thumb, torso) in zip(buffered, results):
+    for (index, _), (box, area, thumb, torso, glance) in zip(buffered, results):
         scan.frames.append(index)
         scan.boxes.append(box)
         scan.areas.append(area)
         scan.thumbs.append(thumb)
         scan.torso.append(torso)
+        scan.glimpses.append(glance)
     buffered.clear()
 
 

@@ -43,6 +43,8 @@ __all__ = [
     "head_x",
     "sway_px",
     "SIDES",
+    "Cadence",
+    "drawn_cadence",
 ]
 
 #: The frame's sides, in the order :attr:`Track.cut_sides` lists them.
@@ -676,3 +678,104 @@ def crop_rgba(frame: np.ndarray, alpha: np.ndarray, window: Box) -> np.ndarray:
     dst[..., :3] = frame[top:bottom, left:right]
     dst[..., 3] = np.clip(alpha[top:bottom, left:right] * 255.0 + 0.5, 0, 255).astype(np.uint8)
     return out
+
+
+@dataclasses.dataclass(frozen=True)
+class Cadence:
+    """Held drawings and blended in-betweens: how a drawn animation was timed.
+
+    Attributes
+    ----------
+    held : int
+        Frames that repeat the one before (a drawing held).
+    blended : int
+        Frames that are a mix of their neighbours (in-betweens made by a
+        frame-rate conversion).
+    drawings : int
+        Distinct drawings: the other frames.
+    frames_per_drawing : float
+    drawn_on : int or None
+        2 for "on twos", 3 for "on threes" (at 24 fps drawings; a clip at
+        another rate is scaled to 24), None for live footage (no holds).
+    label : str
+        ``'drawn on twos (...)'``, or ``''`` for live footage.
+    """
+
+    held: int
+    blended: int
+    drawings: int
+    frames_per_drawing: float
+    drawn_on: int | None
+    label: str
+
+    def as_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+
+#: A frame is held when its step from the previous is below this fraction of
+#: the clip's typical (75th percentile) step ...
+_HELD_FRAC = 0.05
+#: ... and a blend when it lies this close (relative to their distance) to the
+#: segment between its neighbours, inside it.
+_BLEND_RESIDUAL = 0.35
+#: Footage is drawn when at least this fraction of its frames are held.
+_MIN_HELD = 0.2
+
+
+def drawn_cadence(features: np.ndarray, fps: float) -> Cadence:
+    """Find held frames and blended in-betweens in per-frame feature vectors.
+
+    Parameters
+    ----------
+    features : (T, d) ndarray of float
+        One vector per consecutive frame (aligned, matted thumbnails).
+    fps : float
+
+    Returns
+    -------
+    Cadence
+
+    Examples
+    --------
+    >>> f = np.repeat(np.arange(12, dtype=np.float32), 2)[:, None] * np.ones((1, 4), np.float32)
+    >>> drawn_cadence(f, 24.0).label
+    'drawn on twos (2.0 frames per drawing at 24 fps)'
+    """
+    f = np.asarray(features, np.float32)
+    n = len(f)
+    if n < 4:
+        return Cadence(0, 0, n, 1.0, None, "")
+    step = np.linalg.norm(f[1:] - f[:-1], axis=1)
+    typical = float(np.percentile(step, 75))
+    if not typical > 0:
+        return Cadence(n - 1, 0, 1, float(n), None, "")
+    held = np.zeros(n, bool)
+    held[1:] = step < _HELD_FRAC * typical
+    # a blend lies on the segment between its neighbours (a mix of the two)
+    seg = f[2:] - f[:-2]
+    rel = f[1:-1] - f[:-2]
+    span2 = np.einsum("ij,ij->i", seg, seg)
+    t = np.einsum("ij,ij->i", rel, seg) / np.maximum(span2, 1e-12)
+    off = np.linalg.norm(rel - t[:, None] * seg, axis=1)
+    span = np.sqrt(span2)
+    blended = np.zeros(n, bool)
+    blended[1:-1] = (
+        (~held[1:-1])
+        & ~held[2:]
+        & (span > _HELD_FRAC * typical)
+        & (t > 0.1)
+        & (t < 0.9)
+        & (off < _BLEND_RESIDUAL * span)
+    )
+    n_held, n_blend = int(held.sum()), int(blended.sum())
+    if n_held < _MIN_HELD * n:
+        return Cadence(n_held, n_blend, n, 1.0, None, "")
+    drawings = max(1, n - n_held - n_blend)
+    per = n / drawings
+    on = int(round(per * min(1.0, 24.0 / fps)))
+    names = {2: "twos", 3: "threes", 4: "fours"}
+    label = f"drawn on {names.get(on, f'{on}s')} ({per:.1f} frames per drawing at {fps:g} fps"
+    label += f", {n_blend} blended in-betweens)" if n_blend else ")"
+    return Cadence(
+        n_held, n_blend, drawings, round(per, 3), on if on >= 2 else None, label if on >= 2 else ""
+    )

@@ -9,6 +9,13 @@ import numpy as np
 from .config import PeriodEstimate
 
 _MIN_MOTION = 1.3
+#: A minimum counts when it lies within this fraction of the way from the
+#: deepest minimum up to the profile's median.
+_SIGNIFICANT = 0.5
+#: ... and the subject moves when some lag differs from a step by
+#: ``_MIN_MOTION`` or the cycle's minimum is below this many steps (limbs
+#: sweeping the frame make even one step large).
+_REPEAT_BELOW = 0.5
 
 
 def _step_scale(dp_lags: np.ndarray) -> float:
@@ -74,23 +81,40 @@ def _minima(prof: np.ndarray, lo: int, hi: int) -> list[int]:
     # a minimum needs a rise before it (short lags always look alike, so the
     # window's left edge never counts); the right edge may cut a dip short
     padded = np.concatenate([seg, [fill]])
-    return [int(p + lo) for p in _prominent_minima(padded, 0.08 * span) if p < seg.size]
+    found = [int(p) for p in _prominent_minima(padded, 0.08 * span) if p < seg.size]
+    if not found:
+        return []
+    # a minimum far shallower than the deepest is not a repeat (a jumping
+    # jack's arms pass the same place going up and coming down: shallow dips
+    # at every other lag before the cycle)
+    deepest = float(min(seg[p] for p in found))
+    level = float(np.median(seg))
+    keep = deepest + _SIGNIFICANT * max(0.0, level - deepest)
+    return [p + lo for p in found if seg[p] <= keep]
 
 
 def _dip_near_half(prof: np.ndarray, lag: int) -> int | None:
-    """A real dip of the profile near ``lag / 2``: interior, with a rise on both sides."""
+    """A real dip of the profile near ``lag / 2``: interior, with a rise on both sides, and deep
+    (within ``_SIGNIFICANT`` of the way from the profile's lowest value up to its median)."""
     q = max(1, lag // 4)
     lo, hi = max(2, int(round(lag * 0.4))), int(round(lag * 0.6))
     finite = prof[np.isfinite(prof)]
     if finite.size == 0 or hi - lo < 0:
         return None
     span = float(finite.max() - finite.min())
+    deepest, level = float(finite.min()), float(np.median(finite))
+    keep = deepest + _SIGNIFICANT * max(0.0, level - deepest)
     best = None
     for h in range(lo, hi + 1):
         if h - q < 0 or h + q >= prof.size or not np.isfinite(prof[h - q : h + q + 1]).all():
             continue
         left, right = prof[h - q : h].max(), prof[h + 1 : h + q + 1].max()
-        if prof[h] <= prof[h - 1] and prof[h] <= prof[h + 1] and min(left, right) - prof[h] > 0.08 * span:
+        if (
+            prof[h] <= prof[h - 1]
+            and prof[h] <= prof[h + 1]
+            and min(left, right) - prof[h] > 0.08 * span
+            and prof[h] <= keep
+        ):
             if best is None or prof[h] < prof[best]:
                 best = h
     return best

@@ -9,7 +9,7 @@ import numpy as np
 
 from ..similarity import banded_distances, filter_lags
 from .config import LoopCandidate, LoopConfig, Selection
-from .period import _MIN_MOTION, estimate_period
+from .period import _MIN_MOTION, _REPEAT_BELOW, estimate_period
 
 
 def _window_candidates(dp_lags: np.ndarray, lag1: np.ndarray, lags: range, kind: str) -> list[LoopCandidate]:
@@ -179,7 +179,12 @@ def select_loop(
     # a loop made up of the shortest lag of footage with no repeat in it is not a
     # loop, nor the best of any length when nothing near the motion's cycle fits,
     # nor any loop of a subject that hardly changes (every lag as near as a step)
-    moves = bool(np.nanmax(period.profile) >= _MIN_MOTION) if np.isfinite(period.profile).any() else False
+    finite = np.isfinite(period.profile).any()
+    moves = bool(np.nanmax(period.profile) >= _MIN_MOTION) if finite else False
+    if finite and not moves and period.minima:
+        # limbs sweeping the frame make every step large: a cycle far nearer
+        # than a step is still a repeat of a moving subject
+        moves = bool(np.nanmin(period.profile[list(period.minima)]) <= _REPEAT_BELOW)
     if not moves:
         period = dataclasses.replace(
             period,

@@ -618,6 +618,11 @@ def _auto_without_screen(samples, config, why_not: str) -> MatteModel:
     diff = tried[0]
     if best_name != "difference" and best_score.score < diff[2].score + AUTO_PREFER_DIFFERENCE:
         best_name, best, best_score = diff
+    if best_score.score < MIN_PLAUSIBLE and max(sc.present for _, _, sc in tried) < 0.1:
+        # nothing moves in any pilot: no subject, not a clip that cycles as a whole
+        diff[1].picked = f"auto: {why_not}; nothing differs from the background in any candidate"
+        diff[1].candidates = candidates
+        return diff[1]
     if best_score.score < MIN_PLAUSIBLE:
         scores = ", ".join(f"{n} {sc.score:.2f}" for n, _, sc in tried)
         picked = (

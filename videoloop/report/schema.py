@@ -452,9 +452,11 @@ class TrackColumns:
     torso_x: tuple[float | None, ...] = ()
     pivot_x: tuple[float | None, ...] = ()
     sway_px: float | None = None
+    cut_sides: tuple[str, ...] = ()
+    cadence: Mapping[str, Any] | None = None
 
     @classmethod
-    def of(cls, track, *, loop_frames=None) -> TrackColumns:
+    def of(cls, track, *, loop_frames=None, cadence=None) -> TrackColumns:
         """The columns of a :class:`~videoloop.track.Track` (speeds rounded to 0.001 px).
 
         The sway is measured over `loop_frames` when given (the loop's), else
@@ -471,6 +473,8 @@ class TrackColumns:
             torso_x=() if torso is None else tuple(_round(float(x), 2) for x in torso),
             pivot_x=() if pivot is None else tuple(_round(float(x), 2) for x in pivot),
             sway_px=None if pivot is None else _round(track.sway_px(loop_frames), 2),
+            cut_sides=tuple(getattr(track, "cut_sides", ())),
+            cadence=None if cadence is None else cadence.as_dict(),
         )
 
     def pivot_of(self) -> dict[int, float | None]:
@@ -491,6 +495,8 @@ class TrackColumns:
             "ground_speed_px": list(self.ground_speed_px),
             **({"torso_x": list(self.torso_x)} if self.torso_x else {}),
             **({"pivot_x": list(self.pivot_x), "sway_px": self.sway_px} if self.pivot_x else {}),
+            **({"cut_sides": list(self.cut_sides)} if self.cut_sides else {}),
+            **({"cadence": dict(self.cadence)} if self.cadence is not None else {}),
         }
 
     @classmethod
@@ -533,7 +539,11 @@ class TrackColumns:
             ),
             torso_x=tuple(_float(x, "track.torso_x[]", none=True) for x in columns.get("torso_x", ())),
             pivot_x=tuple(_float(x, "track.pivot_x[]", none=True) for x in columns.get("pivot_x", ())),
-            sway_px=_float(d.get("sway_px"), "track.sway_px", none=True) if isinstance(d, dict) else None,
+            sway_px=_float(d.get("sway_px"), "track.sway_px", none=True),
+            cut_sides=tuple(
+                _str(x, "track.cut_sides[]") for x in _list(d.get("cut_sides", []), "track.cut_sides")
+            ),
+            cadence=dict(_dict(d["cadence"], "track.cadence")) if d.get("cadence") is not None else None,
         )
 
 
