@@ -16,6 +16,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from videoloop.mocap import find_body, forward_kinematics, read_bvh
 from videoloop.mocap.conventions import UP_AXIS
@@ -119,6 +121,19 @@ def test_rescaled_body_gets_the_same_proportional_offsets(neutral, presets):
         assert _rel(a, b) < 0.06, name
 
 
+@settings(max_examples=5, deadline=None, derandomize=True)
+@given(
+    hips=st.floats(1.0, 1.5),
+    legs=st.floats(0.8, 1.3),
+    arms=st.floats(0.8, 1.3),
+)
+def test_any_moderate_rescale_gets_the_same_offsets(neutral, presets, hips, legs, arms):
+    """Property: bodies of other proportions get the same proportional offsets (all 15 variables)."""
+    a, _ = _measured_offsets(neutral, presets["sad"])
+    b, _ = _measured_offsets(rescaled(neutral, hips=hips, legs=legs, arms=arms), presets["sad"])
+    assert _rel(a, b) < 0.05
+
+
 def test_wrists_retarget_within_5_percent_when_reachable(neutral, presets):
     body = rescaled(neutral, hips=3.0, legs=1.3, arms=1.3)
     for name, p in presets.items():
@@ -212,7 +227,7 @@ def test_bandai_preset_on_the_cmu_walk(presets):
         r1 = to_body_frame(P1[:, roles] - P1[:, body.hips : body.hips + 1], fwd) / ll
         d = r1 - r0
         frames, bins = [], []
-        for st, k in base.steps:
+        for step, k in base.steps:
             t = np.arange(k[0], k[-1])
             frames.append(t)
             bins.append(
