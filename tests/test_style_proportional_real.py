@@ -231,7 +231,7 @@ def test_bandai_preset_on_the_cmu_walk(presets):
             t = np.arange(k[0], k[-1])
             frames.append(t)
             bins.append(
-                FEET.index(st.foot) * 10 + np.minimum((10 * (t - k[0]) / (k[-1] - k[0])).astype(int), 9)
+                FEET.index(step.foot) * 10 + np.minimum((10 * (t - k[0]) / (k[-1] - k[0])).astype(int), 9)
             )
         t, b = np.concatenate(frames), np.concatenate(bins)
         style = np.stack([d[t[b == i]].mean(axis=0) for i in range(20)])
