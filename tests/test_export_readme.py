@@ -1,0 +1,78 @@
+"""Every export, sheet, splice and composite example of the README runs as printed, on a sample."""
+
+from __future__ import annotations
+
+import re
+import shlex
+import shutil
+import subprocess
+
+import av
+import click
+import cv2
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from tests.conftest import ROOT, SAMPLES
+from videoloop.cli import main
+
+
+@click.command(context_settings={"ignore_unknown_options": True, "help_option_names": []})
+@click.argument("args", nargs=-1, type=click.UNPROCESSED)
+def _videoloop(args):
+    main(list(args))
+
+
+def readme_examples() -> list[str]:
+    text = (ROOT / "README.md").read_text()
+    section = text[text.index("## Exporting a loop") : text.index("## The motion library")]
+    block = re.search(r"These run as printed.*?```sh\n(.*?)```", section, re.S)
+    assert block, "the README's export examples block is missing"
+    return [line for line in block.group(1).splitlines() if line.strip()]
+
+
+def _write_mp4(path, frames, fps=25):
+    with av.open(str(path), "w") as c:
+        s = c.add_stream("libx264", rate=fps)
+        s.width, s.height, s.pix_fmt = frames[0].shape[1], frames[0].shape[0], "yuv420p"
+        s.options = {"crf": "12"}
+        for f in frames:
+            for packet in s.encode(av.VideoFrame.from_ndarray(f, format="rgb24")):
+                c.mux(packet)
+        for packet in s.encode():
+            c.mux(packet)
+
+
+def test_readme_export_examples_run_as_printed(tmp_path, monkeypatch):
+    from samples.synthetic import WalkerSpec, render_walker
+
+    shutil.copy(SAMPLES / "walker_green.mp4", tmp_path / "clip.mp4")
+    take2 = render_walker(WalkerSpec(n_frames=80, seed=7, figure_height_frac=0.5, start_x_frac=0.9))
+    _write_mp4(tmp_path / "take2.mp4", list(take2.frames))
+    cv2.imwrite(str(tmp_path / "street.png"), np.full((240, 320, 3), (90, 140, 170), np.uint8))
+    monkeypatch.chdir(tmp_path)
+    examples = readme_examples()
+    assert len(examples) >= 12
+    for line in examples:
+        argv = shlex.split(line)
+        assert argv[0] == "videoloop"
+        res = CliRunner().invoke(_videoloop, argv[1:], catch_exceptions=False)
+        assert res.exit_code == 0, (line, res.output)
+    for name in ("walk.loop/plate.pdf", "print/plate.pdf", "facing-right/plate.png", "clip.sheet.pdf",
+                 "both.loop/report.json", "both.loop/loop.mp4", "scene.mp4", "inplace.gif"):  # fmt: skip
+        assert (tmp_path / name).is_file(), name
+    # the Blender command of the README, on the kit the examples made
+    blender = re.search(
+        r"`(blender -b --python walk\.loop/rotoscope/import_loop\.py[^`]*)`", (ROOT / "README.md").read_text()
+    )
+    assert blender
+    if shutil.which("blender") is None:
+        pytest.skip("Blender is not installed")
+    argv = shlex.split(blender.group(1))
+    proc = subprocess.run(
+        [argv[0], "--factory-startup", *argv[1:]], capture_output=True, text=True, timeout=120, cwd=tmp_path
+    )
+    assert proc.returncode == 0 and (tmp_path / "walk.blend").is_file(), (
+        proc.stdout[-2000:] + proc.stderr[-2000:]
+    )
