@@ -83,7 +83,7 @@ MUTANTS = [
         "videoloop/pipeline.py",
         "return dataclasses.replace(c, start=c.start + first, stop=c.stop + first)",
         "return c",
-        ("tests/test_loop.py", "tests/test_find_cli.py", "tests/test_footage.py"),
+        ("tests/test_trim_offset.py",),
     ),
     Mutant(
         "compound loops skip the scheduling",
@@ -155,7 +155,8 @@ def run(tree: Path, only: str | None) -> list[dict]:
             rows.append({"mutant": m.name, "file": m.file, "result": "stale"})
             print(f"stale     {m.name}", flush=True)
             continue
-        tests = [t for t in m.tests if (tree / t).exists()]
+        # the mutated module's own doctests run too, as they do in the suite
+        tests = [t for t in m.tests if (tree / t).exists()] + [m.file]
         path.write_text(original.replace(m.old, m.new, 1))
         t0 = time.perf_counter()
         try:
