@@ -46,6 +46,10 @@ def editor(tmp_path_factory):
     save_proportional(_made(walk, "droop", 0.04, 20.0), lib / "styles" / "droop.json")
     save_proportional(_made(walk, "<b>bold</b>", -0.01, -8.0), lib / "styles" / "bold.json")
     (lib / "styles" / "broken.json").write_text("{not json")
+    from videoloop.style import learn, save_preset
+
+    lean = synthetic_walk(n_strides=4, stride_frames=36, lean_deg=10.0).motion
+    save_preset(learn(walk, lean, name="lean"), lib / "styles" / "lean.json")  # a keyframe preset
     session = EditorSession(walk, lib, tmp / "out.bvh")
     server = serve_editor(session)
     yield session, server
@@ -99,6 +103,9 @@ def test_weights_change_the_preview_and_the_file(editor, tmp_path):
     zero, one = session.styled({}), session.styled({"droop": 1.0})
     assert np.array_equal(zero.values, session.motion.values)
     assert np.abs(one.values - zero.values).max() > 1.0
+    both = session.styled({"droop": 1.0, "lean": 1.0})  # keyframe first, then proportional
+    assert {e["name"]: e["method"] for e in session.entries}["lean"] == "keyframe"
+    assert np.abs(both.values[: one.n_frames] - one.values[: both.n_frames]).max() > 1.0
 
 
 @pytest.mark.skipif(
@@ -114,7 +121,7 @@ def test_page_in_headless_chromium(editor, tmp_path):
             page.goto(server.url)
             _wait(page, "+document.getElementById('view').dataset.version >= 1")
             sliders = page.locator("input[type=range][data-name]")
-            assert sliders.count() == 3
+            assert sliders.count() == 4
             # names from files are shown as text, not markup
             assert page.locator("#presets b").count() == 0
             assert "<b>bold</b>" in page.locator("#presets").inner_text()
