@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import re
 import shlex
 import shutil
@@ -71,7 +72,12 @@ def test_readme_export_examples_run_as_printed(tmp_path, monkeypatch):
         pytest.skip("Blender is not installed")
     argv = shlex.split(blender.group(1))
     proc = subprocess.run(
-        [argv[0], "--factory-startup", *argv[1:]], capture_output=True, text=True, timeout=120, cwd=tmp_path
+        [argv[0], "--factory-startup", *argv[1:]],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        cwd=tmp_path,
+        env={**os.environ, "PWD": str(tmp_path)},  # Blender resolves paths against $PWD
     )
     assert proc.returncode == 0 and (tmp_path / "walk.blend").is_file(), (
         proc.stdout[-2000:] + proc.stderr[-2000:]
