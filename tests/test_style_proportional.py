@@ -359,3 +359,46 @@ def test_offset_or_emotion_values_on_a_walk_of_its_own():
         p.styled["left"][:, 1].mean(), abs=0.01
     )  # b at the emotion's height
     assert abs(got["offset"] - got["emotion"]) > 0.02
+
+
+def test_not_a_biped_is_input_unreadable(tmp_path, capsys):
+    from videoloop.cli import main
+    from videoloop.mocap.synth import turning_joint
+
+    arm = write_bvh(turning_joint(n_frames=20), tmp_path / "arm.bvh")
+    for argv in (
+        [
+            "style",
+            "learn",
+            str(arm),
+            str(arm),
+            "--name",
+            "x",
+            "--method",
+            "proportional",
+            "--library",
+            str(tmp_path),
+        ],
+        [
+            "style",
+            "embed",
+            str(arm),
+            "--style",
+            "x",
+            "-o",
+            str(tmp_path / "o.bvh"),
+            "--library",
+            str(tmp_path),
+        ],
+        ["style", "editor", str(arm), "-o", str(tmp_path / "o.bvh"), "--no-open"],
+    ):
+        if argv[1] == "embed":
+            save_proportional(
+                learn_proportional(*(2 * [synthetic_walk(n_strides=3).motion]), name="x"),
+                tmp_path / "styles" / "x.json",
+            )
+        with pytest.raises(SystemExit) as e:
+            main(argv)
+        assert e.value.code == 4
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and "not a biped skeleton" in err

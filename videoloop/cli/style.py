@@ -22,6 +22,18 @@ def _joint_map_option(f):
     )(f)
 
 
+def _biped(motion, path: Path, jm) -> None:
+    """A skeleton that is not a recognised biped is 'input unreadable' (exit 4), as in ``mocap``."""
+    from ..errors import InputUnreadable
+    from ..mocap.body import find_body
+    from ..mocap.skeletons import SkeletonUnrecognised
+
+    try:
+        find_body(motion.skeleton, joint_map=jm)
+    except SkeletonUnrecognised as err:
+        raise InputUnreadable(path, str(err)) from err
+
+
 def _joint_map(path: Path | None):
     if path is None:
         return None
@@ -138,6 +150,8 @@ def learn(
     check_writable_target(dest, force=force)
     n, s = read_bvh(neutral), read_bvh(styled)
     jm = _joint_map(joint_map)
+    _biped(n, neutral, jm)
+    _biped(s, styled, jm)
     if method == "proportional":
         _learn_proportional(n, s, name, neutral, styled, dest, licence, jm, force, as_json, quiet)
         return
@@ -320,6 +334,7 @@ def embed(
     check_writable_target(output, force=force)
     m = read_bvh(bvh)
     jm = _joint_map(joint_map)
+    _biped(m, bvh, jm)
     stop = m.n_frames if end is None else end
     if not start < stop <= m.n_frames:
         raise click.BadParameter(
@@ -421,6 +436,7 @@ def editor(bvh: Path, output: Path, library: Path | None, port: int, open_browse
 
     check_writable_target(output, force=True)  # the folder must be writable; existence is checked per write
     m = read_bvh(bvh)
+    _biped(m, bvh, None)
     try:
         session = EditorSession(m, library, output, force=force)
     except ValueError as err:
