@@ -8,7 +8,10 @@
   exporting a saved loop again (:func:`export_loop`);
 - splicing two loops (:func:`splice_loops`) and compositing loops into a
   scene (:func:`render_composite`, :func:`write_composite`);
-- backgrounds for all of them (:func:`compose_background`).
+- backgrounds for all of them (:func:`compose_background`);
+- printable PDFs (:class:`PageConfig`), contact sheets of any clip (:func:`write_sheet`),
+  mirroring (:func:`flip_loop`), and which outputs videoloop made itself
+  (:func:`made_by_videoloop`); seam crossfades are in :mod:`videoloop.export.crossfade`.
 
 The writers take frames (arrays) and import nothing above this package.
 :mod:`~videoloop.export.run` (``export_loop``, ``read_loop_frames``) and
@@ -22,19 +25,25 @@ from .background import Background, compose_background, fill_image, resolve_back
 from .composite import Sprite, measured_travel, render_composite, sprite_position, write_composite
 from .frames import frame_filename, write_frames
 from .gif import GifInfo, GifStructure, gif_delays_ms, inspect_gif, write_gif
+from .mirror import flip_frames, flip_loop
 from .movie import MOVIE_FORMATS, MovieInfo, fps_fraction, movie_frame_count, write_movie
+from .ownership import made_by_videoloop
+from .pdf import PageConfig
 from .plate import (
     PlateConfig,
     PlateInfo,
     PlateLayout,
     auto_cols,
+    contrast_ground,
     plate_caption,
     plate_layout,
+    plate_pdf,
     render_plate,
     write_plate,
 )
 from .rotoscope import RotoscopeInfo, blender_fps, write_rotoscope
 from .sequence import contact_position, feet_spread, loop_order, parse_start_at
+from .sheet import SheetConfig, Span, sheet_indices, write_sheet
 
 __all__ = [
     "Background",
@@ -61,6 +70,16 @@ __all__ = [
     "plate_layout",
     "render_plate",
     "write_plate",
+    "plate_pdf",
+    "contrast_ground",
+    "PageConfig",
+    "SheetConfig",
+    "Span",
+    "sheet_indices",
+    "write_sheet",
+    "flip_frames",
+    "flip_loop",
+    "made_by_videoloop",
     "RotoscopeInfo",
     "blender_fps",
     "write_rotoscope",
