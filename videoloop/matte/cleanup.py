@@ -220,15 +220,22 @@ def _ambiguous(kept: np.ndarray, cand: np.ndarray, frame: np.ndarray) -> np.ndar
     n, labels = cv2.connectedComponents(cand, connectivity=8)
     if n <= 1:
         return np.zeros_like(kept)
-    f = frame.reshape(-1, 3).astype(np.float64)
+    pixels = frame.reshape(-1, 3)
     flat = labels.reshape(-1)
-    count = np.bincount(flat, minlength=n).astype(np.float64)
-    mean_in = np.stack([np.bincount(flat, f[:, c], minlength=n) for c in range(3)], axis=1)
+    # only the pixels of a piece (or of a ring) are summed: label 0's are
+    # never used, and leaving them out adds the same values in the same order
+    # (identical sums) at a fraction of the cost on a full-resolution window
+    at = np.flatnonzero(flat)
+    count = np.bincount(flat[at], minlength=n).astype(np.float64)
+    f = pixels[at].astype(np.float64)
+    mean_in = np.stack([np.bincount(flat[at], f[:, c], minlength=n) for c in range(3)], axis=1)
     # the ring of body pixels around each piece, labelled by the nearest piece
     ring = cv2.dilate(labels.astype(np.float32), _disk(3)).astype(np.int32).reshape(-1)
     ring = np.where(kept.reshape(-1) > 0, ring, 0)
-    ring_count = np.bincount(ring, minlength=n).astype(np.float64)
-    mean_ring = np.stack([np.bincount(ring, f[:, c], minlength=n) for c in range(3)], axis=1)
+    at = np.flatnonzero(ring)
+    ring_count = np.bincount(ring[at], minlength=n).astype(np.float64)
+    f = pixels[at].astype(np.float64)
+    mean_ring = np.stack([np.bincount(ring[at], f[:, c], minlength=n) for c in range(3)], axis=1)
     ok = (count > 0) & (ring_count > 0)
     ok[0] = False
     diff = np.full(n, np.inf)
