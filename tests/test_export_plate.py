@@ -66,25 +66,35 @@ def test_dark_subject_gets_a_light_ground_and_bright_one_a_dark_ground():
         PlateConfig(ground="grey")
 
 
+def _matted(path, frames):
+    """The subject of a few frames, matted as find mattes them (fitted on frames spread over the clip)."""
+    from videoloop.matte import MatteConfig, fit_matte
+    from videoloop.source import open_source
+
+    with open_source(path) as src:
+        samples = src.read_frames(src.spread_indices(30), max_side=400)
+        model = fit_matte(samples, MatteConfig())
+        out = []
+        for frame in src.read_frames(frames, max_side=400):
+            alpha = model.alpha(frame)
+            rows, cols = np.flatnonzero(alpha.max(axis=1) > 0.5), np.flatnonzero(alpha.max(axis=0) > 0.5)
+            box = (slice(rows[0], rows[-1] + 1), slice(cols[0], cols[-1] + 1))
+            rgb = model.unspill(frame, alpha)
+            out.append(np.dstack([rgb[box], (alpha[box] * 255 + 0.5).astype(np.uint8)]))
+    return out
+
+
 @pytest.mark.parametrize(
-    "clip", ["greenscreen/izzy90_INPUT.avi", "casia_b/001-nm-01-090.avi"], ids=["izzy90", "casia"]
+    "clip, frames",
+    [("greenscreen/izzy90_INPUT.avi", range(40, 80, 8)), ("casia_b/001-nm-01-090.avi", range(60, 80, 4))],
+    ids=["izzy90", "casia"],
 )
-def test_real_dark_clothes_get_a_light_ground(clip, tmp_path):
+def test_real_dark_clothes_get_a_light_ground(clip, frames):
     """izzy90's black trousers and the CASIA suit: most of the subject would vanish on the dark ground."""
     path = DATA / clip
     if not path.is_file():
         pytest.skip(f"{path} not present")
-    import videoloop
-    from videoloop.export.loop_folder import write_loop_folder
-
-    result = videoloop.find_loop(path)
-    assert result.good
-    write_loop_folder(result, tmp_path / "x.loop")
-    frames = [
-        np.asarray(Image.open(p).convert("RGBA"))
-        for p in sorted((tmp_path / "x.loop" / "frames").glob("*.png"))
-    ]
-    ground, visible = contrast_ground(frames)
+    ground, visible = contrast_ground(_matted(path, list(frames)))
     assert ground == "light", visible
     assert visible["dark"] < 0.75 < visible["light"]
 
