@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from .errors import NoLoopFound
+from .errors import BadOption, NoLoopFound
 from .export.loop_folder import write_loop_folder
 from .export.run import ExportConfig, export_loop
 from .pipeline import FindConfig, LoopResult, find_loop
@@ -26,8 +26,17 @@ def is_bvh(path) -> bool:
     return str(path).lower().endswith(".bvh")
 
 
-def find_any(source, config: FindConfig | None = None, *, progress: Progress | None = None):
+def find_any(source, config: FindConfig | None = None, *, progress: Progress | None = None, joint_map=None):
     """The best seamless cycle of a clip or a BVH walk.
+
+    Parameters
+    ----------
+    source : str or Path
+    config : FindConfig, optional
+    progress : callable(stage, done, total), optional
+    joint_map : str or Path, optional
+        BVH only: a JSON map from role to joint name for a skeleton no
+        family names (see :func:`videoloop.mocap.skeletons.load_joint_map`).
 
     Returns
     -------
@@ -39,8 +48,12 @@ def find_any(source, config: FindConfig | None = None, *, progress: Progress | N
         # imported here: the mocap package costs half a second of start-up (scipy)
         # that a video never needs
         from .mocap.find import find_mocap_loop
+        from .mocap.skeletons import load_joint_map
 
-        return find_mocap_loop(source, config.loop, filter_m=config.similarity.filter_m)
+        jm = None if joint_map is None else load_joint_map(joint_map)
+        return find_mocap_loop(source, config.loop, filter_m=config.similarity.filter_m, joint_map=jm)
+    if joint_map is not None:
+        raise BadOption("--joint-map names the joints of a BVH skeleton; this source is not a BVH file")
     return find_loop(source, config, progress=progress)
 
 
@@ -52,6 +65,7 @@ def find_to_folder(
     exports: ExportConfig | None = None,
     force: bool = False,
     progress: Progress | None = None,
+    joint_map=None,
 ):
     """:func:`find_any`, then write the loop folder (and `exports` into it, for a good loop).
 
@@ -61,7 +75,7 @@ def find_to_folder(
     report : Report
         As written to ``dest/report.json``; written also when the loop is not good.
     """
-    result = find_any(source, config, progress=progress)
+    result = find_any(source, config, progress=progress, joint_map=joint_map)
     after = None
     if exports is not None and exports.outputs and result.good:
 

@@ -95,8 +95,13 @@ def iter_loop_rgba(
         # imported here: the mocap package pulls in scipy (0.5 s of start-up
         # measured with -X importtime), which a video's export never needs
         from .mocap.find import iter_mocap_rgba
+        from .mocap.skeletons import parse_joint_map
 
-        yield from iter_mocap_rgba(path, report.loop_frames() if frames is None else frames)
+        roles = report.report.params.get("joint_map")
+        joint_map = None if roles is None else parse_joint_map(roles, source=str(report.path))
+        yield from iter_mocap_rgba(
+            path, report.loop_frames() if frames is None else frames, joint_map=joint_map
+        )
         return
     if model is None:
         model = refit_matte(report, path)

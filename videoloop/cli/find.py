@@ -233,6 +233,13 @@ def _export_hook(text: str):
     "(default settings; gif and frames are always written; use `videoloop export` for its options).",
 )
 @click.option(
+    "--joint-map",
+    "joint_map",
+    type=InputPath(),
+    help="BVH only: a JSON file from role to joint name (hips, left_foot, ...) for a skeleton "
+    "named some other way (see `videoloop mocap info --help`).",
+)
+@click.option(
     "--compound",
     type=click.IntRange(min=2),
     metavar="FRAMES",
@@ -264,6 +271,7 @@ def find(
     margin,
     exports,
     compound,
+    joint_map,
 ):
     """Find the best seamless cycle in SOURCE and write NAME.loop/.
 
@@ -305,7 +313,9 @@ def find(
     extra = _export_hook(exports)
     progress = Progress(quiet=quiet or as_json)
     try:
-        result, report = find_to_folder(source, dest, config, exports=extra, force=force, progress=progress)
+        result, report = find_to_folder(
+            source, dest, config, exports=extra, force=force, progress=progress, joint_map=joint_map
+        )
     finally:
         progress.done()
     if as_json:
