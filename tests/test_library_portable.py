@@ -382,22 +382,39 @@ def test_relink_says_what_it_cannot_find(bare, tmp_path):
 
 
 _HOLD = textwrap.dedent("""
-    import sys, time
+    import sys
     from videoloop.library import Library
     with Library(sys.argv[1]).lock():
         print("locked", flush=True)
-        time.sleep(2.0)
-        print(time.time(), flush=True)
+        sys.stdin.readline()  # until the test says
 """)
 
 
+def _waiting_on_a_lock(pid: int) -> bool:
+    try:
+        return Path(f"/proc/{pid}/wchan").read_text().strip() in (
+            "locks_lock_inode_wait",
+            "flock_lock_inode_wait",
+        )
+    except OSError:
+        return False
+
+
 def test_relink_waits_for_the_librarys_lock(bare, tmp_path):
+    """Another writer holds the lock: relink blocks on it (seen in /proc) and writes nothing until it is free."""
+    if not Path(f"/proc/{os.getpid()}/wchan").exists():
+        pytest.skip("needs /proc/PID/wchan to see a process wait on a lock")
     _moved_samples(tmp_path)
     entry = bare / "entries" / "walker-on-a-green-screen" / "entry.json"
     before = entry.read_bytes()
     holder = subprocess.Popen(
-        [sys.executable, "-c", _HOLD, str(bare)], stdout=subprocess.PIPE, text=True, cwd=ROOT
+        [sys.executable, "-c", _HOLD, str(bare)],
+        stdin=subprocess.PIPE,
+        stdout=subprocess.PIPE,
+        text=True,
+        cwd=ROOT,
     )
+    relinker = None
     try:
         assert holder.stdout.readline().strip() == "locked"
         relinker = subprocess.Popen(
@@ -405,14 +422,24 @@ def test_relink_waits_for_the_librarys_lock(bare, tmp_path):
             + ["library", "relink", str(bare), "--search", str(tmp_path / "footage"), "-q"],
             cwd=ROOT,
         )
-        time.sleep(1.0)
-        assert relinker.poll() is None and entry.read_bytes() == before  # waiting, nothing written
-        released = float(holder.stdout.readline())
+        deadline = time.time() + 60
+        while not _waiting_on_a_lock(relinker.pid):
+            assert relinker.poll() is None, "relink finished while another process held the lock"
+            assert time.time() < deadline, "relink never waited for the lock"
+            time.sleep(0.05)
+        assert entry.read_bytes() == before  # it found the clips, and waits to write them
+        holder.stdin.write("go\n")
+        holder.stdin.flush()
         assert relinker.wait(timeout=60) == 0
-        assert entry.stat().st_mtime >= released - 0.05 and entry.read_bytes() != before
+        assert entry.read_bytes() != before
+        assert json.loads(entry.read_text())["source"]["library_path"] == "../footage/2026/green-take-1.mp4"
     finally:
-        holder.kill()
-        holder.wait()
+        for proc in (holder, relinker):
+            if proc is not None and proc.poll() is None:
+                proc.kill()
+            if proc is not None:
+                proc.wait()
+        holder.stdin.close()
         holder.stdout.close()
 
 
