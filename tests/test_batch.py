@@ -217,7 +217,7 @@ def _a_worker_killed_mid_clip_is_retried_and_leaves_nothing_half_done(archive, f
     _check_consistent(lib)
 
 
-def _rerun_does_nothing_and_status_says_so(archive, full_run, cluster, capsys):
+def _rerun_does_nothing_and_status_says_so(archive, full_run, cluster, capsys, monkeypatch):
     from videoloop.batch import batch_status, run_batch
 
     root, expect = archive
@@ -225,7 +225,13 @@ def _rerun_does_nothing_and_status_says_so(archive, full_run, cluster, capsys):
     before = sorted(p.name for p in (lib / "entries").iterdir())
     state_before = (lib / "batch" / "state.jsonl").read_bytes()
     site = (lib / "site" / "index.html").stat().st_mtime_ns
-    again = run_batch(root, lib, _config(cluster))
+
+    def no_reading(clip):
+        raise AssertionError(f"a done clip was read again: {clip.rel}")
+
+    with monkeypatch.context() as m:  # done clips are known by path, size and mtime: not read at all
+        m.setattr("videoloop.batch.run.clip_fingerprint", no_reading)
+        again = run_batch(root, lib, _config(cluster))
     assert again.counts.skipped == len(expect) and again.counts.added == 0
     assert sorted(p.name for p in (lib / "entries").iterdir()) == before
     assert (lib / "batch" / "state.jsonl").read_bytes() == state_before
@@ -256,19 +262,21 @@ def _a_lost_state_is_recovered_from_the_library(archive, full_run, cluster):
         state.write_bytes(b"")
         res = run_batch(root, lib, _config(cluster, glob="a/*.mp4", gallery=False))
         assert res.counts.in_library == 4 and res.counts.added == 0
+        lines = [json.loads(x) for x in res.summary_jsonl.read_text().splitlines()]
+        assert [r["worker"] for r in lines] == [""] * 4  # known before any task ran
         assert len(_entries(lib)) == n
     finally:
         state.write_bytes(kept)
 
 
-def test_a_whole_archive(archive, cluster, tmp_path, capsys):
+def test_a_whole_archive(archive, cluster, tmp_path, capsys, monkeypatch):
     """One story on one cluster (so that xdist does not run it twice): the archive with a worker
     killed mid-run, then a rerun, --status, a lost state, the command with other options."""
     (tmp_path / "lib").mkdir()
     run = _full_run(archive, cluster, tmp_path / "lib")
     _every_good_clip_lands_once_and_failures_are_recorded(archive, run)
     _a_worker_killed_mid_clip_is_retried_and_leaves_nothing_half_done(archive, run)
-    _rerun_does_nothing_and_status_says_so(archive, run, cluster, capsys)
+    _rerun_does_nothing_and_status_says_so(archive, run, cluster, capsys, monkeypatch)
     _a_lost_state_is_recovered_from_the_library(archive, run, cluster)
     (tmp_path / "cli").mkdir()
     _the_command_on_a_cluster_and_options_key_the_work(archive, cluster, tmp_path / "cli", capsys)

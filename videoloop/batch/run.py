@@ -242,11 +242,11 @@ def _one_line(text: str) -> str:
     return text[:300]
 
 
-def _error_outcome(err: BaseException, *, retries: int, memory_limit) -> ClipOutcome:
+def _error_outcome(err: BaseException, *, memory_limit) -> ClipOutcome:
     name = type(err).__name__
     if name == "KilledWorker":
         limit = f" (memory limit {memory_limit / 1024**3:.1f} GiB?)" if memory_limit else ""
-        reason = f"the worker running it died {retries + 1} times{limit}; rerun to try again"
+        reason = f"the workers running it kept dying{limit}; Dask gave up on it; rerun to try again"
     else:
         reason = f"{name}: {_one_line(err)}"
     return ClipOutcome("error", EXIT_TASK_ERROR, _one_line(reason))
@@ -429,7 +429,7 @@ class _Run:
                     try:
                         outcome = fut.result()
                     except Exception as err:  # raised in the task (after its retries), or a lost worker
-                        outcome = _error_outcome(err, retries=cfg.retries, memory_limit=info.memory_limit)
+                        outcome = _error_outcome(err, memory_limit=info.memory_limit)
                     fut.release()
                     self.tally.worked += 1
                     self.settle(clip, key, fp, st, outcome)
