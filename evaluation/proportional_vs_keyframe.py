@@ -88,7 +88,7 @@ def evaluate(styles, *, filter_strength: float = 0.5) -> list[dict]:
     rows = []
     for style in styles:
         s1, s2 = _walk(f"{style}_001"), _walk(f"{style}_002")
-        kp = learn(n, s1, name=style, strength=filter_strength)
+        kp = learn(n, s1, name=style, smoothing=filter_strength)
         pp = learn_proportional(n, s1, name=style)
         out = {"keyframe": embed(n, kp, 0, n.n_frames), "proportional": embed_proportional(n, pp)}
         row = {"style": style, "pose": pp.conceptual["styled"]["pose"]}

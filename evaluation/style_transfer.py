@@ -80,7 +80,7 @@ def evaluate(data: Path, styles, *, filter_strength: float, strength: float) -> 
     for style in styles:
         s1 = read_bvh(data / f"dataset-1_walk_{style}_001.bvh")
         s2 = read_bvh(data / f"dataset-1_walk_{style}_002.bvh")
-        preset = learn(neutral, s1, name=style, strength=filter_strength)
+        preset = learn(neutral, s1, name=style, smoothing=filter_strength)
         out = embed(neutral, preset, 0, neutral.n_frames, strength=strength)
         p1, p2, pe = posture(s1), posture(s2), posture(out)
         g0, ge, gc = gap(pn, p2), gap(pe, p2), gap(p1, p2)

@@ -99,7 +99,7 @@ def test_learn_list_embed(walks, tmp_path):
             "--start",
             "0",
             "--end",
-            "44",
+            "43",  # inclusive: frames 0..43
             "-o",
             out,
             "--library",

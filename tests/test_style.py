@@ -62,16 +62,16 @@ def test_mean_filter_from_none_to_complete_average():
     rng = np.random.default_rng(1)
     x = rng.uniform(-10, 10, 40)
     y = x + 3 + rng.normal(0, 1, 40)
-    raw = TransferFunction.from_pairs(x, y, strength=0.0)
-    mid = TransferFunction.from_pairs(x, y, strength=0.3)
-    full = TransferFunction.from_pairs(x, y, strength=1.0)
+    raw = TransferFunction.from_pairs(x, y, smoothing=0.0)
+    mid = TransferFunction.from_pairs(x, y, smoothing=0.3)
+    full = TransferFunction.from_pairs(x, y, smoothing=1.0)
     assert raw.x.size == 40 and 1 < mid.x.size < 40 and full.x.size == 1
     np.testing.assert_allclose(raw(x), y)  # no filter: through every point
     np.testing.assert_allclose(full([-50.0, 0.0, 50.0]) - [-50.0, 0.0, 50.0], np.mean(y - x))  # a pure shift
     rough = lambda f: np.abs(np.diff(f(np.linspace(-9, 9, 200)), 2)).sum()  # noqa: E731
     assert rough(mid) < 0.5 * rough(raw)
-    with pytest.raises(ValueError, match="strength"):
-        TransferFunction.from_pairs(x, y, strength=1.5)
+    with pytest.raises(ValueError, match="smoothing"):
+        TransferFunction.from_pairs(x, y, smoothing=1.5)
     with pytest.raises(ValueError, match="finite"):
         TransferFunction.from_pairs([np.nan], [1.0])
 

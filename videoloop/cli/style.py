@@ -80,7 +80,7 @@ def _licence_beside(*paths: Path) -> str | None:
     epilog="""\b
 Examples:
   videoloop style learn normal_001.bvh old_001.bvh --name elderly
-  videoloop style learn normal.bvh sad.bvh --name sad --strength 0.3 -o sad.json
+  videoloop style learn normal.bvh sad.bvh --name sad --smoothing 0.3 -o sad.json
   videoloop style learn normal.bvh tired.bvh --name tired --library ~/mocap-library --force
   videoloop style learn normal.bvh sad.bvh --name sad-any --method proportional
 """
@@ -104,11 +104,12 @@ Examples:
 )
 @click.option("--library", type=click.Path(path_type=Path), help=_LIBRARY_HELP)
 @click.option(
-    "--strength",
+    "--smoothing",
     type=click.FloatRange(0, 1),
     default=0.5,
     show_default=True,
-    help="Mean-filter strength of the maps: 0 none .. 1 complete average (a constant shift); keyframe only.",
+    help="Mean filter over each map: 0 none .. 1 complete average (a constant shift); keyframe only. "
+    "(Was --strength, which now means only the blend factor of `style embed`.)",
 )
 @click.option(
     "--licence",
@@ -125,7 +126,7 @@ def learn(
     method: str,
     output: Path | None,
     library: Path | None,
-    strength: float,
+    smoothing: float,
     licence: str | None,
     joint_map: Path | None,
     force: bool,
@@ -160,7 +161,7 @@ def learn(
             n,
             s,
             name=name,
-            strength=strength,
+            smoothing=smoothing,
             neutral_path=neutral,
             styled_path=styled,
             licence=licence or _licence_beside(neutral, styled),
@@ -250,7 +251,9 @@ Examples:
     help="First frame of the range (0-based).",
 )
 @click.option(
-    "--end", type=click.IntRange(min=1), help="End of the range (exclusive; default: the last frame + 1)."
+    "--end",
+    type=click.IntRange(min=0),
+    help="Last frame of the range (0-based, inclusive, as in `videoloop find`; default: the last frame).",
 )
 @click.option(
     "--strength",
@@ -335,10 +338,11 @@ def embed(
     m = read_bvh(bvh)
     jm = _joint_map(joint_map)
     _biped(m, bvh, jm)
-    stop = m.n_frames if end is None else end
+    # --end is inclusive on the command line, as everywhere; the library takes start .. stop - 1
+    stop = m.n_frames if end is None else end + 1
     if not start < stop <= m.n_frames:
         raise click.BadParameter(
-            f"the range {start}..{stop} must lie in 0..{m.n_frames} with start < end",
+            f"the range {start}..{stop - 1} must lie in 0..{m.n_frames - 1} with start < end",
             param_hint="--start/--end",
         )
     methods = {getattr(p, "method", "keyframe") for p, _ in weighted}

@@ -96,8 +96,8 @@ class StylePreset:
         quaternion ``(x, y, z, w)``; the hips' is in the heading frame.
     timing_ratio : float
         Styled step duration over neutral step duration (> 1: slower).
-    strength : float
-        The mean-filter strength the maps were built with.
+    smoothing : float
+        The mean-filter amount the maps were built with (``strength`` in presets written before it was renamed).
     source : dict
         Provenance: the walks learned from, steps paired, licence.
     roles : dict of str to str
@@ -118,7 +118,7 @@ class StylePreset:
     channels: tuple
     reference: dict
     timing_ratio: float
-    strength: float = 0.0
+    smoothing: float = 0.0
     source: dict = field(default_factory=dict)
     roles: dict = field(default_factory=dict)
     frames: dict = field(default_factory=dict)
@@ -314,7 +314,7 @@ def learn(
     styled: Motion,
     *,
     name: str,
-    strength: float = 0.5,
+    smoothing: float = 0.5,
     neutral_path=None,
     styled_path=None,
     licence: str | None = None,
@@ -328,8 +328,8 @@ def learn(
         Walks on skeletons with the same joint names.
     name : str
         The characteristic ("elderly", "sad", ...).
-    strength : float
-        Mean-filter strength in [0, 1] for every channel's map (0: none,
+    smoothing : float
+        Mean-filter amount in [0, 1] for every channel's map (0: none,
         1: complete average, i.e. a constant shift). The default 0.5 is the
         value that best reproduces the styled take itself on the Bandai
         Namco walks (``evaluation/style_transfer.py``, column "self").
@@ -361,8 +361,8 @@ def learn(
     >>> round(p.timing_ratio, 3), p.source["pairs"]
     (1.111, 6)
     """
-    if not 0.0 <= strength <= 1.0:
-        raise ValueError(f"strength must be in [0, 1], got {strength!r}")
+    if not 0.0 <= smoothing <= 1.0:
+        raise ValueError(f"smoothing must be in [0, 1], got {smoothing!r}")
     body_n = find_body(neutral.skeleton, joint_map=joint_map)
     body_s = find_body(styled.skeleton, joint_map=joint_map)
     if neutral.skeleton.names[body_n.hips] != styled.skeleton.names[body_s.hips]:
@@ -392,12 +392,12 @@ def learn(
         cn = relative_channels(dn.rotations[kn, j], ref)
         cs = relative_channels(ds.rotations[ks, js], ref)
         for a, axis in enumerate(_AXES):
-            f = TransferFunction.from_pairs(cn[:, a], cs[:, a], strength=strength)
+            f = TransferFunction.from_pairs(cn[:, a], cs[:, a], smoothing=smoothing)
             channels.append(ChannelMap(jname, "rotation", axis, f))
     hips = neutral.skeleton.names[body_n.hips]
     for a, axis in enumerate(TRANSLATION_AXES):
         f = TransferFunction.from_pairs(
-            dn.displacement[kn, a], ds.displacement[ks, a] * ratio, strength=strength
+            dn.displacement[kn, a], ds.displacement[ks, a] * ratio, smoothing=smoothing
         )
         channels.append(ChannelMap(hips, "translation", axis, f))
     source = {
@@ -419,7 +419,7 @@ def learn(
         channels=tuple(channels),
         reference=reference,
         timing_ratio=ratio,
-        strength=float(strength),
+        smoothing=float(smoothing),
         source=source,
         roles={names[j]: roles_n[j] for j in dn.joints if j in roles_n and names[j] in reference},
         frames={names[j]: q for j, q in frames.items() if names[j] in reference},

@@ -67,7 +67,7 @@ def preset_to_dict(preset: StylePreset, *, digits: int = 4) -> dict:
             "neutral_step_frames": preset.source.get("neutral_step_frames"),
             "styled_step_frames": preset.source.get("styled_step_frames"),
         },
-        "strength": preset.strength,
+        "smoothing": preset.smoothing,
         "source": preset.source,
         "reference": {k: [_num(v, 8) for v in q] for k, q in preset.reference.items()},
         "roles": dict(preset.roles),
@@ -145,7 +145,8 @@ def preset_from_dict(d: dict) -> StylePreset:
         ratio = _need(timing, "ratio", float, "timing")
         if ratio <= 0:
             raise _Damaged(f"timing.ratio must be positive, got {ratio!r}")
-        strength = _need(d, "strength", float, "preset")
+        # "strength" in presets written before the learn option was renamed --smoothing
+        smoothing = _need(d, "smoothing" if "smoothing" in d else "strength", float, "preset")
         source = _need(d, "source", dict, "preset")
         reference = _quats(_need(d, "reference", dict, "preset"), "reference")
         roles, frames, measures = {}, {}, {}
@@ -176,7 +177,7 @@ def preset_from_dict(d: dict) -> StylePreset:
             channels=tuple(channels),
             reference=reference,
             timing_ratio=ratio,
-            strength=strength,
+            smoothing=smoothing,
             source=source,
             roles=roles,
             frames=frames,

@@ -3,7 +3,7 @@
 Key-frame pairs ``(neutral value, styled value)`` are sorted by the neutral
 value, repeated points are dropped (pairs with the same neutral value are
 averaged, so the result is a function), clusters are smoothed by a mean
-filter whose width the user sets (``strength`` 0: no filter, 1: complete
+filter whose width the user sets (``smoothing`` 0: no filter, 1: complete
 average), and the remaining points are joined by linear interpolation.
 Outside the learned range the function keeps the offset of its nearest end
 (slope 1), so values a neutral walk never took at a key pose are shifted,
@@ -41,7 +41,7 @@ class TransferFunction:
     ([0.7, 1.0, 1.2], [0.9, 1.0, 1.05])
     >>> f([0.7, 0.85, 1.1, 1.3]).round(3).tolist()
     [0.9, 0.95, 1.025, 1.15]
-    >>> g = TransferFunction.from_pairs([1.0, 1.0, 1.2, 0.7], [1.0, 1.0, 1.05, 0.9], strength=1.0)
+    >>> g = TransferFunction.from_pairs([1.0, 1.0, 1.2, 0.7], [1.0, 1.0, 1.05, 0.9], smoothing=1.0)
     >>> g.x.round(4).tolist(), g([0.0, 1.0]).round(4).tolist()  # complete average: a shift
     ([0.9667], [0.0167, 1.0167])
     """
@@ -64,7 +64,7 @@ class TransferFunction:
         object.__setattr__(self, "y", y)
 
     @classmethod
-    def from_pairs(cls, neutral, styled, *, strength: float = 0.0) -> TransferFunction:
+    def from_pairs(cls, neutral, styled, *, smoothing: float = 0.0) -> TransferFunction:
         """Build the function from key-frame pairs.
 
         Parameters
@@ -72,18 +72,18 @@ class TransferFunction:
         neutral, styled : (N,) array_like of float
             The channel's value at the same key poses in the neutral and the
             styled walk. Non-finite pairs are ignored.
-        strength : float
-            Mean-filter strength in [0, 1]: the window is
-            ``1 + round(strength * (M - 1))`` of the M distinct points
+        smoothing : float
+            Mean-filter amount in [0, 1]: the window is
+            ``1 + round(smoothing * (M - 1))`` of the M distinct points
             (0: none, 1: complete average).
 
         Raises
         ------
         ValueError
-            No finite pair, or ``strength`` outside [0, 1].
+            No finite pair, or ``smoothing`` outside [0, 1].
         """
-        if not 0.0 <= strength <= 1.0:
-            raise ValueError(f"strength must be in [0, 1], got {strength!r}")
+        if not 0.0 <= smoothing <= 1.0:
+            raise ValueError(f"smoothing must be in [0, 1], got {smoothing!r}")
         x = np.asarray(neutral, dtype=np.float64).reshape(-1)
         y = np.asarray(styled, dtype=np.float64).reshape(-1)
         if x.shape != y.shape:
@@ -96,7 +96,7 @@ class TransferFunction:
         ux, inv = np.unique(np.round(x, 9), return_inverse=True)
         uy = np.bincount(inv, weights=y) / np.bincount(inv)
         ux = np.bincount(inv, weights=x) / np.bincount(inv)
-        k = 1 + int(round(strength * (ux.size - 1)))
+        k = 1 + int(round(smoothing * (ux.size - 1)))
         if k > 1:
             kern = np.ones(k) / k
             ux = np.convolve(ux, kern, mode="valid")
