@@ -82,3 +82,42 @@ def test_readme_export_examples_run_as_printed(tmp_path, monkeypatch):
     assert proc.returncode == 0 and (tmp_path / "walk.blend").is_file(), (
         proc.stdout[-2000:] + proc.stderr[-2000:]
     )
+
+
+def help_examples(epilog: str) -> list[list[str]]:
+    """The example commands of a --help epilog (continuation lines joined, comments dropped)."""
+    text = epilog.replace("\\\n", " ")
+    out = []
+    for line in text.splitlines():
+        line = re.split(r"\s#\s", line, maxsplit=1)[0].strip()  # a comment, not '#202020'
+        if line.startswith("videoloop "):
+            out.append(shlex.split(line)[1:])
+    return out
+
+
+def test_splice_composite_sheet_help_examples_run_as_printed(tmp_path, monkeypatch):
+    from samples.synthetic import WalkerSpec, render_walker
+    from videoloop.cli.export import COMPOSITE_EPILOG, SPLICE_EPILOG
+    from videoloop.cli.sheet import SHEET_EPILOG
+
+    def run(args):
+        res = CliRunner().invoke(_videoloop, args, catch_exceptions=False)
+        assert res.exit_code == 0, (args, res.output)
+
+    monkeypatch.chdir(tmp_path)
+    shutil.copy(SAMPLES / "walker_green.mp4", "clip.mp4")
+    take2 = render_walker(WalkerSpec(n_frames=80, seed=7, figure_height_frac=0.5, start_x_frac=0.9))
+    frames = tmp_path / "frames"
+    frames.mkdir()
+    for k, f in enumerate(take2.frames):
+        cv2.imwrite(str(frames / f"{k:04d}.png"), cv2.cvtColor(np.asarray(f), cv2.COLOR_RGB2BGR))
+    run(["find", "clip.mp4", "-o", "walk.loop", "-q"])
+    run(["find", "frames/%04d.png", "--fps", "25", "-o", "walk2.loop", "-q"])
+    for name in ("walk1.loop", "run.loop"):
+        shutil.copytree("walk.loop", name)
+    for name in ("street.png", "studio.png", "field.png"):
+        cv2.imwrite(name, np.full((300, 400, 3), 120, np.uint8))
+    examples = help_examples(SPLICE_EPILOG) + help_examples(COMPOSITE_EPILOG) + help_examples(SHEET_EPILOG)
+    assert len(examples) >= 10
+    for args in examples:
+        run(args)

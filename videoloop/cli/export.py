@@ -301,7 +301,8 @@ def export(
 SPLICE_EPILOG = """\b
 Examples:
   videoloop splice walk1.loop walk2.loop -o walk12.loop
-  videoloop splice walk1.loop walk2.loop -o walk12.loop --max-fraction 0.7 --json
+  videoloop splice walk1.loop walk2.loop -o walk12.loop --max-fraction 0.7 --json --force
+  videoloop splice walk1.loop walk2.loop -o walk12.loop --max-seam 2 --force
 """
 
 
@@ -409,7 +410,7 @@ def splice(
 COMPOSITE_EPILOG = """\b
 Examples:
   videoloop composite --background street.png walk.loop --at 900,600 -o scene.mp4 --duration 6
-  videoloop composite --background street.png walk.loop --at 900,600 --travel auto \
+  videoloop composite --background street.png walk.loop --at 900,600 --travel auto \\
       --wrap -o crossing.mp4 --frames 300
   videoloop composite --background studio.png walk.loop --at 400,500 --travel 0 -o inplace.gif --cycles 2
   videoloop composite --background field.png \\

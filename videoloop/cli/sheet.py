@@ -7,7 +7,7 @@ from pathlib import Path
 
 import click
 
-from .options import InputPath, Progress, default_output, force_option, json_option, quiet_option
+from .options import Progress, default_output, force_option, json_option, quiet_option
 
 __all__ = ["sheet"]
 
@@ -34,8 +34,18 @@ class _SpanType(click.ParamType):
             self.fail(str(err), param, ctx)
 
 
+def _default_name(source: str) -> Path:
+    """``clip.mp4`` -> ``./clip.sheet.png``; ``frames/%04d.png`` -> ``./frames.sheet.png``."""
+    name = default_output(source, ".sheet.png")
+    if name.name == "clip.sheet.png" and ("%" in source or "*" in source):
+        folder = Path(source).parent.name
+        if folder:
+            return Path(folder + ".sheet.png")
+    return name
+
+
 @click.command(epilog=SHEET_EPILOG)
-@click.argument("source", type=InputPath())
+@click.argument("source", type=click.Path(path_type=str))
 @click.option("--every", type=_SpanType(), help="One cell every 0.5s (seconds) or every 12 (frames).")
 @click.option("--count", type=click.IntRange(min=1), help="N cells spread evenly instead (default 24).")
 @click.option("--start", type=_SpanType(), help="First time shown: 2s, 0:02 or a frame number.")
@@ -109,7 +119,7 @@ def sheet(
 
     if every is not None and count is not None:
         raise click.UsageError("give --every or --count, not both")
-    png = output or default_output(str(source), ".sheet.png")
+    png = output or _default_name(source)
     if png.suffix.lower() != ".png":
         raise click.BadParameter(
             f"{png}: the sheet is a .png (add --pdf for a PDF beside it)", param_hint="-o"
