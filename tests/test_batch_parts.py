@@ -216,6 +216,7 @@ def test_cli_usage_errors(tmp_path, capsys):
         (["batch", str(tmp_path / "nope")], 4),
         (["batch", str(tmp_path), "--find-option", "--gait=triped"], 2),
         (["batch", str(tmp_path), "--glob", "[ab"], 2),
+        (["batch", str(tmp_path), "--memory-limit", "lots"], 2),
         (["batch", "--status", str(tmp_path)], 4),
     ):
         with pytest.raises(SystemExit) as exit_:

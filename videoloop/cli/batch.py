@@ -271,6 +271,15 @@ def batch(
     from ..errors import InputUnreadable
 
     require_dask()
+    if memory_limit != "auto":
+        from dask.utils import parse_bytes
+
+        try:
+            parse_bytes(memory_limit)
+        except ValueError:
+            raise click.BadParameter(
+                f"{memory_limit!r} is not a size: use auto, 2GiB, 1500MB ...", param_hint="--memory-limit"
+            ) from None
     if not archive.is_dir():
         raise InputUnreadable(archive, "is not a folder; give the folder that holds the footage")
     find_cfg = find_config_from_options(find_options)
