@@ -155,3 +155,98 @@ def test_page_in_headless_chromium(editor, tmp_path):
             page.screenshot(path=str(tmp_path / "editor.png"))
         finally:
             browser.close()
+
+
+def test_procedural_settings_are_checked_and_match_modify(editor):
+    from videoloop.style.modify import ModifyConfig, PathConfig, blend_variants, modify, recipe_config
+
+    session, server = editor
+    base = server.url.split("/?")[0]
+    for bad in (
+        {"paths": 9},
+        {"paths": "long"},
+        {"timing": "fast"},
+        {"amount": -1},
+        {"postures": {"<x>": 1}},
+        {"postures": {"head_down": True}},
+        {"gain": 1},
+        [],
+    ):
+        status, _ = _call(base + "/api/preview", token=session.token, body={"weights": {}, "procedural": bad})
+        assert status == 400, bad
+    walk = session.motion
+    assert np.array_equal(
+        session.styled({}, {"paths": 1.0, "timing": "accel", "amount": 0}).values, walk.values
+    )
+    for name in ("tired", "afraid", "angry", "relaxed"):  # very short paths (exact), the rest precomputed
+        r = json.loads(_call(base + "/api/state", token=session.token)[1])["procedural"]["recipes"]
+        r = next(x for x in r if x["name"] == name)
+        got = session.styled({}, {k: r[k] for k in ("paths", "timing", "amount", "postures")})
+        assert np.abs(got.values - modify(walk, config=recipe_config(name)).values).max() < 1e-9, name
+    # between the precomputed versions: the paper's run-time interpolation
+    got = session.styled({}, {"paths": 0.8, "timing": "constant", "amount": 0.5})
+    want = blend_variants(session.variants(), paths=-0.4, timing=-0.5)
+    assert np.abs(got.values - want.values).max() < 1e-9
+    exact = modify(walk, config=ModifyConfig(paths=PathConfig(gain=0.8)))
+    assert np.abs(got.values - exact.values).max() > 1e-3  # (it is an interpolation, not the exact gain)
+    # presets go after the paths and timing, the posture last
+    both = session.styled({"droop": 1.0}, {"paths": 1.5, "postures": {"head_down": 1.0}})
+    assert np.abs(both.values - session.styled({"droop": 1.0}).values[: both.n_frames]).max() > 1.0
+
+
+@pytest.mark.skipif(
+    not shutil.which(CHROMIUM) and not __import__("os").path.exists(CHROMIUM), reason="no chromium"
+)
+def test_procedural_sliders_in_headless_chromium(editor, tmp_path):
+    from videoloop.style.modify import ModifyConfig, PathConfig, modify, recipe_config
+
+    sync_api = pytest.importorskip("playwright.sync_api")
+    session, server = editor
+    walk = session.motion
+    hold = "f => { const e = document.getElementById('frame'); e.value = f; e.dispatchEvent(new Event('input')); }"
+    picture = "document.getElementById('view').toDataURL()"
+    version = "+document.getElementById('view').dataset.version"
+    with sync_api.sync_playwright() as pw:
+        browser = pw.chromium.launch(executable_path=CHROMIUM, headless=True, args=FLAGS)
+        try:
+            page = browser.new_page(viewport={"width": 1150, "height": 900})
+            page.goto(server.url)
+            _wait(page, f"{version} >= 1")
+            assert page.locator("input[data-posture]").count() == 8
+            assert page.locator("#recipe option").count() == 12  # custom + the 11 recipes
+            page.click("#play")
+            page.evaluate(hold, 20)
+            before = page.evaluate(picture)
+            v = page.evaluate(version)
+            page.locator("#paths").fill("1.5")
+            _wait(page, f"{version} > {v}")
+            page.evaluate(hold, 20)
+            longer = page.evaluate(picture)
+            assert longer != before  # the pose drawn changed
+            page.click("#write")
+            _wait(page, "document.getElementById('status').dataset.writes === '1'")
+            want = modify(walk, config=ModifyConfig(paths=PathConfig(gain=1.5)))
+            got = read_bvh(session.output)
+            assert got.n_frames == want.n_frames
+            assert np.abs(got.values - want.values).max() < 1e-6
+            assert np.abs(got.values - walk.values).max() > 0.5
+            v = page.evaluate(version)
+            page.select_option("#recipe", "sad")
+            _wait(page, f"{version} > {v}")
+            assert page.locator("#paths").input_value() == "0.5"
+            assert page.locator("input[data-posture='head_down']").input_value() == "1"
+            assert "head down" in page.locator("#recipe-note").inner_text()
+            page.evaluate(hold, 20)
+            assert page.evaluate(picture) not in (before, longer)
+            page.click("#write")
+            _wait(page, "document.getElementById('status').dataset.writes === '2'")
+            got = read_bvh(session.output)
+            want = modify(walk, config=recipe_config("sad"))
+            assert np.abs(got.values - want.values).max() < 1e-6
+            page.screenshot(path=str(tmp_path / "editor_procedural.png"))
+            import os
+
+            if os.environ.get("VIDEOLOOP_SCREENSHOT"):
+                shutil.copy(tmp_path / "editor_procedural.png", os.environ["VIDEOLOOP_SCREENSHOT"])
+        finally:
+            browser.close()

@@ -50,6 +50,7 @@ from .recipes import (
     blend_variants,
     interpolate,
     modify,
+    posture_last,
     precompute_variants,
     recipe_config,
 )
@@ -105,4 +106,5 @@ __all__ = [
     "Variants",
     "precompute_variants",
     "blend_variants",
+    "posture_last",
 ]

@@ -42,6 +42,7 @@ __all__ = [
     "Variants",
     "precompute_variants",
     "blend_variants",
+    "posture_last",
 ]
 
 #: Band gains of the paper's path modifications A, B, C.
@@ -393,3 +394,48 @@ def blend_variants(
             changes.append((p, float(s)))
         out = _posture_last(out, changes, fade=fade, body=body, feet=feet)
     return out.replace(name=variants.original.name)
+
+
+def posture_last(
+    motion: Motion,
+    postures,
+    *,
+    original: Motion,
+    neutral: Motion | None = None,
+    fade: FadeConfig | None = _FADE,
+    feet: bool = True,
+    body: BodyMap | None = None,
+) -> Motion:
+    """The posture step on its own: ``postures`` added to ``motion``, last, as :func:`modify` does.
+
+    For a caller that changes the walk in between (the style editor embeds
+    its presets after the paths and timing and before the posture).
+
+    Parameters
+    ----------
+    motion : Motion
+        The walk so far (paths, feet and timing changed).
+    postures : sequence of (str or PostureChange, float)
+        As :attr:`ModifyConfig.postures`.
+    original : Motion
+        The unmodified walk; presets are built on its mean key pose.
+    neutral : Motion, optional
+        Pose the presets are built on instead.
+    fade : FadeConfig or None
+    feet : bool
+        Keep planted feet where they were in ``motion`` when the posture moves the legs.
+
+    Returns
+    -------
+    Motion
+    """
+    if not postures:
+        return motion
+    body = body or find_body(original.skeleton)
+    changes = []
+    for p, s in postures:
+        if isinstance(p, str):
+            neutral = neutral if neutral is not None else mean_key_pose(original, body=body)
+            p = posture_preset(p, neutral, body=body)
+        changes.append((p, float(s)))
+    return _posture_last(motion, changes, fade=fade, body=body, feet=feet)

@@ -9,6 +9,19 @@ skeleton are embedded first, then proportional presets are blended); the
 page redraws it. Every API call needs the session's token (in the page
 address the command prints); requests for another host name are refused.
 
+The page also has the procedural modifications of Lehtonen & Takala
+(:mod:`videoloop.style.modify`): a motion-path gain, a timing change, one
+scale per posture preset and a recipe chooser that sets them
+(:class:`Procedural`). They are combined with the presets in the paper's
+order: paths (feet repaired), timing, then the presets, then the posture
+last. The paths and timing come from the paper's run-time scheme: the short
+(gain 0.5) and long (1.5) versions and their timing variants are made once
+(:func:`~videoloop.style.modify.precompute_variants`) and interpolated as a
+slider moves (:func:`~videoloop.style.modify.blend_variants`); a gain below
+0.5 or a timing amount above 1 is outside them and computed exactly
+(:func:`~videoloop.style.modify.modify`). At the precomputed points (every
+recipe) both give the same walk.
+
 The BVH is written atomically to the path given when the editor started:
 an existing file is replaced only with ``force`` or when this session wrote
 it; the page reports the write only once the file is in place.
@@ -16,6 +29,7 @@ it; the page reports the write only once the file is in place.
 
 from __future__ import annotations
 
+import dataclasses
 import hmac
 import json
 import secrets
@@ -32,15 +46,144 @@ from ...errors import OutputRefused
 from ...mocap.body import find_body
 from ...mocap.bvh import write_bvh
 from ...mocap.motion import Motion, forward_kinematics
+from ..modify import (
+    POSTURE_PRESETS,
+    RECIPES,
+    TIMING_MODES,
+    ModifyConfig,
+    PathConfig,
+    TimingConfig,
+    blend_variants,
+    mean_key_pose,
+    modify,
+    posture_last,
+    precompute_variants,
+)
 from ..preset import list_presets, load_preset
 from .apply import EmbedConfig, embed_proportional
 from .editor_page import PAGE
 from .measure import walk_steps
 from .variables import walk_frame
 
-__all__ = ["EditorSession", "side_view", "serve_editor", "EditorServer"]
+__all__ = ["EditorSession", "Procedural", "procedural_choices", "side_view", "serve_editor", "EditorServer"]
 
 _MAX_BODY = 64 * 1024
+
+
+@dataclass(frozen=True)
+class Procedural:
+    """The editor's procedural modifications (Lehtonen & Takala), as plain values.
+
+    Parameters
+    ----------
+    gain : float
+        Motion-path band gain (1: paths unchanged), in :attr:`GAIN_RANGE`.
+    timing : str
+        ``'none'``, ``'constant'`` or ``'accel'``.
+    amount : float
+        Strength of the timing change, in :attr:`AMOUNT_RANGE`.
+    postures : tuple of (str, float)
+        Posture presets and their scales (in :attr:`SCALE_RANGE`), non-zero
+        only, in the order of :data:`~videoloop.style.modify.POSTURE_PRESETS`
+        (the order the recipes apply them in).
+    """
+
+    gain: float = 1.0
+    timing: str = "none"
+    amount: float = 1.0
+    postures: tuple = ()
+
+    #: The slider ranges (the page reads them from ``/api/state``).
+    GAIN_RANGE = (0.25, 1.5)
+    AMOUNT_RANGE = (0.0, 2.0)
+    SCALE_RANGE = (-1.0, 2.0)
+    #: Band gains of the precomputed short and long versions (interpolated between).
+    SHORT_GAIN, LONG_GAIN = 0.5, 1.5
+
+    @classmethod
+    def from_request(cls, d) -> Procedural:
+        """From the page's ``procedural`` object (``{}`` or None: nothing changed).
+
+        Raises
+        ------
+        ValueError
+            A value of the wrong type or outside its range, an unknown name.
+        """
+        if d is None:
+            return cls()
+        if not isinstance(d, dict):
+            raise ValueError("procedural must be an object")
+        unknown = set(d) - {"paths", "timing", "amount", "postures"}
+        if unknown:
+            raise ValueError(f"unknown procedural settings: {', '.join(sorted(map(str, unknown)))}")
+
+        def number(v, lo, hi, what):
+            if (
+                isinstance(v, bool)
+                or not isinstance(v, (int, float))
+                or not np.isfinite(v)
+                or not lo <= v <= hi
+            ):
+                raise ValueError(f"{what} must be a number in {lo:g}..{hi:g}")
+            return round(float(v), 4)
+
+        gain = number(d.get("paths", 1.0), *cls.GAIN_RANGE, "paths")
+        timing = d.get("timing", "none")
+        if timing not in TIMING_MODES:
+            raise ValueError(f"timing must be one of {', '.join(TIMING_MODES)}")
+        amount = number(d.get("amount", 1.0), *cls.AMOUNT_RANGE, "the timing amount")
+        postures = d.get("postures", {})
+        if not isinstance(postures, dict):
+            raise ValueError("postures must be an object of posture preset name to scale")
+        for name in postures:
+            if name not in POSTURE_PRESETS:
+                raise ValueError(f"no posture preset named {name!r}")
+        scales = {n: number(v, *cls.SCALE_RANGE, f"the scale of {n!r}") for n, v in postures.items()}
+        ordered = tuple((n, scales[n]) for n in POSTURE_PRESETS if scales.get(n, 0.0) != 0.0)
+        if timing == "none" or amount == 0.0:
+            timing, amount = "none", 1.0
+        return cls(gain, timing, amount, ordered)
+
+    def config(self) -> ModifyConfig:
+        """The same settings as :func:`~videoloop.style.modify.modify`'s configuration."""
+        return ModifyConfig(
+            paths=PathConfig(gain=self.gain),
+            timing=TimingConfig(mode=self.timing, amount=self.amount),
+            postures=self.postures,
+        )
+
+    def blendable(self) -> bool:
+        """Whether the paths and timing lie within the precomputed versions."""
+        return self.SHORT_GAIN <= self.gain <= self.LONG_GAIN and (
+            self.timing == "none" or self.amount <= 1.0
+        )
+
+
+def procedural_choices() -> dict:
+    """What the page offers: ranges, posture presets, and the recipes as slider settings."""
+    recipes = []
+    for name, r in RECIPES.items():
+        t = r.timing
+        recipes.append(
+            {
+                "name": name,
+                "letters": r.letters,
+                "describe": r.describe(),
+                "paths": r.paths_gain,
+                "timing": t.mode,
+                "amount": t.amount,
+                "postures": dict(r.postures),
+            }
+        )
+    return {
+        "paths": list(Procedural.GAIN_RANGE),
+        "precomputed": [Procedural.SHORT_GAIN, 1.0, Procedural.LONG_GAIN],
+        "amount": list(Procedural.AMOUNT_RANGE),
+        "scale": list(Procedural.SCALE_RANGE),
+        "timing": list(TIMING_MODES),
+        "postures": [{"name": n, "what": w} for n, w in POSTURE_PRESETS.items()],
+        "recipes": recipes,
+    }
 
 
 def side_view(motion: Motion, *, body=None) -> dict:
@@ -92,6 +235,9 @@ class EditorSession:
     _cache: OrderedDict = field(default_factory=OrderedDict, repr=False)
     _lock: threading.Lock = field(default_factory=threading.Lock, repr=False)
     _written: bool = False
+    _variants: object = field(default=None, repr=False)
+    _neutral: object = field(default=None, repr=False)
+    _variants_lock: threading.Lock = field(default_factory=threading.Lock, repr=False)
 
     def __post_init__(self):
         self.output = Path(self.output)
@@ -135,36 +281,76 @@ class EditorSession:
                 out.append((name, round(float(w), 4)))
         return tuple(out)
 
-    def styled(self, weights) -> Motion:
-        """The walk with the presets at these weights (``{name: weight}``); cached.
+    def variants(self):
+        """The walk's short- and long-path versions and their timings, made once (thread-safe)."""
+        with self._variants_lock:
+            if self._variants is None:
+                self._variants = precompute_variants(
+                    self.motion,
+                    short_gain=Procedural.SHORT_GAIN,
+                    long_gain=Procedural.LONG_GAIN,
+                    body=self.body,
+                )
+            return self._variants
+
+    def _paths_and_timing(self, proc: Procedural) -> Motion:
+        """The walk with ``proc``'s paths (feet repaired) and timing: interpolated, or exact outside."""
+        if proc.gain == 1.0 and proc.timing == "none":
+            return self.motion
+        if proc.blendable():
+            g = proc.gain
+            paths = (g - 1.0) / (1.0 - Procedural.SHORT_GAIN if g < 1.0 else Procedural.LONG_GAIN - 1.0)
+            timing = {"none": 0.0, "constant": -proc.amount, "accel": proc.amount}[proc.timing]
+            return blend_variants(self.variants(), paths=paths, timing=timing, body=self.body)
+        cfg = dataclasses.replace(proc.config(), postures=())
+        return modify(self.motion, config=cfg, body=self.body)
+
+    def styled(self, weights, procedural=None) -> Motion:
+        """The walk with the presets at these weights (``{name: weight}``) and the procedural changes; cached.
+
+        Order: paths (feet repaired) and timing, then keyframe presets, then
+        proportional presets, then the posture presets last.
+
+        Parameters
+        ----------
+        weights : dict of str to float
+        procedural : Procedural or dict or None
+            As :meth:`Procedural.from_request` reads it.
 
         Raises
         ------
         ValueError
-            Unknown preset or bad weight.
+            Unknown preset or bad weight or procedural setting.
         """
-        key = self._weights(weights)
+        proc = procedural if isinstance(procedural, Procedural) else Procedural.from_request(procedural)
+        key = (self._weights(weights), proc)
         with self._lock:
             if key in self._cache:
                 self._cache.move_to_end(key)
                 return self._cache[key]
-        m = self.motion
-        kinds = {n: getattr(self.presets[n], "method", "keyframe") for n, _ in key}
-        keyframe = [(self.presets[n], w) for n, w in key if kinds[n] != "proportional"]
-        prop = [(self.presets[n], w) for n, w in key if kinds[n] == "proportional"]
+        m = self._paths_and_timing(proc)
+        kinds = {n: getattr(self.presets[n], "method", "keyframe") for n, _ in key[0]}
+        keyframe = [(self.presets[n], w) for n, w in key[0] if kinds[n] != "proportional"]
+        prop = [(self.presets[n], w) for n, w in key[0] if kinds[n] == "proportional"]
         if keyframe:
             from ..characteristics import embed
 
             m = embed(m, keyframe, 0, m.n_frames)
         if prop:
             m = embed_proportional(m, prop, config=EmbedConfig(), body=self.body)
+        if proc.postures:
+            with self._variants_lock:
+                if self._neutral is None:
+                    self._neutral = mean_key_pose(self.motion, body=self.body)
+            m = posture_last(m, proc.postures, original=self.motion, neutral=self._neutral, body=self.body)
+            m = m.replace(name=self.motion.name)
         with self._lock:
             self._cache[key] = m
             while len(self._cache) > 16:
                 self._cache.popitem(last=False)
         return m
 
-    def write(self, weights) -> Path:
+    def write(self, weights, procedural=None) -> Path:
         """Write the styled walk to the output BVH (atomically).
 
         Raises
@@ -172,7 +358,7 @@ class EditorSession:
         OutputRefused
             The file exists, was not written by this session, and ``force`` is off.
         """
-        m = self.styled(weights)
+        m = self.styled(weights, procedural)
         with self._lock:
             write_bvh(m, self.output, force=self.force or self._written)
             self._written = True
@@ -237,6 +423,7 @@ class _Handler(BaseHTTPRequestHandler):
                 {
                     "walk": {"name": s.motion.name, "frames": s.motion.n_frames, "fps": s.motion.fps},
                     "presets": s.entries,
+                    "procedural": procedural_choices(),
                     "output": str(s.output),
                 },
             )
@@ -256,14 +443,17 @@ class _Handler(BaseHTTPRequestHandler):
         try:
             req = json.loads(self.rfile.read(n) or b"{}")
             weights = req.get("weights", {}) if isinstance(req, dict) else None
+            proc = req.get("procedural") if isinstance(req, dict) else None
             s = self.server.session
             if self.path == "/api/preview":
-                m = s.styled(weights)
+                m = s.styled(weights, proc)
                 view = side_view(m, body=s.body)
                 return self._json(HTTPStatus.OK, dict(view, n_frames=m.n_frames))
             if self.path == "/api/write":
-                path = s.write(weights)
-                return self._json(HTTPStatus.OK, {"path": str(path), "frames": s.styled(weights).n_frames})
+                path = s.write(weights, proc)
+                return self._json(
+                    HTTPStatus.OK, {"path": str(path), "frames": s.styled(weights, proc).n_frames}
+                )
         except OutputRefused as err:
             return self._json(HTTPStatus.CONFLICT, {"error": str(err)})
         except (ValueError, TypeError, AttributeError, json.JSONDecodeError) as err:

@@ -14,6 +14,8 @@ PAGE = r"""<!doctype html>
  #side { width: 330px; padding: 14px; overflow-y: auto; background: #f4f4f2; border-right: 1px solid #ccc; }
  #main { flex: 1; display: flex; flex-direction: column; align-items: center; padding: 10px; }
  h1 { font-size: 17px; margin: 0 0 6px 0; }
+ h2 { font-size: 15px; margin: 18px 0 4px 0; border-top: 1px solid #ccc; padding-top: 10px; }
+ select { font-size: 14px; }
  .preset { margin: 10px 0; }
  .preset label { display: flex; justify-content: space-between; }
  .preset input[type=range] { width: 100%; }
@@ -33,6 +35,18 @@ PAGE = r"""<!doctype html>
  <div id="presets"></div>
  <div class="preset"><label><span>strength</span><span id="strength-value">1.00</span></label>
   <input type="range" id="strength" min="0" max="2" step="0.01" value="1"></div>
+ <h2>Procedural (Lehtonen &amp; Takala)</h2>
+ <div class="note">Applied in the paper's order: paths (feet repaired), timing, the presets above, posture last.</div>
+ <div class="preset"><label for="recipe">recipe</label>
+  <select id="recipe"><option value="">custom</option></select>
+  <div class="note" id="recipe-note"></div></div>
+ <div class="preset"><label><span>motion paths (short .. long)</span><span id="paths-value">1.00</span></label>
+  <input type="range" id="paths" min="0.25" max="1.5" step="0.05" value="1"></div>
+ <div class="preset"><label for="timing"><span>timing</span>
+  <select id="timing"></select></label>
+  <label><span>amount</span><span id="amount-value">1.00</span></label>
+  <input type="range" id="amount" min="0" max="2" step="0.05" value="1"></div>
+ <div id="postures"></div>
  <button id="write">Write BVH</button>
  <div class="note" id="output"></div>
  <div id="status"></div>
@@ -65,13 +79,22 @@ function request() {
   for (const k in weights) { if (weights[k] !== 0) w[k] = weights[k] * s; }
   return w;
 }
+const postures = {};
+function procedural() {
+  const p = {paths: parseFloat(document.getElementById("paths").value),
+             timing: document.getElementById("timing").value,
+             amount: parseFloat(document.getElementById("amount").value), postures: {}};
+  for (const k in postures) { if (postures[k] !== 0) p.postures[k] = postures[k]; }
+  return p;
+}
+function body() { return {weights: request(), procedural: procedural()}; }
 function preview() {
   if (pending) clearTimeout(pending);
   pending = setTimeout(() => {
     pending = null;
-    const sent = JSON.stringify(request());
-    api("/api/preview", {weights: JSON.parse(sent)}).then(v => {
-      if (JSON.stringify(request()) !== sent) return;  // a newer request is on its way
+    const sent = JSON.stringify(body());
+    api("/api/preview", JSON.parse(sent)).then(v => {
+      if (JSON.stringify(body()) !== sent) return;  // a newer request is on its way
       view = v; if (!base) base = v;
       const f = document.getElementById("frame"); f.max = v.n_frames - 1;
       frame = Math.min(frame, v.n_frames - 1);
@@ -121,6 +144,51 @@ function addSlider(p) {
   }
   document.getElementById("presets").append(div);
 }
+let choices = null;
+function setPaths(v) { const e = document.getElementById("paths"); e.value = v;
+  document.getElementById("paths-value").textContent = (+e.value).toFixed(2); }
+function setAmount(v) { const e = document.getElementById("amount"); e.value = v;
+  document.getElementById("amount-value").textContent = (+e.value).toFixed(2); }
+function setPosture(name, v) {
+  const e = document.querySelector(`input[data-posture="${name}"]`); e.value = v; postures[name] = +e.value;
+  e.parentElement.querySelector(".value").textContent = (+e.value).toFixed(2);
+}
+function custom() { document.getElementById("recipe").value = ""; document.getElementById("recipe-note").textContent = ""; }
+function addProcedural(c) {
+  choices = c;
+  const paths = document.getElementById("paths");
+  Object.assign(paths, {min: String(c.paths[0]), max: String(c.paths[1])});
+  const amount = document.getElementById("amount");
+  Object.assign(amount, {min: String(c.amount[0]), max: String(c.amount[1])});
+  const timing = document.getElementById("timing");
+  for (const t of c.timing) { const o = document.createElement("option"); o.value = t; o.textContent = t; timing.append(o); }
+  const recipe = document.getElementById("recipe");
+  for (const r of c.recipes) {
+    const o = document.createElement("option"); o.value = r.name; o.textContent = `${r.name} (${r.letters})`; recipe.append(o);
+  }
+  for (const p of c.postures) {
+    const div = document.createElement("div"); div.className = "preset";
+    const label = document.createElement("label"), name = document.createElement("span"), val = document.createElement("span");
+    name.textContent = p.name.replace(/_/g, " "); name.title = p.what; val.className = "value"; val.textContent = "0.00";
+    label.append(name, val);
+    const input = document.createElement("input");
+    Object.assign(input, {type: "range", min: String(c.scale[0]), max: String(c.scale[1]), step: "0.05", value: "0"});
+    input.dataset.posture = p.name; postures[p.name] = 0;
+    input.addEventListener("input", () => { setPosture(p.name, input.value); custom(); preview(); });
+    div.append(label, input); document.getElementById("postures").append(div);
+  }
+  paths.addEventListener("input", () => { setPaths(paths.value); custom(); preview(); });
+  amount.addEventListener("input", () => { setAmount(amount.value); custom(); preview(); });
+  timing.addEventListener("change", () => { custom(); preview(); });
+  recipe.addEventListener("change", () => {
+    const r = c.recipes.find(x => x.name === recipe.value);
+    if (!r) return;
+    setPaths(r.paths); timing.value = r.timing; setAmount(r.amount);
+    for (const p of c.postures) setPosture(p.name, r.postures[p.name] || 0);
+    document.getElementById("recipe-note").textContent = r.describe;
+    preview();
+  });
+}
 document.getElementById("strength").addEventListener("input", e => {
   document.getElementById("strength-value").textContent = (+e.target.value).toFixed(2); preview();
 });
@@ -130,15 +198,16 @@ document.getElementById("play").addEventListener("click", e => {
 document.getElementById("frame").addEventListener("input", e => { frame = parseInt(e.target.value, 10); draw(); });
 document.getElementById("write").addEventListener("click", () => {
   say("writing ...");
-  api("/api/write", {weights: request()})
+  api("/api/write", body())
     .then(r => { say(`wrote ${r.path} (${r.frames} frames)`); statusEl.dataset.writes = String(++writes); })
     .catch(e => say(e.message, true));
 });
 api("/api/state").then(st => {
   document.getElementById("walk").textContent = `${st.walk.name}: ${st.walk.frames} frames at ${st.walk.fps} fps`;
   document.getElementById("output").textContent = `writes ${st.output}`;
-  if (!st.presets.length) say("no presets in the library: learn some with `videoloop style learn`", true);
+  if (!st.presets.length) say("no presets in the library (learn some with `videoloop style learn`); the procedural controls work without", true);
   st.presets.forEach(addSlider);
+  addProcedural(st.procedural);
   preview(); requestAnimationFrame(tick);
 }).catch(e => say(e.message, true));
 </script>
