@@ -98,10 +98,11 @@ def test_a_clone_reexports_an_entry_of_the_shipped_library(clone, tmp_path, monk
     assert (tmp_path / "again" / "plate.png").stat().st_size > 10_000
 
 
-def test_export_reads_an_entry_folder_of_a_clone_directly(clone, tmp_path, monkeypatch):
-    """The entry's own report.json names its clip from beside the entry folder."""
+@pytest.mark.parametrize("entry_id", LOOPS)
+def test_export_reads_an_entry_folder_of_a_clone_directly(clone, tmp_path, monkeypatch, entry_id):
+    """The entry's own report.json names its clip (and a clean plate) from beside the entry folder."""
     monkeypatch.chdir(tmp_path)
-    entry = clone / "library" / "entries" / "walker-on-a-green-screen"
+    entry = clone / "library" / "entries" / entry_id
     source = json.loads((entry / "report.json").read_text())["source"]
     assert not Path(source["path"]).is_absolute()  # never the path of the machine that built it
     assert _inside(entry.parent / source["relative_path"], clone / "samples")

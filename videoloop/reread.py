@@ -15,6 +15,7 @@ import concurrent.futures
 import dataclasses
 import os
 from collections.abc import Iterator
+from pathlib import Path
 
 import numpy as np
 
@@ -213,7 +214,11 @@ def refit_matte(report, path):
         raise InputUnreadable(report.path, "the report does not list the matte's pilot frames")
     plate = None
     if params.get("background_path"):
-        plate = load_plate(params["background_path"])
+        # a relative plate path (a library entry's) is seen from beside the loop folder, as the clip's is
+        plate_path = Path(params["background_path"])
+        if not plate_path.is_absolute():
+            plate_path = report.folder.parent / plate_path
+        plate = load_plate(plate_path)
     try:
         if isinstance(m.get("key"), list):
             m["key"] = tuple(m["key"])
