@@ -485,7 +485,8 @@ class _Run:
 def _start_message(info) -> str:
     where = "a local Dask cluster" if info.local else f"the Dask cluster at {info.scheduler}"
     mem = f", {info.memory_limit / 1024**3:.1f} GiB each" if info.memory_limit else ""
-    text = f"running on {where}: {info.workers} workers, {info.threads} threads{mem}"
+    plural = "s" if info.workers != 1 else ""
+    text = f"running on {where}: {info.workers} worker{plural}, {info.threads} threads{mem}"
     if info.dashboard:
         text += f"; dashboard {info.dashboard}"
     return text

@@ -128,6 +128,8 @@ class BatchProgress:
             return
         if event.kind in ("start", "gallery"):
             self._line(f"videoloop batch: {event.message}")
+            if self.tty and event.kind == "start":
+                self._bar(event.counts)
         elif event.kind == "clip":
             rec = event.record
             if not self.tty or rec["status"] in ("failed", "error"):
@@ -315,6 +317,10 @@ def batch(
 
 def _report(result, *, as_json: bool, quiet: bool) -> None:
     c = result.counts
+    if c.total == 0:
+        click.echo(
+            "videoloop batch: warning: no clip found (videos, image folders, BVH) that --glob keeps", err=True
+        )
     if as_json:
         out = {
             "counts": c.as_dict(),
