@@ -269,7 +269,7 @@ def test_real_newtons_cradle_hints_at_matte_none(tmp_path):
     assert code == 0, err
     report = json.loads((tmp_path / "c.loop" / "report.json").read_text())
     assert report["matte"]["method"] == "none" and "no matte is plausible" in report["matte"]["picked"]
-    assert {c["method"] for c in report["matte"]["candidates"]} >= {"difference", "mog2", "knn", "none"}
+    assert {c["method"] for c in report["matte"]["candidates"]} >= {"difference", "mog2", "none"}
     assert report["loop"]["length"] == 36
     # as told: the whole frame is the subject and the GIF is its own 36-frame cycle
     code, out, err = run(["find", str(gif), "--matte", "none", "-o", "c.loop", "--force"], tmp_path)

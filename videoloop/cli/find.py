@@ -144,7 +144,7 @@ def _export_hook(text: str):
     default=MatteConfig.method,
     show_default=True,
     help="How to cut the subject out: chroma key, difference against a background, a plain dark or "
-    "light backdrop, OpenCV's mog2/knn background subtractors, or none; auto scores the candidates "
+    "light backdrop, OpenCV's MOG2 background subtractor, or none; auto scores the candidates "
     "on pilot frames (report.json matte.candidates).",
 )
 @click.option(

@@ -16,7 +16,7 @@ __all__ = [
     "CORRECTIONS",
 ]
 
-METHODS = ("auto", "chroma", "difference", "backdrop", "mog2", "knn", "none")
+METHODS = ("auto", "chroma", "difference", "backdrop", "mog2", "none")
 #: Per-frame corrections of the background methods: on, off, or on when the pilots show the need.
 CORRECTIONS = ("auto", "on", "off")
 KEY_NAMES = ("auto", "green", "blue")
@@ -33,7 +33,6 @@ DEFAULT_TOLERANCES = {
     "difference": (3.0, 7.0),
     "backdrop": (3.0, 7.0),
     "mog2": (0.25, 0.75),
-    "knn": (0.25, 0.75),
 }
 
 
@@ -105,14 +104,15 @@ class MatteConfig:
 
     Parameters
     ----------
-    method : {'auto', 'chroma', 'difference', 'backdrop', 'mog2', 'knn', 'none'}
+    method : {'auto', 'chroma', 'difference', 'backdrop', 'mog2', 'none'}
         ``'chroma'`` keys out a coloured screen; ``'difference'`` compares
         each frame with a background (a clean plate, or the temporal median
         of the samples); ``'backdrop'`` keys a plain dark or light
         unsaturated backdrop (works when the subject never leaves its
-        spot); ``'mog2'`` / ``'knn'`` are OpenCV's background subtractors,
-        learnt on the samples (two passes) and then applied without
-        learning; ``'none'`` makes every pixel subject. ``'auto'`` picks
+        spot); ``'mog2'`` is OpenCV's MOG2 background subtractor, learnt on
+        the samples (two passes) and then applied without learning (KNN is
+        left out: its apply changes its model even without learning, so a
+        frame would not matte the same twice); ``'none'`` makes every pixel subject. ``'auto'`` picks
         chroma when the frame borders are a uniform saturated colour
         (matching `key` when one is given), difference whenever a
         `background` plate is given, and otherwise scores each candidate

@@ -35,7 +35,7 @@ JITTER_PX = 0.5
 EXPOSURE_SPREAD = 0.04
 #: Auto keeps the difference matte unless another candidate scores this much higher.
 AUTO_PREFER_DIFFERENCE = 0.1
-_SUBTRACTORS = ("mog2", "knn")
+_SUBTRACTORS = ("mog2",)
 
 
 class MatteModel:
@@ -735,10 +735,7 @@ def _fit_backdrop(samples, config, picked, est) -> MatteModel:
 
 def _fit_subtractor(samples, config, picked, kind) -> MatteModel:
     history = max(50, 2 * len(samples))
-    if kind == "mog2":
-        sub = cv2.createBackgroundSubtractorMOG2(history=history, varThreshold=16, detectShadows=True)
-    else:
-        sub = cv2.createBackgroundSubtractorKNN(history=history, dist2Threshold=400.0, detectShadows=True)
+    sub = cv2.createBackgroundSubtractorMOG2(history=history, varThreshold=16, detectShadows=True)
     bgr = [cv2.cvtColor(x, cv2.COLOR_RGB2BGR) for x in samples]
     for _ in range(2):  # learn, then learn again with the model settled
         for x in bgr:
