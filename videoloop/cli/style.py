@@ -486,6 +486,27 @@ def blender_addon(output: Path, force: bool) -> None:
     click.echo(f"wrote {output}")
 
 
+def _procedural_json() -> dict:
+    """``style list --json``'s recipes and posture presets (built into the library)."""
+    from ..style.modify import MODIFICATIONS, POSTURE_PRESETS, RECIPES
+
+    recipes = [
+        {
+            "name": name,
+            "letters": r.letters,
+            "modifications": [
+                {"letter": c, "kind": MODIFICATIONS[c][0], "what": MODIFICATIONS[c][1]} for c in r.letters
+            ],
+            "describe": r.describe(),
+            "paths_gain": r.paths_gain,
+            "timing": {"mode": r.timing.mode, "amount": r.timing.amount},
+            "postures": [{"name": n, "scale": s} for n, s in r.postures],
+        }
+        for name, r in RECIPES.items()
+    ]
+    return {"recipes": recipes, "postures": [{"name": n, "what": w} for n, w in POSTURE_PRESETS.items()]}
+
+
 @style.command(
     name="list",
     epilog="""\b
@@ -502,23 +523,21 @@ def list_(library: Path | None, as_json: bool) -> None:
 
     items = list_presets(library)
     if as_json:
-        click.echo(
-            json.dumps(
-                [
-                    {
-                        "name": i.name,
-                        "path": str(i.path),
-                        "timing_ratio": i.timing_ratio,
-                        "channels": i.channels,
-                        "learned_from": i.learned_from,
-                        "licence": i.licence,
-                        "error": i.error,
-                    }
-                    for i in items
-                ],
-                indent=1,
-            )
-        )
+        presets = [
+            {
+                "name": i.name,
+                "path": str(i.path),
+                "timing_ratio": i.timing_ratio,
+                "channels": i.channels,
+                "learned_from": i.learned_from,
+                "licence": i.licence,
+                "error": i.error,
+                "method": i.method,
+                "holds": i.holds,
+            }
+            for i in items
+        ]
+        click.echo(json.dumps({"presets": presets, **_procedural_json()}, indent=1))
         return
     if not items:
         click.echo(f"no style presets in {styles_dir(library)}")
@@ -526,9 +545,7 @@ def list_(library: Path | None, as_json: bool) -> None:
         if i.error:
             click.echo(f"{i.name:<16} DAMAGED: {i.error}")
         else:
-            click.echo(
-                f"{i.name:<16} timing x{i.timing_ratio:.3f}  {i.channels:3d} maps  from {i.learned_from}"
-            )
+            click.echo(f"{i.name:<16} timing x{i.timing_ratio:.3f}  {i.describe()}  from {i.learned_from}")
     from .style_modify import procedural_lines
 
     for line in procedural_lines():

@@ -256,6 +256,24 @@ class PresetInfo:
     learned_from: str
     licence: str | None
     error: str | None = None
+    method: str | None = None
+    holds: str = ""
+
+    def describe(self) -> str:
+        """What the preset holds, by method: ``"keyframe, 27 maps"``, ``"proportional, 5 key poses, ..."``."""
+        return f"{self.method}, {self.holds}" if self.method else "damaged"
+
+
+def _holds(preset) -> tuple[str, str]:
+    """``(method, what it holds)`` of a loaded preset."""
+    if getattr(preset, "method", None) == "proportional":
+        from .proportional.variables import KEY_POSES, POSITION_VARIABLES, ROTATION_VARIABLES
+
+        n_pos, n_rot = len(POSITION_VARIABLES), len(ROTATION_VARIABLES)
+        return "proportional", (
+            f"{len(KEY_POSES)} key poses, {n_pos + n_rot} variables ({n_pos} positions, {n_rot} rotations)"
+        )
+    return "keyframe", f"{len(preset.channels)} maps"
 
 
 def list_presets(library=None) -> list[PresetInfo]:
@@ -270,7 +288,12 @@ def list_presets(library=None) -> list[PresetInfo]:
             continue
         src = pr.source
         frm = " -> ".join(str((src.get(k) or {}).get("name") or "?") for k in ("neutral", "styled"))
-        out.append(PresetInfo(pr.name, p, pr.timing_ratio, len(pr.channels), frm, src.get("licence")))
+        method, holds = _holds(pr)
+        out.append(
+            PresetInfo(
+                pr.name, p, pr.timing_ratio, len(pr.channels), frm, src.get("licence"), None, method, holds
+            )
+        )
     return out
 
 
