@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import resource
 import statistics
 import subprocess
 import sys
@@ -251,6 +252,22 @@ def case_distance(*, quick: bool, d: int = 80 * 50 * 3, max_lag: int = 120) -> l
 
 
 # ----------------------------------------------------- case 2: end to end
+def _children_cpu() -> float:
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
+
+
+def _ffmpeg_decode(path: Path) -> tuple[float, float]:
+    """``ffmpeg -i CLIP -f null -`` (the issue's baseline: decode only): ``(wall s, CPU s)``."""
+    c0, t0 = _children_cpu(), time.perf_counter()
+    subprocess.run(
+        ["ffmpeg", "-v", "error", "-nostdin", "-i", str(path), "-f", "null", "-"],
+        check=True,
+        stdout=subprocess.DEVNULL,
+    )
+    return time.perf_counter() - t0, _children_cpu() - c0
+
+
 def _decode(path: Path, size: tuple[int, int] | None) -> int:
     """Decode every frame to rgb24 as ``videoloop.source`` does (PyAV, thread_type AUTO)."""
     import av
@@ -282,9 +299,10 @@ def case_end_to_end(*, quick: bool) -> list[dict]:
     for spec in specs:
         secs = spec.seconds
         path = ensure_clip(spec, log=_log)
-        repeats = {10: 3, 60: 2, 180: 2}[secs]
+        repeats = REPEATS or {10: 3, 60: 2, 180: 2}[secs]
         a_size = _scaled_size(spec.width, spec.height, cfg.analysis_size)
         dec_full, dec_small, find_t, dec_cpu, find_cpu, results, cli_t = [], [], [], [], [], [], []
+        ff = []
         for r in range(repeats):
             wall, cpu, _ = _timed_cpu(lambda: _decode(path, None))
             dec_full.append(wall)
@@ -294,6 +312,8 @@ def case_end_to_end(*, quick: bool) -> list[dict]:
             find_t.append(wall)
             find_cpu.append(cpu)
             results.append(res)
+            # the issue's pair, back to back: ffmpeg decode-only, then the whole command
+            ff.append(_ffmpeg_decode(path))
             cli_t.append(_cli_find(path))
         med = sorted(range(repeats), key=lambda k: find_t[k])[repeats // 2]
         timings = dict(results[med].timings_s)
@@ -316,6 +336,13 @@ def case_end_to_end(*, quick: bool) -> list[dict]:
             # heat map, the loop's full-resolution RGBA frames, GIF preview)
             "cli_s": stats([c["wall_s"] for c in cli_t]),
             "cli_ratio_to_decode": stats([c["wall_s"] / b for c, b in zip(cli_t, dec_full)]),
+            "ffmpeg_decode_s": stats([w for w, _ in ff]),
+            "ffmpeg_decode_cpu_s": stats([c for _, c in ff]),
+            "cli_ratio_to_ffmpeg": stats([c["wall_s"] / w for c, (w, _) in zip(cli_t, ff)]),
+            "cli_cpu_ratio_to_ffmpeg": stats([c["cpu_s"] / cf for c, (_, cf) in zip(cli_t, ff)]),
+            "export_ms_per_frame": stats(
+                [1000 * c["export_s"] / c["loop_frames"] for c in cli_t if c["loop_frames"]] or [float("nan")]
+            ),
             "cli_parts_s": cli_t[sorted(range(repeats), key=lambda k: cli_t[k]["wall_s"])[repeats // 2]],
             "timings_s": timings,
             "share": {k: v / total for k, v in timings.items() if k != "total"},
@@ -340,21 +367,56 @@ def _cli_find(path: Path) -> dict:
     """
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "clip.loop"
-        t0 = time.perf_counter()
+        c0, t0 = _children_cpu(), time.perf_counter()
         subprocess.run(
             [sys.executable, "-m", "videoloop", "find", str(path), "-o", str(out), "--force", "-q"],
             check=True,
             stdout=subprocess.DEVNULL,
         )
-        wall = time.perf_counter() - t0
-        timings = json.loads((out / "report.json").read_text())["timings_s"]
+        wall, cpu = time.perf_counter() - t0, _children_cpu() - c0
+        report = json.loads((out / "report.json").read_text())
+        timings = report["timings_s"]
+        loop_frames = len(list((out / "frames").glob("*.png"))) if (out / "frames").is_dir() else 0
     analysis, export = timings.get("total", 0.0), timings.get("export", 0.0)
     return {
         "wall_s": wall,
+        "cpu_s": cpu,
+        "loop_frames": loop_frames,
         "analysis_s": analysis,
         "export_s": export,
         "startup_s": max(0.0, wall - analysis - export),
     }
+
+
+# ---------------------------------------------------------- case: start-up
+#: What ``videoloop find`` on a video imports before it reads a frame (the
+#: CLI loads each command lazily: ``videoloop/cli/__init__.py`` COMMANDS).
+STARTUP_IMPORTS = "import videoloop.cli, videoloop.cli.find, videoloop.analyse, av"
+
+
+def case_startup(*, quick: bool) -> dict:
+    """Fresh interpreters: bare, with find's imports, and with the scipy.stats ``find`` loads at run time.
+
+    Wall and CPU (user + sys of the child) of ``python -c ...``; the bare
+    interpreter is the baseline measured in the same run.
+    """
+    n = 5 if quick else 9
+    cmds = {
+        "python -c pass": "pass",
+        "find's imports": STARTUP_IMPORTS,
+        # videoloop.track.steady_pivot imports scipy.stats (theilslopes) at run time
+        "find's imports + scipy.stats": STARTUP_IMPORTS + ", scipy.stats",
+    }
+    out = {}
+    for _ in range(n):
+        for label, code in cmds.items():
+            c0, t0 = _children_cpu(), time.perf_counter()
+            subprocess.run([sys.executable, "-c", code], check=True)
+            wall, cpu = time.perf_counter() - t0, _children_cpu() - c0
+            out.setdefault(label, {"wall": [], "cpu": []})
+            out[label]["wall"].append(wall)
+            out[label]["cpu"].append(cpu)
+    return {label: {"wall_s": stats(v["wall"]), "cpu_s": stats(v["cpu"])} for label, v in out.items()}
 
 
 # ----------------------------------------------------------- case 3: memory
@@ -509,6 +571,34 @@ def targets(res: dict) -> list[dict]:
                         "pass": r <= 2.0,
                     }
                 )
+    for row in res.get("end_to_end", []):
+        # the issue's targets (15): the whole command against ffmpeg decode-only
+        if "cli_ratio_to_ffmpeg" in row:
+            secs = row["frames"] / FPS
+            limit = 2.0 if secs <= 15 else 1.5
+            r = row["cli_ratio_to_ffmpeg"]["median"]
+            out.append(
+                {
+                    "target": f"videoloop find (default outputs) <= {limit}x ffmpeg decode-only ({row['clip']})",
+                    "value": r,
+                    "pass": r <= limit,
+                }
+            )
+        if row["size"][1] == 1080 and "export_ms_per_frame" in row:
+            v = row["export_ms_per_frame"]["median"]
+            out.append(
+                {
+                    "target": f"loop folder export <= 15 ms per 1080p output frame ({row['clip']})",
+                    "value": v,
+                    "pass": v <= 15,
+                }
+            )
+    st = res.get("startup")
+    if st:
+        v = st["find's imports"]["wall_s"]["median"]
+        out.append(
+            {"target": "start-up and imports for find on a video <= 0.3 s", "value": v, "pass": v <= 0.3}
+        )
     mem = res.get("memory")
     if mem:
         big = [p for p in mem["points"] if p["clip"] == "1080p-180s" and "peak_rss_bytes" in p]
@@ -527,7 +617,7 @@ def targets(res: dict) -> list[dict]:
     for row in res.get("peer", []):
         if "speedup" in row:
             v = row["speedup"]["median"]
-            out.append({"target": f">= 20x faster than moviepy ({row['clip']})", "value": v, "pass": v >= 20})
+            out.append({"target": f">= 50x faster than moviepy ({row['clip']})", "value": v, "pass": v >= 50})
     for row in res.get("distance", []):
         if row["subject"] == "dense distance_matrix":
             v = row["ratio_to_floor"]["median"]
@@ -582,16 +672,28 @@ def print_table(res: dict) -> None:
                 "\n   the command line, videoloop find CLIP -o DIR (analysis + loop folder: report, heat map,"
                 " full-resolution RGBA frames, GIF)"
             )
-            p(f"  {'clip':<16} {'find s':>8}  {'ratio to decode':<28} parts (s)")
+            p(
+                f"  {'clip':<16} {'find s':>8}  {'ratio to decode':<28} {'ffmpeg s':>8}  {'ratio to ffmpeg':<28}"
+                f" {'CPU ratio':>9}  {'export ms/frame':<26} parts (s)"
+            )
             for r in res["end_to_end"]:
                 if "cli_s" not in r:
                     continue
                 parts = r["cli_parts_s"]
+                ffs = r.get("ffmpeg_decode_s")
                 p(
                     f"  {r['clip']:<16} {r['cli_s']['median']:>8.2f}  {_fmt(r['cli_ratio_to_decode']):<28} "
+                    f"{ffs['median'] if ffs else float('nan'):>8.2f}  {_fmt(r.get('cli_ratio_to_ffmpeg')):<28} "
+                    f"{(r.get('cli_cpu_ratio_to_ffmpeg') or {}).get('median', float('nan')):>8.2f}x  "
+                    f"{_fmt(r.get('export_ms_per_frame'), ' ms'):<26} "
                     f"startup {parts['startup_s']:.2f}, analysis {parts['analysis_s']:.2f}, "
                     f"export {parts['export_s']:.2f}"
                 )
+    st = res.get("startup")
+    if st:
+        p("\n   start-up: fresh interpreters (wall and CPU s, median (min-max, n))")
+        for label, v in st.items():
+            p(f"  {label:<30} wall {_fmt(v['wall_s'], ' s'):<28} CPU {_fmt(v['cpu_s'], ' s')}")
     mem = res.get("memory")
     if mem:
         p(
@@ -645,7 +747,15 @@ def all_clip_specs(*, quick: bool) -> list[ClipSpec]:
     return list(dict.fromkeys(specs))
 
 
-CASES = {"distance": case_distance, "end_to_end": case_end_to_end, "memory": case_memory, "peer": case_peer}
+CASES = {
+    "distance": case_distance,
+    "end_to_end": case_end_to_end,
+    "startup": case_startup,
+    "memory": case_memory,
+    "peer": case_peer,
+}
+#: ``--repeats``: overrides each case's own repeat count where it has one (end to end).
+REPEATS = 0
 
 
 def main(argv=None) -> int:
@@ -664,7 +774,15 @@ def main(argv=None) -> int:
         action="store_true",
         help="keep the cases already in --out that this run does not redo (one table from runs in parts)",
     )
+    ap.add_argument(
+        "--repeats",
+        type=int,
+        default=0,
+        help="repeats of each end-to-end clip (default 3 for 10 s, 2 longer)",
+    )
     a = ap.parse_args(argv)
+    global REPEATS
+    REPEATS = a.repeats
     chosen = [c.strip() for c in a.cases.split(",") if c.strip()]
     for c in chosen:
         if c not in CASES:
