@@ -188,10 +188,12 @@ def test_progress_lines(capsys):
     ]
     tty = BatchProgress(quiet=False, tty=True)
     tty(BatchEvent("clip", counts, record=ok))
+    tty(BatchEvent("clip", counts, record=rec))
     tty(BatchEvent("end", counts))
     err = capsys.readouterr().err
     assert "\rbatch [" in err and "3 added" in err and "2 running" in err and "4 pending" in err
     assert "ETA 1:15" in err and "x/a.mp4" not in err  # on a terminal only failures get a line
+    assert "failed: x/bad.mp4: exit 4: not a readable video\n" in err
     BatchProgress(quiet=True, tty=False)(BatchEvent("clip", counts, record=rec))
     assert capsys.readouterr().err == ""
 
