@@ -103,6 +103,9 @@ def test_export_everything_thinned_from_contact(walk, tmp_path):
 def test_export_refuses_existing_and_needs_something(walk, tmp_path):
     out = tmp_path / "o"
     assert run("export", walk, "--gif", "-o", out, "-q").exit_code == 0
+    # its own earlier output is replaced (exports.json knows it); a file the user put there is not
+    assert run("export", walk, "--gif", "-o", out, "-q").exit_code == 0
+    (out / "loop.gif").write_bytes(b"GIF89a mine")
     from videoloop.cli import main
 
     with pytest.raises(SystemExit) as exc:

@@ -119,7 +119,7 @@ def test_write_frames_streams_numbered_rgba_with_sidecar(tmp_path):
         pivot_x=20,
         source_frames=[40, 41, 42, 43, 44],
     )
-    names = sorted(p.name for p in out.iterdir())
+    names = sorted(p.name for p in out.iterdir() if not p.name.startswith("."))  # not fsutil's marker
     assert names == [f"loop.{k:04d}.png" for k in range(1, 6)] + ["loop.json"]
     meta = json.loads((out / "loop.json").read_text())
     assert meta["n_frames"] == 5 and meta["fps"] == 30

@@ -44,7 +44,7 @@ def kit(tmp_path):
 
 
 def test_kit_has_sequence_sidecar_and_scripts(kit):
-    names = sorted(p.name for p in kit.folder.iterdir())
+    names = sorted(p.name for p in kit.folder.iterdir() if not p.name.startswith("."))  # not fsutil's marker
     assert names == sorted(
         [f"loop.{k:04d}.png" for k in range(1, N + 1)]
         + ["loop.json", "import_loop.py", "import_loop_maya.py"]
