@@ -13,13 +13,14 @@ match, so no path of the machine that filed it is kept for such a clip.
 
 from __future__ import annotations
 
+import copy
 import dataclasses
-import json
 import os
 import shutil
 from pathlib import Path
 
 from ..errors import InputUnreadable, NoLoopFound, VideoloopError
+from ..report import Report, load_report, write_report
 from .assets import add_standard_exports, bvh_facts, loop_facts, mocap_cycle, write_mocap_preview
 from .entry import Entry, check_slug
 from .safeio import copy_tree, read_json
@@ -101,28 +102,29 @@ class EntryMeta:
         }
 
 
-def report_digest(report: dict) -> dict:
+def report_digest(report: Report) -> dict:
     """The parts of a loop report an entry keeps inline (the rest is in report.json)."""
-    period = report.get("period") or None
+    data = report.to_json()
+    period = data["period"]
     return {
-        "version": report.get("version"),
-        "tool": report.get("tool"),
-        "created": report.get("created"),
-        "summary": report.get("summary"),
+        "version": data["version"],
+        "tool": data["tool"],
+        "created": data["created"],
+        "summary": data["summary"],
         "period": None
         if period is None
-        else {k: period.get(k) for k in ("frames", "step_frames", "choice", "gait")},
-        "usable": report.get("usable"),
-        "crop": report.get("crop"),
-        "matte": {"method": (report.get("matte") or {}).get("method")},
-        "thresholds": report.get("thresholds"),
-        "alternatives": report.get("alternatives", [])[:3],
+        else {k: period[k] for k in ("frames", "step_frames", "choice", "gait")},
+        "usable": data["usable"],
+        "crop": data["crop"],
+        "matte": {"method": report.matte.method},
+        "thresholds": data["thresholds"],
+        "alternatives": data["alternatives"][:3],
     }
 
 
-def _source_facts(report: dict, library: Library, where: str | None) -> dict:
+def _source_facts(report: Report, library: Library, where: str | None) -> dict:
     """The report's source facts, its location recorded for ``library`` (no machine path inside it)."""
-    src = dict(report["source"])
+    src = report.source.to_json()
     for key in ("frame_delays_s", "path", "relative_path", "library_path"):
         src.pop(key, None)
     if where:
@@ -130,7 +132,7 @@ def _source_facts(report: dict, library: Library, where: str | None) -> dict:
     return src
 
 
-def _background_facts(report: dict, library: Library, where: str | None) -> dict | None:
+def _background_facts(report: Report, library: Library, where: str | None) -> dict | None:
     """Where a difference matte's clean plate is, and its fingerprint (None without one)."""
     if not where:
         return None
@@ -152,20 +154,17 @@ def _found(path, beside: Path | None) -> str | None:
     return os.path.abspath(p)
 
 
-def _portable_report(folder: Path, entry_source: dict, background: dict | None) -> None:
+def _portable_report(folder: Path, report: Report, entry_source: dict, background: dict | None) -> None:
     """Rewrite the staged entry's report.json to name its source and plate as the entry does."""
-    path = folder / "report.json"
-    report = json.loads(path.read_text(encoding="utf-8"))
-    src = report["source"]
-    src["path"], src["relative_path"] = report_paths(entry_source)
-    params = report.get("params")
-    if isinstance(params, dict):
-        if background is not None:
-            params["background_path"] = report_paths(background)[0]
-        matte = params.get("matte")
-        if isinstance(matte, dict) and isinstance(matte.get("background_name"), str):
-            matte["background_name"] = Path(matte["background_name"]).name
-    path.write_text(json.dumps(report, indent=1, allow_nan=False) + "\n", encoding="utf-8")
+    path, relative = report_paths(entry_source)
+    params = copy.deepcopy(dict(report.params))
+    if background is not None:
+        params["background_path"] = report_paths(background)[0]
+    matte = params.get("matte")
+    if isinstance(matte, dict) and isinstance(matte.get("background_name"), str):
+        matte["background_name"] = Path(matte["background_name"]).name
+    source = dataclasses.replace(report.source, path=path, relative_path=relative)
+    write_report(report.replace(source=source, params=params), folder / "report.json")
 
 
 def _file_loop(
@@ -177,23 +176,21 @@ def _file_loop(
     source_at: str | None = None,
     background_at: str | None = None,
 ) -> Entry:
-    report = json.loads((staged_loop / "report.json").read_text())
-    loop = report.get("loop")
-    if not loop or not loop.get("good"):
-        ratio = loop.get("seam_ratio") if loop else None
-        why = report.get("verdict") or "the loop is not good"
+    report = load_report(staged_loop).report  # checked field by field
+    if not report.good:
+        why = report.verdict or "the loop is not good"
         raise NoLoopFound(
-            ratio,
-            (report.get("thresholds") or {}).get("max_seam", float("nan")),
+            None if report.loop is None else report.loop.seam_ratio,
+            float("nan") if report.thresholds is None else report.thresholds.max_seam,
             f"{why}; only good loops are filed in the library",
         )
-    name = report["source"].get("name") or Path(report["source"].get("path", "clip")).name
+    name = report.source.name
     title = meta.title_for(name)
     done = add_standard_exports(staged_loop, title=title, progress=progress)
     fields = meta.fields(name)
     source = _source_facts(report, library, source_at)
     background = _background_facts(report, library, background_at)
-    _portable_report(staged_loop, source, background)
+    _portable_report(staged_loop, report, source, background)
     entry_meta = {
         "kind": "loop",
         **fields,
@@ -242,14 +239,13 @@ def add_clip(library: Library, source, meta: EntryMeta, *, config=None, progress
     cfg = result.config
     with library.staging() as staging:
         loop_dir = staging / "entry"
-        write_loop_folder(result, loop_dir, progress=progress)
-        report = json.loads((loop_dir / "report.json").read_text())
+        report = write_loop_folder(result, loop_dir, progress=progress)
         return _file_loop(
             library,
             loop_dir,
             meta,
             progress=progress,
-            source_at=_found(report["source"].get("path"), Path.cwd()),
+            source_at=_found(report.source.path, Path.cwd()),
             background_at=_found(cfg.background_path, Path.cwd()),
         )
 

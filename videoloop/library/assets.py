@@ -27,6 +27,7 @@ import cv2
 import numpy as np
 
 from ..errors import InputUnreadable
+from ..report import Report, load_report
 
 __all__ = [
     "ExportsDone",
@@ -106,25 +107,24 @@ def read_frames_folder(folder) -> tuple[dict, Iterator[np.ndarray]]:
     return sidecar, frames()
 
 
-def loop_facts(report: dict) -> dict:
+def loop_facts(report: Report) -> dict:
     """The loop facts an entry keeps from a report (start, stop, range, seconds, seam ratio ...)."""
-    loop = report.get("loop")
-    if not loop:
+    loop = report.loop
+    if loop is None:
         return {}
-    start, stop, length = int(loop["start"]), int(loop["stop"]), int(loop["length"])
     return {
-        "start": start,
-        "stop": stop,
-        "length": length,
-        "seconds": loop.get("seconds"),
-        "seam_ratio": loop.get("seam_ratio"),
-        "cost": loop.get("cost"),
-        "good": bool(loop.get("good")),
-        "cycles": loop.get("cycles", 1),
-        "kind": loop.get("kind"),
-        "best_frames": f"{stop}-{start}",
-        "range": stop - start,
-        "summary": report.get("summary"),
+        "start": loop.start,
+        "stop": loop.stop,
+        "length": loop.length,
+        "seconds": loop.seconds,
+        "seam_ratio": loop.seam_ratio,
+        "cost": loop.cost,
+        "good": bool(loop.good),
+        "cycles": loop.cycles or 1,
+        "kind": loop.kind,
+        "best_frames": f"{loop.stop}-{loop.start}",
+        "range": loop.stop - loop.start,
+        "summary": report.summary,
     }
 
 
@@ -145,7 +145,7 @@ def add_standard_exports(folder, *, title: str, progress=None) -> ExportsDone:
     ExportsDone
     """
     folder = Path(folder)
-    report = json.loads((folder / "report.json").read_text())
+    report = load_report(folder).report  # checked field by field
     files = {"report": "report.json"}
     for role, name in (("similarity", "similarity.png"), ("gif", "loop.gif")):
         if (folder / name).is_file():
@@ -185,7 +185,7 @@ def _plate(folder, *, report, title, n, fps, common, source_frames):
 
     _, frames = read_frames_folder(folder / "frames")
     caption = plate_caption(
-        title, total_frames=int(report["source"]["total_frames"]), start=source_frames[0], length=n, fps=fps
+        title, total_frames=report.source.total_frames, start=source_frames[0], length=n, fps=fps
     )
     write_plate(
         frames,
@@ -223,7 +223,7 @@ def _rotoscope(folder, *, report, title, n, fps, common, source_frames):
         folder / "rotoscope",
         fps=fps,
         source_frames=source_frames,
-        clip=report["source"].get("name"),
+        clip=report.source.name,
         **common,
     )
     return {

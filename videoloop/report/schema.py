@@ -140,8 +140,10 @@ def _round(v: float | None, digits: int) -> float | None:
 class SourceFacts:
     """The clip the report was made from, and how to recognise it again.
 
-    ``path`` is absolute (or an image pattern); ``relative_path`` is the same
-    clip seen from beside the loop folder, when it lies there or below.
+    ``path`` is absolute (or an image pattern) in what ``find`` writes; a
+    library entry's report names it relative to beside the entry folder
+    instead, so the library can move. ``relative_path`` is the clip seen from
+    beside the loop folder, when it lies there or below.
     ``size_bytes`` and ``sha256_head_tail`` fingerprint it.
     """
 
