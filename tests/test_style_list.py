@@ -33,7 +33,7 @@ def test_text_lists_presets_by_method(library):
     lines = {ln.split()[0]: ln for ln in r.output.splitlines() if ln and not ln.startswith(" ")}
     assert "proportional, 5 key poses, 20 variables (15 positions, 5 rotations)" in lines["bent"]
     assert "maps" not in lines["bent"]
-    assert "keyframe, " in lines["lean"] and " maps" in lines["lean"]
+    assert "keyframe, " in lines["lean"] and " channel maps" in lines["lean"]
     assert "DAMAGED" in lines["broken"]
     for name in list(RECIPES) + list(POSTURE_PRESETS):
         assert f"  {name} " in r.output
@@ -50,7 +50,7 @@ def test_json_has_presets_recipes_and_postures(library):
     assert by_name["bent"]["method"] == "proportional" and by_name["bent"]["channels"] == 20
     assert by_name["bent"]["holds"].startswith("5 key poses, 20 variables")
     assert by_name["lean"]["method"] == "keyframe"
-    assert by_name["lean"]["holds"] == f"{by_name['lean']['channels']} maps"
+    assert by_name["lean"]["holds"] == f"{by_name['lean']['channels']} channel maps"
     assert by_name["broken"]["error"] and by_name["broken"]["method"] is None
     assert [x["name"] for x in d["recipes"]] == list(RECIPES)
     sad = next(x for x in d["recipes"] if x["name"] == "sad")

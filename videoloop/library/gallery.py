@@ -43,7 +43,7 @@ from pathlib import Path
 
 from ..fsutil import atomic_dir
 from .entry import Entry, EntryProblem
-from .safeio import open_regular, special_kind
+from .safeio import open_regular, read_json, special_kind
 from .store import Library, check_outside_library, publish_permissions
 
 __all__ = ["GalleryInfo", "build_gallery", "DOWNLOADS", "CSP"]
@@ -310,6 +310,76 @@ def _select(key: str, label: str, values) -> str:
     )
 
 
+def _style_line(style) -> tuple[str | None, str]:
+    """``(method, line)`` of a library preset: its method, what it holds, timing, source, licence.
+
+    The file is read again as the library reads it (:func:`~.safeio.read_json`:
+    no link, no FIFO, bounded); when that fails the library's own description is kept.
+    """
+    from ..style.preset import preset_from_dict, preset_holds
+    from ..style.proportional.preset import proportional_from_dict
+
+    try:
+        d = read_json(style.path, what=style.path.name)
+        if not isinstance(d, dict):
+            raise ValueError("not an object")
+        pr = proportional_from_dict(d) if d.get("method") == "proportional" else preset_from_dict(d)
+    except (OSError, ValueError, TypeError, KeyError):
+        return None, style.describe()
+    method, holds = preset_holds(pr)
+    src = pr.source if isinstance(pr.source, dict) else {}
+    bits = [f"{method}: {holds}"]
+    if pr.timing_ratio is not None:
+        bits.append(f"timing x{pr.timing_ratio:.3g}")
+    learned = " -> ".join(str((src.get(k) or {}).get("name") or "?") for k in ("neutral", "styled"))
+    bits.append(f"learned from {learned}")
+    if src.get("licence"):
+        bits.append(f"licence: {src.get('licence')}")
+    return method, ", ".join(bits)
+
+
+def _styles_html(styles) -> str:
+    """The index's Styles part: the library's presets (both methods), the built-in recipes and postures."""
+    from ..style.modify import POSTURE_PRESETS, RECIPES
+
+    rows = []
+    for s in styles:
+        method, line = (None, "") if s.problem else _style_line(s)
+        rows.append(
+            f'<li data-method="{_e(method or "")}"><strong>{_e(s.name)}</strong>'
+            f"{' – ' + _e(line) if line else ''}"
+            f"{' <em>(damaged: ' + _e(s.problem) + ')</em>' if s.problem else ''}</li>"
+        )
+    presets = (
+        f'<ul class="style-presets">{"".join(rows)}</ul>'
+        if rows
+        else "<p>None yet: <code>videoloop style learn NEUTRAL.bvh STYLED.bvh --name NAME</code> adds one.</p>"
+    )
+    recipes = "".join(
+        f'<tr data-recipe="{_e(name)}"><th scope="row">{_e(name.replace("_", " "))}</th>'
+        f"<td>{_e(' '.join(r.letters))}: {_e(r.describe())}</td></tr>"
+        for name, r in RECIPES.items()
+    )
+    postures = "".join(
+        f'<tr data-posture="{_e(name)}"><th scope="row">{_e(name)}</th><td>{_e(what)}</td></tr>'
+        for name, what in POSTURE_PRESETS.items()
+    )
+    return (
+        '<section class="styles" id="styles"><h2>Styles</h2>'
+        "<h3>Style presets in this library</h3>"
+        "<p>Keyframe (characteristic mapping) and proportional walk-model presets, for "
+        "<code>videoloop style embed WALK.bvh --style NAME</code> and <code>videoloop style editor</code>.</p>"
+        f"{presets}"
+        "<h3>Procedural recipes (built in)</h3>"
+        "<p>The intended styles of Lehtonen &amp; Takala, made from a neutral walk alone: "
+        "<code>videoloop style modify WALK.bvh --recipe NAME</code>.</p>"
+        f'<table class="facts recipes">{recipes}</table>'
+        "<h3>Posture presets (built in)</h3>"
+        "<p><code>videoloop style modify WALK.bvh --posture NAME[=SCALE]</code>, on the body's own proportions.</p>"
+        f'<table class="facts postures">{postures}</table></section>'
+    )
+
+
 def _index_html(library: Library, shown: list, assets: dict, problems, styles) -> str:
     subjects = [e.subject for e in shown]
     motions = [e.motion for e in shown]
@@ -329,14 +399,7 @@ def _index_html(library: Library, shown: list, assets: dict, problems, styles) -
         *(_card(e, assets[e.id]) for e in shown),
         "</ul>",
     ]
-    if styles:
-        rows = "".join(
-            f"<li><strong>{_e(s.name)}</strong>"
-            f"{' – ' + _e(s.describe()) if s.describe() else ''}"
-            f"{' <em>(damaged: ' + _e(s.problem) + ')</em>' if s.problem else ''}</li>"
-            for s in styles
-        )
-        parts.append(f'<section class="styles"><h2>Style presets</h2><ul>{rows}</ul></section>')
+    parts.append(_styles_html(styles))
     if problems:
         rows = "".join(f"<li><code>{_e(p.folder.name)}</code>: {_e(p.reason)}</li>" for p in problems)
         parts.append(f'<section class="problems"><h2>Skipped (damaged) entries</h2><ul>{rows}</ul></section>')

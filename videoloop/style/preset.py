@@ -32,6 +32,7 @@ import numpy as np
 
 from ..errors import InputUnreadable
 from ..fsutil import atomic_file
+from ..locations import resolve_library
 from .characteristics import FORMAT, READABLE_VERSIONS, VERSION, ChannelMap, StylePreset
 from .transfer import TransferFunction
 
@@ -40,9 +41,9 @@ __all__ = [
     "load_preset",
     "preset_to_dict",
     "preset_from_dict",
-    "library_root",
     "styles_dir",
     "PresetInfo",
+    "preset_holds",
     "list_presets",
     "resolve_style",
     "parse_style_spec",
@@ -232,17 +233,9 @@ def load_preset(path) -> StylePreset:
         raise InputUnreadable(p, f"damaged style preset: {err}") from None
 
 
-def library_root(library=None) -> Path:
-    """The library folder: ``library``, else ``$VIDEOLOOP_LIBRARY``, else ``./library``."""
-    if library is not None:
-        return Path(library)
-    env = os.environ.get("VIDEOLOOP_LIBRARY")
-    return Path(env) if env else Path("library")
-
-
 def styles_dir(library=None) -> Path:
-    """``<library>/styles``."""
-    return library_root(library) / "styles"
+    """``<library>/styles`` (the library found as :func:`videoloop.locations.resolve_library` says)."""
+    return resolve_library(library) / "styles"
 
 
 @dataclass(frozen=True)
@@ -260,12 +253,13 @@ class PresetInfo:
     holds: str = ""
 
     def describe(self) -> str:
-        """What the preset holds, by method: ``"keyframe, 27 maps"``, ``"proportional, 5 key poses, ..."``."""
+        """What the preset holds, by method: ``"keyframe, 27 channel maps"``, ``"proportional, 5 key poses, ..."``."""
         return f"{self.method}, {self.holds}" if self.method else "damaged"
 
 
-def _holds(preset) -> tuple[str, str]:
-    """``(method, what it holds)`` of a loaded preset."""
+def preset_holds(preset) -> tuple[str, str]:
+    """``(method, what it holds)`` of a loaded preset: ``("keyframe", "66 channel maps")``,
+    ``("proportional", "5 key poses, 20 variables (15 positions, 5 rotations)")``."""
     if getattr(preset, "method", None) == "proportional":
         from .proportional.variables import KEY_POSES, POSITION_VARIABLES, ROTATION_VARIABLES
 
@@ -273,7 +267,7 @@ def _holds(preset) -> tuple[str, str]:
         return "proportional", (
             f"{len(KEY_POSES)} key poses, {n_pos + n_rot} variables ({n_pos} positions, {n_rot} rotations)"
         )
-    return "keyframe", f"{len(preset.channels)} maps"
+    return "keyframe", f"{len(preset.channels)} channel maps"
 
 
 def list_presets(library=None) -> list[PresetInfo]:
@@ -288,7 +282,7 @@ def list_presets(library=None) -> list[PresetInfo]:
             continue
         src = pr.source
         frm = " -> ".join(str((src.get(k) or {}).get("name") or "?") for k in ("neutral", "styled"))
-        method, holds = _holds(pr)
+        method, holds = preset_holds(pr)
         out.append(
             PresetInfo(
                 pr.name, p, pr.timing_ratio, len(pr.channels), frm, src.get("licence"), None, method, holds
