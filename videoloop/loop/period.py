@@ -12,6 +12,7 @@ _MIN_MOTION = 1.3
 #: A minimum counts when it lies within this fraction of the way from the
 #: deepest minimum up to the profile's median.
 _SIGNIFICANT = 0.5
+_SIGNIFICANT_SHAPE = 0.75
 #: ... and the subject moves when some lag differs from a step by
 #: ``_MIN_MOTION`` or the cycle's minimum is below this many steps (limbs
 #: sweeping the frame make even one step large).
@@ -93,9 +94,10 @@ def _minima(prof: np.ndarray, lo: int, hi: int) -> list[int]:
     return [p + lo for p in found if seg[p] <= keep]
 
 
-def _dip_near_half(prof: np.ndarray, lag: int) -> int | None:
+def _dip_near_half(prof: np.ndarray, lag: int, *, depth: float = _SIGNIFICANT) -> int | None:
     """A real dip of the profile near ``lag / 2``: interior, with a rise on both sides, and deep
-    (within ``_SIGNIFICANT`` of the way from the profile's lowest value up to its median)."""
+    (within `depth` of the way from the profile's lowest value up to its median; the legs'
+    silhouettes use ``_SIGNIFICANT_SHAPE``: a small walker's step dip there is shallower)."""
     q = max(1, lag // 4)
     lo, hi = max(2, int(round(lag * 0.4))), int(round(lag * 0.6))
     finite = prof[np.isfinite(prof)]
@@ -103,7 +105,7 @@ def _dip_near_half(prof: np.ndarray, lag: int) -> int | None:
         return None
     span = float(finite.max() - finite.min())
     deepest, level = float(finite.min()), float(np.median(finite))
-    keep = deepest + _SIGNIFICANT * max(0.0, level - deepest)
+    keep = deepest + depth * max(0.0, level - deepest)
     best = None
     for h in range(lo, hi + 1):
         if h - q < 0 or h + q >= prof.size or not np.isfinite(prof[h - q : h + q + 1]).all():
@@ -191,7 +193,7 @@ def estimate_period(
     shape_half = None
     if shape_lags is not None and gait != "any":
         sprof = lag_profile(shape_lags)
-        shape_half = _dip_near_half(sprof, first)
+        shape_half = _dip_near_half(sprof, first, depth=_SIGNIFICANT_SHAPE)
     if gait == "auto":
         half = _dip_near_half(prof, first)
         twice = _near(minima, 2 * first, tolerance)
