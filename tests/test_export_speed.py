@@ -1,0 +1,88 @@
+"""Speed changes that must not change any output (issue 15), and the benchmark's target checks."""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+import pytest
+
+from videoloop.matte import cleanup
+
+
+def _ambiguous_reference(kept, cand, frame):
+    """``cleanup._ambiguous`` as it was: sums over every pixel of the window."""
+    n, labels = cv2.connectedComponents(cand, connectivity=8)
+    if n <= 1:
+        return np.zeros_like(kept)
+    f = frame.reshape(-1, 3).astype(np.float64)
+    flat = labels.reshape(-1)
+    count = np.bincount(flat, minlength=n).astype(np.float64)
+    mean_in = np.stack([np.bincount(flat, f[:, c], minlength=n) for c in range(3)], axis=1)
+    ring = cv2.dilate(labels.astype(np.float32), cleanup._disk(3)).astype(np.int32).reshape(-1)
+    ring = np.where(kept.reshape(-1) > 0, ring, 0)
+    ring_count = np.bincount(ring, minlength=n).astype(np.float64)
+    mean_ring = np.stack([np.bincount(ring, f[:, c], minlength=n) for c in range(3)], axis=1)
+    ok = (count > 0) & (ring_count > 0)
+    ok[0] = False
+    diff = np.full(n, np.inf)
+    diff[ok] = np.linalg.norm(mean_in[ok] / count[ok, None] - mean_ring[ok] / ring_count[ok, None], axis=1)
+    lut = (diff <= cleanup.AMBIGUOUS_RGB).astype(np.uint8)
+    lut[0] = 0
+    return lut[labels]
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_ambiguous_pieces_are_those_of_the_whole_window_sums(seed):
+    rng = np.random.default_rng(seed)
+    h, w = (int(v) for v in rng.integers(30, 160, 2))
+    blob = cv2.GaussianBlur(rng.random((h, w)).astype(np.float32), (0, 0), 4)
+    kept = (blob > np.quantile(blob, 0.4)).astype(np.uint8)
+    cand = ((blob > np.quantile(blob, 0.25)) & (kept == 0)).astype(np.uint8)
+    # body and holes of close colours, so that some pieces are filled and some not
+    frame = rng.integers(0, 256, (h, w, 3), dtype=np.uint8)
+    frame[kept > 0] = rng.integers(90, 110, 3, dtype=np.uint8)
+    frame[cand > 0] //= 2
+    frame[cand > 0] += rng.integers(40, 60, dtype=np.uint8)
+    frame = frame[:, :]  # a view, as subject_mask passes frame[win]
+    got = cleanup._ambiguous(kept, cand, frame)
+    want = _ambiguous_reference(kept, cand, frame)
+    assert got.dtype == want.dtype and np.array_equal(got, want)
+
+
+def test_ambiguous_fills_some_and_keeps_some():
+    """The cases above are not trivial: a hole of the body's colour is filled, a different one is not."""
+    kept = np.ones((40, 80), np.uint8)
+    cand = np.zeros_like(kept)
+    cand[10:20, 10:20] = 1
+    cand[10:20, 50:60] = 1
+    kept[cand > 0] = 0
+    frame = np.full((40, 80, 3), 100, np.uint8)
+    frame[10:20, 50:60] = (0, 255, 0)
+    got = cleanup._ambiguous(kept, cand, frame)
+    assert got[15, 15] == 1 and got[15, 55] == 0
+    assert np.array_equal(got, _ambiguous_reference(kept, cand, frame))
+
+
+def test_benchmark_targets_use_the_issue_limits():
+    from benchmarks.run import targets
+
+    def row(clip, frames, height, cli, export):
+        return {
+            "clip": clip,
+            "frames": frames,
+            "size": [height * 16 // 9, height],
+            "ratio_to_decode": {"median": 1.0},
+            "cli_ratio_to_ffmpeg": {"median": cli},
+            "export_ms_per_frame": {"median": export},
+        }
+
+    res = {
+        "end_to_end": [row("1080p-10s", 300, 1080, 1.9, 14.0), row("1080p-60s", 1800, 1080, 1.6, 16.0)],
+        "startup": {"find's imports": {"wall_s": {"median": 0.31}}},
+    }
+    got = {t["target"]: t["pass"] for t in targets(res)}
+    assert got["videoloop find (default outputs) <= 2.0x ffmpeg decode-only (1080p-10s)"] is True
+    assert got["videoloop find (default outputs) <= 1.5x ffmpeg decode-only (1080p-60s)"] is False
+    assert got["loop folder export <= 15 ms per 1080p output frame (1080p-10s)"] is True
+    assert got["loop folder export <= 15 ms per 1080p output frame (1080p-60s)"] is False
+    assert got["start-up and imports for find on a video <= 0.3 s"] is False
