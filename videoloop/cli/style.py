@@ -430,6 +430,9 @@ Examples:
 def editor(bvh: Path, output: Path, library: Path | None, port: int, open_browser: bool, force: bool) -> None:
     """Edit a walk's style in the browser: one slider per preset, a live side view, a Write BVH button.
 
+    The page also has the procedural modifications of `style modify`: a
+    recipe chooser, motion-path gain, timing and posture-preset scales.
+
     Serves a page on 127.0.0.1 only (the printed address carries a token the
     page needs); stop with Ctrl-C. The page writes OUTPUT atomically; an
     existing file is replaced only with --force or once this session wrote it.

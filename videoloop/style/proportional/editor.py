@@ -481,4 +481,6 @@ def serve_editor(session: EditorSession, *, port: int = 0, verbose: bool = False
     """A started editor server (serving in a background thread); ``.shutdown()`` stops it."""
     server = EditorServer(session, port=port, verbose=verbose)
     threading.Thread(target=server.serve_forever, name="videoloop-style-editor", daemon=True).start()
+    # the path and timing versions are made while the page loads (a request waits for them if early)
+    threading.Thread(target=session.variants, name="videoloop-style-variants", daemon=True).start()
     return server
