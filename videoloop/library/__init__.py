@@ -25,16 +25,16 @@ from .store import (
     LIBRARY_ENV,
     Library,
     NoSuchEntry,
+    PresetFile,
     ReindexResult,
     Scan,
-    StylePreset,
     resolve_library,
 )
 
 __all__ = [
     "Library",
     "Scan",
-    "StylePreset",
+    "PresetFile",
     "ReindexResult",
     "NoSuchEntry",
     "resolve_library",

@@ -40,6 +40,7 @@ from pathlib import Path
 
 from ..errors import InputUnreadable, OutputRefused
 from ..fsutil import atomic_dir, atomic_file
+from ..locations import DEFAULT_LIBRARY, LIBRARY_ENV, resolve_library
 from .entry import (
     ENTRY_FILE,
     ENTRY_SCHEMA,
@@ -60,7 +61,7 @@ __all__ = [
     "INDEX_FILE",
     "Library",
     "Scan",
-    "StylePreset",
+    "PresetFile",
     "ReindexResult",
     "NoSuchEntry",
     "resolve_library",
@@ -68,8 +69,6 @@ __all__ = [
     "check_outside_library",
 ]
 
-DEFAULT_LIBRARY = "library"
-LIBRARY_ENV = "VIDEOLOOP_LIBRARY"
 INDEX_FILE = "index.json"
 INDEX_SCHEMA = "videoloop.library.index"
 _STAGING_PREFIX = ".staging-"
@@ -84,13 +83,6 @@ class NoSuchEntry(InputUnreadable):
     def __init__(self, library: Path, entry_id: str):
         self.entry_id = entry_id
         super().__init__(library, f"no entry {entry_id!r}; see `videoloop library list`")
-
-
-def resolve_library(path=None) -> Path:
-    """The library folder: ``path``, else ``$VIDEOLOOP_LIBRARY``, else ``./library``."""
-    if path is not None and str(path) != "":
-        return Path(path)
-    return Path(os.environ.get(LIBRARY_ENV) or DEFAULT_LIBRARY)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -123,8 +115,9 @@ class Scan:
 
 
 @dataclasses.dataclass(frozen=True)
-class StylePreset:
-    """A style preset file ``styles/<name>.json`` (written by the mocap style tools).
+class PresetFile:
+    """A style preset file ``styles/<name>.json`` as the library lists it (the preset itself,
+    :class:`videoloop.style.characteristics.StylePreset` or a proportional one, is in ``data``).
 
     Attributes
     ----------
@@ -340,15 +333,15 @@ class Library:
                 if not isinstance(data, dict):
                     raise ValueError(f"{path.name} holds {type(data).__name__}, not an object")
             except (OSError, ValueError) as err:
-                out.append(StylePreset(path.stem, path, None, f"damaged preset ({err})"))
+                out.append(PresetFile(path.stem, path, None, f"damaged preset ({err})"))
                 continue
             if load_preset is None:  # pragma: no cover
-                out.append(StylePreset(path.stem, path, data))
+                out.append(PresetFile(path.stem, path, data))
                 continue
             try:
                 pr = load_preset(path)
             except (VideoloopError, ValueError, OSError) as err:
-                out.append(StylePreset(path.stem, path, None, str(getattr(err, "reason", err))))
+                out.append(PresetFile(path.stem, path, None, str(getattr(err, "reason", err))))
                 continue
             src = pr.source
             bits = [f"{len(pr.channels)} channel maps"]
@@ -358,7 +351,7 @@ class Library:
             bits.append(f"learned from {learned}")
             if src.get("licence"):
                 bits.append(f"licence: {src.get('licence')}")
-            out.append(StylePreset(pr.name, path, {"description": ", ".join(bits)}))
+            out.append(PresetFile(pr.name, path, {"description": ", ".join(bits)}))
         return tuple(out)
 
     def source_status(self, entry: Entry, *, verify: bool = False) -> tuple:
