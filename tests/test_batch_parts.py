@@ -226,3 +226,25 @@ def test_cli_usage_errors(tmp_path, capsys):
         assert exit_.value.code == code, args
         err = capsys.readouterr().err
         assert "Traceback" not in err and err.strip(), args
+
+
+def test_a_bug_while_filing_one_clip_is_recorded_and_the_batch_goes_on(tmp_path, monkeypatch):
+    from videoloop.batch import BatchConfig, ClipOutcome
+    from videoloop.batch.run import _Run
+    from videoloop.batch.summary import RunFiles
+    from videoloop.library import EntryMeta, Library
+
+    def broken(*args):
+        raise NameError("name 'x' is not defined")
+
+    monkeypatch.setattr("videoloop.batch.run._file", broken)
+    lib = Library(tmp_path / "lib")
+    clip = Clip(str(tmp_path / "a.mp4"), "a.mp4", "video")
+    with BatchState(lib.root) as state, RunFiles(state.folder, {}) as files:
+        job = _Run(lib, state, files, BatchConfig(), find_cfg=None, opts="o", meta=EntryMeta("other", "walk"),
+                   total=1, on_event=None)  # fmt: skip
+        job.settle(clip, "fp|o", "fp", None, ClipOutcome("good", 0, payload=b""))
+        assert state.lookup("fp|o") == {"status": "error", "exit_code": 1, "entry": None}
+    line = json.loads(files.jsonl_path.read_text())
+    assert line["reason"].startswith("internal error while filing: NameError")
+    assert job.tally.snapshot(0).failed == 1

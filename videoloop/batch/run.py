@@ -457,12 +457,20 @@ class _Run:
         t0 = time.perf_counter()
         try:
             entry = _file(self.lib, clip, outcome, self.meta)
-        except (VideoloopError, ValueError) as err:
-            code = getattr(err, "exit_code", EXIT_TASK_ERROR)
+        except VideoloopError as err:
             failed = dataclasses.replace(
-                outcome, status="failed", exit_code=code, reason=_one_line(err), payload=None
+                outcome, status="failed", exit_code=err.exit_code, reason=_one_line(err), payload=None
             )
             self.finish(clip, key, fp, st, failed)
+            return
+        except (
+            Exception
+        ) as err:  # a bug while filing this clip: recorded (redone on a rerun), the batch goes on
+            reason = _one_line(f"internal error while filing: {type(err).__name__}: {err}")
+            error = dataclasses.replace(
+                outcome, status="error", exit_code=EXIT_TASK_ERROR, reason=reason, payload=None
+            )
+            self.finish(clip, key, fp, st, error)
             return
         self.known.setdefault(fp, {})[slot] = entry.id
         added = dataclasses.replace(outcome, status="added", payload=None)
