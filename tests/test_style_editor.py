@@ -243,6 +243,20 @@ def test_procedural_sliders_in_headless_chromium(editor, tmp_path):
             got = read_bvh(session.output)
             want = modify(walk, config=recipe_config("sad"))
             assert np.abs(got.values - want.values).max() < 1e-6
+            # the 3D view: another picture of the same pose, turned by dragging
+            page.evaluate(hold, 20)
+            side = page.evaluate(picture)
+            page.select_option("#camera", "3d")
+            page.evaluate(hold, 20)
+            turned = page.evaluate(picture)
+            assert turned != side
+            box = page.locator("#view").bounding_box()
+            page.mouse.move(box["x"] + 300, box["y"] + 200)
+            page.mouse.down()
+            page.mouse.move(box["x"] + 420, box["y"] + 260, steps=5)
+            page.mouse.up()
+            page.evaluate(hold, 20)
+            assert page.evaluate(picture) not in (side, turned)
             page.screenshot(path=str(tmp_path / "editor_procedural.png"))
             import os
 

@@ -193,7 +193,8 @@ def side_view(motion: Motion, *, body=None) -> dict:
     -------
     dict
         ``frames``: (T, J, 2) list of [forward, up] in leg lengths (the
-        walk frame's travel removed, floor at 0); ``bones``: [parent, child]
+        walk frame's travel removed, floor at 0); ``frames3d``: (T, J, 3)
+        list of [left, up, forward], the same in 3D; ``bones``: [parent, child]
         pairs; ``fps``; ``names``.
     """
     body = body or find_body(motion.skeleton)
@@ -208,6 +209,7 @@ def side_view(motion: Motion, *, body=None) -> dict:
     xy = np.stack([W[..., 2], W[..., 1]], axis=-1) / ll
     return {
         "frames": np.round(xy, 4).tolist(),
+        "frames3d": np.round(W / ll, 4).tolist(),
         "bones": bones,
         "fps": motion.fps,
         "names": list(motion.skeleton.names),

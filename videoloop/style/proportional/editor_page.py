@@ -55,10 +55,13 @@ PAGE = r"""<!doctype html>
  <canvas id="view" width="760" height="520" data-version="0"></canvas>
  <div id="controls">
   <button id="play">Pause</button>
+  <select id="camera" title="Camera"><option value="side">side view</option>
+   <option value="3d">3D (drag to turn)</option></select>
   <input type="range" id="frame" min="0" max="0" value="0" style="width: 420px">
   <span id="frame-label" class="note"></span>
  </div>
- <div class="note">Side view, in place: black the styled walk, grey the walk as loaded. Leg lengths from the floor.</div>
+ <div class="note">In place (the walk's travel removed): black the styled walk, grey the walk as loaded;
+ side view or 3D (drag to turn).</div>
 </div>
 <script>
 "use strict";
@@ -103,20 +106,40 @@ function preview() {
     }).catch(e => say(e.message, true));
   }, 120);
 }
+let camera = "side", yaw = 35, pitch = 15, dragging = null;
+function project(p) {  // p: [left, up, forward] in leg lengths -> [x, y] on the canvas
+  const s = canvas.height * 0.36;
+  if (camera === "side") return [canvas.width / 2 + p[2] * s, canvas.height - 40 - p[1] * s];
+  const a = yaw * Math.PI / 180, b = pitch * Math.PI / 180;
+  const x = p[2] * Math.cos(a) - p[0] * Math.sin(a), z = p[2] * Math.sin(a) + p[0] * Math.cos(a);
+  const y = p[1] - 0.8, y2 = y * Math.cos(b) - z * Math.sin(b), z2 = y * Math.sin(b) + z * Math.cos(b);
+  const k = 5 / (5 - z2);
+  return [canvas.width / 2 + x * k * s, canvas.height * 0.55 - y2 * k * s];
+}
+function points(v, i) {
+  if (camera === "side") return v.frames[Math.min(i, v.frames.length - 1)].map(q => [0, q[1], q[0]]);
+  return v.frames3d[Math.min(i, v.frames3d.length - 1)];
+}
 function drawSkeleton(v, i, colour, width) {
-  const F = v.frames[Math.min(i, v.frames.length - 1)];
-  const s = canvas.height * 0.36, x0 = canvas.width / 2, y0 = canvas.height - 40;
+  const F = points(v, i).map(project);
   ctx.strokeStyle = colour; ctx.lineWidth = width; ctx.lineCap = "round";
   ctx.beginPath();
-  for (const [a, b] of v.bones) {
-    ctx.moveTo(x0 + F[a][0] * s, y0 - F[a][1] * s); ctx.lineTo(x0 + F[b][0] * s, y0 - F[b][1] * s);
-  }
+  for (const [a, b] of v.bones) { ctx.moveTo(F[a][0], F[a][1]); ctx.lineTo(F[b][0], F[b][1]); }
   ctx.stroke();
 }
+function line(p, q) { const a = project(p), b = project(q); ctx.moveTo(a[0], a[1]); ctx.lineTo(b[0], b[1]); }
 function draw() {
   ctx.fillStyle = "#fff"; ctx.fillRect(0, 0, canvas.width, canvas.height);
   ctx.strokeStyle = "#8a8"; ctx.lineWidth = 2; ctx.beginPath();
-  ctx.moveTo(0, canvas.height - 40); ctx.lineTo(canvas.width, canvas.height - 40); ctx.stroke();
+  if (camera === "side") { ctx.moveTo(0, canvas.height - 40); ctx.lineTo(canvas.width, canvas.height - 40); }
+  else {  // the floor: a grid of half leg lengths
+    ctx.lineWidth = 1;
+    for (let k = -4; k <= 4; k++) {
+      line([-1, 0, k / 2], [1, 0, k / 2]);
+      if (Math.abs(k) <= 2) line([k / 2, 0, -2], [k / 2, 0, 2]);
+    }
+  }
+  ctx.stroke();
   if (base) drawSkeleton(base, Math.round(frame * base.n_frames / Math.max(1, view.n_frames)), "#bbb", 5);
   if (view) drawSkeleton(view, frame, "#111", 4);
   document.getElementById("frame").value = frame;
@@ -164,11 +187,13 @@ function addProcedural(c) {
   for (const t of c.timing) { const o = document.createElement("option"); o.value = t; o.textContent = t; timing.append(o); }
   const recipe = document.getElementById("recipe");
   for (const r of c.recipes) {
-    const o = document.createElement("option"); o.value = r.name; o.textContent = `${r.name} (${r.letters})`; recipe.append(o);
+    const o = document.createElement("option");
+    o.value = r.name; o.textContent = `${r.name} (${r.letters})`; recipe.append(o);
   }
   for (const p of c.postures) {
     const div = document.createElement("div"); div.className = "preset";
-    const label = document.createElement("label"), name = document.createElement("span"), val = document.createElement("span");
+    const label = document.createElement("label"), name = document.createElement("span");
+    const val = document.createElement("span");
     name.textContent = p.name.replace(/_/g, " "); name.title = p.what; val.className = "value"; val.textContent = "0.00";
     label.append(name, val);
     const input = document.createElement("input");
@@ -196,6 +221,14 @@ document.getElementById("play").addEventListener("click", e => {
   playing = !playing; e.target.textContent = playing ? "Pause" : "Play";
 });
 document.getElementById("frame").addEventListener("input", e => { frame = parseInt(e.target.value, 10); draw(); });
+document.getElementById("camera").addEventListener("change", e => { camera = e.target.value; draw(); });
+canvas.addEventListener("pointerdown", e => { dragging = [e.clientX, e.clientY]; canvas.setPointerCapture(e.pointerId); });
+canvas.addEventListener("pointerup", () => { dragging = null; });
+canvas.addEventListener("pointermove", e => {
+  if (!dragging || camera !== "3d") return;
+  yaw += (e.clientX - dragging[0]) * 0.5; pitch = Math.max(-10, Math.min(80, pitch + (e.clientY - dragging[1]) * 0.3));
+  dragging = [e.clientX, e.clientY]; draw();
+});
 document.getElementById("write").addEventListener("click", () => {
   say("writing ...");
   api("/api/write", body())
@@ -205,7 +238,8 @@ document.getElementById("write").addEventListener("click", () => {
 api("/api/state").then(st => {
   document.getElementById("walk").textContent = `${st.walk.name}: ${st.walk.frames} frames at ${st.walk.fps} fps`;
   document.getElementById("output").textContent = `writes ${st.output}`;
-  if (!st.presets.length) say("no presets in the library (learn some with `videoloop style learn`); the procedural controls work without", true);
+  if (!st.presets.length) say("no presets in the library (learn some with `videoloop style learn`); "
+                              + "the procedural controls work without", true);
   st.presets.forEach(addSlider);
   addProcedural(st.procedural);
   preview(); requestAnimationFrame(tick);
