@@ -463,9 +463,8 @@ class _Run:
             )
             self.finish(clip, key, fp, st, failed)
             return
-        except (
-            Exception
-        ) as err:  # a bug while filing this clip: recorded (redone on a rerun), the batch goes on
+        except Exception as err:
+            # a bug while filing this clip: recorded (redone on a rerun), the batch goes on
             reason = _one_line(f"internal error while filing: {type(err).__name__}: {err}")
             error = dataclasses.replace(
                 outcome, status="error", exit_code=EXIT_TASK_ERROR, reason=reason, payload=None
