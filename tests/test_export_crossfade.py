@@ -6,16 +6,23 @@ import json
 import shutil
 import types
 
+import click
 import cv2
 import numpy as np
 import pytest
 from click.testing import CliRunner
 
 from tests.conftest import SAMPLES
-from videoloop.cli import cli
+from videoloop.cli import cli, main
 from videoloop.export.crossfade import blend_rgba, crossfade_frames, seam_neighbours
 from videoloop.export.mirror import flip_frames, flip_loop
 from videoloop.export.run import LoopFrames
+
+
+@click.command(context_settings={"ignore_unknown_options": True, "help_option_names": []})
+@click.argument("args", nargs=-1, type=click.UNPROCESSED)
+def _videoloop(args):
+    main(list(args))
 
 
 def run(*args):
@@ -151,8 +158,9 @@ def test_cli_flip_mirrors_frames_plate_and_pivot(walk, tmp_path):
 def test_cli_crossfade_too_long_is_a_usage_error(walk, tmp_path):
     loop_dir, _ = walk
     length = json.loads((loop_dir / "report.json").read_text())["loop"]["length"]
+    # through main(): the one error boundary maps BadOption to exit 2
     res = CliRunner().invoke(
-        cli, ["export", str(loop_dir), "--gif", "--crossfade", str(length), "-o", str(tmp_path / "x")]
+        _videoloop, ["export", str(loop_dir), "--gif", "--crossfade", str(length), "-o", str(tmp_path / "x")]
     )
     assert res.exit_code == 2 and "not shorter than the loop" in res.output
     assert not (tmp_path / "x" / "loop.gif").exists()

@@ -268,8 +268,6 @@ def export(
                 progress=progress,
                 loop=read_spliced(report) if is_splice(report) else None,
             )
-    except ValueError as err:
-        raise click.UsageError(str(err)) from err
     finally:
         progress.done()
     if as_json:
@@ -574,19 +572,16 @@ def composite(
     if cycles is not None:
         first = placed[0][1]
         n_frames = max(1, round(cycles * len(first.frames) * out_fps / first.fps))
-    try:
-        info = write_composite(
-            background,
-            sprites_,
-            output,
-            fps=out_fps,
-            duration_s=duration,
-            n_frames=n_frames,
-            max_size=max_size,
-            force=force,
-        )
-    except ValueError as err:
-        raise click.UsageError(str(err)) from err
+    info = write_composite(
+        background,
+        sprites_,
+        output,
+        fps=out_fps,
+        duration_s=duration,
+        n_frames=n_frames,
+        max_size=max_size,
+        force=force,
+    )
     info["sprites"] = described
     if as_json:
         click.echo(json.dumps(info, indent=1))

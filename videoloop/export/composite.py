@@ -23,6 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..errors import BadOption
 from ._image import resize_rgba
 from .background import resolve_background
 
@@ -165,7 +166,7 @@ def render_composite(
     """
     bg = resolve_background(background)
     if not isinstance(bg, np.ndarray):
-        raise ValueError("background: compositing needs a background image (it sets the scene's size)")
+        raise BadOption("--background: compositing needs a background image (it sets the scene's size)")
     if n_frames < 1:
         raise ValueError(f"n_frames: must be >= 1, got {n_frames!r}")
     order = sorted(range(len(sprites)), key=lambda i: sprites[i].at[1])

@@ -28,6 +28,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from ..errors import BadOption
+
 __all__ = ["blend_rgba", "crossfade_frames", "seam_neighbours", "crossfade_loop"]
 
 
@@ -104,15 +106,15 @@ def seam_neighbours(report, loop_source_frames: Sequence[int], n: int) -> tuple[
 
     Raises
     ------
-    ValueError
+    BadOption (a ValueError)
         Neither side has N usable frames (say so: the loop spans the whole
         footage, as a GIF that already loops does).
     """
     if n < 1:
         raise ValueError(f"crossfade: must be >= 1 frame, got {n!r}")
     if n >= len(loop_source_frames):
-        raise ValueError(
-            f"crossfade: {n} frames is not shorter than the loop ({len(loop_source_frames)} frames)"
+        raise BadOption(
+            f"--crossfade: {n} frames is not shorter than the loop ({len(loop_source_frames)} frames)"
         )
     boxes = report.boxes()
     usable = {int(f) for f, ok in report.usable().items() if ok and boxes.get(f) is not None}
@@ -123,8 +125,8 @@ def seam_neighbours(report, loop_source_frames: Sequence[int], n: int) -> tuple[
         return "after", after
     if all(i in usable for i in before):
         return "before", before
-    raise ValueError(
-        f"crossfade: the footage has no {n} usable frames right after the loop (source frames "
+    raise BadOption(
+        f"--crossfade: the footage has no {n} usable frames right after the loop (source frames "
         f"{after[0]}..{after[-1]}) or right before it ({before[0]}..{before[-1]}); try a smaller --crossfade"
     )
 
@@ -139,7 +141,7 @@ def crossfade_loop(report, loop, n: int, *, source=None, model=None, progress=No
 
     Raises
     ------
-    ValueError
+    BadOption (a ValueError)
         ``n`` does not fit (see :func:`seam_neighbours`).
     InputUnreadable
         The source moved or changed.
