@@ -86,3 +86,24 @@ def test_benchmark_targets_use_the_issue_limits():
     assert got["loop folder export <= 15 ms per 1080p output frame (1080p-10s)"] is True
     assert got["loop folder export <= 15 ms per 1080p output frame (1080p-60s)"] is False
     assert got["start-up and imports for find on a video <= 0.3 s"] is False
+
+
+def test_frames_encoded_beside_the_caller_are_the_frames_given_even_from_a_reused_buffer(tmp_path):
+    """PNGs are encoded in a thread while the caller makes the next frame: each file is its own frame."""
+    from videoloop.export.frames import write_frames
+
+    rng = np.random.default_rng(3)
+    frames = [rng.integers(0, 256, (24, 16, 4), dtype=np.uint8) for _ in range(7)]
+    buffer = np.empty_like(frames[0])
+
+    def reused():
+        for f in frames:
+            buffer[...] = f  # a caller that fills one array again and again
+            yield buffer
+
+    out = write_frames(
+        reused(), tmp_path / "frames", fps=30, ground_line=20, pivot_x=8, source_frames=range(7)
+    )
+    for k, f in enumerate(frames, start=1):
+        got = cv2.imread(str(out / f"loop.{k:04d}.png"), cv2.IMREAD_UNCHANGED)
+        assert np.array_equal(cv2.cvtColor(got, cv2.COLOR_BGRA2RGBA), f), k

@@ -10,6 +10,8 @@ line), and the source frame each image was cut from.
 
 from __future__ import annotations
 
+import collections
+import concurrent.futures
 import json
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
@@ -25,6 +27,20 @@ __all__ = ["write_frames", "write_sequence_into", "frame_filename", "SIDECAR_VER
 _PNG_PARAMS = [cv2.IMWRITE_PNG_COMPRESSION, 3, cv2.IMWRITE_PNG_FILTER, cv2.IMWRITE_PNG_FILTER_UP]
 
 SIDECAR_VERSION = 1
+
+#: Frames encoded ahead of the one being written: one encoder thread beside
+#: the caller (OpenCV's PNG encoder releases the GIL), so the next frame is
+#: made while this one is encoded. The files and their bytes are the same.
+_ENCODE_AHEAD = 2
+
+
+def _encode_png(bgra: np.ndarray, k: int) -> np.ndarray:
+    # the "up" filter alone: half the time of libpng's adaptive choice and
+    # the same size on these crops (measured: 10.8 vs 20.8 ms, 125 KB at 470x748)
+    ok, buf = cv2.imencode(".png", bgra, _PNG_PARAMS)
+    if not ok:
+        raise ValueError(f"frames_rgba: frame {k} could not be encoded as PNG")
+    return buf
 
 
 def frame_filename(name: str, number: int) -> str:
@@ -151,33 +167,38 @@ def write_sequence_into(
     folder = Path(folder)
     size = None
     files: list[str] = []
-    for k, frame in enumerate(frames_rgba):
-        rgba = check_rgba(frame)
-        if size is None:
-            size = rgba.shape[:2]
-            h, w = size
-            if not 0 <= ground_line <= h:
-                raise ValueError(f"ground_line: must be within 0..{h}, got {ground_line!r}")
-            if not 0 <= pivot_x <= w:
-                raise ValueError(f"pivot_x: must be within 0..{w}, got {pivot_x!r}")
-        elif rgba.shape[:2] != size:
-            raise ValueError(
-                f"frames_rgba: frame {k} is {rgba.shape[1]}x{rgba.shape[0]}, "
-                f"the first was {size[1]}x{size[0]}; all frames must be the same size"
-            )
-        if k >= len(source_frames):
-            raise ValueError(f"source_frames: {len(source_frames)} given for more frames than that")
-        fname = frame_filename(name, start_number + k)
-        bgra = cv2.cvtColor(rgba, cv2.COLOR_RGBA2BGRA)
-        # the "up" filter alone: half the time of libpng's adaptive choice and
-        # the same size on these crops (measured: 10.8 vs 20.8 ms, 125 KB at 470x748)
-        ok, buf = cv2.imencode(".png", bgra, _PNG_PARAMS)
-        if not ok:
-            raise ValueError(f"frames_rgba: frame {k} could not be encoded as PNG")
-        # Python's own write, so a full disk raises OSError(ENOSPC) rather than
-        # libpng printing to stderr
-        (folder / fname).write_bytes(buf.tobytes())
-        files.append(fname)
+    pending: collections.deque = collections.deque()
+
+    def write_done(keep: int) -> None:
+        while len(pending) > keep:
+            fname, job = pending.popleft()
+            # Python's own write, so a full disk raises OSError(ENOSPC) rather than
+            # libpng printing to stderr
+            (folder / fname).write_bytes(job.result().tobytes())
+            files.append(fname)
+
+    with concurrent.futures.ThreadPoolExecutor(1, thread_name_prefix="videoloop-png") as pool:
+        for k, frame in enumerate(frames_rgba):
+            rgba = check_rgba(frame)
+            if size is None:
+                size = rgba.shape[:2]
+                h, w = size
+                if not 0 <= ground_line <= h:
+                    raise ValueError(f"ground_line: must be within 0..{h}, got {ground_line!r}")
+                if not 0 <= pivot_x <= w:
+                    raise ValueError(f"pivot_x: must be within 0..{w}, got {pivot_x!r}")
+            elif rgba.shape[:2] != size:
+                raise ValueError(
+                    f"frames_rgba: frame {k} is {rgba.shape[1]}x{rgba.shape[0]}, "
+                    f"the first was {size[1]}x{size[0]}; all frames must be the same size"
+                )
+            if k >= len(source_frames):
+                raise ValueError(f"source_frames: {len(source_frames)} given for more frames than that")
+            fname = frame_filename(name, start_number + k)
+            bgra = cv2.cvtColor(rgba, cv2.COLOR_RGBA2BGRA)  # a copy: the caller may reuse its array
+            pending.append((fname, pool.submit(_encode_png, bgra, k)))
+            write_done(_ENCODE_AHEAD)
+        write_done(0)
     if not files:
         raise ValueError("frames_rgba: no frames given")
     if len(files) != len(source_frames):
