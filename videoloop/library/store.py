@@ -41,6 +41,7 @@ from pathlib import Path
 from ..errors import InputUnreadable, OutputRefused
 from ..fsutil import atomic_dir, atomic_file
 from ..locations import DEFAULT_LIBRARY, LIBRARY_ENV, resolve_library
+from ..style.preset import load_preset, preset_holds
 from .entry import (
     ENTRY_FILE,
     ENTRY_SCHEMA,
@@ -317,10 +318,6 @@ class Library:
         """
         from ..errors import VideoloopError
 
-        try:
-            from ..style.preset import load_preset
-        except ImportError:  # pragma: no cover - the style tools are part of videoloop
-            load_preset = None
         folder = self.styles_dir
         try:
             paths = sorted(folder.glob("*.json")) if folder.is_dir() and not folder.is_symlink() else []
@@ -335,16 +332,14 @@ class Library:
             except (OSError, ValueError) as err:
                 out.append(PresetFile(path.stem, path, None, f"damaged preset ({err})"))
                 continue
-            if load_preset is None:  # pragma: no cover
-                out.append(PresetFile(path.stem, path, data))
-                continue
             try:
                 pr = load_preset(path)
             except (VideoloopError, ValueError, OSError) as err:
                 out.append(PresetFile(path.stem, path, None, str(getattr(err, "reason", err))))
                 continue
             src = pr.source
-            bits = [f"{len(pr.channels)} channel maps"]
+            method, holds = preset_holds(pr)
+            bits = [f"{method}: {holds}"]
             if pr.timing_ratio is not None:
                 bits.append(f"timing x{pr.timing_ratio:.3g}")
             learned = " -> ".join(str((src.get(k) or {}).get("name") or "?") for k in ("neutral", "styled"))
