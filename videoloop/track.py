@@ -394,8 +394,6 @@ def pivot_path(torso: np.ndarray, usable: np.ndarray, heights: np.ndarray) -> np
     -------
     (T,) ndarray of float64
     """
-    from scipy.stats import theilslopes
-
     torso = np.asarray(torso, np.float64)
     pivot = torso.copy()
     for a, b in usable_runs(usable):
@@ -403,7 +401,7 @@ def pivot_path(torso: np.ndarray, usable: np.ndarray, heights: np.ndarray) -> np
         t = np.arange(x.size, dtype=np.float64)
         if x.size < 3 or not np.all(np.isfinite(x)):
             continue
-        slope, icpt, _, _ = theilslopes(x, t)
+        slope, icpt = _theil_sen(t, x)
         line = icpt + slope * t
         spread = 1.4826 * np.median(np.abs(x - line))
         scale = float(np.nanmedian(heights[a : b + 1]))
@@ -414,6 +412,33 @@ def pivot_path(torso: np.ndarray, usable: np.ndarray, heights: np.ndarray) -> np
         padded = np.pad(x, win // 2, mode="edge")
         pivot[a : b + 1] = np.convolve(padded, np.ones(win) / win, mode="valid")
     return pivot
+
+
+#: Theil-Sen looks at most this many evenly spaced points of a run: its pairs
+#: grow with the square of the points (a 100 000-frame run would need 5e9).
+_THEIL_SEN_POINTS = 400
+
+
+def _theil_sen(t: np.ndarray, x: np.ndarray) -> tuple[float, float]:
+    """The Theil-Sen line through ``(t, x)``: the median pairwise slope; intercept
+    ``median(x) - slope * median(t)`` (as ``scipy.stats.theilslopes``, without
+    importing scipy, a second of start-up). Long runs are subsampled evenly.
+
+    >>> t = np.arange(10.0)
+    >>> _theil_sen(t, 2.0 * t + 1.0)
+    (2.0, 1.0)
+    >>> x = 2.0 * t + 1.0; x[3] = 50.0  # an outlier leaves the slope alone
+    >>> _theil_sen(t, x)[0]
+    2.0
+    """
+    if t.size > _THEIL_SEN_POINTS:
+        keep = np.linspace(0, t.size - 1, _THEIL_SEN_POINTS).round().astype(int)
+        t, x = t[keep], x[keep]
+    i, j = np.triu_indices(t.size, k=1)
+    dt = t[j] - t[i]
+    ok = dt != 0
+    slope = float(np.median((x[j] - x[i])[ok] / dt[ok]))
+    return slope, float(np.median(x) - slope * np.median(t))
 
 
 def _touches(box: Box, width: int, height: int, e: int) -> tuple[bool, bool, bool, bool]:
