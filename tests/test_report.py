@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+import dataclasses
 import json
 import os
 
@@ -150,5 +151,23 @@ def test_a_long_track_stays_compact():
         ground_speed_px=tuple(round(1.234 + k * 1e-3, 3) for k in range(n)),
     )
     text = json.dumps(track.to_json(), indent=1)
-    assert len(text) < 1_000_000  # under 1 MB per 10 000 frames (version 1: about 1.4 MB)
     assert TrackColumns.from_json(json.loads(text), version=2, total_frames=n) == track
+
+
+def test_a_10000_frame_report_is_written_under_1_mb(found, tmp_path):
+    _, report = found
+    n = 10_000
+    boxes = tuple(Box(100 + k % 7, 200 + k % 300, 400 + k % 5, 260 + k % 300) for k in range(n))
+    track = TrackColumns(
+        frames=tuple(range(n)),
+        boxes=boxes,
+        usable=(True,) * n,
+        reasons=("",) * n,
+        ground_speed_px=tuple(round(1.234 + k * 1e-3, 3) for k in range(n)),
+    )
+    source = dataclasses.replace(report.source, total_frames=n, decoded_frames=n)
+    long = report.replace(source=source, track=track)
+    write_report(long, tmp_path / "report.json")
+    size = (tmp_path / "report.json").stat().st_size
+    assert size < 1_000_000, size  # indent=1 on every element made it 1.4 MB
+    assert load_report(tmp_path).report == long

@@ -118,6 +118,21 @@ def load_report(location) -> LoopReport:
 
 
 def write_report(report: Report, path) -> None:
-    """Write a report as indented JSON (the caller makes it atomic)."""
+    """Write a report as indented JSON, the track's columns one line each (the caller makes it atomic).
+
+    Indenting every element of a 100 000-frame track put each on a line of
+    its own: 10 MB. One line per column keeps the file readable and a
+    10 000-frame report near 0.5 MB.
+    """
     data = report.to_json() if isinstance(report, Report) else report
-    Path(path).write_text(json.dumps(data, indent=1, allow_nan=False) + "\n")
+    track = data.get("track")
+    if not isinstance(track, dict):
+        Path(path).write_text(json.dumps(data, indent=1, allow_nan=False) + "\n")
+        return
+    marker = "\u0000videoloop-track\u0000"
+    text = json.dumps({**data, "track": marker}, indent=1, allow_nan=False)
+    columns = ",\n  ".join(
+        f"{json.dumps(k)}: {json.dumps(v, separators=(',', ':'), allow_nan=False)}" for k, v in track.items()
+    )
+    text = text.replace(json.dumps(marker), "{\n  " + columns + "\n }", 1)
+    Path(path).write_text(text + "\n")
