@@ -122,3 +122,18 @@ def test_muybridge_gif_is_its_own_eleven_frame_stride():
     res = find_loop(shared("video/classic/The_Horse_in_Motion-anim.gif"))
     assert res.matte.method == "none" and "no matte is plausible" in res.matte.picked
     assert res.good and res.loop.length == 11
+
+
+def test_a_stride_that_does_not_fit_falls_back_to_the_first_minimum_cycle():
+    from videoloop.loop import LoopConfig, best_loop_from_features
+
+    # the tired walk render: the first minimum (24) is the whole cycle, nothing dips at 12, and
+    # the biped reading's stride (48) is longer than the loop may be
+    t = np.arange(90)
+    rng = np.random.default_rng(0)
+    f = np.stack([np.cos(2 * np.pi * t / 24), np.sin(2 * np.pi * t / 24), np.cos(4 * np.pi * t / 24)], 1)
+    f = (f * 10 + rng.normal(0, 0.05, f.shape)).astype(np.float32)
+    sel = best_loop_from_features(f, fps=25, max_length=40, config=LoopConfig(gait="biped"))
+    assert sel.period.period_frames == 48 and sel.period.step_frames == 24
+    assert sel.good and sel.best.length == 24
+    assert "a cycle of the first minimum's length (24) does" in sel.period.choice
