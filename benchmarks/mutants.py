@@ -76,7 +76,7 @@ MUTANTS = [
         "videoloop/loop/selection.py",
         "    elif not moves:\n        verdict =",
         "    elif False:\n        verdict =",
-        LOOP_TESTS + ("tests/test_find_cli.py",),
+        LOOP_TESTS,
     ),
     Mutant(
         "the --start offset is dropped",

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 
+import numpy as np
 import pytest
 
 from samples.synthetic import WalkerSpec, render_walker
@@ -56,3 +57,34 @@ def test_a_loop_config_states_its_bounds():
         LoopConfig(max_seam=0)
     with pytest.raises(ValueError, match="min_length"):
         LoopConfig(min_length=1)
+
+
+def test_a_subject_that_hardly_changes_is_no_loop(tmp_path):
+    """A rigid block sliding across a green screen repeats nothing: every lag looks like a step."""
+    frames = []
+    for t in range(60):
+        f = np.zeros((120, 200, 3), np.uint8)
+        f[..., 1], f[..., 0] = 200, 40
+        f[40:90, 10 + 2 * t : 40 + 2 * t] = (200, 80, 60)
+        frames.append(f)
+    result = find_loop(write_sequence(tmp_path / "block", frames), FindConfig(fps=25))
+    assert not result.good
+    assert "hardly changes" in result.selection.verdict
+
+
+def test_a_subject_that_only_flickers_is_no_loop(tmp_path):
+    """A block sliding by with fresh noise on it: every lag is as far as a step, nothing repeats."""
+    rng = np.random.default_rng(3)
+    frames = []
+    for t in range(60):
+        f = np.zeros((120, 200, 3), np.uint8)
+        f[..., 1], f[..., 0] = 200, 40
+        f[40:90, 10 + 2 * t : 40 + 2 * t] = rng.integers(150, 230, (50, 30, 3), dtype=np.uint8)
+        frames.append(f)
+    result = find_loop(write_sequence(tmp_path / "flicker", frames), FindConfig(fps=25))
+    assert not result.good
+    assert result.loop is not None  # there are candidates; none is a loop of anything
+    # its seams are as smooth as its steps (ratio about 1), so only the stillness rule refuses it
+    assert result.loop.seam_ratio <= result.selection.max_seam
+    assert result.selection.verdict == "the subject hardly changes from frame to frame"
+    assert "hardly changes" in result.period.choice

@@ -11,6 +11,9 @@ from ..similarity import banded_distances, filter_lags
 from .config import LoopCandidate, LoopConfig, Selection
 from .period import _MIN_MOTION, _REPEAT_BELOW, estimate_period
 
+#: Consecutive frames whose filtered distance is at most this are the same picture.
+_STILL = 1e-6
+
 
 def _window_candidates(dp_lags: np.ndarray, lag1: np.ndarray, lags: range, kind: str) -> list[LoopCandidate]:
     """The best valid loops (up to 50 per length) with a length in ``lags``, best seam ratio first."""
@@ -145,15 +148,15 @@ def select_loop(
         best = anyc[0] if anyc else None
         pool["best of any length"] = anyc[1:]
     if best is None:
-        return Selection(
-            None,
-            False,
-            (),
-            period,
-            (lo, hi),
-            config.max_seam,
-            f"no loop of {lo}-{hi} frames fits the usable frames: {_room(lag1)}",
+        steps = lag1[np.isfinite(lag1)]
+        # every frame alike (a rigid shape sliding by, a still): no seam ratio
+        # can be formed, but the reason is stillness, not the length limits
+        why = (
+            "the subject hardly changes from frame to frame"
+            if steps.size and float(np.max(np.abs(steps))) <= _STILL
+            else f"no loop of {lo}-{hi} frames fits the usable frames: {_room(lag1)}"
         )
+        return Selection(None, False, (), period, (lo, hi), config.max_seam, why)
     if note:
         period = dataclasses.replace(period, choice=period.choice + "; " + note)
     alts: list[LoopCandidate] = []
