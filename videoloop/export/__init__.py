@@ -16,34 +16,11 @@
 The writers take frames (arrays) and import nothing above this package.
 :mod:`~videoloop.export.run` (``export_loop``, ``read_loop_frames``) and
 :mod:`~videoloop.export.splice` read frames back from a report's source
-through :mod:`videoloop.reread`, so they stand a layer higher: their names
-load on first use (``__getattr__`` below), and the mocap renderer can import
-the writers without importing the reader.
+through :mod:`videoloop.reread`, so they stand a layer higher. Every name
+here loads on first use (``__getattr__`` below): the mocap renderer can
+import the writers without the reader, and ``find`` does not pay for the
+writers it never uses.
 """
-
-from .background import Background, compose_background, fill_image, resolve_background
-from .composite import Sprite, measured_travel, render_composite, sprite_position, write_composite
-from .frames import frame_filename, write_frames
-from .gif import GifInfo, GifStructure, gif_delays_ms, inspect_gif, write_gif
-from .mirror import flip_frames, flip_loop
-from .movie import MOVIE_FORMATS, MovieInfo, fps_fraction, movie_frame_count, write_movie
-from .ownership import made_by_videoloop
-from .pdf import PageConfig
-from .plate import (
-    PlateConfig,
-    PlateInfo,
-    PlateLayout,
-    auto_cols,
-    contrast_ground,
-    plate_caption,
-    plate_layout,
-    plate_pdf,
-    render_plate,
-    write_plate,
-)
-from .rotoscope import RotoscopeInfo, blender_fps, write_rotoscope
-from .sequence import contact_position, feet_spread, loop_order, parse_start_at
-from .sheet import SheetConfig, Span, sheet_indices, write_sheet
 
 __all__ = [
     "Background",
@@ -106,7 +83,34 @@ __all__ = [
 ]
 
 
-_LAYER_ABOVE = {
+#: Where each name lives. Nothing is imported until a name is used: ``find``
+#: needs three writers, and importing them all (plates with their fonts, PDF,
+#: contact sheets, composites) cost it start-up; the readers (``run``,
+#: ``splice``) stand a layer higher and must not load with the writers.
+_WHERE = {
+    "background": ("Background", "compose_background", "fill_image", "resolve_background"),
+    "composite": ("Sprite", "measured_travel", "render_composite", "sprite_position", "write_composite"),
+    "frames": ("frame_filename", "write_frames"),
+    "gif": ("GifInfo", "GifStructure", "gif_delays_ms", "inspect_gif", "write_gif"),
+    "mirror": ("flip_frames", "flip_loop"),
+    "movie": ("MOVIE_FORMATS", "MovieInfo", "fps_fraction", "movie_frame_count", "write_movie"),
+    "ownership": ("made_by_videoloop",),
+    "pdf": ("PageConfig",),
+    "plate": (
+        "PlateConfig",
+        "PlateInfo",
+        "PlateLayout",
+        "auto_cols",
+        "contrast_ground",
+        "plate_caption",
+        "plate_layout",
+        "plate_pdf",
+        "render_plate",
+        "write_plate",
+    ),
+    "rotoscope": ("RotoscopeInfo", "blender_fps", "write_rotoscope"),
+    "sequence": ("contact_position", "feet_spread", "loop_order", "parse_start_at"),
+    "sheet": ("SheetConfig", "Span", "sheet_indices", "write_sheet"),
     "run": ("ExportConfig", "ExportResult", "LoopFrames", "export_loop", "read_loop_frames", "select_frames"),
     "splice": ("Seam", "Splice", "SpliceConfig", "splice_loops", "write_splice"),
 }
@@ -115,7 +119,11 @@ _LAYER_ABOVE = {
 def __getattr__(name):
     import importlib
 
-    for module, names in _LAYER_ABOVE.items():
+    for module, names in _WHERE.items():
         if name in names:
             return getattr(importlib.import_module(f".{module}", __name__), name)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(__all__)
