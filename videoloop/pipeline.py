@@ -108,11 +108,6 @@ class FindConfig:
         First and last frame (inclusive, 0-based) to analyse.
     analysis_size : int
         Longer side, in pixels, at which frames are matted and tracked.
-    margin_frac : float
-        Crop margin around the largest box, as a fraction of its height.
-    align : {'feet', 'floor'}
-        Crop alignment: box bottom on the ground line (thesis), or the floor
-        fixed (for hops and jumps).
     pilot_frames : int
         Frames sampled to fit the matte.
     background_path : str, optional
@@ -132,23 +127,24 @@ class FindConfig:
     start: int | None = None
     end: int | None = None
     analysis_size: int = 400
-    margin_frac: float = 0.08
-    align: str = "feet"
     pilot_frames: int = 40
     background_path: str | None = None
     compound_length: int | None = None
 
     #: Allowed ``analysis_size`` (px, the longer side).
     ANALYSIS_SIZE_RANGE: ClassVar[tuple[int, int]] = (64, 8192)
+    #: Allowed ``compound_length`` (frames; the search is a table over every length up to it).
+    COMPOUND_RANGE: ClassVar[tuple[int, int]] = (2, 20_000)
 
     def __post_init__(self):
         lo, hi = self.ANALYSIS_SIZE_RANGE
         if not lo <= self.analysis_size <= hi:
             raise ValueError(f"analysis_size must be in {lo}..{hi}, got {self.analysis_size!r}")
-        if self.align not in ("feet", "floor"):
-            raise ValueError(f"align must be 'feet' or 'floor', got {self.align!r}")
-        if self.compound_length is not None and self.compound_length < 2:
-            raise ValueError(f"compound_length must be >= 2, got {self.compound_length!r}")
+        lo, hi = self.COMPOUND_RANGE
+        if self.compound_length is not None and not lo <= self.compound_length <= hi:
+            from .errors import BadOption
+
+            raise BadOption(f"--compound must be in {lo}..{hi} frames, got {self.compound_length!r}")
         if self.pilot_frames < 3:
             raise ValueError(f"pilot_frames must be >= 3, got {self.pilot_frames!r}")
 
@@ -164,15 +160,20 @@ class FindConfig:
         return _jsonable(
             {
                 "matte": _jsonable(matte),
-                "track": dataclasses.asdict(self.track),
+                "track": {
+                    k: v
+                    for k, v in dataclasses.asdict(self.track).items()
+                    if k not in ("margin_frac", "align")
+                },
                 "features": dataclasses.asdict(sim.features),
                 "loop": dataclasses.asdict(self.loop),
                 "fps": self.fps,
                 "start": self.start,
                 "end": self.end,
                 "analysis_size": self.analysis_size,
-                "margin_frac": self.margin_frac,
-                "align": self.align,
+                # the crop's settings are the track's; recorded here too, where reports always had them
+                "margin_frac": self.track.margin_frac,
+                "align": self.track.align,
                 "filter_m": sim.filter_m,
                 "sigma": sim.sigma,
                 "dense_limit": sim.dense_limit,
@@ -393,7 +394,7 @@ def find_loop(source, config: FindConfig = FindConfig(), *, progress: Progress |
     _require_subject(track_a, decoded)
     to_full = info.width / a_w
     track = track_a.scaled(to_full, (info.width, info.height))
-    crop = plan_crop(track, margin_frac=config.margin_frac, align=config.align)
+    crop = plan_crop(track, margin_frac=config.track.margin_frac, align=config.track.align)
     features, legs = _features(scan.thumbs, track_a, scale, config)
     cadence = drawn_cadence(np.stack(scan.glimpses), info.fps) if scan.glimpses else None
     timings["features"] = time.perf_counter() - t2
@@ -486,7 +487,7 @@ def _fit_on_pilot(src, config: FindConfig, timings: dict | None = None):
     model = fit_matte(pilot, config.matte)
     boxes = [box_from_alpha(a, threshold=config.track.alpha_threshold)[0] for a in model.alpha_batch(pilot)]
     sizes = [(b.width, b.height) for b in boxes if b is not None]
-    grow = 1 + 2 * config.margin_frac
+    grow = 1 + 2 * config.track.margin_frac
     est = max(max(s[0] for s in sizes), max(s[1] for s in sizes)) * grow if sizes else max(a_w, a_h)
     # never upscale: tiny frames give tiny features
     return model, pilot_idx, min(1.0, config.similarity.features.size / max(est, 1.0)), buffered
@@ -507,7 +508,7 @@ def _features(thumbs: list, track_a: Track, scale: float, config: FindConfig):
     halved in size), for the step-or-stride decision. Empties ``thumbs`` as
     it goes.
     """
-    plan_a = plan_crop(track_a, margin_frac=config.margin_frac, align=config.align)
+    plan_a = plan_crop(track_a, margin_frac=config.track.margin_frac, align=config.track.align)
     canvas = (max(1, int(round(plan_a.width * scale))), max(1, int(round(plan_a.height * scale))))
     placements = []
     for k, box in enumerate(track_a.boxes):

@@ -127,6 +127,12 @@ class TrackConfig:
     torso_band : (float, float)
         The hip-to-shoulder band, as fractions of the box height from its
         top, whose column-mass median is the torso's x (:func:`torso_x`).
+    margin_frac : float
+        Crop margin around the largest box, as a fraction of its height
+        (:func:`plan_crop`).
+    align : {'feet', 'floor'}
+        Crop alignment: box bottom on the ground line (thesis), or the floor
+        fixed (for hops and jumps).
     """
 
     alpha_threshold: float = 0.3
@@ -139,8 +145,14 @@ class TrackConfig:
     outlier_ratio: float = 1.8
     outlier_window: int = 6
     torso_band: tuple[float, float] = (0.2, 0.5)
+    margin_frac: float = 0.08
+    align: str = "feet"
 
     def __post_init__(self):
+        if not 0 <= self.margin_frac <= 1:
+            raise ValueError(f"margin_frac must be in [0, 1], got {self.margin_frac!r}")
+        if self.align not in ("feet", "floor"):
+            raise ValueError(f"align must be 'feet' or 'floor', got {self.align!r}")
         if not 0.0 < self.alpha_threshold < 1.0:
             raise ValueError(f"alpha_threshold must be in (0, 1), got {self.alpha_threshold!r}")
         if not 0.0 <= self.min_area_frac < 1.0:

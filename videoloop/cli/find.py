@@ -18,6 +18,7 @@ from ..pipeline import FindConfig
 from ..report import Report
 from ..similarity import FeatureConfig, SimilarityConfig
 from ..source import load_plate
+from ..track import TrackConfig
 from .options import (
     InputPath,
     Progress,
@@ -68,6 +69,7 @@ def build_config(
     matte_cfg = MatteConfig(method=matte, key=key, background=plate, **matte_kw)
     return FindConfig(
         matte=matte_cfg,
+        track=TrackConfig(margin_frac=margin, align=align),
         similarity=SimilarityConfig(
             features=FeatureConfig(size=feature_size), filter_m=filter_m, sigma=sigma
         ),
@@ -76,8 +78,6 @@ def build_config(
         start=start,
         end=end,
         analysis_size=analysis_size,
-        align=align,
-        margin_frac=margin,
         background_path=str(Path(background).resolve()) if background else None,
         compound_length=compound,
     )
@@ -213,14 +213,14 @@ def _export_hook(text: str):
 @click.option(
     "--align",
     type=click.Choice(["feet", "floor"]),
-    default=FindConfig.align,
+    default=TrackConfig.align,
     show_default=True,
     help="Crop alignment: feet on the ground line (walks) or the floor fixed (hops, jumps).",
 )
 @click.option(
     "--margin",
     type=click.FloatRange(0, 1),
-    default=FindConfig.margin_frac,
+    default=TrackConfig.margin_frac,
     show_default=True,
     help="Crop margin around the largest box, fraction of its height.",
 )

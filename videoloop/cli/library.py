@@ -206,8 +206,8 @@ def add(
                     filter_m=defaults.similarity.filter_m,
                     feature_size=defaults.similarity.features.size,
                     analysis_size=defaults.analysis_size,
-                    align=defaults.align,
-                    margin=defaults.margin_frac,
+                    align=defaults.track.align,
+                    margin=defaults.track.margin_frac,
                 )
             except ValueError as err:
                 raise click.BadParameter(str(err)) from err
