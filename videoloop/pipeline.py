@@ -33,7 +33,7 @@ import cv2
 import numpy as np
 
 from ._version import __version__
-from .errors import InputUnreadable, NoSubjectFound
+from .errors import BadOption, InputUnreadable, NoSubjectFound
 from .loop import (
     CompoundLoop,
     LoopCandidate,
@@ -142,8 +142,6 @@ class FindConfig:
             raise ValueError(f"analysis_size must be in {lo}..{hi}, got {self.analysis_size!r}")
         lo, hi = self.COMPOUND_RANGE
         if self.compound_length is not None and not lo <= self.compound_length <= hi:
-            from .errors import BadOption
-
             raise BadOption(f"--compound must be in {lo}..{hi} frames, got {self.compound_length!r}")
         if self.pilot_frames < 3:
             raise ValueError(f"pilot_frames must be >= 3, got {self.pilot_frames!r}")

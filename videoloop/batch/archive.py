@@ -13,6 +13,8 @@ import re
 from collections.abc import Iterator
 from pathlib import Path
 
+from ..source import IMAGE_SUFFIXES
+
 __all__ = ["Clip", "VIDEO_SUFFIXES", "walk_archive", "count_clips", "glob_regex"]
 
 #: File suffixes taken as videos (anything else but images and BVH is ignored).
@@ -113,7 +115,6 @@ def glob_regex(pattern: str) -> re.Pattern:
 
 
 def _is_image(name: str) -> bool:
-    from ..source import IMAGE_SUFFIXES
 
     return os.path.splitext(name)[1].lower() in IMAGE_SUFFIXES
 

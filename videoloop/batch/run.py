@@ -25,8 +25,10 @@ from collections.abc import Callable
 from pathlib import Path
 
 from ..errors import EXIT_INPUT, InputUnreadable, VideoloopError
+from ..library import EntryMeta, Library, add_bvh, add_loop_folder, build_gallery
+from ..pipeline import FindConfig
 from .archive import Clip, count_clips, walk_archive
-from .cluster import connect
+from .cluster import connect, require_dask
 from .state import BatchState, clip_fingerprint, entry_fingerprint, is_final, options_hash, params_hash
 from .summary import RunFiles, utc_now
 from .task import ClipOutcome, find_clip, unpack_loop_folder
@@ -254,7 +256,6 @@ def _error_outcome(err: BaseException, *, memory_limit) -> ClipOutcome:
 
 def _file(library, clip: Clip, outcome: ClipOutcome, meta):
     """File a good outcome in the library (this process only); the new Entry."""
-    from ..library import add_bvh, add_loop_folder
 
     if clip.kind == "bvh":
         return add_bvh(library, clip.path, meta)
@@ -318,9 +319,6 @@ def run_batch(
     OutputRefused
         The library is not writable, or another batch runs on it.
     """
-    from ..library import EntryMeta, Library
-    from ..pipeline import FindConfig
-    from .cluster import require_dask
 
     require_dask()
     archive = Path(archive)
@@ -477,7 +475,6 @@ class _Run:
 
     def rebuild_gallery(self):
         """Rebuild ``LIBRARY/site`` once, when something was added (or it is missing); its index."""
-        from ..library import build_gallery
 
         site = self.lib.root / GALLERY_DIR
         counts = self.tally.snapshot(0)

@@ -20,6 +20,8 @@ import os
 from pathlib import Path
 
 from ..errors import EXIT_INPUT, EXIT_NO_SUBJECT, OutputRefused
+from ..pipeline import FindConfig
+from ..report import source_fingerprint
 
 __all__ = [
     "STATE_DIR",
@@ -59,7 +61,6 @@ def params_hash(params: dict) -> str:
     another version (with a setting more or less) still matches when its
     settings are the defaults.
     """
-    from ..pipeline import FindConfig
 
     defaults = dict(_leaves(json.loads(json.dumps(FindConfig().params(), default=repr))))
     given = dict(_leaves(json.loads(json.dumps(params, allow_nan=True, default=repr))))
@@ -88,7 +89,6 @@ def clip_fingerprint(clip) -> str:
                 h.update(block)
                 size += len(block)
         return f"bvh:{size}:{h.hexdigest()}"
-    from ..report import source_fingerprint
 
     fp = source_fingerprint(clip.path)
     return f"{fp['size_bytes']}:{fp['sha256_head_tail']}"

@@ -22,7 +22,9 @@ import tempfile
 import time
 from pathlib import Path
 
+from ..analyse import find_any
 from ..errors import EXIT_NO_LOOP, VideoloopError
+from ..export.loop_folder import write_loop_folder
 
 __all__ = ["ClipOutcome", "find_clip", "unpack_loop_folder", "LOOP_FOLDER_NAME"]
 
@@ -120,8 +122,6 @@ def find_clip(clip, config) -> ClipOutcome:
     def done(status, code, reason="", **kw):
         return ClipOutcome(status, code, reason, seconds=time.perf_counter() - t0, worker=worker, **kw)
 
-    from ..analyse import find_any
-
     try:
         result = find_any(clip.path, config)  # the engine `videoloop find` picks (BVH: pose features)
     except VideoloopError as err:  # the clip's own failure (or a setting that does not fit it)
@@ -142,7 +142,6 @@ def find_clip(clip, config) -> ClipOutcome:
         return done("no-loop", EXIT_NO_LOOP, verdict, **facts)
     if clip.kind == "bvh":  # the client files the BVH file itself (add_bvh)
         return done("good", 0, **facts)
-    from ..export.loop_folder import write_loop_folder
 
     tmp = Path(_private_folder())
     try:

@@ -11,6 +11,12 @@ from pathlib import Path
 
 import click
 
+from ..batch import BatchConfig, batch_status, glob_regex, require_dask, run_batch
+from ..errors import InputUnreadable
+from ..library import EntryMeta
+from ..pipeline import FindConfig
+from .find import build_config
+from .find import find as find_command
 from .options import json_option, quiet_option
 
 __all__ = ["batch", "find_config_from_options"]
@@ -39,9 +45,6 @@ def find_config_from_options(values) -> object:
     """
     from click.core import ParameterSource
 
-    from .find import build_config
-    from .find import find as find_command
-
     args = []
     for value in values:
         for token in shlex.split(value):
@@ -49,8 +52,6 @@ def find_config_from_options(values) -> object:
                 token = "--" + token
             args.append(token)
     if not args:
-        from ..pipeline import FindConfig
-
         return FindConfig()
     try:
         ctx = find_command.make_context("find", ["-", *args])
@@ -259,8 +260,6 @@ def batch(
     Needs Dask: pip install 'videoloop[batch]'.
     """
     if status_dir is not None:
-        from ..batch import batch_status
-
         st = batch_status(status_dir)
         if as_json:
             click.echo(json.dumps(st.as_dict(), indent=1, default=str))
@@ -269,8 +268,6 @@ def batch(
         return 0
     if archive is None:
         raise click.UsageError("give the ARCHIVE folder (or --status LIBRARY)")
-    from ..batch import BatchConfig, require_dask, run_batch
-    from ..errors import InputUnreadable
 
     require_dask()
     if memory_limit != "auto":
@@ -300,12 +297,9 @@ def batch(
             retry_failed=retry_failed,
             gallery=not no_gallery,
         )
-        from ..library import EntryMeta
 
         EntryMeta(subject=subject, motion=motion, tags=tags)
         if pattern:
-            from ..batch import glob_regex
-
             glob_regex(pattern)
     except ValueError as err:
         raise click.BadParameter(str(err)) from err

@@ -8,6 +8,13 @@ from pathlib import Path
 
 import click
 
+from ..errors import InputUnreadable
+from ..library import EntryMeta, Library, add_bvh, add_clip, add_loop_folder, build_gallery
+from ..library.entry import slugify
+from ..library.gallery import facts_rows
+from ..library.relink import relink as do_relink
+from ..pipeline import FindConfig
+from .find import build_config
 from .options import InputPath, Progress, force_option, is_bvh, json_option, quiet_option
 
 __all__ = ["library"]
@@ -29,7 +36,6 @@ Examples:
 
 
 def _lib(ctx: click.Context):
-    from ..library import Library
 
     return Library(ctx.obj["library"])
 
@@ -150,12 +156,9 @@ def add(
     Only good loops are filed (exit 3 otherwise, nothing written). Prints the
     new entry's id.
     """
-    from ..library import EntryMeta, add_bvh, add_clip, add_loop_folder
 
     lib = _lib(ctx)
     if not source.exists() and not any(c in str(source) for c in "%*"):
-        from ..errors import InputUnreadable
-
         raise InputUnreadable(source, "no such file or folder")
     bvh = source.is_file() and is_bvh(source)
     is_loop = source.is_dir() and (source / "report.json").is_file()
@@ -184,9 +187,6 @@ def add(
         elif is_loop:
             entry = add_loop_folder(lib, source, meta, progress=progress, warn=_warner(quiet or as_json))
         else:
-            from ..pipeline import FindConfig
-            from .find import build_config
-
             try:
                 # the same defaults as `videoloop find`
                 defaults = FindConfig()
@@ -255,7 +255,6 @@ def list_(ctx, motion, subject, tags, kind, as_json, quiet):
     marked [source missing: PATH] (or changed: another size); `relink` finds
     moved ones.
     """
-    from ..library.entry import slugify
 
     lib = _lib(ctx)
     scan = lib.scan()
@@ -327,7 +326,6 @@ def list_(ctx, motion, subject, tags, kind, as_json, quiet):
 @click.pass_context
 def show(ctx, entry_id, as_json):
     """Show one entry: its facts, its files and where its source clip is."""
-    from ..library.gallery import facts_rows
 
     lib = _lib(ctx)
     entry = lib.get(entry_id)
@@ -442,7 +440,6 @@ def gallery(ctx, output, force, as_json, quiet):
     styles (exit 6). A full disk is an error (exit 6) and an earlier site is
     left as it was.
     """
-    from ..library import build_gallery
 
     lib = _lib(ctx)
     dest = output or lib.root / "site"
@@ -505,9 +502,6 @@ def relink(ctx, library_arg, search, dry_run, as_json, quiet):
     Exit 4 when some remain missing or an entry could not be rewritten (the
     others found are still recorded).
     """
-    from ..errors import InputUnreadable
-    from ..library import Library
-    from ..library.relink import relink as do_relink
 
     lib = Library(library_arg) if library_arg is not None else _lib(ctx)
     res = do_relink(lib, search, dry_run=dry_run)

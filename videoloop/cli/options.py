@@ -8,6 +8,8 @@ from pathlib import Path
 
 import click
 
+from ..errors import InputUnreadable
+
 __all__ = [
     "force_option",
     "json_option",
@@ -41,7 +43,6 @@ class InputPath(click.ParamType):
         self.kind = kind
 
     def convert(self, value, param, ctx):
-        from ..errors import InputUnreadable
 
         path = Path(value)
         if not path.exists():

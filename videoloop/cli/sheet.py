@@ -7,6 +7,9 @@ from pathlib import Path
 
 import click
 
+from ..export.pdf import PageConfig
+from ..export.plate import PlateConfig
+from ..export.sheet import SheetConfig, Span, parse_span, write_sheet
 from .options import Progress, default_output, force_option, json_option, quiet_option
 
 __all__ = ["sheet"]
@@ -24,7 +27,6 @@ class _SpanType(click.ParamType):
     name = "TIME"
 
     def convert(self, value, param, ctx):
-        from ..export.sheet import Span, parse_span
 
         if isinstance(value, Span):
             return value
@@ -129,9 +131,6 @@ def sheet(
     Any clip `find` reads (video, GIF, image folder or pattern); the same
     renderer as the loop plates, with the clip's facts as a header.
     """
-    from ..export.pdf import PageConfig
-    from ..export.plate import PlateConfig
-    from ..export.sheet import SheetConfig, write_sheet
 
     if every is not None and count is not None:
         raise click.UsageError("give --every or --count, not both")

@@ -7,7 +7,27 @@ from pathlib import Path
 
 import click
 
+from ..errors import InputUnreadable
+from ..fsutil import atomic_file, check_writable_target
+from ..mocap import read_bvh, write_bvh
+from ..mocap.body import BODY_PARTS, find_body
+from ..mocap.skeletons import SkeletonUnrecognised, load_joint_map
+from ..style import embed as embed_style
+from ..style import learn as learn_style
+from ..style import list_presets, mix_ratio, resolve_style, save_preset, styles_dir
+from ..style.modify import MODIFICATIONS, POSTURE_PRESETS, RECIPES
+from ..style.preset import parse_style_spec
+from ..style.proportional import (
+    EmbedConfig,
+    blend_presets,
+    embed_proportional,
+    learn_proportional,
+    save_proportional,
+)
+from ..style.proportional import blender_addon as addon
+from ..style.proportional.editor import EditorSession, serve_editor
 from .options import force_option, json_option, quiet_option
+from .style_modify import procedural_lines
 
 __all__ = ["style"]
 
@@ -24,9 +44,6 @@ def _joint_map_option(f):
 
 def _biped(motion, path: Path, jm) -> None:
     """A skeleton that is not a recognised biped is 'input unreadable' (exit 4), as in ``mocap``."""
-    from ..errors import InputUnreadable
-    from ..mocap.body import find_body
-    from ..mocap.skeletons import SkeletonUnrecognised
 
     try:
         find_body(motion.skeleton, joint_map=jm)
@@ -37,7 +54,6 @@ def _biped(motion, path: Path, jm) -> None:
 def _joint_map(path: Path | None):
     if path is None:
         return None
-    from ..mocap.skeletons import load_joint_map
 
     return load_joint_map(path)
 
@@ -140,11 +156,6 @@ def learn(
     """
     import re
 
-    from ..fsutil import check_writable_target
-    from ..mocap import read_bvh
-    from ..style import learn as learn_style
-    from ..style import save_preset, styles_dir
-
     if not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_.-]*", name):
         raise click.BadParameter(f"{name!r}: use letters, digits, '-', '_' or '.'", param_hint="--name")
     dest = output if output is not None else styles_dir(library) / f"{name}.json"
@@ -188,7 +199,6 @@ def learn(
 
 
 def _learn_proportional(n, s, name, neutral, styled, dest, licence, jm, force, as_json, quiet) -> None:
-    from ..style.proportional import learn_proportional, save_proportional
 
     try:
         preset = learn_proportional(
@@ -314,12 +324,6 @@ def embed(
     Keyframe presets need the skeleton they were learned on; proportional
     presets apply to any biped (Bandai, CMU, Mixamo, ... in any unit).
     """
-    from ..fsutil import check_writable_target
-    from ..mocap import read_bvh, write_bvh
-    from ..mocap.body import BODY_PARTS
-    from ..style import embed as embed_style
-    from ..style import resolve_style
-    from ..style.preset import parse_style_spec
 
     part_list = None
     if parts:
@@ -356,10 +360,7 @@ def embed(
         raise click.BadParameter("--parts applies to keyframe presets only", param_hint="--parts")
     try:
         if proportional:
-            from ..style.proportional import EmbedConfig, embed_proportional
-
             cfg = EmbedConfig(strength=strength, retime=retime, start=start, end=stop, values=values)
-            from ..mocap.body import find_body
 
             out = embed_proportional(m, weighted, config=cfg, body=find_body(m.skeleton, joint_map=jm))
         else:
@@ -400,10 +401,7 @@ def embed(
 
 def _mix_ratio(weighted, strength: float, proportional: bool) -> float:
     if proportional:
-        from ..style.proportional import blend_presets
-
         return blend_presets(weighted, strength=strength).ratio
-    from ..style import mix_ratio
 
     return mix_ratio(weighted, strength=strength)
 
@@ -437,9 +435,6 @@ def editor(bvh: Path, output: Path, library: Path | None, port: int, open_browse
     page needs); stop with Ctrl-C. The page writes OUTPUT atomically; an
     existing file is replaced only with --force or once this session wrote it.
     """
-    from ..fsutil import check_writable_target
-    from ..mocap import read_bvh
-    from ..style.proportional.editor import EditorSession, serve_editor
 
     check_writable_target(output, force=True)  # the folder must be writable; existence is checked per write
     m = read_bvh(bvh)
@@ -481,8 +476,6 @@ Examples:
 @force_option
 def blender_addon(output: Path, force: bool) -> None:
     """Write the Blender add-on: the library's presets as sliders on the active armature."""
-    from ..fsutil import atomic_file
-    from ..style.proportional import blender_addon as addon
 
     with atomic_file(output, force=force) as tmp:
         Path(tmp).write_text(Path(addon.__file__).read_text(encoding="utf-8"), encoding="utf-8")
@@ -491,7 +484,6 @@ def blender_addon(output: Path, force: bool) -> None:
 
 def _procedural_json() -> dict:
     """``style list --json``'s recipes and posture presets (built into the library)."""
-    from ..style.modify import MODIFICATIONS, POSTURE_PRESETS, RECIPES
 
     recipes = [
         {
@@ -522,7 +514,6 @@ Examples:
 @json_option
 def list_(library: Path | None, as_json: bool) -> None:
     """The style presets in the library."""
-    from ..style import list_presets, styles_dir
 
     items = list_presets(library)
     if as_json:
@@ -549,7 +540,6 @@ def list_(library: Path | None, as_json: bool) -> None:
             click.echo(f"{i.name:<16} DAMAGED: {i.error}")
         else:
             click.echo(f"{i.name:<16} timing x{i.timing_ratio:.3f}  {i.describe()}  from {i.learned_from}")
-    from .style_modify import procedural_lines
 
     for line in procedural_lines():
         click.echo(line)

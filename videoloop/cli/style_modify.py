@@ -8,6 +8,24 @@ from pathlib import Path
 
 import click
 
+from ..errors import InputUnreadable
+from ..fsutil import check_writable_target
+from ..mocap import find_body, read_bvh, write_bvh
+from ..mocap.skeletons import load_joint_map
+from ..style.modify import (
+    MODIFICATIONS,
+    POSTURE_PRESETS,
+    RECIPES,
+    ModifyConfig,
+    TimingConfig,
+    band_edges,
+    band_gains,
+    mean_key_pose,
+    pose_at,
+    posture_difference,
+)
+from ..style.modify import modify as modify_walk
+from ..style.modify import recipe_config as _recipe
 from .options import force_option, json_option, quiet_option
 
 __all__ = ["modify"]
@@ -50,9 +68,6 @@ def _read_pose(spec: str, *, what: str, walk=None, body=None):
     ``body`` (the walk's joint roles) is used for a mean key pose when the
     file has the walk's joints.
     """
-    from ..errors import InputUnreadable
-    from ..mocap import read_bvh
-    from ..style.modify import mean_key_pose, pose_at
 
     m = _POSE.fullmatch(spec)
     if not m:
@@ -97,9 +112,6 @@ def build_config(
     made by the caller).
     """
     import dataclasses
-
-    from ..style.modify import POSTURE_PRESETS, ModifyConfig, TimingConfig, posture_difference
-    from ..style.modify import recipe_config as _recipe
 
     cfg = ModifyConfig()
     if recipe:
@@ -221,17 +233,10 @@ def modify(
     quiet: bool,
 ) -> None:
     """Change a WALK's posture, motion-path length and timing (Lehtonen & Takala), or apply a recipe."""
-    from ..errors import InputUnreadable
-    from ..fsutil import check_writable_target
-    from ..mocap import find_body, read_bvh, write_bvh
-    from ..style.modify import band_edges, band_gains, mean_key_pose
-    from ..style.modify import modify as modify_walk
 
     check_writable_target(output, force=force)
     jm = None
     if joint_map is not None:
-        from ..mocap.skeletons import load_joint_map
-
         jm = load_joint_map(joint_map)
     m = read_bvh(walk)
     try:
@@ -310,7 +315,6 @@ def modify(
 
 def procedural_lines() -> list[str]:
     """``style list``'s lines for the procedural recipes and posture presets."""
-    from ..style.modify import MODIFICATIONS, POSTURE_PRESETS, RECIPES
 
     lines = ["", "procedural recipes (Lehtonen & Takala; videoloop style modify WALK --recipe NAME):"]
     for name, r in RECIPES.items():

@@ -9,6 +9,16 @@ from pathlib import Path
 
 import click
 
+from ..errors import InputUnreadable
+from ..fsutil import check_writable_target
+from ..survey.analysis import AnalysisConfig, analyse
+from ..survey.create import CreateConfig, create_study, parse_clip_spec
+from ..survey.deps import require
+from ..survey.export import answers_csv, write_answers_csv
+from ..survey.report import report_json, write_report
+from ..survey.server import ServeConfig, serve_study
+from ..survey.store import open_store
+from ..survey.study import ANGARE_CHOICES, Question, forced_choice, load_study, paper_scales, sliders
 from .options import InputPath, force_option, json_option, quiet_option
 
 __all__ = ["survey"]
@@ -37,7 +47,6 @@ def _size(ctx, param, value):
 
 
 def _text(path: Path) -> str:
-    from ..errors import InputUnreadable
 
     try:
         text = path.read_text(encoding="utf-8").strip()
@@ -49,8 +58,6 @@ def _text(path: Path) -> str:
 
 
 def _questions(scales: bool, use_sliders: bool, choice: str | None, questions_file: Path | None) -> tuple:
-    from ..errors import InputUnreadable
-    from ..survey.study import ANGARE_CHOICES, Question, forced_choice, paper_scales, sliders
 
     if questions_file is not None:
         try:
@@ -164,7 +171,6 @@ def create(
     quiet,
 ):
     """Make the study folder STUDY: the clips encoded for the browser (MP4 and WebM) and study.json."""
-    from ..survey.create import CreateConfig, create_study, parse_clip_spec
 
     try:
         specs = [parse_clip_spec(c) for c in clips]
@@ -213,8 +219,6 @@ Examples:
 @click.option("--access-log", is_flag=True, help="Log every request on stderr.")
 def serve(study, host, port, database, access_log):
     """Serve the questionnaire of STUDY; prints the participant URL and the admin URL with its token."""
-    from ..survey.deps import require
-    from ..survey.server import ServeConfig, serve_study
 
     require("starlette", "uvicorn", "jinja2")
     if database and database.startswith(("postgresql://", "postgres://")):
@@ -231,17 +235,11 @@ def serve(study, host, port, database, access_log):
 
 
 def _load(study, database):
-    from ..survey.store import open_store
-    from ..survey.study import load_study
 
     s = load_study(study)
     if database and database.startswith(("postgresql://", "postgres://")):
-        from ..survey.deps import require
-
         require("psycopg")
     elif database is None and not (Path(study) / "answers.sqlite").exists():
-        from ..errors import InputUnreadable
-
         raise InputUnreadable(Path(study) / "answers.sqlite", "no answers yet (serve the study first)")
     store = open_store(database, study=s, folder=study)
     try:
@@ -269,10 +267,6 @@ Examples:
 @quiet_option
 def report(study, output, database, bootstrap, seed, force, as_json, quiet):
     """The papers' analyses of STUDY's answers: heat maps (PNG), tables (CSV), index.html, report.json."""
-    from ..fsutil import check_writable_target
-    from ..survey.analysis import AnalysisConfig, analyse
-    from ..survey.deps import require
-    from ..survey.report import report_json, write_report
 
     require("jinja2", "sklearn")
     output = output or Path(study) / "report"
@@ -304,7 +298,6 @@ Examples:
 @quiet_option
 def export_answers(study, csv_path, database, force, quiet):
     """Every answer of STUDY as one CSV row (participant, clip, intended, source, question, value, ...)."""
-    from ..survey.export import answers_csv, write_answers_csv
 
     s, answers = _load(study, database)
     if csv_path == "-":

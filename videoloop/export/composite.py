@@ -26,6 +26,8 @@ import numpy as np
 from ..errors import BadOption
 from ._image import resize_rgba
 from .background import resolve_background
+from .gif import write_gif
+from .movie import write_movie
 
 __all__ = ["Sprite", "measured_travel", "sprite_position", "render_composite", "write_composite"]
 
@@ -205,8 +207,6 @@ def write_composite(
     dict
         ``path``, ``frames``, ``width``, ``height``, ``fps``, ``size_bytes``.
     """
-    from .gif import write_gif
-    from .movie import write_movie
 
     if (duration_s is None) == (n_frames is None):
         raise ValueError("duration_s/n_frames: give one of them")

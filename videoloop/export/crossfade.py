@@ -29,6 +29,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from ..errors import BadOption
+from ..reread import iter_loop_rgba
 
 __all__ = ["blend_rgba", "crossfade_frames", "seam_neighbours", "crossfade_loop"]
 
@@ -146,7 +147,6 @@ def crossfade_loop(report, loop, n: int, *, source=None, model=None, progress=No
     InputUnreadable
         The source moved or changed.
     """
-    from ..reread import iter_loop_rgba
 
     side, wanted = seam_neighbours(report, loop.source_frames, n)
     extra = [

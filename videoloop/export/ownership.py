@@ -19,6 +19,8 @@ import json
 from collections.abc import Iterable
 from pathlib import Path
 
+from ..fsutil import atomic_file
+
 __all__ = ["MANIFEST", "fingerprint", "made_by_videoloop", "record_exports"]
 
 MANIFEST = "exports.json"
@@ -78,7 +80,6 @@ def made_by_videoloop(report, path) -> bool:
 
 def record_exports(folder, paths: Iterable) -> None:
     """Note the fingerprints of outputs just written in ``folder/exports.json`` (kept for the others)."""
-    from ..fsutil import atomic_file
 
     folder = Path(folder)
     files = _manifest(folder)

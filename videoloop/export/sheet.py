@@ -19,6 +19,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ..fsutil import check_writable_target
+from ..source import open_source
 from .plate import PlateConfig, write_plate
 
 __all__ = ["Span", "SheetConfig", "SheetInfo", "parse_span", "sheet_indices", "timestamp", "write_sheet"]
@@ -250,8 +252,6 @@ def write_sheet(
     ValueError
         A range or interval that selects nothing or too much.
     """
-    from ..fsutil import check_writable_target
-    from ..source import open_source
 
     for dest in (dest_png, dest_pdf):
         if dest is not None:

@@ -14,8 +14,15 @@ from __future__ import annotations
 import dataclasses
 from pathlib import Path
 
-from .crossfade import crossfade_loop
+from ..fsutil import check_writable_target
+from ..report import check_source
+from ..reread import refit_matte
+from .background import resolve_background
+from .crossfade import crossfade_loop, seam_neighbours
 from .mirror import flip_loop
+from .ownership import made_by_videoloop
+from .run import ExportResult, _movie_suffix, export_loop
+from .splice import read_frames_of
 
 __all__ = ["CROSSFADED", "VariantConfig", "export_variant"]
 
@@ -44,8 +51,6 @@ class VariantConfig:
 
 
 def _targets(dest: Path, config) -> list[Path]:
-    from .background import resolve_background
-    from .run import _movie_suffix
 
     bg = None if config.background is None else resolve_background(config.background)
     names = {
@@ -85,13 +90,6 @@ def export_variant(
     OutputRefused, InputUnreadable
         As for ``export_loop``.
     """
-    from ..fsutil import check_writable_target
-    from ..report import check_source
-    from ..reread import refit_matte
-    from .crossfade import seam_neighbours
-    from .ownership import made_by_videoloop
-    from .run import ExportResult, export_loop
-    from .splice import read_frames_of
 
     dest_dir = Path(dest_dir)
     for target in _targets(dest_dir, config):

@@ -20,7 +20,10 @@ import shutil
 from pathlib import Path
 
 from ..errors import InputUnreadable, NoLoopFound, VideoloopError
-from ..report import Report, load_report, write_report
+from ..export.loop_folder import write_loop_folder
+from ..pipeline import FindConfig, find_loop
+from ..report import Report, check_source, load_report, write_report
+from ..style.proportional.conceptual import classify_walk
 from .assets import add_standard_exports, bvh_facts, loop_facts, mocap_cycle, write_mocap_preview
 from .entry import Entry, check_slug
 from .safeio import copy_tree, read_json
@@ -226,8 +229,6 @@ def add_clip(library: Library, source, meta: EntryMeta, *, config=None, progress
         The clip has no good loop (nothing is filed).
     InputUnreadable, NoSubjectFound, OutputRefused
     """
-    from ..export.loop_folder import write_loop_folder
-    from ..pipeline import FindConfig, find_loop
 
     result = find_loop(source, config if config is not None else FindConfig(), progress=progress)
     if not result.good:
@@ -266,7 +267,6 @@ def add_loop_folder(library: Library, loop_dir, meta: EntryMeta, *, progress=Non
     NoLoopFound
         The report's loop is not good.
     """
-    from ..report import check_source, load_report
 
     loop_dir = Path(loop_dir)
     try:
@@ -300,7 +300,6 @@ def add_loop_folder(library: Library, loop_dir, meta: EntryMeta, *, progress=Non
 
 def _conceptual(motion) -> dict | None:
     """The walk's pose in the four-pose conceptual model (issue 16), None for a skeleton that is not a biped's."""
-    from ..style.proportional.conceptual import classify_walk
 
     try:
         return classify_walk(motion).to_dict()

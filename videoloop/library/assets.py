@@ -26,7 +26,15 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from ..errors import InputUnreadable
+from ..errors import InputUnreadable, NoLoopFound
+from ..export.gif import write_gif
+from ..export.movie import write_movie
+from ..export.plate import PlateConfig, plate_caption, write_plate
+from ..export.rotoscope import BLENDER_SCRIPT, MAYA_SCRIPT, write_rotoscope
+from ..mocap import forward_kinematics, read_bvh
+from ..mocap.conventions import UP_AXIS
+from ..mocap.gait import walk_cycle
+from ..mocap.render import RenderConfig, render_rgba
 from ..report import Report, load_report
 
 __all__ = [
@@ -181,7 +189,6 @@ def add_standard_exports(folder, *, title: str, progress=None) -> ExportsDone:
 
 
 def _plate(folder, *, report, title, n, fps, common, source_frames):
-    from ..export.plate import PlateConfig, plate_caption, write_plate
 
     _, frames = read_frames_folder(folder / "frames")
     caption = plate_caption(
@@ -199,7 +206,6 @@ def _plate(folder, *, report, title, n, fps, common, source_frames):
 
 
 def _movie(folder, *, report, title, n, fps, common, source_frames):
-    from ..export.movie import write_movie
 
     _, frames = read_frames_folder(folder / "frames")
     repeat = max(1, math.ceil(MOVIE_MIN_SECONDS * fps / n))
@@ -215,7 +221,6 @@ def _movie(folder, *, report, title, n, fps, common, source_frames):
 
 
 def _rotoscope(folder, *, report, title, n, fps, common, source_frames):
-    from ..export.rotoscope import BLENDER_SCRIPT, MAYA_SCRIPT, write_rotoscope
 
     _, frames = read_frames_folder(folder / "frames")
     write_rotoscope(
@@ -244,7 +249,6 @@ def bvh_facts(path) -> tuple[dict, object]:
     InputUnreadable
         The file is missing or not a valid BVH (from :func:`videoloop.mocap.read_bvh`).
     """
-    from ..mocap import read_bvh
 
     path = Path(path)
     motion = read_bvh(path)
@@ -268,7 +272,6 @@ def bvh_facts(path) -> tuple[dict, object]:
 
 def _side_view(positions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Project (T, J, 3) Y-up positions onto the plane of travel: (T, J) horizontal, (T, J) height."""
-    from ..mocap.conventions import UP_AXIS
 
     up = positions[..., UP_AXIS]
     ground = np.delete(positions, UP_AXIS, axis=-1)  # (T, J, 2)
@@ -290,8 +293,6 @@ def mocap_cycle(motion) -> dict | None:
     selection on pose features). Frame indices are 0-based, ``stop``
     inclusive, as in a loop report.
     """
-    from ..errors import NoLoopFound
-    from ..mocap.gait import walk_cycle
 
     try:
         sel = walk_cycle(motion)
@@ -340,7 +341,6 @@ def write_mocap_preview(
         ``n_frames``, ``fps``, ``width``, ``height``, ``frames`` (the source
         frames shown: start, stop, step) and ``figure`` ({'shaded', 'stick'}).
     """
-    from ..export.gif import write_gif
 
     if size < 32:
         raise ValueError(f"size: must be >= 32 px, got {size!r}")
@@ -354,8 +354,6 @@ def write_mocap_preview(
     )
     fps = motion.fps / step
     try:
-        from ..mocap.render import RenderConfig, render_rgba
-
         frames = list(
             render_rgba(part, config=RenderConfig(width=size * 4 // 5, height=size, camera="follow"))
         )
@@ -376,7 +374,6 @@ def write_mocap_preview(
 
 def _stick_frames(motion, *, size: int) -> list:
     """Side-view stick figure frames (root followed), (size, size, 4) uint8 each."""
-    from ..mocap import forward_kinematics
 
     fk = forward_kinematics(motion)
     pos = fk.positions

@@ -28,9 +28,13 @@ import sys
 import tempfile
 from pathlib import Path
 
+from ..errors import VideoloopError
 from ..fsutil import atomic_dir
+from ..mocap import read_bvh, write_bvh
+from ..mocap.synth import synthetic_walk
 from ..pipeline import FindConfig
 from ..source import load_plate
+from ..style import learn, save_preset
 from .add import EntryMeta, add_bvh, add_clip
 from .store import Library
 
@@ -102,9 +106,6 @@ def build_example(dest, *, samples, force: bool = False, log=print) -> Library:
         Replace an existing ``dest``.
     log : callable(str)
     """
-    from ..mocap import read_bvh, write_bvh
-    from ..mocap.synth import synthetic_walk
-    from ..style import learn, save_preset
 
     samples = Path(samples)
     dest = Path(dest)
@@ -181,7 +182,6 @@ def main(argv=None) -> int:
     )
     parser.add_argument("--force", action="store_true", help="replace an existing library folder")
     args = parser.parse_args(argv)
-    from ..errors import VideoloopError
 
     try:
         build_example(

@@ -42,6 +42,9 @@ from importlib import resources
 from pathlib import Path
 
 from ..fsutil import atomic_dir
+from ..style.modify import POSTURE_PRESETS, RECIPES
+from ..style.preset import preset_from_dict, preset_holds
+from ..style.proportional.preset import proportional_from_dict
 from .entry import Entry, EntryProblem
 from .safeio import open_regular, read_json, special_kind
 from .store import Library, check_outside_library, publish_permissions
@@ -316,8 +319,6 @@ def _style_line(style) -> tuple[str | None, str]:
     The file is read again as the library reads it (:func:`~.safeio.read_json`:
     no link, no FIFO, bounded); when that fails the library's own description is kept.
     """
-    from ..style.preset import preset_from_dict, preset_holds
-    from ..style.proportional.preset import proportional_from_dict
 
     try:
         d = read_json(style.path, what=style.path.name)
@@ -340,7 +341,6 @@ def _style_line(style) -> tuple[str | None, str]:
 
 def _styles_html(styles) -> str:
     """The index's Styles part: the library's presets (both methods), the built-in recipes and postures."""
-    from ..style.modify import POSTURE_PRESETS, RECIPES
 
     rows = []
     for s in styles:

@@ -26,6 +26,8 @@ import dataclasses
 import os
 from pathlib import Path
 
+from ..report import source_fingerprint
+
 __all__ = [
     "SourceStatus",
     "LOCATED",
@@ -44,7 +46,6 @@ _MAX_UP = 1  # ``..`` steps a library_path may take (beside the library, not fur
 
 def fingerprint(path) -> dict:
     """``size_bytes`` and ``sha256_head_tail`` of a file (or an image folder's listing)."""
-    from ..report import source_fingerprint
 
     return source_fingerprint(path)
 

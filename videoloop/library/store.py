@@ -38,9 +38,11 @@ import time
 from collections.abc import Iterator
 from pathlib import Path
 
-from ..errors import InputUnreadable, OutputRefused
+from .._version import __version__
+from ..errors import InputUnreadable, OutputRefused, VideoloopError
 from ..fsutil import atomic_dir, atomic_file
 from ..locations import DEFAULT_LIBRARY, LIBRARY_ENV, resolve_library
+from ..report import relative_source
 from ..style.preset import load_preset, preset_holds
 from .entry import (
     ENTRY_FILE,
@@ -55,6 +57,7 @@ from .entry import (
     slugify,
 )
 from .safeio import copy_tree, read_json
+from .sources import entry_locations, locate
 
 __all__ = [
     "DEFAULT_LIBRARY",
@@ -316,7 +319,6 @@ class Library:
         tools (:func:`videoloop.style.load_preset`); a preset is described by
         what it was learned from.
         """
-        from ..errors import VideoloopError
 
         folder = self.styles_dir
         try:
@@ -352,7 +354,6 @@ class Library:
     def source_status(self, entry: Entry, *, verify: bool = False) -> tuple:
         """Where the entry's source clip (and clean plate) are now: a tuple of
         :class:`~videoloop.library.sources.SourceStatus` (empty for mocap entries)."""
-        from .sources import entry_locations, locate
 
         return tuple(
             locate(section, self.root, role=role, verify=verify)
@@ -389,7 +390,6 @@ class Library:
         -------
         Entry
         """
-        from .._version import __version__
 
         staged = Path(staged)
         with self.lock():
@@ -509,7 +509,6 @@ def _absolute(section: dict, root: Path, status) -> str | None:
 
 def _repoint_copy(entry: Entry, root: Path, tmp: Path, dest: Path, statuses: dict, warn=None) -> None:
     """Name the source (and plate) of an exported copy where they are now, absolutely."""
-    from .sources import entry_locations
 
     sections = entry_locations(entry)
     if not sections:
@@ -517,8 +516,6 @@ def _repoint_copy(entry: Entry, root: Path, tmp: Path, dest: Path, statuses: dic
     places = {role: _absolute(sec, Path(root), statuses.get(role)) for role, sec in sections.items()}
     report_file = tmp / "report.json"
     if "report" in entry.files and report_file.is_file() and not report_file.is_symlink():
-        from ..report import relative_source
-
         try:
             report = read_json(report_file, what="report.json")
             if not isinstance(report, dict):

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .conventions import UP_AXIS
 from .motion import Motion, Skeleton, forward_kinematics
 from .skeletons import ROLE_WORDS, JointMap, SkeletonUnrecognised, base_name, guess_units, side_of
 
@@ -414,7 +415,6 @@ def measure(
     >>> round(m.leg_length, 6), round(m.hip_width, 6), round(m.arm_length, 6), m.units
     (88.0, 18.0, 53.0, 'cm')
     """
-    from .conventions import UP_AXIS
 
     body = body or find_body(motion.skeleton)
     P = forward_kinematics(motion).positions if positions is None else positions

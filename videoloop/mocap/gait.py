@@ -20,10 +20,12 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.ndimage import binary_closing, binary_opening
 
+from ..loop import LoopConfig, best_loop_from_features
 from .body import BodyMap, find_body, measure
 from .conventions import UP_AXIS
 from .motion import Motion, forward_kinematics
 from .pose import pose_features, travel_direction
+from .walking import WalkConfig, analysis_step, selection_at_full_rate, steady_walk
 
 __all__ = [
     "GaitConfig",
@@ -348,8 +350,6 @@ def walk_cycle(
     videoloop.errors.NoLoopFound
         From the selection, when no candidate fits.
     """
-    from ..loop import LoopConfig, best_loop_from_features
-    from .walking import WalkConfig, analysis_step, selection_at_full_rate, steady_walk
 
     config = config or LoopConfig()
     walk_config = walk_config or WalkConfig()

@@ -21,7 +21,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.ndimage import gaussian_filter1d
 
-from .body import BodyMap, find_body, measure
+from .body import BodyMap, body_roles, find_body, measure
 from .conventions import UP_AXIS
 from .motion import Motion, forward_kinematics
 
@@ -159,7 +159,6 @@ def body_positions(
 
 def feature_joints(body: BodyMap) -> list[int]:
     """The joints pose features describe: every joint with a role but the hips, in file order."""
-    from .body import body_roles
 
     return sorted(j for j in body_roles(body) if j != body.hips)
 

@@ -46,6 +46,8 @@ import re
 from dataclasses import dataclass
 from pathlib import Path
 
+from ..errors import InputUnreadable
+
 __all__ = [
     "ROLES",
     "REQUIRED_ROLES",
@@ -238,7 +240,6 @@ def load_joint_map(path) -> JointMap:
     videoloop.errors.InputUnreadable
         The file cannot be read, is not JSON, or is not a valid map.
     """
-    from ..errors import InputUnreadable
 
     p = Path(path)
     try:

@@ -31,7 +31,7 @@ from ..mocap.body import BODY_PARTS, BodyMap, body_roles, find_body, measure
 from ..mocap.feet import plant_feet
 from ..mocap.gait import Gait, Step, analyse_gait
 from ..mocap.motion import Motion, forward_kinematics, local_translations, resample_at
-from .space import TRANSLATION_AXES, compose, decompose, relative_channels
+from .space import TRANSLATION_AXES, _yaw, compose, decompose, relative_channels
 from .transfer import TransferFunction
 
 __all__ = [
@@ -295,7 +295,6 @@ def joint_frames(motion: Motion, dec, rows) -> dict[int, np.ndarray]:
     heading frame); for every other joint its world rotation with the
     heading's yaw removed.
     """
-    from .space import _yaw
 
     fk = forward_kinematics(motion)
     yaw = _yaw(dec.heading[rows])

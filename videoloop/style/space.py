@@ -22,7 +22,7 @@ from scipy.spatial.transform import Rotation
 
 from ..mocap.body import BodyMap, find_body
 from ..mocap.conventions import UP_AXIS
-from ..mocap.motion import Motion, forward_kinematics, local_rotations
+from ..mocap.motion import Motion, forward_kinematics, local_rotations, shift_world, with_local_rotations
 from ..mocap.pose import facing
 
 __all__ = ["Decomposition", "decompose", "compose", "relative_channels", "from_relative", "TRANSLATION_AXES"]
@@ -107,7 +107,6 @@ def compose(dec: Decomposition, rotations: np.ndarray, displacement: np.ndarray)
     :class:`Decomposition`; the hips path is integrated from its first
     frame's position. The heading is the original's.
     """
-    from ..mocap.motion import shift_world, with_local_rotations
 
     m = dec.motion
     sk = m.skeleton

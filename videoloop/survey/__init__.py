@@ -13,6 +13,7 @@ from .analysis import AnalysisConfig, Matrix, SurveyResult, analyse
 from .create import ClipSpec, CreateConfig, create_study, parse_clip_spec
 from .export import answers_csv, write_answers_csv
 from .report import write_report
+from .server import make_app as _make_app
 from .store import AnswerStore, open_store
 from .study import (
     ANGARE_CHOICES,
@@ -55,6 +56,5 @@ __all__ = [
 
 def make_app(folder, *, database=None):
     """The questionnaire's ASGI app (see :func:`videoloop.survey.server.make_app`)."""
-    from .server import make_app as _make_app
 
     return _make_app(folder, database=database)

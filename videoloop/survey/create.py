@@ -19,7 +19,11 @@ import shutil
 from pathlib import Path
 
 from ..errors import InputUnreadable
+from ..export import write_movie
 from ..fsutil import atomic_dir
+from ..library import Library, resolve_library
+from ..mocap import read_bvh
+from ..mocap.render import RenderConfig, render_layout, render_rgba
 from .study import STUDY_FILE, Clip, Study, check_slug, paper_scales, study_to_dict
 
 __all__ = ["ClipSpec", "CreateConfig", "parse_clip_spec", "create_study", "DEFAULT_CONSENT"]
@@ -143,8 +147,6 @@ def _clip_id(spec: ClipSpec, taken: set) -> str:
 def _resolve(spec: ClipSpec, library) -> tuple[str, Path]:
     """(kind, file) of a clip: ('bvh', walk.bvh) or ('video', movie)."""
     if spec.path.startswith("library:"):
-        from ..library import Library, resolve_library
-
         lib = Library(resolve_library(library))
         entry = lib.get(spec.path.split(":", 1)[1])
         if entry.kind == "mocap" and entry.file("bvh") is not None:
@@ -168,8 +170,6 @@ def _encode_video(movie: Path, folder: Path, key: str, crf) -> tuple[int, float]
     import av
     import numpy as np
 
-    from ..export import write_movie
-
     try:
         with av.open(str(movie)) as container:
             stream = container.streams.video[0]
@@ -191,7 +191,6 @@ def _encode_video(movie: Path, folder: Path, key: str, crf) -> tuple[int, float]
 
 
 def _common_scale(motions, config) -> float:
-    from ..mocap.render import RenderConfig, render_layout
 
     rc = RenderConfig(width=config.width, height=config.height, camera=config.camera)
     return min(render_layout(m, config=rc).scale for m in motions)
@@ -233,9 +232,6 @@ def create_study(dest, clips, *, config: CreateConfig, force: bool = False, prog
         A clip that cannot be read.
     OutputRefused
     """
-    from ..export import write_movie
-    from ..mocap import read_bvh
-    from ..mocap.render import RenderConfig, render_rgba
 
     if not clips:
         raise ValueError("clips: give at least one --clip")

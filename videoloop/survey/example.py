@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from ..mocap import write_bvh
+from ..mocap.synth import synthetic_walk
 from .create import ClipSpec, CreateConfig, create_study
 from .study import forced_choice, paper_scales
 
@@ -22,8 +24,6 @@ def make_example_study(root, *, name: str = "Example walks", n_clips: int = 3, q
     Path
         The study folder.
     """
-    from ..mocap import write_bvh
-    from ..mocap.synth import synthetic_walk
 
     root = Path(root)
     specs = []

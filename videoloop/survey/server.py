@@ -23,7 +23,10 @@ import re
 import secrets
 from pathlib import Path
 
-from ..errors import InputUnreadable
+from ..errors import InputUnreadable, OutputRefused
+from .analysis import analyse
+from .export import answers_csv
+from .report import report_html
 from .store import open_store
 from .study import load_study
 
@@ -254,8 +257,6 @@ def _admin_routes(app: SurveyApp):
     async def report(request):
         if not app.is_admin(request):
             return refuse(request)
-        from .analysis import analyse
-        from .report import report_html
 
         answers = await run_in_threadpool(app.store.answers)
         result = await run_in_threadpool(analyse, app.study, answers)
@@ -265,7 +266,6 @@ def _admin_routes(app: SurveyApp):
     async def csv_export(request):
         if not app.is_admin(request):
             return refuse(request)
-        from .export import answers_csv
 
         answers = await run_in_threadpool(app.store.answers)
         text = answers_csv(app.study, answers)
@@ -407,8 +407,6 @@ def serve_study(folder, *, config: ServeConfig = ServeConfig(), announce=None) -
     import socket
 
     import uvicorn
-
-    from ..errors import OutputRefused
 
     app = make_app(folder, database=config.database)
     survey = app.state.survey

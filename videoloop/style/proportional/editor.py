@@ -46,6 +46,7 @@ from ...errors import OutputRefused
 from ...mocap.body import find_body
 from ...mocap.bvh import write_bvh
 from ...mocap.motion import Motion, forward_kinematics
+from ..characteristics import embed
 from ..modify import (
     POSTURE_PRESETS,
     RECIPES,
@@ -262,7 +263,6 @@ class EditorSession:
     def _fits(self, preset) -> tuple[bool, str | None]:
         if getattr(preset, "method", "keyframe") == "proportional":
             return True, None
-        from ..characteristics import embed
 
         try:  # a keyframe preset applies where its joints are found
             embed(self.motion, [(preset, 1e-3)], 0, self.motion.n_frames)
@@ -335,8 +335,6 @@ class EditorSession:
         keyframe = [(self.presets[n], w) for n, w in key[0] if kinds[n] != "proportional"]
         prop = [(self.presets[n], w) for n, w in key[0] if kinds[n] == "proportional"]
         if keyframe:
-            from ..characteristics import embed
-
             m = embed(m, keyframe, 0, m.n_frames)
         if prop:
             m = embed_proportional(m, prop, config=EmbedConfig(), body=self.body)

@@ -17,6 +17,7 @@ import numpy as np
 
 from ...mocap.body import find_body
 from ...mocap.motion import Motion
+from .conceptual import classify_walk
 from .measure import FEET, WalkMeasurement, measure_walk
 from .variables import KEY_POSES, POSITION_VARIABLES, ROTATION_VARIABLES, rotation_offsets
 
@@ -155,7 +156,6 @@ def learn_proportional(
     >>> float(abs(p.offsets("left")).max()) < 1e-9, p.timing.ratio
     (True, 1.0)
     """
-    from .conceptual import classify_walk
 
     mn = measure_walk(neutral, body=find_body(neutral.skeleton, joint_map=joint_map))
     ms = measure_walk(styled, body=find_body(styled.skeleton, joint_map=joint_map))
