@@ -205,7 +205,7 @@ def test_reader_succeeds_or_raises_input_unreadable(edits):
             31,
             "not finite",
         ),
-        (lambda t: t.replace("Frame Time: ", "Frame Time: -"), 28, "must be in (0, 3600]"),
+        (lambda t: t.replace("Frame Time: ", "Frame Time: -"), 28, "must be in 0.0001..100"),
         (lambda t: t.replace("OFFSET 0 10 0", "OFFSET 0 ten 0", 1), 8, "not a number"),
         (lambda t: t.replace("\t}\n", "\n", 1), None, "not closed"),
         (lambda t: "hello\n" + t, 1, "does not start with HIERARCHY"),

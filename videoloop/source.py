@@ -30,14 +30,37 @@ import numpy as np
 
 from .errors import BadOption, InputUnreadable
 
-__all__ = ["VideoInfo", "Source", "open_source", "load_plate", "IMAGE_SUFFIXES", "DEFAULT_IMAGE_FPS"]
+__all__ = [
+    "VideoInfo",
+    "Source",
+    "open_source",
+    "load_plate",
+    "check_image_size",
+    "IMAGE_SUFFIXES",
+    "DEFAULT_IMAGE_FPS",
+    "FPS_RANGE",
+    "MAX_IMAGE_PIXELS",
+]
 
 _FRAME_THREADING_MAX_PIXELS = 3840 * 2160
 #: Re-reading skips ahead by seeking when that saves decoding more than this
 #: many frames (a seek flushes the decoder and its frame threads).
 _SEEK_SAVES = 12
+#: Containers whose timestamps cannot be trusted for seeking (raw elementary
+#: streams have none; MPEG program and transport streams seek by byte and land
+#: before or after the target): their frames are read by decoding from the top
+#: and counting, never by seeking.
+_SEQUENTIAL_FORMATS = frozenset(
+    {"h264", "hevc", "vvc", "mpegvideo", "m4v", "h261", "h263", "vc1", "cavsvideo", "mpegts", "mpeg"}
+)
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".tif", ".tiff", ".bmp", ".exr", ".webp")
 DEFAULT_IMAGE_FPS = 24.0
+#: Frame rates accepted from ``--fps`` (those a report may carry, see
+#: ``videoloop.report.schema.FPS_RANGE``): 0.01 .. 10 000 fps.
+FPS_RANGE = (0.01, 10000.0)
+#: Largest image accepted (pixels, read from its header before decoding: a
+#: 200-byte PNG may claim 60000x60000, 10 GB decoded): 100 M, e.g. 12000x8000.
+MAX_IMAGE_PIXELS = 100_000_000
 
 
 @dataclasses.dataclass(frozen=True)
@@ -342,10 +365,14 @@ class _VideoSource(Source):
             time_base = stream.time_base or Fraction(1, 1000)
             rate = stream.average_rate or stream.guessed_rate
             is_gif = stream.codec_context.name == "gif"
+            sequential = container.format.name in _SEQUENTIAL_FORMATS or len(set(pts)) < len(pts)
         finally:
             container.close()
         if not pts or not width or not height:
             raise InputUnreadable(path, "has no video frames")
+        self._sequential = sequential
+        if sequential:  # frames are named by their place in decoding order
+            pts, key_pts = list(range(len(pts))), []
         self._pts = np.array(sorted(pts), dtype=np.int64)
         self._key_pts = np.array(sorted(key_pts), dtype=np.int64)
         self._key_index = np.searchsorted(self._pts, self._key_pts)  # keyframes as frame indices
@@ -360,6 +387,11 @@ class _VideoSource(Source):
             native_fps = float(rate) if rate else 0.0
         if fps is None and native_fps <= 0:
             raise InputUnreadable(path, "has no frame rate; give one with --fps")
+        # a phone clip stores its pixels sideways and a display matrix saying how to turn
+        # them: frames are handed out upright (turned by a multiple of 90 degrees)
+        self._quarter_turns = _quarter_turns(path)
+        if self._quarter_turns % 2:
+            width, height = height, width
         info = VideoInfo(
             path=str(path),
             kind="gif" if is_gif else "video",
@@ -387,11 +419,36 @@ class _VideoSource(Source):
         return container, stream
 
     def _to_rgb(self, frame, size: tuple[int, int]) -> np.ndarray:
+        if self._quarter_turns:
+            stored = size if self._quarter_turns % 2 == 0 else (size[1], size[0])
+            return np.ascontiguousarray(np.rot90(self._stored_rgb(frame, stored), self._quarter_turns))
+        return self._stored_rgb(frame, size)
+
+    @staticmethod
+    def _stored_rgb(frame, size: tuple[int, int]) -> np.ndarray:
         if (frame.width, frame.height) == size:
             return frame.to_ndarray(format="rgb24")
         return frame.to_ndarray(format="rgb24", width=size[0], height=size[1], interpolation="AREA")
 
+    def _iter_counted(self, wanted=None):
+        """(index, frame) decoding from the top and counting (no seek), up to the last wanted."""
+        container, stream = self._open_stream()
+        try:
+            last = None if wanted is None else max(wanted)
+            for i, frame in enumerate(self._decode(container, stream)):
+                if last is not None and i > last:
+                    break
+                if wanted is None or i in wanted:
+                    yield i, frame
+        finally:
+            container.close()
+
     def _iter_all(self, size):
+        if self._sequential:
+            for i, frame in self._iter_counted():
+                if i >= self.start:
+                    yield i, self._to_rgb(frame, size)
+            return
         container, stream = self._open_stream()
         try:
             seeking = self.start > 0
@@ -418,7 +475,7 @@ class _VideoSource(Source):
 
     def _keyframes_near(self, targets, size) -> dict[int, np.ndarray]:
         got: dict[int, np.ndarray] = {}
-        if len(targets) < 2:
+        if len(targets) < 2 or self._sequential:
             return got
         # a backward seek lands on the keyframe at or before the target: seek
         # to each such keyframe once (a clip with few keyframes has many
@@ -469,6 +526,10 @@ class _VideoSource(Source):
 
     def _iter_sorted(self, indices, size):
         if not indices:
+            return
+        if self._sequential:
+            for i, frame in self._iter_counted(set(indices)):
+                yield i, self._to_rgb(frame, size)
             return
         pending = list(indices)  # sorted; consumed from the front
         container, stream = self._open_stream()
@@ -521,8 +582,9 @@ class _ImageSource(Source):
         super().__init__(info, start=s, end=e)
 
     def _load(self, path: Path) -> np.ndarray:
+        check_image_size(path)
         data = np.fromfile(str(path), dtype=np.uint8)
-        img = cv2.imdecode(data, cv2.IMREAD_UNCHANGED) if data.size else None
+        img = _imdecode(data, cv2.IMREAD_UNCHANGED)
         if img is None:
             raise InputUnreadable(path, "not a readable image")
         if img.dtype != np.uint8:
@@ -623,6 +685,53 @@ def _gif_delays(path: Path, n: int) -> np.ndarray:
     return arr
 
 
+def check_image_size(path) -> None:
+    """Refuse an image whose header claims more than :data:`MAX_IMAGE_PIXELS` (before decoding it).
+
+    Raises
+    ------
+    InputUnreadable
+    """
+    from PIL import Image
+
+    try:
+        with Image.open(path) as im:
+            w, h = im.size
+    except Image.DecompressionBombError:
+        raise InputUnreadable(path, f"its header claims more than {MAX_IMAGE_PIXELS:,} pixels") from None
+    except Exception:  # not an image Pillow knows (EXR): the decoder checks it
+        return
+    if w * h > MAX_IMAGE_PIXELS:
+        raise InputUnreadable(path, f"its header claims {w}x{h} pixels, more than {MAX_IMAGE_PIXELS:,}")
+
+
+def _imdecode(data: np.ndarray, flags: int):
+    """``cv2.imdecode``, None for anything it refuses (OpenCV's own size limit included)."""
+    if not data.size:
+        return None
+    try:
+        return cv2.imdecode(data, flags)
+    except cv2.error:
+        return None
+
+
+def _quarter_turns(path: Path) -> int:
+    """Counter-clockwise quarter turns that show a clip's frames upright (its display matrix).
+
+    The rotation is read from the first decoded frame (PyAV hands the stream's
+    display matrix to each frame); a clip without one gives 0.
+    """
+    import av
+
+    try:
+        with av.open(str(path)) as container:
+            for frame in container.decode(video=0):
+                return int(round(float(getattr(frame, "rotation", 0) or 0) / 90.0)) % 4
+    except Exception:  # no decodable frame: the reading itself will say so
+        return 0
+    return 0
+
+
 def _short(err: BaseException) -> str:
     text = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
     return text[:160]
@@ -652,11 +761,11 @@ def open_source(
     ValueError
         ``fps``, ``start`` or ``end`` out of range.
     """
-    if fps is not None and not (np.isfinite(fps) and fps > 0):
-        raise BadOption(f"--fps must be a positive number, got {fps!r}")
+    if fps is not None and not (np.isfinite(fps) and FPS_RANGE[0] <= fps <= FPS_RANGE[1]):
+        raise BadOption(f"--fps must be in {FPS_RANGE[0]:g}..{FPS_RANGE[1]:g}, got {fps!r}")
     text = str(path)
     p = Path(text)
-    if "%" in text or any(c in text for c in "*?["):
+    if not p.exists() and ("%" in text or any(c in text for c in "*?[")):  # an existing file is a file
         files = _images_from_pattern(text)
         if not files:
             raise InputUnreadable(text, "no images match this pattern")
@@ -691,8 +800,9 @@ def load_plate(path, *, max_frames: int = 50) -> np.ndarray:
     if not p.exists():
         raise InputUnreadable(p, "no such background plate")
     if p.is_file() and p.suffix.lower() in IMAGE_SUFFIXES:
+        check_image_size(p)
         data = np.fromfile(str(p), np.uint8)
-        img = cv2.imdecode(data, cv2.IMREAD_COLOR) if data.size else None
+        img = _imdecode(data, cv2.IMREAD_COLOR)
         if img is None:
             raise InputUnreadable(p, "not a readable image")
         return cv2.cvtColor(img, cv2.COLOR_BGR2RGB)

@@ -8,6 +8,7 @@ documented exit code, and Ctrl-C / SIGTERM into 130 / 143.
 
 from __future__ import annotations
 
+import errno
 import importlib
 import signal
 import sys
@@ -119,6 +120,14 @@ def main(argv: list[str] | None = None) -> None:
     except VideoloopError as err:
         click.echo(f"videoloop: error: {err}", err=True)
         code = err.exit_code
+    except OSError as err:
+        if err.errno != errno.ENAMETOOLONG:
+            code = _internal_error(err)
+        else:  # a name longer than the file system allows: the user's, not a bug
+            name = str(err.filename or "")
+            name = name if len(name) <= 80 else name[:40] + "..." + name[-20:]
+            click.echo(f"videoloop: error: {name}: file name too long for the file system", err=True)
+            code = EXIT_USAGE
     except (KeyboardInterrupt, _CtrlC):
         click.echo("videoloop: interrupted; temporary files removed, earlier outputs untouched", err=True)
         code = EXIT_INTERRUPTED
@@ -126,15 +135,19 @@ def main(argv: list[str] | None = None) -> None:
         click.echo("videoloop: terminated; temporary files removed, earlier outputs untouched", err=True)
         code = EXIT_TERMINATED
     except Exception as err:  # anything else is a bug in videoloop, not the user's mistake
-        if _DEBUG["on"]:
-            traceback.print_exc()
-        where = "" if _DEBUG["on"] else "; run with --debug for the traceback"
-        click.echo(
-            f"videoloop: internal error (a bug, please report it): {type(err).__name__}: {err}{where}",
-            err=True,
-        )
-        code = EXIT_BUG
+        code = _internal_error(err)
     finally:
         signal.signal(signal.SIGTERM, previous)
         signal.signal(signal.SIGINT, previous_int)
     sys.exit(code)
+
+
+def _internal_error(err: BaseException) -> int:
+    if _DEBUG["on"]:
+        traceback.print_exc()
+    where = "" if _DEBUG["on"] else "; run with --debug for the traceback"
+    click.echo(
+        f"videoloop: internal error (a bug, please report it): {type(err).__name__}: {err}{where}",
+        err=True,
+    )
+    return EXIT_BUG

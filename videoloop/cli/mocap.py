@@ -52,11 +52,14 @@ def _load(bvh: Path, joint_map: Path | None):
 
 
 def _size(ctx, param, value):
+    from ..mocap.render import RenderConfig
+
     if value is None:
         return None
-    m = re.fullmatch(r"\s*(\d+)\s*[xX]\s*(\d+)\s*", value)
-    if not m or int(m.group(1)) < 16 or int(m.group(2)) < 16:
-        raise click.BadParameter(f"{value!r} is not WIDTHxHEIGHT with both >= 16 (e.g. 640x480)")
+    lo, hi = RenderConfig.SIZE_RANGE
+    m = re.fullmatch(r"\s*(\d{1,9})\s*[xX]\s*(\d{1,9})\s*", value)
+    if not m or not all(lo <= int(v) <= hi for v in m.groups()):
+        raise click.BadParameter(f"{value[:40]!r} is not WIDTHxHEIGHT with both in {lo}..{hi} (e.g. 640x480)")
     return int(m.group(1)), int(m.group(2))
 
 
@@ -296,6 +299,11 @@ def render(
     ):
         raise click.BadParameter(
             f"{background!r}: use green, transparent or #RRGGBB", param_hint="--background"
+        )
+    if output.suffix.lower() not in RenderConfig.SUFFIXES:
+        raise click.BadParameter(
+            f"{output.suffix!r}: write .mp4, .webm, .mov, .gif or a folder (no suffix) of PNG frames",
+            param_hint="-o",
         )
     if background == "transparent" and output.suffix.lower() == ".mp4":
         raise click.BadParameter(

@@ -41,6 +41,9 @@ def _parse_hex(spec: str) -> tuple[int, int, int]:
 def _load_image(path: Path) -> np.ndarray:
     from PIL import Image, UnidentifiedImageError
 
+    from ..source import check_image_size
+
+    check_image_size(path)
     try:
         with Image.open(path) as im:
             if im.mode in ("RGBA", "LA", "P", "PA"):

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import dataclasses
 from pathlib import Path
+from typing import ClassVar
 
 from ..reread import iter_loop_rgba
 from .background import resolve_background
@@ -79,7 +80,22 @@ class ExportConfig:
     duration_s: float | None = None
     movie_format: str = "auto"
 
+    #: Caps checked before any work starts (a movie of 1e8 repeats would never end):
+    #: ``repeat`` at most 1000 plays, ``duration_s`` at most an hour, a loop (or
+    #: compound loop) of at most 20 000 frames, all held in memory while exporting.
+    MAX_REPEAT: ClassVar[int] = 1000
+    MAX_DURATION_S: ClassVar[float] = 3600.0
+    MAX_LOOP_FRAMES: ClassVar[int] = 20_000
+
     def __post_init__(self):
+        from ..errors import BadOption
+
+        if self.repeat is not None and not 1 <= self.repeat <= self.MAX_REPEAT:
+            raise BadOption(f"--repeat must be in 1..{self.MAX_REPEAT}, got {self.repeat!r}")
+        if self.duration_s is not None and not 0 < self.duration_s <= self.MAX_DURATION_S:
+            raise BadOption(
+                f"--duration must be in (0, {self.MAX_DURATION_S:g}] seconds, got {self.duration_s!r}"
+            )
         bad = [o for o in self.outputs if o not in OUTPUTS]
         if bad:
             raise ValueError(f"outputs: unknown {bad!r}; choose from {list(OUTPUTS)}")
@@ -235,10 +251,16 @@ def export_loop(
     OutputRefused
         An output exists without ``force``.
     """
-    from ..errors import OutputRefused
+    from ..errors import InputUnreadable, OutputRefused
     from ..fsutil import check_writable_target
     from .ownership import made_by_videoloop, record_exports
 
+    n_loop = len(report.loop_frames())
+    if n_loop > config.MAX_LOOP_FRAMES:
+        raise InputUnreadable(
+            report.path,
+            f"its loop plays {n_loop} frames, more than the {config.MAX_LOOP_FRAMES} an export takes",
+        )
     dest_dir = Path(dest_dir)
     bg = None if config.background is None else resolve_background(config.background)
     transparent = isinstance(bg, str)

@@ -60,7 +60,7 @@ def render_similarity_map(result) -> np.ndarray:
         usable = np.asarray(track.usable, bool)
         first = int(result.frames[0])
     else:  # mocap: every pose is usable
-        usable = np.ones(result.dp.shape[0], bool)
+        usable = np.ones(result.motion.n_frames, bool)
         first = 0
     if result.dp is not None:
         img, to_px, dense = _dense_image(result.dp, usable)

@@ -541,23 +541,43 @@ def read_spliced(report) -> LoopFrames:
     from PIL import Image, UnidentifiedImageError
 
     from ..errors import InputUnreadable
+    from ..source import FPS_RANGE, check_image_size
+    from .run import ExportConfig
 
     folder = report.folder / "frames"
     try:
-        meta = json.loads((folder / "loop.json").read_text())
+        sidecar = folder / "loop.json"
+        if sidecar.exists() and not sidecar.is_file():
+            raise ValueError("loop.json is not a regular file")
+        if sidecar.stat().st_size > 16 << 20:
+            raise ValueError("loop.json is over 16 MB")
+        meta = json.loads(sidecar.read_text())
+        if not isinstance(meta, dict):
+            raise TypeError("loop.json is not a JSON object")
+        names, fps = meta["files"], float(meta["fps"])
+        if not isinstance(names, list) or not 1 <= len(names) <= ExportConfig.MAX_LOOP_FRAMES:
+            raise ValueError(f"'files' must list 1..{ExportConfig.MAX_LOOP_FRAMES} frame files")
+        if not all(isinstance(n, str) and n and Path(n).name == n and n not in (".", "..") for n in names):
+            raise ValueError("'files' must name files inside frames/")
+        if not FPS_RANGE[0] <= fps <= FPS_RANGE[1]:
+            raise ValueError(f"'fps' {fps!r} is outside {FPS_RANGE[0]:g}..{FPS_RANGE[1]:g}")
         frames = []
-        for name in meta["files"]:
+        for name in names:
+            check_image_size(folder / name)
             with Image.open(folder / name) as im:
                 frames.append(np.asarray(im.convert("RGBA"), dtype=np.uint8).copy())
         return LoopFrames(
             tuple(frames),
             tuple(int(i) for i in meta["source_frames"]),
-            float(meta["fps"]),
+            fps,
             int(meta["ground_line"]),
             int(meta["pivot_x"]),
         )
+    except RecursionError:
+        raise InputUnreadable(folder, "loop.json is nested too deeply") from None
     except (OSError, ValueError, KeyError, TypeError, UnidentifiedImageError) as err:
-        raise InputUnreadable(folder, f"the spliced loop's frames are missing or damaged ({err})") from err
+        detail = str(err).splitlines()[0][:160] if str(err).strip() else type(err).__name__
+        raise InputUnreadable(folder, f"the spliced loop's frames are missing or damaged ({detail})") from err
 
 
 def read_frames_of(report, *, source=None, model=None, progress=None) -> LoopFrames:

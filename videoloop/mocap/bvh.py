@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import math
 import re
+import stat
 import warnings
 from pathlib import Path
 
@@ -31,12 +32,27 @@ from ..fsutil import atomic_file
 from .conventions import KNOWN_CHANNELS
 from .motion import Motion, Skeleton
 
-__all__ = ["read_bvh", "parse_bvh", "write_bvh", "format_bvh", "MAX_JOINTS", "MAX_FRAMES"]
+__all__ = [
+    "read_bvh",
+    "parse_bvh",
+    "write_bvh",
+    "format_bvh",
+    "MAX_JOINTS",
+    "MAX_FRAMES",
+    "FRAME_TIME_RANGE",
+    "MAX_ABS_VALUE",
+]
 
 #: Largest number of joints accepted (anything larger is not a skeleton).
 MAX_JOINTS = 2048
 #: Largest number of frames accepted (a day at 120 fps is ~10 M).
 MAX_FRAMES = 20_000_000
+#: Accepted ``Frame Time`` in seconds: 10000 fps .. one frame in 100 s (the
+#: report's frame-rate range, 0.01 .. 10000 fps).
+FRAME_TIME_RANGE = (1e-4, 100.0)
+#: Largest magnitude of an OFFSET or a channel value (1e7: 100 km in cm, or
+#: 27 000 turns): beyond it a skeleton's positions lose all precision.
+MAX_ABS_VALUE = 1e7
 _MAX_BYTES = 4 << 30
 
 _CHANNEL_CASE = {c.lower(): c for c in KNOWN_CHANNELS}
@@ -55,6 +71,8 @@ def _number(tok: str, line: int, what: str) -> float:
         raise _Bad(line, f"{what} {tok!r} is not a number") from None
     if not math.isfinite(v):
         raise _Bad(line, f"{what} is {tok!r}; values must be finite")
+    if abs(v) > MAX_ABS_VALUE:
+        raise _Bad(line, f"{what} {tok!r} is beyond +-{MAX_ABS_VALUE:g}; not a skeleton's size")
     return v
 
 
@@ -213,8 +231,9 @@ def _parse_motion(lines: list[str], first_line: int, n_channels: int):
     if not m:
         raise _Bad(line, f"expected 'Frame Time: <seconds>', found {text.strip()[:60]!r}")
     frame_time = _number(m.group(1), line, "Frame Time")
-    if frame_time <= 0 or frame_time > 3600:
-        raise _Bad(line, f"Frame Time {m.group(1)} must be in (0, 3600] seconds")
+    lo, hi = FRAME_TIME_RANGE
+    if not lo <= frame_time <= hi:
+        raise _Bad(line, f"Frame Time {m.group(1)} must be in {lo:g}..{hi:g} seconds (10000 .. 0.01 fps)")
 
     data = lines[idx:]
     start = first_line + idx
@@ -245,6 +264,13 @@ def _parse_motion(lines: list[str], first_line: int, n_channels: int):
     if bad.any():
         r, c = np.argwhere(bad)[0]
         raise _Bad(start + rows[r][0], f"value {toks[r * n_channels + c]!r} in column {c + 1} is not finite")
+    huge = np.abs(values) > MAX_ABS_VALUE
+    if huge.any():
+        r, c = np.argwhere(huge)[0]
+        raise _Bad(
+            start + rows[r][0],
+            f"value {toks[r * n_channels + c]!r} in column {c + 1} is beyond +-{MAX_ABS_VALUE:g}",
+        )
     return values, frame_time, extra
 
 
@@ -308,12 +334,18 @@ def read_bvh(path) -> Motion:
     Raises
     ------
     InputUnreadable
-        The file is missing, not text, too large, or malformed (with line
-        number and reason).
+        The file is missing, not a regular file (a FIFO or device would
+        block), not text, too large, has no frames, or is malformed (with
+        line number and reason).
     """
     p = Path(path)
     try:
-        size = p.stat().st_size
+        st = p.stat()
+        if stat.S_ISDIR(st.st_mode):
+            raise IsADirectoryError
+        if not stat.S_ISREG(st.st_mode):
+            raise InputUnreadable(p, "is not a regular file (a FIFO or device); give a BVH file")
+        size = st.st_size
         if size > _MAX_BYTES:
             raise InputUnreadable(p, f"{size} bytes is too large for a BVH file")
         raw = p.read_bytes()
@@ -332,7 +364,10 @@ def read_bvh(path) -> Motion:
             raise InputUnreadable(p, "not a text file") from None
     if "\x00" in text:
         raise InputUnreadable(p, "line 1: contains NUL bytes; not a BVH text file")
-    return parse_bvh(text, path=p)
+    motion = parse_bvh(text, path=p)
+    if motion.n_frames == 0:
+        raise InputUnreadable(p, "'Frames: 0': a skeleton without motion; nothing to analyse or draw")
+    return motion
 
 
 def _fmt(v: float, precision: int) -> str:

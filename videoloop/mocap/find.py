@@ -29,7 +29,13 @@ from ..report import (
     TrackColumns,
     source_fingerprint,
 )
-from ..similarity import distance_matrix, filter_diagonals
+from ..similarity import (
+    SimilarityConfig,
+    banded_distances,
+    distance_matrix,
+    filter_diagonals,
+    filter_lags,
+)
 from ..track import CropPlan
 from .bvh import read_bvh
 from .gait import analyse_gait, walk_cycle
@@ -54,8 +60,10 @@ class MocapLoopResult:
     loop : LoopCandidate or None
     good : bool
     selection : Selection
-    dp : (T, T) ndarray of float32
-        Filtered pose distances (for the heat map).
+    dp : (T, T) ndarray of float32 or None
+        Filtered pose distances (for the heat map); None beyond
+        ``SimilarityConfig.dense_limit`` frames (a 100 000-frame capture
+        would need 37 GiB), when ``dp_lags`` holds the band.
     stride_frames : float
         The stride measured from foot contacts (NaN when no steps were found).
     config : LoopConfig
@@ -69,6 +77,8 @@ class MocapLoopResult:
     dp: np.ndarray
     stride_frames: float
     config: LoopConfig
+    #: (T, L + 1) filtered distances in lag form (``[i, l] = D'[i, i + l]``) when ``dp`` is None.
+    dp_lags: np.ndarray | None = None
 
     @property
     def period(self):
@@ -171,9 +181,17 @@ def find_mocap_loop(
     cfg = dataclasses.replace(
         config, gait="any", min_length=sel.length_limits[0], max_length=sel.length_limits[1]
     )
-    dp = filter_diagonals(distance_matrix(pose_features(motion, body=body)), m=filter_m)
+    features = pose_features(motion, body=body)
+    dp, dp_lags = None, None
+    if motion.n_frames <= SimilarityConfig().dense_limit:
+        dp = filter_diagonals(distance_matrix(features), m=filter_m)
+    else:  # the band the heat map draws: lags up to the longest length allowed
+        hi = cfg.length_limits(motion.fps, motion.n_frames)[1]
+        dp_lags = filter_lags(banded_distances(features, max_lag=max(2, hi + 1)), m=filter_m)
     stride = float(steady.stride_frames if steady is not None else gait.stride_frames)
-    return MocapLoopResult(str(Path(path).resolve()), motion, sel.best, sel.good, sel, dp, stride, cfg)
+    return MocapLoopResult(
+        str(Path(path).resolve()), motion, sel.best, sel.good, sel, dp, stride, cfg, dp_lags=dp_lags
+    )
 
 
 def iter_mocap_rgba(path, frames) -> Iterator[tuple[int, np.ndarray]]:

@@ -70,6 +70,12 @@ class RenderConfig:
         several walks at the same size.
     """
 
+    #: Accepted frame width and height in pixels (both): 8192 is 8K; larger
+    #: frames would need gigabytes per frame while drawing (supersampled).
+    SIZE_RANGE = (16, 8192)
+    #: What ``write_render`` writes, by suffix (no suffix: a folder of PNG frames).
+    SUFFIXES = (".mp4", ".webm", ".mov", ".gif", "")
+
     width: int = 640
     height: int = 480
     camera: str = "fixed"
@@ -81,8 +87,9 @@ class RenderConfig:
     def __post_init__(self):
         if self.camera not in ("fixed", "follow"):
             raise ValueError(f"camera must be 'fixed' or 'follow', got {self.camera!r}")
-        if self.width < 16 or self.height < 16:
-            raise ValueError(f"width and height must be >= 16, got {self.width!r}x{self.height!r}")
+        lo, hi = self.SIZE_RANGE
+        if not (lo <= self.width <= hi and lo <= self.height <= hi):
+            raise ValueError(f"width and height must be in {lo}..{hi}, got {self.width!r}x{self.height!r}")
         if not 0 <= self.margin < 0.4:
             raise ValueError(f"margin must be in [0, 0.4), got {self.margin!r}")
         if not 0 < self.thickness < 0.5:

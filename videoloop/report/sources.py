@@ -14,8 +14,11 @@ _CHUNK = 1 << 20
 
 
 def is_pattern(path: str) -> bool:
-    """An image-sequence pattern (``frames/%04d.png``, ``shots/*.png``) rather than one file."""
-    return "%" in path or "*" in path
+    """An image-sequence pattern (``frames/%04d.png``, ``shots/*.png``) rather than one file.
+
+    An existing file is a file, whatever its name (``100%walk.mp4``).
+    """
+    return ("%" in path or "*" in path) and not Path(path).is_file()
 
 
 def source_fingerprint(path) -> dict:

@@ -25,6 +25,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import stat
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -35,6 +36,12 @@ from ..fsutil import atomic_file
 from ..locations import resolve_library
 from .characteristics import FORMAT, READABLE_VERSIONS, VERSION, ChannelMap, StylePreset
 from .transfer import TransferFunction
+
+#: Accepted ``timing.ratio`` (styled / neutral step time), checked when a preset is read: beyond
+#: 0.1 .. 10 a walk would be resampled to ten times its length or more (1e6 took 8 GB).
+TIMING_RATIO_RANGE = (0.1, 10.0)
+#: Largest preset file read (bytes).
+MAX_PRESET_BYTES = 64 << 20
 
 __all__ = [
     "save_preset",
@@ -144,11 +151,20 @@ def preset_from_dict(d: dict) -> StylePreset:
         name = _need(d, "name", str, "preset")
         timing = _need(d, "timing", dict, "preset")
         ratio = _need(timing, "ratio", float, "timing")
-        if ratio <= 0:
-            raise _Damaged(f"timing.ratio must be positive, got {ratio!r}")
+        lo, hi = TIMING_RATIO_RANGE
+        if not lo <= ratio <= hi:
+            raise _Damaged(f"timing.ratio must be in {lo:g}..{hi:g}, got {ratio!r}")
         # "strength" in presets written before the learn option was renamed --smoothing
         smoothing = _need(d, "smoothing" if "smoothing" in d else "strength", float, "preset")
         source = _need(d, "source", dict, "preset")
+        bones = source.get("bones", {})
+        if not isinstance(bones, dict) or not all(
+            isinstance(v, list)
+            and len(v) == 3
+            and all(isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) for x in v)
+            for v in bones.values()
+        ):
+            raise _Damaged("source.bones must map joint names to [x, y, z] directions")
         reference = _quats(_need(d, "reference", dict, "preset"), "reference")
         roles, frames, measures = {}, {}, {}
         if d["version"] >= 2:
@@ -173,6 +189,8 @@ def preset_from_dict(d: dict) -> StylePreset:
                 channels.append(ChannelMap(joint, kind, axis, TransferFunction(x, y)))
             except ValueError as err:
                 raise _Damaged(f"{where} ({joint}.{axis}): {err}") from None
+        if not channels:
+            raise _Damaged('the preset holds no channel maps ("channels" is empty)')
         return StylePreset(
             name=name,
             channels=tuple(channels),
@@ -212,6 +230,11 @@ def load_preset(path) -> StylePreset:
     """
     p = Path(path)
     try:
+        st = p.stat()
+        if not stat.S_ISREG(st.st_mode):  # a FIFO would block the read for ever
+            raise InputUnreadable(p, "is not a regular file; a preset is a .json file")
+        if st.st_size > MAX_PRESET_BYTES:
+            raise InputUnreadable(p, f"{st.st_size} bytes is too large for a style preset")
         text = p.read_text(encoding="utf-8")
     except FileNotFoundError:
         raise InputUnreadable(p, "no such preset file") from None
@@ -219,6 +242,8 @@ def load_preset(path) -> StylePreset:
         raise InputUnreadable(p, f"cannot read the preset ({err})") from None
     try:
         d = json.loads(text)
+    except RecursionError:
+        raise InputUnreadable(p, "nested too deeply; not a style preset") from None
     except json.JSONDecodeError as err:
         raise InputUnreadable(
             p, f"line {err.lineno}: not valid JSON ({err.msg}); the preset is damaged"
@@ -229,8 +254,10 @@ def load_preset(path) -> StylePreset:
 
             return proportional_from_dict(d)
         return preset_from_dict(d)
-    except ValueError as err:
-        raise InputUnreadable(p, f"damaged style preset: {err}") from None
+    except (ValueError, TypeError, KeyError, IndexError, AttributeError) as err:
+        # a field of the wrong shape (a dict where numbers are expected, ...) is damage too
+        detail = str(err).splitlines()[0][:200] if str(err).strip() else type(err).__name__
+        raise InputUnreadable(p, f"damaged style preset: {detail}") from None
 
 
 def styles_dir(library=None) -> Path:
