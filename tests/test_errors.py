@@ -220,15 +220,18 @@ def test_a_gif_of_one_frame(tmp_path):
     assert code == 3 and one_line(err)
 
 
-def test_subject_always_touching_the_edge_or_never_whole(tmp_path):
+def test_a_subject_always_cut_by_the_frame_is_framing_not_an_exit(tmp_path):
+    """Too tall for the frame: the feet cut off in every frame. That side is the
+    framing (issue 12): the frames stay usable, the crop stops there, the report says so."""
     from tests.conftest import write_sequence
 
-    # too tall for the frame: head and feet always cut off
     big = _walker(n_frames=30, period_frames=20, mode="in_place", figure_height_frac=1.0, floor_frac=1.0)
     write_sequence(tmp_path / "big", big.frames)
     code, out, err = run(["find", "big", "--fps", "25"], tmp_path)
-    assert code == 5 and one_line(err) and "never whole" in err
-    assert not (tmp_path / "big.loop").exists()
+    assert code == 0, err
+    report = json.loads((tmp_path / "big.loop" / "report.json").read_text())
+    assert "bottom" in report["crop"]["cut_sides"]  # the feet are below the frame in every frame
+    assert report["loop"]["length"] == 20
 
 
 def test_malformed_bvh_and_damaged_preset(tmp_path):

@@ -120,8 +120,8 @@ def write_frames(
     >>> out = pathlib.Path(tempfile.mkdtemp()) / 'frames'
     >>> frames = [np.zeros((4, 2, 4), np.uint8)] * 3
     >>> _ = write_frames(frames, out, fps=30, ground_line=3, pivot_x=1, source_frames=[7, 8, 9])
-    >>> sorted(p.name for p in out.iterdir())
-    ['loop.0001.png', 'loop.0002.png', 'loop.0003.png', 'loop.json']
+    >>> sorted(p.name for p in out.iterdir())  # .videoloop: the folder is ours (see fsutil)
+    ['.videoloop', 'loop.0001.png', 'loop.0002.png', 'loop.0003.png', 'loop.json']
     >>> json.loads((out / 'loop.json').read_text())['source_frames']
     [7, 8, 9]
     """
