@@ -33,7 +33,7 @@ class Mutant:
 
 LOOP_TESTS = ("tests/test_loop.py", "tests/test_loop_selection.py", "tests/test_similarity.py")
 REPORT_TESTS = ("tests/test_report.py", "tests/test_export_cli.py")
-TRACK_TESTS = ("tests/test_track.py", "tests/test_loop.py", "tests/test_find_cli.py")
+TRACK_TESTS = ("tests/test_track_footage.py", "tests/test_loop.py", "tests/test_find_cli.py")
 
 MUTANTS = [
     Mutant(
