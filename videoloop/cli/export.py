@@ -362,16 +362,9 @@ def splice(
 
     check_writable_target(output, force=force)
     ra, rb = load_report(loop_a), load_report(loop_b)
-    params = ra.data.get("params", {})
     try:
-        config = SpliceConfig(
-            min_fraction=min_fraction,
-            max_fraction=max_fraction,
-            filter_m=int(params.get("filter_m", 2)),
-            feature_size=int(params.get("features", {}).get("size", 80)),
-            max_seam=float(
-                max_seam if max_seam is not None else (ra.data.get("thresholds") or {}).get("max_seam", 1.5)
-            ),
+        config = SpliceConfig.for_report(
+            ra.report, min_fraction=min_fraction, max_fraction=max_fraction, max_seam=max_seam
         )
     except ValueError as err:
         raise click.BadParameter(str(err)) from err

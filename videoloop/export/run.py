@@ -18,6 +18,7 @@ import dataclasses
 from pathlib import Path
 from typing import ClassVar
 
+from ..errors import BadOption
 from ..reread import iter_loop_rgba
 from .background import resolve_background
 from .frames import write_frames
@@ -190,7 +191,7 @@ def select_frames(loop: LoopFrames, *, start_at: StartAt = "first", every: int =
     else:
         start = int(start_at)
         if not 0 <= start < n:
-            raise ValueError(f"start_at: the loop has {n} frames (positions 0..{n - 1}), got {start}")
+            raise BadOption(f"--start-at: the loop has {n} frames (positions 0..{n - 1}), got {start}")
     order = loop_order(n, start=start, every=every)
     return dataclasses.replace(
         loop,

@@ -48,6 +48,8 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from ..loop import LoopConfig
+from ..similarity import FeatureConfig, SimilarityConfig
 from .run import LoopFrames
 
 __all__ = [
@@ -85,9 +87,25 @@ class SpliceConfig:
 
     min_fraction: float = 0.5
     max_fraction: float = 1.0
-    filter_m: int = 2
-    feature_size: int = 80
-    max_seam: float = 1.5
+    filter_m: int = SimilarityConfig.filter_m
+    feature_size: int = FeatureConfig.size
+    max_seam: float = LoopConfig.max_seam
+
+    @classmethod
+    def for_report(cls, report, *, max_seam: float | None = None, **fields) -> SpliceConfig:
+        """The settings take A's ``find`` used (its filter, feature size and threshold), unless given."""
+        params = report.params
+        features = params.get("features") if isinstance(params.get("features"), dict) else {}
+        return cls(
+            filter_m=int(params.get("filter_m", cls.filter_m)),
+            feature_size=int(features.get("size", cls.feature_size)),
+            max_seam=float(
+                max_seam
+                if max_seam is not None
+                else (report.thresholds.max_seam if report.thresholds is not None else cls.max_seam)
+            ),
+            **fields,
+        )
 
     def __post_init__(self):
         if not 0 < self.min_fraction <= self.max_fraction <= 1:
@@ -95,10 +113,12 @@ class SpliceConfig:
                 f"min_fraction/max_fraction: need 0 < min <= max <= 1, got "
                 f"{self.min_fraction!r}, {self.max_fraction!r}"
             )
-        if not 0 <= self.filter_m <= 8:
-            raise ValueError(f"filter_m: must be in 0..8, got {self.filter_m!r}")
-        if not 8 <= self.feature_size <= 512:
-            raise ValueError(f"feature_size: must be in 8..512, got {self.feature_size!r}")
+        lo, hi = SimilarityConfig.FILTER_M_RANGE
+        if not lo <= self.filter_m <= hi:
+            raise ValueError(f"filter_m: must be in {lo}..{hi}, got {self.filter_m!r}")
+        lo, hi = FeatureConfig.SIZE_RANGE
+        if not lo <= self.feature_size <= hi:
+            raise ValueError(f"feature_size: must be in {lo}..{hi}, got {self.feature_size!r}")
         if not (math.isfinite(self.max_seam) and self.max_seam > 0):
             raise ValueError(f"max_seam: must be a positive number, got {self.max_seam!r}")
 

@@ -37,11 +37,13 @@ from ..similarity import (
     filter_lags,
 )
 from ..track import CropPlan
+from .body import find_body
 from .bvh import read_bvh
 from .gait import analyse_gait, walk_cycle
 from .motion import Motion
 from .pose import pose_features
 from .render import RenderConfig, render_layout, render_rgba
+from .skeletons import JointMap
 
 __all__ = ["MocapLoopResult", "find_mocap_loop", "iter_mocap_rgba", "mocap_ground_line", "MOCAP_RENDER"]
 
@@ -77,6 +79,7 @@ class MocapLoopResult:
     dp: np.ndarray
     stride_frames: float
     config: LoopConfig
+    joint_map: JointMap | None = None
     #: (T, L + 1) filtered distances in lag form (``[i, l] = D'[i, i + l]``) when ``dp`` is None.
     dp_lags: np.ndarray | None = None
 
@@ -135,13 +138,18 @@ class MocapLoopResult:
             crop=CropPlan(
                 width=MOCAP_RENDER.width,
                 height=MOCAP_RENDER.height,
-                ground_line=mocap_ground_line(motion),
+                ground_line=mocap_ground_line(motion, joint_map=self.joint_map),
                 margin=0,
                 align="feet",
                 floor_y=None,
             ),
             matte=MatteFacts("none", "mocap: the figure is drawn, not matted"),
-            params={"loop": dataclasses.asdict(self.config), "render": dataclasses.asdict(MOCAP_RENDER)},
+            params={
+                "loop": dataclasses.asdict(self.config),
+                "render": dataclasses.asdict(MOCAP_RENDER),
+                # exports draw the figure again and must find its joints again
+                **({"joint_map": _jsonable_roles(self.joint_map)} if self.joint_map is not None else {}),
+            },
             files=dict(files or {}),
         )
 
@@ -190,17 +198,27 @@ def find_mocap_loop(
         dp_lags = filter_lags(banded_distances(features, max_lag=max(2, hi + 1)), m=filter_m)
     stride = float(steady.stride_frames if steady is not None else gait.stride_frames)
     return MocapLoopResult(
-        str(Path(path).resolve()), motion, sel.best, sel.good, sel, dp, stride, cfg, dp_lags=dp_lags
+        str(Path(path).resolve()),
+        motion,
+        sel.best,
+        sel.good,
+        sel,
+        dp,
+        stride,
+        cfg,
+        joint_map=joint_map,
+        dp_lags=dp_lags,
     )
 
 
-def iter_mocap_rgba(path, frames) -> Iterator[tuple[int, np.ndarray]]:
+def iter_mocap_rgba(path, frames, *, joint_map: JointMap | None = None) -> Iterator[tuple[int, np.ndarray]]:
     """Draw chosen frames of a BVH walk as RGBA (walking in place, ground line fixed)."""
     motion = read_bvh(path)
-    layout = render_layout(motion, config=MOCAP_RENDER)
+    body = find_body(motion.skeleton, joint_map=joint_map)
+    layout = render_layout(motion, config=MOCAP_RENDER, body=body)
     wanted = list(frames)
     images = {}
-    for index, rgba in enumerate(render_rgba(motion, config=MOCAP_RENDER, layout=layout)):
+    for index, rgba in enumerate(render_rgba(motion, config=MOCAP_RENDER, layout=layout, body=body)):
         if index in wanted:
             images[index] = rgba
         if len(images) == len(set(wanted)):
@@ -209,6 +227,11 @@ def iter_mocap_rgba(path, frames) -> Iterator[tuple[int, np.ndarray]]:
         yield index, images[index]
 
 
-def mocap_ground_line(motion: Motion) -> int:
+def mocap_ground_line(motion: Motion, *, joint_map: JointMap | None = None) -> int:
     """The image row the rendered figure's feet stand on."""
-    return int(render_layout(motion, config=MOCAP_RENDER).ground_line)
+    body = find_body(motion.skeleton, joint_map=joint_map)
+    return int(render_layout(motion, config=MOCAP_RENDER, body=body).ground_line)
+
+
+def _jsonable_roles(joint_map: JointMap) -> dict:
+    return {role: list(v) if isinstance(v, tuple) else v for role, v in joint_map.roles.items()}
