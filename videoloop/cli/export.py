@@ -7,6 +7,16 @@ from pathlib import Path
 
 import click
 
+from ..errors import EXIT_NO_LOOP
+from ..export.composite import Sprite, measured_travel, write_composite
+from ..export.pdf import PageConfig
+from ..export.plate import PlateConfig
+from ..export.run import ExportConfig, export_loop, select_frames
+from ..export.sequence import parse_start_at
+from ..export.splice import SpliceConfig, is_splice, read_frames_of, read_spliced, splice_loops, write_splice
+from ..export.variants import VariantConfig, export_variant
+from ..fsutil import check_writable_target
+from ..report import load_report
 from .options import InputPath, Progress, force_option, json_option, quiet_option
 
 __all__ = ["export", "splice", "composite"]
@@ -29,7 +39,6 @@ class _StartAt(click.ParamType):
     name = "contact|first|N"
 
     def convert(self, value, param, ctx):
-        from ..export.sequence import parse_start_at
 
         if isinstance(value, int):
             return value
@@ -199,10 +208,6 @@ def export(
     so when the clip has moved or changed: give --source). Outputs go into
     LOOP_DIR (or -o DIR); existing ones are replaced only with --force.
     """
-    from ..export.pdf import PageConfig
-    from ..export.plate import PlateConfig
-    from ..export.run import ExportConfig, export_loop
-    from ..report import load_report
 
     outputs = tuple(
         name
@@ -245,8 +250,6 @@ def export(
     progress = Progress(quiet=quiet or as_json)
     try:
         if crossfade or flip:
-            from ..export.variants import VariantConfig, export_variant
-
             result = export_variant(
                 report,
                 output or loop_dir,
@@ -257,8 +260,6 @@ def export(
                 progress=progress,
             )
         else:
-            from ..export.splice import is_splice, read_spliced
-
             result = export_loop(
                 report,
                 output or loop_dir,
@@ -355,10 +356,6 @@ def splice(
     is over --max-seam the splice is not good: exit 3, with the verdict, and
     no loop.gif (as find does).
     """
-    from ..errors import EXIT_NO_LOOP
-    from ..export.splice import SpliceConfig, read_frames_of, splice_loops, write_splice
-    from ..fsutil import check_writable_target
-    from ..report import load_report
 
     check_writable_target(output, force=force)
     ra, rb = load_report(loop_a), load_report(loop_b)
@@ -510,11 +507,6 @@ def composite(
     so that its feet do not slide. Nearer sprites (feet lower in the
     picture) are drawn over farther ones.
     """
-    from ..export.composite import Sprite, measured_travel, write_composite
-    from ..export.run import select_frames
-    from ..export.splice import read_frames_of
-    from ..fsutil import check_writable_target
-    from ..report import load_report
 
     if sum(v is not None for v in (duration, n_frames, cycles)) != 1:
         raise click.UsageError("give the output's length: one of --duration, --frames, --cycles")

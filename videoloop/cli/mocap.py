@@ -8,6 +8,15 @@ from pathlib import Path
 
 import click
 
+from ..errors import InputUnreadable, NoLoopFound
+from ..fsutil import check_writable_target
+from ..mocap import read_bvh
+from ..mocap.body import body_roles, find_body, measure
+from ..mocap.gait import analyse_gait, walk_cycle
+from ..mocap.render import RenderConfig, fixed_frame_size, write_render
+from ..mocap.skeletons import SkeletonUnrecognised, load_joint_map
+from ..mocap.walking import steady_walk
+from ..style.proportional.conceptual import classify_walk  # the four-pose model (issue 16)
 from .options import force_option, json_option, quiet_option
 
 __all__ = ["mocap"]
@@ -38,10 +47,6 @@ def _joint_map_option(f):
 
 def _load(bvh: Path, joint_map: Path | None):
     """The motion and its body map; a skeleton that is not a recognised biped is 'input unreadable'."""
-    from ..errors import InputUnreadable
-    from ..mocap import read_bvh
-    from ..mocap.body import find_body
-    from ..mocap.skeletons import SkeletonUnrecognised, load_joint_map
 
     jm = None if joint_map is None else load_joint_map(joint_map)
     m = read_bvh(bvh)
@@ -52,7 +57,6 @@ def _load(bvh: Path, joint_map: Path | None):
 
 
 def _size(ctx, param, value):
-    from ..mocap.render import RenderConfig
 
     if value is None:
         return None
@@ -91,8 +95,6 @@ Examples:
 @json_option
 def info(bvh: Path, joint_map: Path | None, as_json: bool) -> None:
     """Skeleton, channels, timing, measurements, units and joint roles of a BVH file."""
-    from ..errors import InputUnreadable
-    from ..mocap.body import body_roles, measure
 
     try:
         m, body = _load(bvh, joint_map)
@@ -101,8 +103,6 @@ def info(bvh: Path, joint_map: Path | None, as_json: bool) -> None:
             raise
         m, body, note = None, None, str(err).removeprefix(f"{bvh}: ")
     if m is None:
-        from ..mocap import read_bvh
-
         m = read_bvh(bvh)
     sk = m.skeleton
     out = {
@@ -125,7 +125,6 @@ def info(bvh: Path, joint_map: Path | None, as_json: bool) -> None:
         out["metres_per_unit"] = round(meas.metres_per_unit, 5)
         out["hips"] = sk.names[body.hips]
         out["roles"] = {role: sk.names[j] for j, role in sorted(body_roles(body).items())}
-        from ..style.proportional.conceptual import classify_walk  # the four-pose model (issue 16)
 
         out["conceptual"] = classify_walk(m, body=body).to_dict()
     else:
@@ -187,9 +186,6 @@ def gait(bvh: Path, cycle: bool, joint_map: Path | None, as_json: bool) -> None:
     The cycle is sought in the steady walking part (no start, stop or poses)
     at about 30 fps; the table marks the steady steps with '*'.
     """
-    from ..errors import NoLoopFound
-    from ..mocap.gait import analyse_gait, walk_cycle
-    from ..mocap.walking import steady_walk
 
     m, body = _load(bvh, joint_map)
     g = analyse_gait(m, body=body)
@@ -291,8 +287,6 @@ def render(
     quiet: bool,
 ) -> None:
     """Draw a BVH walk as a shaded figure seen from the side."""
-    from ..fsutil import check_writable_target
-    from ..mocap.render import RenderConfig, fixed_frame_size, write_render
 
     if background not in ("green", "transparent") and not re.fullmatch(
         r"#[0-9a-fA-F]{3}([0-9a-fA-F]{3})?", background

@@ -20,6 +20,7 @@ import cv2
 import numpy as np
 
 from ..errors import InputUnreadable
+from ..source import check_image_size
 
 __all__ = ["Background", "resolve_background", "compose_background", "fill_image"]
 
@@ -40,8 +41,6 @@ def _parse_hex(spec: str) -> tuple[int, int, int]:
 
 def _load_image(path: Path) -> np.ndarray:
     from PIL import Image, UnidentifiedImageError
-
-    from ..source import check_image_size
 
     check_image_size(path)
     try:

@@ -18,12 +18,14 @@ import dataclasses
 from pathlib import Path
 from typing import ClassVar
 
-from ..errors import BadOption
+from ..errors import BadOption, InputUnreadable, OutputRefused
+from ..fsutil import check_writable_target
 from ..reread import iter_loop_rgba
 from .background import resolve_background
 from .frames import write_frames
 from .gif import write_gif
 from .movie import write_movie
+from .ownership import made_by_videoloop, record_exports
 from .plate import PlateConfig, plate_caption, write_plate
 from .rotoscope import write_rotoscope
 from .sequence import StartAt, contact_position, loop_order
@@ -89,7 +91,6 @@ class ExportConfig:
     MAX_LOOP_FRAMES: ClassVar[int] = 20_000
 
     def __post_init__(self):
-        from ..errors import BadOption
 
         if self.repeat is not None and not 1 <= self.repeat <= self.MAX_REPEAT:
             raise BadOption(f"--repeat must be in 1..{self.MAX_REPEAT}, got {self.repeat!r}")
@@ -252,9 +253,6 @@ def export_loop(
     OutputRefused
         An output exists without ``force``.
     """
-    from ..errors import InputUnreadable, OutputRefused
-    from ..fsutil import check_writable_target
-    from .ownership import made_by_videoloop, record_exports
 
     n_loop = len(report.loop_frames())
     if n_loop > config.MAX_LOOP_FRAMES:

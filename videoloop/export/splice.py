@@ -48,9 +48,27 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from .._version import __version__
+from ..errors import InputUnreadable
+from ..fsutil import atomic_dir
 from ..loop import LoopConfig
-from ..similarity import FeatureConfig, SimilarityConfig
-from .run import LoopFrames
+from ..report import write_report
+from ..report.schema import Candidate, GifFacts, MatteFacts, Report, SourceFacts, Thresholds, TrackColumns
+from ..similarity import (
+    FeatureConfig,
+    SimilarityConfig,
+    assemble_features,
+    binomial_weights,
+    distance_matrix,
+    feature_scale,
+    thumbnail,
+)
+from ..source import FPS_RANGE, check_image_size
+from ..track import Box, CropPlan
+from .composite import measured_travel
+from .frames import write_frames
+from .gif import write_gif
+from .run import ExportConfig, LoopFrames, read_loop_frames
 
 __all__ = [
     "SpliceConfig",
@@ -256,8 +274,6 @@ def loop_features(frames, *, feature_size: int = 80) -> np.ndarray:
     -------
     (N, d) ndarray of float32
     """
-    from ..similarity import FeatureConfig, assemble_features, feature_scale, thumbnail
-    from ..track import Box
 
     h, w = frames[0].shape[:2]
     config = FeatureConfig(size=feature_size)
@@ -270,7 +286,6 @@ def loop_features(frames, *, feature_size: int = 80) -> np.ndarray:
 
 def _cyclic_filter(d: np.ndarray, m: int) -> np.ndarray:
     """``D'[i, j] = sum_k w_k D[i+k, j+k]`` with both indices cyclic."""
-    from ..similarity import binomial_weights
 
     if m == 0:
         return d.copy()
@@ -292,7 +307,6 @@ def cross_distances(
     aa : (La, La) ndarray of float32
     bb : (Lb, Lb) ndarray of float32
     """
-    from ..similarity import distance_matrix
 
     d = distance_matrix(np.concatenate([fa, fb]))
     la = len(fa)
@@ -404,17 +418,12 @@ def splice_report(splice: Splice, *, a_report=None, b_report=None, a_name: str, 
     (LoopReports) give the takes' ground speeds (B's scaled like its frames);
     without them the speed is 0.
     """
-    from .._version import __version__
-    from ..report.schema import Candidate, MatteFacts, Report, SourceFacts, Thresholds, TrackColumns
-    from ..track import Box, CropPlan
 
     loop = splice.loop
     n = len(loop.frames)
     h, w = loop.frames[0].shape[:2]
     travel = 0.0
     if a_report is not None and b_report is not None:
-        from .composite import measured_travel
-
         n_a = len(splice.a_positions)
         travel = (
             measured_travel(a_report) * n_a + measured_travel(b_report) * splice.b_scale * (n - n_a)
@@ -508,12 +517,6 @@ def write_splice(
     """
     import json
 
-    from ..fsutil import atomic_dir
-    from ..report import write_report
-    from ..report.schema import GifFacts
-    from .frames import write_frames
-    from .gif import write_gif
-
     dest = Path(dest)
     loop = splice.loop
     report = splice_report(splice, a_report=a_report, b_report=b_report, a_name=a_name, b_name=b_name)
@@ -560,10 +563,6 @@ def read_spliced(report) -> LoopFrames:
 
     from PIL import Image, UnidentifiedImageError
 
-    from ..errors import InputUnreadable
-    from ..source import FPS_RANGE, check_image_size
-    from .run import ExportConfig
-
     folder = report.folder / "frames"
     try:
         sidecar = folder / "loop.json"
@@ -604,6 +603,5 @@ def read_frames_of(report, *, source=None, model=None, progress=None) -> LoopFra
     """Any loop folder's frames: a splice's from its ``frames/``, others re-read from their clip."""
     if is_splice(report):
         return read_spliced(report)
-    from .run import read_loop_frames
 
     return read_loop_frames(report, source=source, model=model, progress=progress)

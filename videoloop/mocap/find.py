@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from .._version import __version__
+from ..errors import InputUnreadable
 from ..loop import LoopCandidate, LoopConfig, Selection, thesis_line
 from ..report import (
     Candidate,
@@ -43,7 +44,8 @@ from .gait import analyse_gait, walk_cycle
 from .motion import Motion
 from .pose import pose_features
 from .render import RenderConfig, render_layout, render_rgba
-from .skeletons import JointMap
+from .skeletons import JointMap, SkeletonUnrecognised
+from .walking import steady_walk
 
 __all__ = ["MocapLoopResult", "find_mocap_loop", "iter_mocap_rgba", "mocap_ground_line", "MOCAP_RENDER"]
 
@@ -172,10 +174,6 @@ def find_mocap_loop(
     InputUnreadable
         A malformed BVH file, or a skeleton whose biped joints cannot be found.
     """
-    from ..errors import InputUnreadable
-    from .body import find_body
-    from .skeletons import SkeletonUnrecognised
-    from .walking import steady_walk
 
     config = LoopConfig() if config is None else config
     motion = read_bvh(path)

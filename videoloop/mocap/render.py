@@ -26,6 +26,7 @@ import cv2
 import numpy as np
 from scipy.ndimage import gaussian_filter1d
 
+from ..export import compose_background, write_frames, write_gif, write_movie
 from .body import BodyMap, find_body, measure
 from .conventions import UP_AXIS
 from .motion import Motion, forward_kinematics
@@ -394,7 +395,6 @@ def write_render(
         A transparent background for ``.mp4``, or an unknown suffix.
     OutputRefused
     """
-    from ..export import write_frames, write_gif, write_movie
 
     dest = Path(dest)
     bg = GREEN_SCREEN if background == "green" else background
@@ -414,8 +414,6 @@ def write_render(
         return write_gif(frames, dest, fps=motion.fps, background=bg, force=force)
     if suffix == "":
         if bg != "transparent":
-            from ..export import compose_background
-
             frames = (
                 np.dstack([compose_background(f, bg), np.full(f.shape[:2], 255, np.uint8)]) for f in frames
             )

@@ -35,6 +35,8 @@ from ..errors import InputUnreadable
 from ..fsutil import atomic_file
 from ..locations import resolve_library
 from .characteristics import FORMAT, READABLE_VERSIONS, VERSION, ChannelMap, StylePreset
+from .proportional.preset import proportional_from_dict
+from .proportional.variables import KEY_POSES, POSITION_VARIABLES, ROTATION_VARIABLES
 from .transfer import TransferFunction
 
 #: Accepted ``timing.ratio`` (styled / neutral step time), checked when a preset is read: beyond
@@ -250,8 +252,6 @@ def load_preset(path) -> StylePreset:
         ) from None
     try:
         if isinstance(d, dict) and d.get("method") == "proportional":  # the proportional walk model's presets
-            from .proportional.preset import proportional_from_dict
-
             return proportional_from_dict(d)
         return preset_from_dict(d)
     except (ValueError, TypeError, KeyError, IndexError, AttributeError) as err:
@@ -288,8 +288,6 @@ def preset_holds(preset) -> tuple[str, str]:
     """``(method, what it holds)`` of a loaded preset: ``("keyframe", "66 channel maps")``,
     ``("proportional", "5 key poses, 20 variables (15 positions, 5 rotations)")``."""
     if getattr(preset, "method", None) == "proportional":
-        from .proportional.variables import KEY_POSES, POSITION_VARIABLES, ROTATION_VARIABLES
-
         n_pos, n_rot = len(POSITION_VARIABLES), len(ROTATION_VARIABLES)
         return "proportional", (
             f"{len(KEY_POSES)} key poses, {n_pos + n_rot} variables ({n_pos} positions, {n_rot} rotations)"
