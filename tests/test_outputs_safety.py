@@ -38,6 +38,14 @@ def test_find_never_replaces_its_own_input(tmp_path, clip):
     assert clip.read_bytes() == before
 
 
+def test_a_clip_whose_name_looks_like_a_pattern_is_still_the_input(tmp_path, clip):
+    odd = clip.rename(tmp_path / "100%walk.mp4")
+    before = odd.read_bytes()
+    code, _, err = run(["find", odd, "-o", odd, "--force"], tmp_path)
+    assert code == EXIT_OUTPUT and "is the input" in err
+    assert odd.read_bytes() == before
+
+
 def test_find_never_replaces_a_folder_holding_its_input(tmp_path, clip):
     code, _, err = run(["find", clip, "-o", tmp_path, "--force"], tmp_path)
     assert code == EXIT_OUTPUT and "is the input" in err

@@ -76,7 +76,9 @@ def check_writable_target(dest: Path, *, force: bool, inputs=()) -> None:
 def _refuse_inputs(dest: Path, inputs) -> None:
     target = dest.absolute()
     for item in inputs or ():
-        if item is None or "%" in str(item) or "*" in str(item):
+        # an image pattern names many files, none of them the output; a file
+        # whose name only looks like one (100%walk.mp4) is still a file
+        if item is None or (("%" in str(item) or "*" in str(item)) and not Path(item).exists()):
             continue
         src = Path(item).absolute()
         same = False
