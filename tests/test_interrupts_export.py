@@ -137,13 +137,14 @@ def _earlier(out: Path, names) -> None:
 # ---- videoloop export -----------------------------------------------------------------------------
 
 # kind -> (extra options, the earlier output, the temporary that shows writing has begun).
-# The plate is interrupted while its PDF is written, after its PNG: both are one output.
+# The plate is interrupted while its PNG is written (the vector PDF that follows takes a few
+# milliseconds, too short to catch); PNG and PDF are one output: neither may change.
 EXPORTS = {
     "movie": (["--movie", "--duration", "30"], ["loop.mp4"], ".loop.tmp-*.mp4"),
     "rotoscope": (["--rotoscope"], ["rotoscope"], ".rotoscope.tmp-*/loop.0001.png"),
     "frames": (["--frames"], ["frames"], ".frames.tmp-*/loop.0001.png"),
     "gif": (["--gif"], ["loop.gif"], ".loop.tmp-*.gif"),
-    "plate": (["--plate", "--cell-height", "600"], ["plate.png", "plate.pdf"], ".plate.tmp-*.pdf"),
+    "plate": (["--plate", "--cell-height", "1200"], ["plate.png", "plate.pdf"], ".plate.tmp-*.png"),
 }
 EXPORT_CASES = [
     pytest.param(kind, *SIGNALS[k], id=f"{kind}-{SIGNAL_IDS[k]}")

@@ -135,11 +135,33 @@ def main(argv: list[str] | None = None) -> None:
         click.echo("videoloop: terminated; temporary files removed, earlier outputs untouched", err=True)
         code = EXIT_TERMINATED
     except Exception as err:  # anything else is a bug in videoloop, not the user's mistake
-        code = _internal_error(err)
+        # unless it wraps a signal: Python turns an exception raised while a
+        # class is being made (a lazy import at the moment of Ctrl-C) into a
+        # RuntimeError whose cause is the signal's
+        signalled = _signal_in(err)
+        if signalled is _Terminated:
+            click.echo("videoloop: terminated; temporary files removed, earlier outputs untouched", err=True)
+            code = EXIT_TERMINATED
+        elif signalled is not None:
+            click.echo("videoloop: interrupted; temporary files removed, earlier outputs untouched", err=True)
+            code = EXIT_INTERRUPTED
+        else:
+            code = _internal_error(err)
     finally:
         signal.signal(signal.SIGTERM, previous)
         signal.signal(signal.SIGINT, previous_int)
     sys.exit(code)
+
+
+def _signal_in(err: BaseException):
+    """The signal exception (``_CtrlC``, ``KeyboardInterrupt``, ``_Terminated``) in `err`'s causes, if any."""
+    seen = set()
+    while err is not None and id(err) not in seen:
+        seen.add(id(err))
+        if isinstance(err, (_CtrlC, KeyboardInterrupt, _Terminated)):
+            return type(err) if not isinstance(err, KeyboardInterrupt) else _CtrlC
+        err = err.__cause__ or err.__context__
+    return None
 
 
 def _internal_error(err: BaseException) -> int:
