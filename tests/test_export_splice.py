@@ -96,7 +96,7 @@ def test_good_splice_writes_a_report_export_and_composite_read(takes, tmp_path):
     doc = json.loads(res.output)
     assert doc["good"] and doc["verdict"] == "" and doc["worst_seam_ratio"] <= 1.5
     report = load_report(spliced)
-    assert is_splice(report) and report.loop["good"] and report.loop["length"] == doc["length"]
+    assert is_splice(report) and report.loop.good and report.loop.length == doc["length"]
     assert report.source.total_frames == doc["length"]
     assert report.report.params["splice"]["seams"] == doc["seams"]
     assert (spliced / "loop.gif").is_file()

@@ -548,7 +548,7 @@ def write_splice(
 
 def is_splice(report) -> bool:
     """Whether a LoopReport is a spliced folder's (its frames are its own ``frames/``)."""
-    return report.source.get("kind") == "splice"
+    return report.source.kind == "splice"
 
 
 def read_spliced(report) -> LoopFrames:

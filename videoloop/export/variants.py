@@ -95,7 +95,7 @@ def export_variant(
     for target in _targets(dest_dir, config):
         check_writable_target(target, force=force or made_by_videoloop(report, target))
     model = None
-    if report.source.get("kind") not in ("bvh", "splice"):
+    if report.source.kind not in ("bvh", "splice"):
         model = refit_matte(report, check_source(report, source))
     loop = read_frames_of(report, source=source, model=model, progress=progress)
     fades = [o for o in config.outputs if o in CROSSFADED] if variant.crossfade else []

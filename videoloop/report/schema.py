@@ -165,13 +165,6 @@ class SourceFacts:
     relative_path: str | None = None
     joints: int | None = None
 
-    def get(self, key: str, default=None):
-        """JSON-style access (``source.get('kind')``), for code written against the dict report."""
-        return self.to_json().get(key, default)
-
-    def __getitem__(self, key: str):
-        return self.to_json()[key]
-
     def to_json(self) -> dict:
         out = {
             "path": self.path,
@@ -278,13 +271,6 @@ class Candidate:
             good=good,
             cycles=cycles,
         )
-
-    def __getitem__(self, key: str):
-        """JSON-style access (``loop['start']``), for code written against the dict report."""
-        return self.to_json()[key]
-
-    def get(self, key: str, default=None):
-        return self.to_json().get(key, default)
 
     def to_json(self) -> dict:
         out = {
