@@ -12,11 +12,13 @@ few samples and rarely has the screen's hue.
 from __future__ import annotations
 
 import dataclasses
+import math
 
+import cv2
 import numpy as np
 
 from .cleanup import box_sums_at
-from .colour import KeyAxes, chroma, hue_deg, hue_name
+from .colour import EPS, SQRT3, KeyAxes, chroma, hue_deg, hue_name
 
 __all__ = [
     "KeyEstimate",
@@ -25,6 +27,7 @@ __all__ = [
     "estimate_key",
     "NOMINAL_KEYS",
     "unspill",
+    "spill_to_remove",
 ]
 
 #: Key used for ``key='green'`` / ``'blue'`` when the borders hold no such hue.
@@ -175,6 +178,13 @@ def estimate_key(pixels: np.ndarray, *, hue=None) -> KeyEstimate:
 MIN_UNMIX_ALPHA = 0.2
 UNSPILL_PAD = 4
 UNMIX_RADIUS = 4
+#: Width of the edge band where spill is removed down to the mean of the other
+#: two channels, as a fraction of the subject's height (at least 3 pixels).
+EDGE_SPILL_FRAC = 0.025
+#: Hue of skin (degrees): the side of the key where the edge band's stronger limit applies.
+SKIN_HUE_DEG = 25.0
+#: Normalised chroma across the key, toward skin, at which that limit is fully applied.
+WARM_CHROMA = 0.15
 
 
 def unspill(frame: np.ndarray, alpha: np.ndarray, axes: KeyAxes) -> np.ndarray:
@@ -186,7 +196,15 @@ def unspill(frame: np.ndarray, alpha: np.ndarray, axes: KeyAxes) -> np.ndarray:
     ``F = (I - (1 - a) B) / a``; where ``a`` is small that estimate is noise,
     so it is blended toward the mean colour of the nearby opaque subject.
     Then spill (screen light on the subject) is subtracted along the key's
-    colour, for a green key lowering ``G`` to ``max(R, B)``.
+    colour, for a green key lowering ``G`` to ``max(R, B)``. Near the
+    silhouette's edge (a band ``EDGE_SPILL_FRAC`` of the subject's height:
+    fingers, hair, the rim of a face, where screen light wraps round) and on
+    the warm side of the key (skin, hair, wood: for a green key where
+    ``R > B``), ``G`` is lowered further, toward ``(R + B) / 2``: lit skin
+    such as ``(136, 128, 78)`` has no ``G`` above ``max(R, B)`` yet is olive,
+    and comes out ``(136, 107, 78)``. The interior keeps the gentler limit,
+    which leaves yellow and cyan clothes their colour; a yellow garment's
+    outline turns a little orange.
 
     Only the box around ``alpha > 0``, grown by ``UNSPILL_PAD`` pixels, is
     processed; pixels further out are fully transparent and keep the
@@ -233,10 +251,49 @@ def unspill(frame: np.ndarray, alpha: np.ndarray, axes: KeyAxes) -> np.ndarray:
             blend = trust * unmixed + (1.0 - trust) * np.where(known[:, None], inside, unmixed)
             unmixed = np.where(known[:, None], blend, unmixed)
         flat[edge] = np.clip(unmixed, 0.0, 255.0)
-    f -= axes.spill(f)[..., None] * axes.spill_dir.astype(np.float32)
+    f -= spill_to_remove(f, a_roi, axes)[..., None] * axes.spill_dir.astype(np.float32)
     np.clip(f, 0.0, 255.0, out=f)
     out[roi] = (f + 0.5).astype(np.uint8)
     return out
+
+
+def spill_to_remove(f: np.ndarray, alpha: np.ndarray, axes: KeyAxes) -> np.ndarray:
+    """Spill to remove from each pixel, along ``axes.spill_dir``: see :func:`unspill`.
+
+    The gentle limit is ``max(0, s - |t| / sqrt(3))`` (``G - max(R, B)``);
+    the edge band's is ``max(0, s)`` (``G - (R + B) / 2``), weighted by the
+    distance from the transparent side and by how warm the colour is, so
+    the result is continuous in colour and in position.
+
+    Parameters
+    ----------
+    f : (H, W, 3) ndarray of float32
+        Colours (straight or premultiplied: the limits scale with them).
+    alpha : (H, W) ndarray of float32
+    axes : KeyAxes
+
+    Returns
+    -------
+    (H, W) ndarray of float32
+        >= 0, in 0..255 units.
+    """
+    s_raw, t_raw = axes.st_raw(f)
+    gentle = np.maximum(s_raw - np.abs(t_raw) * np.float32(1.0 / SQRT3), 0.0)
+    rows = np.flatnonzero((alpha > 0.5).any(axis=1))
+    if rows.size == 0:
+        return gentle
+    band = max(3.0, EDGE_SPILL_FRAC * float(rows[-1] - rows[0] + 1))
+    solid = np.ascontiguousarray(alpha > 0.5, dtype=np.uint8)
+    if solid.all():
+        return gentle  # no transparent pixel in view: no edge band
+    dist = cv2.distanceTransform(solid, cv2.DIST_L2, 3)
+    near_edge = np.clip(4.0 - dist * np.float32(4.0 / band), 0.0, 1.0)  # 1 to 3/4 of the band, 0 at its end
+    # t points +90 degrees from the key's hue: its sign toward skin says which side is warm
+    toward_skin = np.float32(1.0 if math.sin(math.radians(SKIN_HUE_DEG - axes.hue)) >= 0 else -1.0)
+    brightness = f.max(axis=2) + np.float32(EPS)
+    warm = np.clip(toward_skin * t_raw / (brightness * np.float32(WARM_CHROMA)), 0.0, 1.0)
+    strong = np.maximum(s_raw, 0.0)
+    return gentle + near_edge * warm * (strong - gentle)
 
 
 def _local_mean(img, where, flat_idx, *, default):

@@ -11,7 +11,7 @@ import numpy as np
 
 from ..errors import InputUnreadable
 from .backdrop import backdrop_image, estimate_backdrop, frame_gain, frame_shift, shift_image
-from .chroma import INSET_FRAC, KeyEstimate, border_pixels, estimate_key, unspill
+from .chroma import INSET_FRAC, KeyEstimate, border_pixels, estimate_key, spill_to_remove, unspill
 from .cleanup import LABEL_SIDE, edge_radius, refine_edges, soft_ramp, static_garbage, subject_mask
 from .colour import KeyAxes
 from .config import MatteConfig
@@ -447,7 +447,7 @@ class MatteModel:
             return f * a
         f -= (1.0 - a) * self._axes.rgb.astype(np.float32)
         np.clip(f, 0.0, 255.0 * a, out=f)
-        f -= self._axes.spill(f)[..., None] * self._axes.spill_dir.astype(np.float32)
+        f -= spill_to_remove(f, alpha, self._axes)[..., None] * self._axes.spill_dir.astype(np.float32)
         return np.maximum(f, 0.0, out=f)
 
     # -- report --------------------------------------------------------------
