@@ -25,7 +25,7 @@ from .body import BodyMap, find_body, measure
 from .conventions import UP_AXIS
 from .motion import Motion, forward_kinematics
 from .pose import pose_features, travel_direction
-from .walking import WalkConfig, analysis_step, selection_at_full_rate, steady_walk
+from .walking import WalkConfig, analysis_step, refine_at_full_rate, selection_at_full_rate, steady_walk
 
 __all__ = [
     "GaitConfig",
@@ -311,44 +311,45 @@ def walk_cycle(
 ):
     """The walk's seamless cycle, chosen by the video-looping selection on pose features.
 
-    The search is limited to the steady walking part
-    (:func:`~videoloop.mocap.walking.steady_walk`: no start, stop or poses
-    around it) when one is found, and runs at an analysis rate near 30 fps
-    (every k-th frame of a 120 fps capture; the loop is mapped back to the
-    file's frames, see :func:`~videoloop.mocap.walking.selection_at_full_rate`).
-    When no limits are given and steps are found, the cycle is held to
-    0.8 .. 1.25 times the stride (of the steady part, else of all steps), so
-    that a half cycle (one step, legs swapped at the seam) cannot win. The
-    selection runs with ``LoopConfig(gait='any')``: unlike silhouettes, pose
-    features tell the legs apart, so the first repeat of the features is the
-    stride itself.
+        The search is limited to the steady walking part
+        (:func:`~videoloop.mocap.walking.steady_walk`: no start, stop or poses
+        around it) when one is found, and runs at an analysis rate near 30 fps
+        (every k-th frame of a 120 fps capture; the loop is mapped back to the
+        file's frames, see :func:`~videoloop.mocap.walking.selection_at_full_rate`,
+    and refined there, :func:`~videoloop.mocap.walking.refine_at_full_rate`).
+        When no limits are given and steps are found, the cycle is held to
+        0.8 .. 1.25 times the stride (of the steady part, else of all steps), so
+        that a half cycle (one step, legs swapped at the seam) cannot win. The
+        selection runs with ``LoopConfig(gait='any')``: unlike silhouettes, pose
+        features tell the legs apart, so the first repeat of the features is the
+        stride itself.
 
-    Parameters
-    ----------
-    motion : Motion
-    min_length, max_length : int, optional
-        Length limits in the file's frames.
-    gait : Gait, optional
-    config : LoopConfig, optional
-        The user's seam threshold, cycles and length limits (file frames);
-        its gait is always ``'any'``.
-    m : int
-        Half-width of the diagonal filter, in analysis frames.
-    body : BodyMap, optional
-    steady : SteadyWalk or None or 'auto'
-        The part to search ('auto': found; None: the whole motion).
-    walk_config : WalkConfig, optional
+        Parameters
+        ----------
+        motion : Motion
+        min_length, max_length : int, optional
+            Length limits in the file's frames.
+        gait : Gait, optional
+        config : LoopConfig, optional
+            The user's seam threshold, cycles and length limits (file frames);
+            its gait is always ``'any'``.
+        m : int
+            Half-width of the diagonal filter, in analysis frames.
+        body : BodyMap, optional
+        steady : SteadyWalk or None or 'auto'
+            The part to search ('auto': found; None: the whole motion).
+        walk_config : WalkConfig, optional
 
-    Returns
-    -------
-    videoloop.loop.Selection
-        ``.best`` is the cycle (a ``LoopCandidate``: start..stop inclusive,
-        length, seam ratio), ``.good`` whether its seam is good enough.
+        Returns
+        -------
+        videoloop.loop.Selection
+            ``.best`` is the cycle (a ``LoopCandidate``: start..stop inclusive,
+            length, seam ratio), ``.good`` whether its seam is good enough.
 
-    Raises
-    ------
-    videoloop.errors.NoLoopFound
-        From the selection, when no candidate fits.
+        Raises
+        ------
+        videoloop.errors.NoLoopFound
+            From the selection, when no candidate fits.
     """
 
     config = config or LoopConfig()
@@ -366,8 +367,10 @@ def walk_cycle(
             min_length = max(2, int(np.floor(0.8 * stride)))
             max_length = int(np.ceil(1.25 * stride))
     k = analysis_step(motion.fps, config=walk_config)
-    features = pose_features(motion, body=body)
-    usable = None if steady is None else steady.mask(motion.n_frames)
+    full = pose_features(motion, body=body)
+    full_usable = None if steady is None else steady.mask(motion.n_frames)
+    features, usable = full, full_usable
+    full_limits = (min_length, max_length)
     if k > 1:
         features = features[::k]
         usable = None if usable is None else usable[::k]
@@ -389,4 +392,20 @@ def walk_cycle(
         m=m,
         config=dataclasses.replace(config, gait="any"),
     )
-    return selection_at_full_rate(sel, k)
+    sel = selection_at_full_rate(sel, k)
+    if k == 1 or sel.best is None:
+        return sel
+    lo, hi = sel.length_limits
+    if full_limits[0] is not None:
+        lo = max(lo, full_limits[0])
+    if full_limits[1] is not None:
+        hi = min(hi, full_limits[1])
+    best = refine_at_full_rate(full, sel.best, k, m=m, usable=full_usable, length_limits=(lo, hi))
+    verdict = sel.verdict
+    if not verdict or verdict.startswith("best seam ratio"):
+        verdict = (
+            ""
+            if best.seam_ratio <= sel.max_seam
+            else f"best seam ratio {best.seam_ratio:.2f} is over the threshold {sel.max_seam:.2f}"
+        )
+    return dataclasses.replace(sel, best=best, good=not verdict, verdict=verdict)

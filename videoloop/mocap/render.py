@@ -12,8 +12,12 @@ Frames are straight-alpha RGBA on a transparent background; the export code
 Camera ``'fixed'`` frames the whole walk, centred, so the figure crosses the
 view (:func:`fixed_frame_size` gives the frame width at which the figure is
 as tall as the frame allows);
-``'follow'`` keeps the hips at the centre (the figure walks in place, as the
-video pipeline's aligned crops do).
+``'follow'`` keeps the hips at the centre and turns each frame about the hips
+so that the body's smoothed heading (:func:`~videoloop.mocap.pose.facing`)
+stays the clip's mean heading: the figure walks in place and turns in place
+(a walker on a curve is drawn like one on a line), so a cycle's first and
+last frames meet on screen as they do in the heading-free pose features
+that chose it.
 """
 
 from __future__ import annotations
@@ -30,7 +34,7 @@ from ..export import compose_background, write_frames, write_gif, write_movie
 from .body import BodyMap, find_body, measure
 from .conventions import UP_AXIS
 from .motion import Motion, forward_kinematics
-from .pose import travel_direction
+from .pose import facing, travel_direction
 
 __all__ = [
     "RenderConfig",
@@ -124,6 +128,11 @@ class RenderLayout:
     ground : float
         The up coordinate of the ground line.
     width : int
+    turn : (T, 3, 3) ndarray of float64 or None
+        The follow camera's per-frame turn about the up axis through
+        ``pivot`` (heading drift removed), applied before projecting.
+    pivot : (T, 3) ndarray of float64 or None
+        The hips, the turn's centre.
     """
 
     screen: np.ndarray
@@ -135,10 +144,12 @@ class RenderLayout:
     centre: np.ndarray
     ground: float
     width: int
+    turn: np.ndarray | None = None
+    pivot: np.ndarray | None = None
 
     def project(self, points: np.ndarray) -> np.ndarray:
         """Pixel (x, y) of world points ``(T, ..., 3)`` -> ``(T, ..., 2)``."""
-        pts = np.asarray(points, dtype=np.float64)
+        pts = _turned(np.asarray(points, dtype=np.float64), self.turn, self.pivot)
         c = self.centre.reshape((-1,) + (1,) * (pts.ndim - 2))
         out = np.empty(pts.shape[:-1] + (2,))
         out[..., 0] = self.width / 2 + (pts @ self.forward - c) * self.scale
@@ -157,6 +168,10 @@ def render_layout(
     body = body or find_body(motion.skeleton)
     P = forward_kinematics(motion).positions if positions is None else positions
     fwd = travel_direction(P, body)
+    turn = pivot = None
+    if config.camera == "follow":
+        turn, pivot = _heading_turn(P, body, fps=motion.fps)
+        P = _turned(P, turn, pivot)
     up = np.zeros(3)
     up[UP_AXIS] = 1.0
     left = np.cross(up, fwd)
@@ -197,8 +212,37 @@ def render_layout(
         ground=ground,
         width=W,
     )
-    object.__setattr__(layout, "screen", layout.project(P))
+    object.__setattr__(layout, "screen", layout.project(P))  # P is turned already
+    object.__setattr__(layout, "turn", turn)
+    object.__setattr__(layout, "pivot", pivot)
     return layout
+
+
+def _heading_turn(P: np.ndarray, body: BodyMap, *, fps: float) -> tuple[np.ndarray, np.ndarray]:
+    """Per-frame turns about the up axis bringing the smoothed heading to the clip's mean heading."""
+    f = facing(P, body, fps=fps)
+    mean = f.mean(axis=0)
+    if np.linalg.norm(mean) < 0.3:  # the walker turns all the way round: keep the first heading
+        mean = f[0]
+    mean = mean / np.linalg.norm(mean)
+    up = np.zeros(3)
+    up[UP_AXIS] = 1.0
+    angle = np.arctan2(np.cross(f, mean) @ up, f @ mean)
+    c, s = np.cos(angle), np.sin(angle)
+    # Rodrigues' rotation about ``up`` (unit): R = I + s [u]x + (1 - c) [u]x^2
+    K = np.array([[0, -up[2], up[1]], [up[2], 0, -up[0]], [-up[1], up[0], 0]])
+    R = np.eye(3)[None] + s[:, None, None] * K[None] + (1 - c)[:, None, None] * (K @ K)[None]
+    return R, P[:, body.hips].copy()
+
+
+def _turned(pts: np.ndarray, turn: np.ndarray | None, pivot: np.ndarray | None) -> np.ndarray:
+    """World points ``(T, ..., 3)`` turned per frame about ``pivot`` (unchanged when ``turn`` is None)."""
+    if turn is None:
+        return pts
+    shape = (len(pts),) + (1,) * (pts.ndim - 2) + (3,)
+    c = pivot.reshape(shape)
+    rel = (pts - c).reshape(len(pts), -1, 3)
+    return np.einsum("tab,tnb->tna", turn, rel).reshape(pts.shape) + c
 
 
 def fixed_frame_size(

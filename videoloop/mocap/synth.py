@@ -16,9 +16,20 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from .conventions import UP_AXIS
 from .motion import Motion, Skeleton, unwrap_euler
+from .motion.core import local_rotations, local_translations
+from .motion.operations import with_local_rotations, with_root_positions
 
-__all__ = ["turning_joint", "synthetic_walk", "SyntheticWalk", "WalkStepTruth", "as_family", "FAMILIES"]
+__all__ = [
+    "turning_joint",
+    "synthetic_walk",
+    "curving",
+    "SyntheticWalk",
+    "WalkStepTruth",
+    "as_family",
+    "FAMILIES",
+]
 
 _ZXY = ("Zrotation", "Xrotation", "Yrotation")
 _ROOT = ("Xposition", "Yposition", "Zposition") + _ZXY
@@ -482,3 +493,33 @@ def as_family(motion: Motion, family: str, *, scale: float = 1.0) -> Motion:
     pos_cols = [k for k, c in enumerate(new_sk.channel_names()) if c.endswith("position")]
     vals[:, pos_cols] *= scale
     return Motion(new_sk, vals, motion.frame_time_s, name=f"{motion.name or 'walk'}_{family}")
+
+
+def curving(motion: Motion, degrees_per_s: float) -> Motion:
+    """A new motion whose walker turns steadily: heading ``degrees_per_s * t`` about the up axis.
+
+    Each frame's root rotation is turned by the heading, and the root's
+    frame-to-frame travel is turned with it, so the walker follows a curve
+    (a circle for a straight walk) with the same pose relative to its body.
+
+    Examples
+    --------
+    >>> m = curving(synthetic_walk(n_strides=2).motion, 30.0)
+    >>> from videoloop.mocap.pose import facing
+    >>> from videoloop.mocap.body import find_body
+    >>> from videoloop.mocap.motion import forward_kinematics
+    >>> f = facing(forward_kinematics(m).positions, find_body(m.skeleton), fps=m.fps, smooth_s=0)
+    >>> round(float(np.degrees(np.arctan2(f[-1, 0], f[-1, 2]) - np.arctan2(f[0, 0], f[0, 2]))), 1)
+    71.0
+    """
+    angle = np.deg2rad(degrees_per_s) * np.arange(motion.n_frames) / motion.fps
+    R = Rotation.from_euler("XYZ"[UP_AXIS], angle[:, None])
+    q = local_rotations(motion)
+    tr = local_translations(motion)
+    root = next(j for j, p in enumerate(motion.skeleton.parents) if p < 0)
+    q[:, root] = (R * Rotation.from_quat(q[:, root])).as_quat()
+    out = with_local_rotations(motion, q, joints=[root])
+    step = np.diff(tr[:, root], axis=0, prepend=tr[:1, root])
+    path = tr[0, root] + np.cumsum(R.apply(step), axis=0)
+    path[:, UP_AXIS] = tr[:, root, UP_AXIS]
+    return with_root_positions(out, path, joint=root)

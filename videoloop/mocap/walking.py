@@ -4,8 +4,9 @@ A capture such as CMU's 131_01 starts standing, walks a few strides, stops
 and strikes poses. The cycle of the walk is only in the walking, so
 :func:`steady_walk` finds the longest run of regular, alternating steps
 (each a real step: the feet apart at the strike by
-:attr:`WalkConfig.min_step_legs` leg lengths, each step lasting about as long
-as the run's median), and the cycle is sought there only.
+:attr:`WalkConfig.min_step_legs` leg lengths, the swinging foot no higher than
+:attr:`WalkConfig.max_lift_legs`, each step lasting about as long as the
+run's median), and the cycle is sought there only.
 
 At 120 fps consecutive poses are four times closer than at 30 fps, so a seam
 ratio (the seam's jump over an ordinary frame-to-frame step) would be four
@@ -13,7 +14,12 @@ times harsher for the same jump. The cycle is therefore chosen at an
 *analysis rate* near :attr:`WalkConfig.analysis_fps` (every k-th frame, k =
 round(fps / 30)) and mapped back to the file's frames
 (:func:`selection_at_full_rate`): the seam ratio compares the seam with the
-motion over one analysis frame (1/30 s).
+motion over one analysis frame (1/30 s). The chosen cycle is then refined
+at the file's rate (:func:`refine_at_full_rate`): its start and length move
+by up to ``k - 1`` file frames to the best seam there, measured on the same
+time scale (the diagonal filter ``k`` times as wide, the ordinary step the
+motion over ``k`` file frames), so the ratio stays comparable with a 30 fps
+video's while the cycle's length need not be a multiple of ``k``.
 """
 
 from __future__ import annotations
@@ -23,11 +29,19 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..similarity import banded_distances, filter_lags
 from .body import BodyMap, find_body, measure
 from .conventions import UP_AXIS
 from .motion import Motion, forward_kinematics
 
-__all__ = ["WalkConfig", "SteadyWalk", "steady_walk", "analysis_step", "selection_at_full_rate"]
+__all__ = [
+    "WalkConfig",
+    "SteadyWalk",
+    "steady_walk",
+    "analysis_step",
+    "selection_at_full_rate",
+    "refine_at_full_rate",
+]
 
 
 @dataclass(frozen=True)
@@ -41,6 +55,11 @@ class WalkConfig:
     min_step_legs : float
         At the strike the two ankles are at least this many leg lengths apart
         (horizontally): a step, not a shuffle or a pose.
+    max_lift_legs : float
+        During a step the swinging ankle rises at most this many leg lengths
+        above its lowest height: higher is a kick or a knee raise, not a
+        walking step (Bandai's 30 walks lift 0.09-0.24, CMU 131_01's kick
+        0.59).
     regularity : float
         In a run of steady steps, every step lasts between ``1 / regularity``
         and ``regularity`` times the run's median step.
@@ -53,6 +72,7 @@ class WalkConfig:
     min_step_s: float = 0.2
     max_step_s: float = 1.5
     min_step_legs: float = 0.3
+    max_lift_legs: float = 0.5
     regularity: float = 1.4
     min_steps: int = 3
     analysis_fps: float = 30.0
@@ -100,12 +120,16 @@ class SteadyWalk:
         return m
 
 
-def _is_step(s, P, body, *, leg, fps, config) -> bool:
+def _is_step(s, P, body, *, leg, fps, config, ground) -> bool:
     if not config.min_step_s * fps <= s.frames <= config.max_step_s * fps:
         return False
     gap = P[s.contact, body.left_leg.foot] - P[s.contact, body.right_leg.foot]
     gap[UP_AXIS] = 0.0
-    return float(np.linalg.norm(gap)) >= config.min_step_legs * leg
+    if float(np.linalg.norm(gap)) < config.min_step_legs * leg:
+        return False
+    swing = (body.right_leg if s.foot == "left" else body.left_leg).foot
+    lift = float(P[s.contact : s.end + 1, swing, UP_AXIS].max()) - ground[swing]
+    return lift <= config.max_lift_legs * leg
 
 
 def steady_walk(
@@ -139,7 +163,8 @@ def steady_walk(
     body = body or find_body(motion.skeleton)
     P = forward_kinematics(motion).positions if positions is None else positions
     leg = measure(motion, body=body, positions=P).leg_length
-    good = [_is_step(s, P, body, leg=leg, fps=motion.fps, config=config) for s in gait.steps]
+    ground = {j: float(np.percentile(P[:, j, UP_AXIS], 5)) for j in (body.left_leg.foot, body.right_leg.foot)}
+    good = [_is_step(s, P, body, leg=leg, fps=motion.fps, config=config, ground=ground) for s in gait.steps]
     runs, cur = [], []
     for s, ok in zip(gait.steps, good):
         if ok and cur and cur[-1].end == s.contact and cur[-1].foot != s.foot:
@@ -241,3 +266,65 @@ def selection_at_full_rate(sel, k: int):
         period=period,
         length_limits=(lo * k, hi * k),
     )
+
+
+def refine_at_full_rate(features, cand, k: int, *, m: int, usable=None, length_limits=None):
+    """Move a cycle found at every ``k``-th frame to its best seam at the file's rate.
+
+    Start and length each move by up to ``k - 1`` frames. The seam cost is
+    the filtered distance ``D'(start, stop + 1)`` with the diagonal filter's
+    half-width ``m * k`` (the same time span as ``m`` analysis frames); the
+    ordinary step is the median over the cycle of ``D'(i, i + k)``, the
+    motion over one analysis frame. So the seam ratio is on the scale of the
+    one measured at the analysis rate.
+
+    Parameters
+    ----------
+    features : (T, d) ndarray of float32
+        Pose features at the file's rate.
+    cand : LoopCandidate
+        In file frames (from :func:`selection_at_full_rate`).
+    k : int
+        The analysis step.
+    m : int
+        Half-width of the diagonal filter in analysis frames.
+    usable : (T,) ndarray of bool, optional
+    length_limits : (int, int), optional
+        Lengths allowed (file frames).
+
+    Returns
+    -------
+    LoopCandidate
+        ``cand`` itself when ``k == 1`` or no nearby cycle has a lower seam ratio.
+    """
+    if k <= 1 or cand is None:
+        return cand
+    T = len(features)
+    mk = m * k
+    a = max(0, cand.start - (k - 1) - mk)
+    b = min(T, cand.stop + 1 + (k - 1) + k + mk + 1)
+    f = np.asarray(features[a:b], np.float32)
+    valid = None if usable is None else np.asarray(usable[a:b], bool)
+    max_lag = cand.length + k
+    band = filter_lags(banded_distances(f, max_lag=max_lag, valid=valid), m=mk)
+    lo, hi = length_limits if length_limits is not None else (2, T)
+    best = cand
+    for start in range(cand.start - (k - 1), cand.start + k):
+        for length in range(cand.length - (k - 1), cand.length + k):
+            stop = start + length - 1
+            if start < 0 or stop + 1 >= T or not lo <= length <= hi or length > max_lag:
+                continue
+            if usable is not None and not np.all(usable[start : stop + 1]):
+                continue
+            i = start - a
+            cost = float(band[i, length]) if i + length < len(f) else float("nan")
+            steps = band[i : i + length - k + 1, k]
+            steps = steps[np.isfinite(steps)]
+            if not np.isfinite(cost) or steps.size == 0 or not np.median(steps) > 0:
+                continue
+            ratio = cost / float(np.median(steps))
+            if ratio < best.seam_ratio:
+                best = dataclasses.replace(
+                    cand, start=int(start), stop=int(stop), length=int(length), cost=cost, seam_ratio=ratio
+                )
+    return best
