@@ -42,7 +42,9 @@ from .loop import (
     Selection,
     compound_loop,
     primitive_loops,
+    select_drawn_loop,
     select_loop,
+    split_drawings,
     stride_lengths_near,
     thesis_line,
 )
@@ -410,9 +412,25 @@ def find_loop(source, config: FindConfig = FindConfig(), *, progress: Progress |
     timings["distances"] = time.perf_counter() - t3
 
     t4 = time.perf_counter()
+    drawn = None
+    if cadence is not None and cadence.drawn_on is not None:
+        # drawn animation: the cycle is found over the distinct drawings, the seam between two
+        drawn = select_drawn_loop(
+            dp_lags,
+            features,
+            split_drawings(np.stack(scan.glimpses)),
+            fps=info.fps,
+            config=config.loop,
+            usable=track.usable,
+            legs=legs,
+            crossing=_crosses(track_a),
+            m=config.similarity.filter_m,
+        )
     # rows are consecutive source frames from the first analysed one
     sel = _offset_selection(
-        select_loop(
+        drawn[0]
+        if drawn is not None
+        else select_loop(
             dp_lags, fps=info.fps, config=config.loop, shape_lags=shape_lags, crossing=_crosses(track_a)
         ),
         scan.frames[0],

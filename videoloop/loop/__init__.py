@@ -19,6 +19,7 @@ cycles win over one only when their seam is clearly better.
 
 from .compound import CompoundLoop, compound_loop, schedule_transitions, stride_lengths_near, whole_strides
 from .config import LoopCandidate, LoopConfig, PeriodEstimate, Selection, thesis_line
+from .drawings import Drawings, DrawnCycle, select_drawn_loop, split_drawings
 from .period import estimate_period, lag_profile
 from .selection import best_loop_from_features, primitive_loops, select_loop
 
@@ -38,4 +39,8 @@ __all__ = [
     "whole_strides",
     "stride_lengths_near",
     "primitive_loops",
+    "Drawings",
+    "DrawnCycle",
+    "split_drawings",
+    "select_drawn_loop",
 ]

@@ -168,6 +168,9 @@ class PeriodEstimate:
         The lag profile (NaN outside the length limits).
     choice : str
         The reasoning, in words, for the report.
+    drawings : dict, optional
+        For drawn animation found over its distinct drawings: the cycle in
+        drawings and in frames (:meth:`videoloop.loop.drawings.DrawnCycle.as_dict`).
     """
 
     period_frames: int
@@ -175,6 +178,7 @@ class PeriodEstimate:
     minima: tuple[int, ...]
     profile: np.ndarray
     choice: str
+    drawings: dict | None = None
 
 
 @dataclasses.dataclass(frozen=True)

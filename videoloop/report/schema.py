@@ -361,6 +361,8 @@ class PeriodFacts:
     choice: str
     gait: str
     lag_profile: tuple[float | None, ...] | None
+    #: drawn animation: the cycle in drawings and in frames (:class:`~videoloop.loop.DrawnCycle`)
+    drawings: Mapping[str, Any] | None = None
 
     @classmethod
     def of(cls, period, *, gait: str, choice_suffix: str = "") -> PeriodFacts:
@@ -372,6 +374,7 @@ class PeriodFacts:
             choice=period.choice + choice_suffix,
             gait=gait,
             lag_profile=tuple(_round(float(v), 4) for v in period.profile),
+            drawings=None if getattr(period, "drawings", None) is None else dict(period.drawings),
         )
 
     def to_json(self) -> dict:
@@ -382,6 +385,7 @@ class PeriodFacts:
             "choice": self.choice,
             "gait": self.gait,
             "lag_profile": None if self.lag_profile is None else list(self.lag_profile),
+            **({"drawings": dict(self.drawings)} if self.drawings is not None else {}),
         }
 
     @classmethod
@@ -398,6 +402,7 @@ class PeriodFacts:
             lag_profile=None
             if prof is None
             else tuple(_float(v, f"{w}.lag_profile[]", none=True) for v in prof),
+            drawings=dict(_dict(d["drawings"], f"{w}.drawings")) if d.get("drawings") is not None else None,
         )
 
 
