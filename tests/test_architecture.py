@@ -56,11 +56,11 @@ LAYERS: list[tuple[str, tuple[str, ...]]] = [
     (
         "delivery",
         (
+            "videoloop.export.loop_frames",
             "videoloop.export.run",
             "videoloop.export.loop_folder",
             "videoloop.export.splice",
             "videoloop.export.crossfade",
-            "videoloop.export.variants",
             "videoloop.analyse",
         ),
     ),

@@ -164,3 +164,26 @@ def test_cli_crossfade_too_long_is_a_usage_error(walk, tmp_path):
     )
     assert res.exit_code == 2 and "not shorter than the loop" in res.output
     assert not (tmp_path / "x" / "loop.gif").exists()
+
+
+def test_api_crossfade_and_flip_in_the_export_config(walk, tmp_path):
+    """ExportConfig carries crossfade and flip, so the Python API and ``find``'s exports use them too."""
+    from videoloop.analyse import find_to_folder
+    from videoloop.export.run import ExportConfig, export_loop
+    from videoloop.report import load_report
+
+    loop_dir, _ = walk
+    res = run("export", loop_dir, "--frames", "--crossfade", "3", "--flip", "-o", tmp_path / "cli", "-q")
+    assert res.exit_code == 0, res.output
+    config = ExportConfig(outputs=("frames",), crossfade=3, flip=True)
+    result = export_loop(load_report(loop_dir), tmp_path / "api", config=config)
+    assert result.outputs["variant"]["crossfade"] == 3 and result.outputs["variant"]["flip"]
+    cli_frames, api_frames = frames_of(tmp_path / "cli"), frames_of(tmp_path / "api")
+    assert len(api_frames) == len(cli_frames) and all(map(np.array_equal, cli_frames, api_frames))
+    report = load_report(loop_dir)
+    _, written = find_to_folder(report.source.path, tmp_path / "found.loop", exports=config)
+    assert written.loop.start == report.loop.start and written.loop.length == report.loop.length
+    found = frames_of(tmp_path / "found.loop")
+    assert len(found) == len(cli_frames) and all(map(np.array_equal, cli_frames, found))
+    with pytest.raises(ValueError, match="crossfade"):
+        ExportConfig(outputs=("gif",), crossfade=-1)

@@ -13,8 +13,7 @@ from ..export.pdf import PageConfig
 from ..export.plate import PlateConfig
 from ..export.run import ExportConfig, export_loop, select_frames
 from ..export.sequence import parse_start_at
-from ..export.splice import SpliceConfig, is_splice, read_frames_of, read_spliced, splice_loops, write_splice
-from ..export.variants import VariantConfig, export_variant
+from ..export.splice import SpliceConfig, read_frames_of, splice_loops, write_splice
 from ..fsutil import check_writable_target
 from ..report import load_report
 from .options import InputPath, Progress, force_option, json_option, quiet_option
@@ -243,32 +242,17 @@ def export(
             repeat=repeat,
             duration_s=duration,
             movie_format=movie_format,
+            crossfade=crossfade,
+            flip=flip,
         )
     except ValueError as err:
         raise click.BadParameter(str(err)) from err
     report = load_report(loop_dir)
     progress = Progress(quiet=quiet or as_json)
     try:
-        if crossfade or flip:
-            result = export_variant(
-                report,
-                output or loop_dir,
-                config=config,
-                variant=VariantConfig(crossfade=crossfade, flip=flip),
-                source=source,
-                force=force,
-                progress=progress,
-            )
-        else:
-            result = export_loop(
-                report,
-                output or loop_dir,
-                config=config,
-                source=source,
-                force=force,
-                progress=progress,
-                loop=read_spliced(report) if is_splice(report) else None,
-            )
+        result = export_loop(
+            report, output or loop_dir, config=config, source=source, force=force, progress=progress
+        )
     finally:
         progress.done()
     if as_json:

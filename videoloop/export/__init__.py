@@ -14,7 +14,8 @@
   (:func:`made_by_videoloop`); seam crossfades are in :mod:`videoloop.export.crossfade`.
 
 The writers take frames (arrays) and import nothing above this package.
-:mod:`~videoloop.export.run` (``export_loop``, ``read_loop_frames``) and
+:mod:`~videoloop.export.run` (``export_loop``),
+:mod:`~videoloop.export.loop_frames` (``read_loop_frames``) and
 :mod:`~videoloop.export.splice` read frames back from a report's source
 through :mod:`videoloop.reread`, so they stand a layer higher. Every name
 here loads on first use (``__getattr__`` below): the mocap renderer can
@@ -111,7 +112,9 @@ _WHERE = {
     "rotoscope": ("RotoscopeInfo", "blender_fps", "write_rotoscope"),
     "sequence": ("contact_position", "feet_spread", "loop_order", "parse_start_at"),
     "sheet": ("SheetConfig", "Span", "sheet_indices", "write_sheet"),
-    "run": ("ExportConfig", "ExportResult", "LoopFrames", "export_loop", "read_loop_frames", "select_frames"),
+    "config": ("ExportConfig",),
+    "loop_frames": ("LoopFrames", "read_loop_frames", "select_frames"),
+    "run": ("ExportResult", "export_loop"),
     "splice": ("Seam", "Splice", "SpliceConfig", "splice_loops", "write_splice"),
 }
 

@@ -133,7 +133,7 @@ def seam_neighbours(report, loop_source_frames: Sequence[int], n: int) -> tuple[
 
 
 def crossfade_loop(report, loop, n: int, *, source=None, model=None, progress=None):
-    """A :class:`~videoloop.export.run.LoopFrames` with its seam crossfaded over ``n`` frames.
+    """A :class:`~videoloop.export.loop_frames.LoopFrames` with its seam crossfaded over ``n`` frames.
 
     Reads the ``n`` footage frames next to the loop (:func:`seam_neighbours`)
     with the same matte and crop as the loop's, and blends them in

@@ -28,7 +28,7 @@ def flip_frames(frames) -> tuple:
 
 
 def flip_loop(loop):
-    """A :class:`~videoloop.export.run.LoopFrames` mirrored left to right, pivot and all."""
+    """A :class:`~videoloop.export.loop_frames.LoopFrames` mirrored left to right, pivot and all."""
     if not loop.frames:
         return loop
     width = loop.frames[0].shape[1]

@@ -66,9 +66,10 @@ from ..similarity import (
 from ..source import FPS_RANGE, check_image_size
 from ..track import Box, CropPlan
 from .composite import measured_travel
+from .config import ExportConfig
 from .frames import write_frames
 from .gif import write_gif
-from .run import ExportConfig, LoopFrames, read_loop_frames
+from .loop_frames import LoopFrames, read_loop_frames
 
 __all__ = [
     "SpliceConfig",
