@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import shutil
+import subprocess
 
 import click
 import cv2
@@ -13,7 +14,7 @@ from click.testing import CliRunner
 
 from tests.conftest import SAMPLES, write_sequence
 from videoloop.cli import main
-from videoloop.export.run import LoopFrames
+from videoloop.export.run import LoopFrames, _splice_line
 from videoloop.export.splice import (
     SpliceConfig,
     cross_distances,
@@ -111,6 +112,18 @@ def test_good_splice_writes_a_report_export_and_composite_read(takes, tmp_path):
     assert res.exit_code == 0, res.output
     assert len(list((tmp_path / "out" / "frames").glob("loop.*.png"))) == doc["length"]
     assert (tmp_path / "out" / "plate.pdf").is_file()
+    # the plate's frame line names each take's source frames and the seams, not "best frames: 46-0"
+    a, b = doc["a_frames"], doc["b_frames"]
+    want = f"{len(a)} of A (source frames {a[0]}..{a[-1]}) + {len(b)} of B (source frames {b[0]}..{b[-1]})"
+    assert want in _splice_line(report) and f"{doc['seams'][0]['seam_ratio']:.2f}" in _splice_line(report)
+    if shutil.which("pdftotext"):
+        text = subprocess.run(
+            ["pdftotext", str(tmp_path / "out" / "plate.pdf"), "-"],
+            capture_output=True,
+            text=True,
+            check=True,
+        ).stdout
+        assert "Spliced:" in " ".join(text.split()) and "best frames" not in text
     cv2.imwrite(str(tmp_path / "bg.png"), np.full((200, 300, 3), 90, np.uint8))
     res = run(
         "composite", "--background", tmp_path / "bg.png", spliced, "--at", "150,180", "--travel", "auto",

@@ -184,6 +184,8 @@ def export_loop(
             shown=len(frames),
             every=chosen.every,
         )
+        if src.kind == "splice":
+            caption[0], caption[1] = src.name, _splice_line(report)
         info = write_plate(
             frames,
             dest_dir / "plate.png",
@@ -285,3 +287,19 @@ def export_loop(
         }
     record_exports(dest_dir, [dest_dir / n for o in config.outputs for n in targets[o]])
     return ExportResult(outputs, tuple(sources), chosen.start_position, chosen.every, chosen.fps)
+
+
+def _splice_line(report) -> str:
+    """The plate's frame line for a splice: which frames of each take, and the two seams.
+
+    (A splice's "best frames" would count its own frames 0..n-1, which says nothing.)
+    """
+    facts = report.report.params.get("splice", {})
+    parts = []
+    for take in ("a", "b"):
+        frames = facts.get(f"{take}_frames") or []
+        span = f" (source frames {frames[0]}..{frames[-1]})" if frames else ""
+        parts.append(f"{len(frames)} of {take.upper()}{span}")
+    seams = facts.get("seams") or []
+    ratios = " and ".join(f"{float(s.get('seam_ratio', 0.0)):.2f}" for s in seams if isinstance(s, dict))
+    return "Spliced: " + " + ".join(parts) + (f", seam ratios {ratios}" if ratios else "")
