@@ -114,7 +114,7 @@ def test_good_splice_writes_a_report_export_and_composite_read(takes, tmp_path):
     assert (tmp_path / "out" / "plate.pdf").is_file()
     # the plate's frame line names each take's source frames and the seams, not "best frames: 46-0"
     a, b = doc["a_frames"], doc["b_frames"]
-    want = f"{len(a)} of A (source frames {a[0]}..{a[-1]}) + {len(b)} of B (source frames {b[0]}..{b[-1]})"
+    want = f"{len(a)} of A from source frame {a[0]} + {len(b)} of B from source frame {b[0]}"
     assert want in _splice_line(report) and f"{doc['seams'][0]['seam_ratio']:.2f}" in _splice_line(report)
     if shutil.which("pdftotext"):
         text = subprocess.run(

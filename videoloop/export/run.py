@@ -298,7 +298,8 @@ def _splice_line(report) -> str:
     parts = []
     for take in ("a", "b"):
         frames = facts.get(f"{take}_frames") or []
-        span = f" (source frames {frames[0]}..{frames[-1]})" if frames else ""
+        # in play order, cyclic within the take's loop: where the run starts says it plainly
+        span = f" from source frame {frames[0]}" if frames else ""
         parts.append(f"{len(frames)} of {take.upper()}{span}")
     seams = facts.get("seams") or []
     ratios = " and ".join(f"{float(s.get('seam_ratio', 0.0)):.2f}" for s in seams if isinstance(s, dict))
