@@ -215,12 +215,11 @@ def iter_mocap_rgba(path, frames, *, joint_map: JointMap | None = None) -> Itera
     body = find_body(motion.skeleton, joint_map=joint_map)
     layout = render_layout(motion, config=MOCAP_RENDER, body=body)
     wanted = list(frames)
-    images = {}
-    for index, rgba in enumerate(render_rgba(motion, config=MOCAP_RENDER, layout=layout, body=body)):
-        if index in wanted:
-            images[index] = rgba
-        if len(images) == len(set(wanted)):
-            break
+    # only the wanted frames are drawn (a loop late in a 100 000-frame capture once drew every frame before it)
+    order = sorted(set(wanted))
+    images = dict(
+        zip(order, render_rgba(motion, config=MOCAP_RENDER, layout=layout, body=body, frames=order))
+    )
     for index in wanted:
         yield index, images[index]
 

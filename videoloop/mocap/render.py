@@ -338,8 +338,9 @@ def render_rgba(
     config: RenderConfig = RenderConfig(),
     layout: RenderLayout | None = None,
     body: BodyMap | None = None,
+    frames=None,
 ) -> Iterator[np.ndarray]:
-    """Draw each frame of the walk.
+    """Draw each frame of the walk (or only ``frames``, a sequence of frame indices, in that order).
 
     Yields
     ------
@@ -370,7 +371,7 @@ def render_rgba(
     else:
         kids = sk.children(head)
         tips = layout.screen[:, kids[0]] if kids else None
-    for t in range(motion.n_frames):
+    for t in range(motion.n_frames) if frames is None else frames:
         img = np.zeros((H * sub, W * sub, 3), np.uint8)
         alpha = np.zeros((H * sub, W * sub), np.uint8)
         items = []
