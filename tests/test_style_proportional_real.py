@@ -114,9 +114,9 @@ def test_rescaled_body_gets_the_same_proportional_offsets(neutral, presets):
             np.concatenate([a[..., HIPS], a[..., ANKLES]], -1),
             np.concatenate([b[..., HIPS], b[..., ANKLES]], -1),
         )
-        assert _rel(*body) < 0.05, name  # hips and ankles: within 5 %
-        # wrists: within 5 % where the shorter arm can reach (the paper divides wrist.z by the leg length,
-        # so a 1.3x-leg, 0.8x-arm body is asked to swing its hands 1.6x further for its arm's length)
+        assert _rel(*body) < 0.05, name  # hips and ankles together (the ankles' larger offsets dominate)
+        # each body with its own gait analysis, and the unreachable key poses counted in: the
+        # per-part, reachable-only property on every style is tests/test_style_proportional_rescaled.py
         assert _rel(a[..., WRISTS], b[..., WRISTS]) < 0.10, name
         assert _rel(a, b) < 0.06, name
 

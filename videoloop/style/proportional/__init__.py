@@ -13,7 +13,7 @@ several emotions with weights and stretching time to the emotions' speed and
 cadence. :func:`classify_walk` places a walk in the paper's four poses A-D.
 """
 
-from .apply import EmbedConfig, embed_proportional
+from .apply import EmbedConfig, EmbeddedWalk, embed_proportional, embed_with_facts
 from .blend import Blend, blend_presets
 from .conceptual import POSES, ConceptualPose, classify_walk
 from .learn import METHOD, ProportionalPreset, Timing, learn_proportional
@@ -26,6 +26,8 @@ __all__ = [
     "Timing",
     "learn_proportional",
     "embed_proportional",
+    "embed_with_facts",
+    "EmbeddedWalk",
     "EmbedConfig",
     "Blend",
     "blend_presets",

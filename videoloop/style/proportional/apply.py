@@ -35,7 +35,7 @@ from scipy.spatial.transform import Rotation
 
 from ...mocap.body import BodyMap, find_body, measure
 from ...mocap.conventions import UP_AXIS
-from ...mocap.gait import analyse_gait
+from ...mocap.gait import Gait, analyse_gait
 from ...mocap.ik import swing, two_bone_ik
 from ...mocap.motion import (
     Motion,
@@ -50,7 +50,7 @@ from ...mocap.motion import (
 from .blend import Blend, blend_presets
 from .variables import key_frames, position_variables, usable_steps, walk_frame
 
-__all__ = ["EmbedConfig", "embed_proportional", "offset_curves"]
+__all__ = ["EmbedConfig", "EmbeddedWalk", "embed_proportional", "embed_with_facts", "offset_curves"]
 
 
 @dataclass(frozen=True)
@@ -242,30 +242,48 @@ def _retime(motion: Motion, env: np.ndarray, ratio: float) -> Motion:
     return resample_at(motion, tau)
 
 
-def embed_proportional(
-    motion: Motion, styles, *, config: EmbedConfig = EmbedConfig(), body: BodyMap | None = None
-) -> Motion:
-    """Embed one or more emotions into a walk of any biped.
+@dataclass(frozen=True, eq=False)
+class EmbeddedWalk:
+    """A styled walk and where its hands could not follow the proportional targets.
+
+    The paper divides ``wrist.z`` by the leg length, so a long-legged,
+    short-armed body is asked to swing a hand further, for its arm's length,
+    than the source body did; where that is beyond the arm's reach (even with
+    the clavicle's help) the arm straightens toward the target and stops short.
 
     Parameters
     ----------
     motion : Motion
-        The target walk (any supported skeleton, any unit and frame rate).
-    styles : ProportionalPreset or sequence of (ProportionalPreset, float)
-        Emotions and their weights.
-    config : EmbedConfig
-    body : BodyMap, optional
+        The styled walk (as :func:`embed_proportional` returns it).
+    wrist_short : dict of {'left', 'right'} to (T,) ndarray of float64
+        How far each hand stops short of its target, in arm lengths (0 where
+        it is reached), per frame of the input walk (before any retiming).
+    ankle_short : dict of {'left', 'right'} to (T,) ndarray of float64
+        The same for the feet, in leg lengths: beyond the leg's reach, or
+        below the floor (a foot point is never put lower than its resting
+        height where the original's was above it).
+    hips_drop : (T,) ndarray of float64
+        How far the hips were lowered below their proportional target so
+        that both legs reach their feet's places (leg lengths): ``ankle.x``
+        is divided by the hip width, so hips three times wider ask the feet
+        to step three times further out, beyond a 1.3x leg's reach.
+    """
 
-    Returns
-    -------
-    Motion
-        A new motion on the same skeleton (only rotation channels and the
-        travel channels change); retimed when ``config.retime``.
+    motion: Motion
+    wrist_short: dict
+    ankle_short: dict
+    hips_drop: np.ndarray
 
-    Raises
-    ------
-    ValueError
-        The target has no walking steps, or the styles are not proportional presets.
+
+def embed_proportional(
+    motion: Motion,
+    styles,
+    *,
+    config: EmbedConfig = EmbedConfig(),
+    body: BodyMap | None = None,
+    gait: Gait | None = None,
+) -> Motion:
+    """Embed one or more emotions into a walk of any biped (see :func:`embed_with_facts`).
 
     Examples
     --------
@@ -277,6 +295,44 @@ def embed_proportional(
     >>> out.n_frames == w.n_frames, float(np.abs(out.values - w.values).max()) < 1e-6
     (True, True)
     """
+    return embed_with_facts(motion, styles, config=config, body=body, gait=gait).motion
+
+
+def embed_with_facts(
+    motion: Motion,
+    styles,
+    *,
+    config: EmbedConfig = EmbedConfig(),
+    body: BodyMap | None = None,
+    gait: Gait | None = None,
+) -> EmbeddedWalk:
+    """Embed one or more emotions into a walk of any biped; say where the hands fell short.
+
+    Parameters
+    ----------
+    motion : Motion
+        The target walk (any supported skeleton, any unit and frame rate).
+    styles : ProportionalPreset or sequence of (ProportionalPreset, float)
+        Emotions and their weights.
+    config : EmbedConfig
+    body : BodyMap, optional
+    gait : Gait, optional
+        The target's steps and contacts (default: found by
+        :func:`~videoloop.mocap.gait.analyse_gait`); give them to place the
+        key poses at frames of your choosing.
+
+    Returns
+    -------
+    EmbeddedWalk
+        ``.motion``: a new motion on the same skeleton (only rotation channels
+        and the travel channels change); retimed when ``config.retime``.
+        ``.wrist_short``: where each hand's target was out of reach.
+
+    Raises
+    ------
+    ValueError
+        The target has no walking steps, or the styles are not proportional presets.
+    """
     c = config
     blend = blend_presets(styles, strength=c.strength)
     body = body or find_body(motion.skeleton)
@@ -284,7 +340,7 @@ def embed_proportional(
     T = motion.n_frames
     fk0 = forward_kinematics(motion)
     P0, R0 = fk0.positions, fk0.rotations
-    gait = analyse_gait(motion, body=body)
+    gait = analyse_gait(motion, body=body) if gait is None else gait
     h = P0[:, body.hips, UP_AXIS]
     steps = [(s, key_frames(s, h)) for s in usable_steps(gait, T)]
     if not steps:
@@ -349,9 +405,10 @@ def embed_proportional(
     staged_rot = staged
     staged = with_root_positions(staged_rot, base_t + local_shift, joint=tj)
     fk1 = forward_kinematics(staged)
-    targets = {}
+    targets, wanted = {}, {}
     for side, leg in (("left", body.left_leg), ("right", body.right_leg)):
         D = _hold_contacts(ankles[side], gait.contacts.left if side == "left" else gait.contacts.right)
+        wanted[side] = P0[:, leg.foot] + D
         # no foot point below its resting height where the original's was above it
         for q in [leg.foot] + ([leg.toe] if leg.toe is not None else []):
             h = P0[:, q, UP_AXIS]
@@ -370,6 +427,7 @@ def embed_proportional(
     P1, R1 = fk1.positions, fk1.rotations
 
     # stage 2: legs and arms by two-bone IK
+    short, feet_short = {}, {}
     for side, leg in (("left", body.left_leg), ("right", body.right_leg)):
         target = targets[side]
         s = two_bone_ik(
@@ -380,6 +438,10 @@ def embed_proportional(
             upper=R1[:, leg.upper],
             lower=R1[:, leg.lower],
         )
+        leg_len = np.linalg.norm(P1[:, leg.lower] - P1[:, leg.upper], axis=-1) + np.linalg.norm(
+            P1[:, leg.foot] - P1[:, leg.lower], axis=-1
+        )
+        feet_short[side] = np.linalg.norm(wanted[side] - s.end, axis=-1) / leg_len
         L[:, leg.upper] = _T(R1[:, sk.parents[leg.upper]]) @ s.upper
         L[:, leg.lower] = _T(s.upper) @ s.lower
         L[:, leg.foot] = _T(s.lower) @ R0[:, leg.foot]
@@ -402,6 +464,8 @@ def embed_proportional(
                 root, mid, end = (C + np.einsum("tab,tb->ta", Rc, x - C) for x in (root, mid, end))
                 Ru, Rl, parent_w = Rc @ Ru, Rc @ Rl, Wc if sk.parents[arm.upper] == cl else Rc @ parent_w
         s = two_bone_ik(root, mid, end, target, upper=Ru, lower=Rl)
+        arm_len = np.linalg.norm(mid - root, axis=-1) + np.linalg.norm(end - mid, axis=-1)
+        short[side] = np.linalg.norm(target - s.end, axis=-1) / arm_len
         hand = dW @ (s.lower @ _T(R0[:, arm.lower])) @ R0[:, arm.hand]
         L[:, arm.upper] = _T(parent_w) @ s.upper
         L[:, arm.lower] = _T(s.upper) @ s.lower
@@ -411,4 +475,4 @@ def embed_proportional(
     out = with_local_rotations(staged, quats, joints=changed)
     if c.retime and abs(blend.ratio - 1.0) > 1e-12:
         out = _retime(out, env, blend.ratio)
-    return out
+    return EmbeddedWalk(motion=out, wrist_short=short, ankle_short=feet_short, hips_drop=drop / ll)
