@@ -6,7 +6,9 @@ of an existing find folder (``FOLDER/report.json``) exactly as
 charges its thread CPU time (``time.thread_time``) to it: decode at full
 resolution, matte of the crop window, spill removal and crop, PNG encoding
 (``frames.py``'s settings, and the alternatives measured), the preview
-resize, and the GIF. CPU time, unlike wall time, is little changed by other
+resize, and the GIF; and the same for ``find``'s default folder (no
+``frames/``: the GIF from crops decoded and matted at about its own size,
+``preview path``). CPU time, unlike wall time, is little changed by other
 jobs on a shared machine. Prints ms per frame: min / median / max over
 repeats of the per-frame mean.
 """
@@ -16,6 +18,7 @@ from __future__ import annotations
 import argparse
 import statistics
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -82,12 +85,39 @@ def _stages(folder: Path) -> dict[str, float]:
             acc["preview"] += c6 - c5
             n += 1
     t.update({k: v / n for k, v in acc.items()})
-    import tempfile
-
     with tempfile.TemporaryDirectory() as tmp:
         c0 = time.thread_time()
         write_gif(previews, Path(tmp) / "loop.gif", fps=report.report.fps, background=PREVIEW_BACKGROUND)
         t["gif (per frame)"] = (time.thread_time() - c0) / n
+    # find's default (no frames/): the GIF from crops decoded and matted at about its own size
+    from videoloop.reread import _scaled_windows
+
+    acc = dict.fromkeys(
+        ["preview path: decode", "preview path: matte+unspill+crop", "preview path: resize"], 0.0
+    )
+    previews = []
+    with open_source(report.source.path, fps=report.source.fps) as src:
+        max_side, window_of = _scaled_windows(src, plan, boxes, pivots, PREVIEW_MAX_SIZE)
+        it = src.iter_selected(wanted, max_side=max_side)
+        while True:
+            c0 = time.thread_time()
+            try:
+                index, frame = next(it)
+            except StopIteration:
+                break
+            c1 = time.thread_time()
+            rgba = _export_crop(model, frame, window_of(index), cfg)
+            c2 = time.thread_time()
+            previews.append(resize_rgba(rgba, h, w))
+            c3 = time.thread_time()
+            acc["preview path: decode"] += c1 - c0
+            acc["preview path: matte+unspill+crop"] += c2 - c1
+            acc["preview path: resize"] += c3 - c2
+    t.update({k: v / n for k, v in acc.items()})
+    with tempfile.TemporaryDirectory() as tmp:
+        c0 = time.thread_time()
+        write_gif(previews, Path(tmp) / "loop.gif", fps=report.report.fps, background=PREVIEW_BACKGROUND)
+        t["preview path: gif"] = (time.thread_time() - c0) / n
     t["frames"] = n
     t["crop"] = f"{report.report.crop.width}x{report.report.crop.height}"
     return t

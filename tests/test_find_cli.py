@@ -33,11 +33,10 @@ def test_find_writes_the_loop_folder(walker_loop):
     folder = cwd / "walker_green.loop"
     assert sorted(p.name for p in folder.iterdir()) == [
         ".videoloop",
-        "frames",
         "loop.gif",
         "report.json",
         "similarity.png",
-    ]
+    ]  # frames/ on request (--frames), tested below
     assert (
         "Total frames: 100, best frames:" in out and "range: 23" in out and "wrote walker_green.loop/" in out
     )
@@ -46,7 +45,7 @@ def test_find_writes_the_loop_folder(walker_loop):
     assert loop["length"] == 24 and loop["good"] and loop["seam_ratio"] <= 1.2
     assert report.data["period"]["frames"] == 24 and report.data["period"]["step_frames"] == 12
     assert "stride" in report.data["period"]["choice"]
-    assert len(list((folder / "frames").glob("loop.*.png"))) == 24
+    assert "frames" not in report.data["files"]
     assert report.data["matte"]["method"] == "chroma"
     assert report.data["source"]["total_frames"] == 100
     for key in ("version", "source", "loop", "alternatives", "usable", "track", "crop", "matte", "params"):
@@ -54,6 +53,24 @@ def test_find_writes_the_loop_folder(walker_loop):
     assert len(report.report.track.frames) == 100 and report.report.track.usable[0] is False
     timings = report.data["timings_s"]
     assert 0 < timings["export"] and 0 < timings["matte_track_thumbnails"] < timings["total"]
+
+
+def test_find_frames_writes_the_full_resolution_crops_too(walker_loop):
+    cwd, *_ = walker_loop
+    code, out, err = run(["find", str(SAMPLES / "walker_green.mp4"), "-o", "f.loop", "--frames", "-q"], cwd)
+    assert code == 0, err
+    folder = cwd / "f.loop"
+    report = load_report(folder)
+    assert report.data["files"]["frames"] == "frames/"
+    pngs = sorted((folder / "frames").glob("loop.*.png"))
+    assert len(pngs) == 24 and json.loads((folder / "frames" / "loop.json").read_text())["n_frames"] == 24
+    # a 320x240 clip's crops are smaller than the preview: the GIF is made from the same crops either way
+    assert (folder / "loop.gif").read_bytes() == (cwd / "walker_green.loop" / "loop.gif").read_bytes()
+    code, out, err = run(
+        ["find", str(SAMPLES / "walker_green.mp4"), "-o", "e.loop", "--export", "frames"], cwd
+    )
+    assert code == 0, err
+    assert len(list((cwd / "e.loop" / "frames").glob("loop.*.png"))) == 24
 
 
 def test_json_output_and_refusal_without_force(walker_loop):
@@ -191,7 +208,8 @@ def test_find_with_exports(tmp_path):
     )
     assert code == 0, err
     names = {p.name for p in (tmp_path / "w.loop").iterdir()}
-    assert {"plate.png", "plate.pdf", "loop.mp4", "rotoscope", "loop.gif", "frames", "report.json"} <= names
+    assert {"plate.png", "plate.pdf", "loop.mp4", "rotoscope", "loop.gif", "report.json"} <= names
+    assert "frames" not in names  # on request: --frames or --export frames
     code, out, err = run(
         ["find", str(SAMPLES / "walker_inplace.mp4"), "-o", "x.loop", "--export", "poster"], tmp_path
     )
@@ -205,7 +223,9 @@ def test_find_on_a_bvh_walk_reports_the_stride(tmp_path):
 
     walk = synthetic_walk(n_strides=4, stride_frames=36)
     write_bvh(walk.motion, tmp_path / "walk.bvh")
-    code, out, err = run(["find", str(tmp_path / "walk.bvh"), "-o", "w.loop", "--export", "plate"], tmp_path)
+    code, out, err = run(
+        ["find", str(tmp_path / "walk.bvh"), "-o", "w.loop", "--export", "plate", "--frames"], tmp_path
+    )
     assert code == 0, err
     report = json.loads((tmp_path / "w.loop" / "report.json").read_text())
     assert report["source"]["kind"] == "bvh" and report["loop"]["length"] == 36

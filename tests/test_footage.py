@@ -103,7 +103,9 @@ def test_casia_with_its_plate_has_no_holes(tmp_path):
     clip = shared("video/casia_b/001-nm-01-090.avi")
     plate = shared("video/casia_b/001-bkgrd-090.avi")
     with pytest.raises(SystemExit) as exc:
-        main(["find", str(clip), "--background", str(plate), "-o", str(tmp_path / "c.loop"), "-q"])
+        main(
+            ["find", str(clip), "--background", str(plate), "-o", str(tmp_path / "c.loop"), "--frames", "-q"]
+        )
     assert exc.value.code == 0
     import cv2
 

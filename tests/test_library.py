@@ -74,7 +74,7 @@ def clip_library(work):
 
 @pytest.fixture(scope="module")
 def loop_dir(work):
-    """A find folder (``report.json``, ``frames/`` ...) for the tests that file one."""
+    """A find folder (``report.json``, ``loop.gif`` ...; no ``frames/``) for the tests that file one."""
     out = work / "walk.loop"
     res = run("find", SAMPLE, "-o", out, "-q")
     assert res.exit_code == 0, res.output
@@ -180,9 +180,8 @@ def test_add_loop_folder_and_id_clashes(loop_dir, tmp_path):
         e = load_entry(lib / "entries" / i)
         assert e.title == "../../Child Walk!" and e.subject == "child"
         assert (e.folder / e.files["plate"]).is_file()
-    assert (loop_dir / "frames").is_dir() and not (
-        loop_dir / "plate.png"
-    ).exists()  # the original is untouched
+    # the original is untouched: find wrote no frames/ (the entries' were made from the clip) and no plate
+    assert not (loop_dir / "frames").exists() and not (loop_dir / "plate.png").exists()
     assert not (tmp_path / "Child Walk!").exists()
 
 

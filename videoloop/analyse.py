@@ -63,11 +63,15 @@ def find_to_folder(
     config: FindConfig | None = None,
     *,
     exports: ExportConfig | None = None,
+    frames: bool = False,
     force: bool = False,
     progress: Progress | None = None,
     joint_map=None,
 ):
     """:func:`find_any`, then write the loop folder (and `exports` into it, for a good loop).
+
+    ``frames``: also write ``frames/``, the loop's full-resolution RGBA crops
+    (see :func:`~videoloop.export.loop_folder.write_loop_folder`).
 
     Returns
     -------
@@ -89,7 +93,7 @@ def find_to_folder(
                 progress=progress,
             )
 
-    report = write_loop_folder(result, Path(dest), force=force, progress=progress, after=after)
+    report = write_loop_folder(result, Path(dest), frames=frames, force=force, progress=progress, after=after)
     return result, report
 
 

@@ -13,6 +13,7 @@ from __future__ import annotations
 import collections
 import concurrent.futures
 import dataclasses
+import math
 import os
 from collections.abc import Iterator
 from pathlib import Path
@@ -65,8 +66,9 @@ def iter_loop_rgba(
     model=None,
     progress: Progress | None = None,
     config: RereadConfig = RereadConfig(),
+    crop_side: int | None = None,
 ) -> Iterator[tuple[int, np.ndarray]]:
-    """Re-read a loop's frames at full resolution as aligned RGBA crops.
+    """Re-read a loop's frames at full resolution (or smaller) as aligned RGBA crops.
 
     Parameters
     ----------
@@ -79,12 +81,20 @@ def iter_loop_rgba(
     model : MatteModel, optional
         The fitted matte; by default it is fitted again, exactly as ``find``
         did, on the report's pilot frames.
+    crop_side : int, optional
+        Smaller crops, for previews: their longer side about this many pixels
+        (never more than at full resolution). The frames are decoded at that
+        scale by the decoder's own scaler and matted there, the crop windows
+        scaled to match: a 1080p loop's crops at 360 px cost a fifth of the
+        full-resolution matte. Ignored for BVH reports (drawn, not matted).
 
     Yields
     ------
     index : int
     rgba : (crop.height, crop.width, 4) ndarray of uint8
         Subject colours (spill removed) and alpha; transparent elsewhere.
+        With ``crop_side``, ``(round(crop.height * s), round(crop.width * s), 4)``
+        for the decoded frames' scale ``s``.
 
     Raises
     ------
@@ -122,7 +132,8 @@ def iter_loop_rgba(
         with open_source(path, fps=report.source.fps) as src:
             big = 3 * src.info.width * src.info.height > config.one_at_a_time_bytes
             workers = 1 if big else max(1, min(config.threads, os.cpu_count() or 1))
-            yield from _matted_crops(src, wanted, boxes, plan, model, workers, config, pivots)
+            max_side, window_of = _scaled_windows(src, plan, boxes, pivots, crop_side)
+            yield from _matted_crops(src, wanted, window_of, model, workers, config, max_side)
 
     # all that runs a frame or two ahead of the caller (who is usually
     # encoding the previous frame)
@@ -132,23 +143,39 @@ def iter_loop_rgba(
             progress("reading loop frames", done, len(wanted))
 
 
-def _matted_crops(src, wanted, boxes, plan, model, workers: int, config: RereadConfig, pivots=None):
-    """``(index, rgba)`` of each wanted frame, matted by `workers` threads, in order."""
+def _scaled_windows(src, plan, boxes, pivots, crop_side: int | None):
+    """``(max_side, window_of)``: the decode size and each frame's crop window at that size.
+
+    Without ``crop_side`` (or when it is not smaller than the crop): full
+    resolution (``max_side`` None) and the plan's own windows. Otherwise the
+    frames are decoded with the longer side ``max_side`` and each full-size
+    window is scaled to them, all of one size ``round(plan.height * fy) x
+    round(plan.width * fx)``.
+    """
+    full = lambda index: crop_window(boxes[index], plan, (pivots or {}).get(index))  # noqa: E731
+    longest = max(plan.height, plan.width)
+    if crop_side is None or crop_side >= longest:
+        return None, full
+    w, h = src.info.width, src.info.height
+    max_side = max(16, math.ceil(max(w, h) * crop_side / longest))
+    a_w, a_h = src.size_for(max_side)
+    fx, fy = a_w / w, a_h / h
+    ch, cw = max(1, round(plan.height * fy)), max(1, round(plan.width * fx))
+
+    def scaled(index: int) -> Box:
+        win = full(index)
+        top, left = int(round(win.top * fy)), int(round(win.left * fx))
+        return Box(top, left, top + ch, left + cw)
+
+    return max_side, scaled
+
+
+def _matted_crops(src, wanted, window_of, model, workers: int, config: RereadConfig, max_side=None):
+    """``(index, rgba)`` of each wanted frame (decoded with `max_side`), matted by `workers` threads, in order."""
     with concurrent.futures.ThreadPoolExecutor(workers, thread_name_prefix="videoloop-export") as pool:
         pending: collections.deque = collections.deque()
-        for index, frame in src.iter_selected(wanted):
-            pending.append(
-                (
-                    index,
-                    pool.submit(
-                        _export_crop,
-                        model,
-                        frame,
-                        crop_window(boxes[index], plan, (pivots or {}).get(index)),
-                        config,
-                    ),
-                )
-            )
+        for index, frame in src.iter_selected(wanted, max_side=max_side):
+            pending.append((index, pool.submit(_export_crop, model, frame, window_of(index), config)))
             if len(pending) > workers:
                 index, job = pending.popleft()
                 yield index, job.result()

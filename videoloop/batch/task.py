@@ -145,7 +145,7 @@ def find_clip(clip, config) -> ClipOutcome:
 
     tmp = Path(_private_folder())
     try:
-        write_loop_folder(result, tmp / LOOP_FOLDER_NAME)
+        write_loop_folder(result, tmp / LOOP_FOLDER_NAME, frames=True)  # the library files frames/
         payload = _pack(tmp / LOOP_FOLDER_NAME)
     except VideoloopError as err:  # the worker's disk is full or not writable
         return done("failed", err.exit_code, str(err), **facts)

@@ -230,7 +230,14 @@ def _export_hook(text: str):
     metavar="LIST",
     default="",
     help="Also export right away: a comma list of plate, gif, movie, frames, rotoscope "
-    "(default settings; gif and frames are always written; use `videoloop export` for its options).",
+    "(default settings; gif is always written, frames is --frames; use `videoloop export` for its options).",
+)
+@click.option(
+    "--frames",
+    "frames_",
+    is_flag=True,
+    help="Also write frames/: the loop's full-resolution aligned RGBA crops (loop.0001.png ... + "
+    "loop.json), for rotoscoping; `videoloop export --frames` makes them later.",
 )
 @click.option(
     "--joint-map",
@@ -270,6 +277,7 @@ def find(
     align,
     margin,
     exports,
+    frames_,
     compound,
     joint_map,
 ):
@@ -278,9 +286,9 @@ def find(
     SOURCE is a video (mp4, mov, avi, webm, ogg, gif...), a folder of images,
     a pattern such as frames/%04d.png, or a BVH mocap walk (its cycle is found
     with the same engine on pose features and drawn as a shaded figure). The folder gets report.json,
-    similarity.png (the distance matrix with the loop marked), loop.gif (a
-    looping preview of the cut-out subject) and frames/ (the loop's aligned
-    RGBA crops, loop.0001.png ...).
+    similarity.png (the distance matrix with the loop marked) and loop.gif (a
+    looping preview of the cut-out subject); with --frames also frames/ (the
+    loop's aligned full-resolution RGBA crops, loop.0001.png ...).
 
     Exits 0 with a good loop, 3 when even the best seam is poor (the report is
     still written, the loop marked not good).
@@ -314,7 +322,14 @@ def find(
     progress = Progress(quiet=quiet or as_json)
     try:
         result, report = find_to_folder(
-            source, dest, config, exports=extra, force=force, progress=progress, joint_map=joint_map
+            source,
+            dest,
+            config,
+            exports=extra,
+            frames=frames_ or "frames" in [w.strip() for w in exports.split(",")],
+            force=force,
+            progress=progress,
+            joint_map=joint_map,
         )
     finally:
         progress.done()

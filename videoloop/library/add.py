@@ -20,7 +20,7 @@ import shutil
 from pathlib import Path
 
 from ..errors import InputUnreadable, NoLoopFound, VideoloopError
-from ..export.loop_folder import write_loop_folder
+from ..export.loop_folder import write_loop_folder, write_loop_frames
 from ..pipeline import FindConfig, find_loop
 from ..report import Report, check_source, load_report, write_report
 from ..style.proportional.conceptual import classify_walk
@@ -240,7 +240,7 @@ def add_clip(library: Library, source, meta: EntryMeta, *, config=None, progress
     cfg = result.config
     with library.staging() as staging:
         loop_dir = staging / "entry"
-        report = write_loop_folder(result, loop_dir, progress=progress)
+        report = write_loop_folder(result, loop_dir, frames=True, progress=progress)
         return _file_loop(
             library,
             loop_dir,
@@ -293,6 +293,10 @@ def add_loop_folder(library: Library, loop_dir, meta: EntryMeta, *, progress=Non
                 shutil.rmtree(p)
             elif p.exists():
                 p.unlink()
+        good = report.report.loop is not None and report.report.loop.good
+        if good and not (staged / "frames").is_dir():
+            # `find` writes frames/ only on request (--frames); an entry holds them: made from the clip
+            write_loop_frames(load_report(staged), staged / "frames", source=source_at, progress=progress)
         return _file_loop(
             library, staged, meta, progress=progress, source_at=source_at, background_at=background_at
         )
