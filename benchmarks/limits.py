@@ -1,10 +1,14 @@
 """Memory ceilings: very large frames and very long clips are streamed, never all held.
 
-``python -m benchmarks.limits`` runs the whole ``videoloop find`` command in a
-fresh process on (1) a 100 000-frame clip of tiny frames, which must take the
-banded distances and stay under 1 GiB, and (2) ten 8K frames (1 GB of pixels),
-which must stay under 0.6 GiB; it prints each peak and exits 1 when a ceiling
-is broken. These were unit tests; they took two minutes of the suite, and a
+``python -m benchmarks.limits [NAME ...]`` runs the whole ``videoloop find``
+command in a fresh process on (1) a 100 000-frame clip of tiny frames, which
+must take the banded distances and stay under 1 GiB, (2) ten 8K frames (1 GB
+of pixels), which must stay under 0.6 GiB, and (3) a 100 000-frame BVH walk
+(the project's synthetic walker, 55 minutes at 30 fps), which must finish
+within 5 minutes and stay under 1.5 GiB (a dense matrix would be 37 GiB); it
+prints each peak (and the BVH's time) and exits 1 when a ceiling is broken.
+NAME picks the tests whose names contain it (``bvh``). These were unit tests;
+they took two minutes of the suite, and a
 ceiling is a measurement, so they live here (STYLE.md: speed and memory in
 benchmarks). pytest still collects ``test_*`` here when asked for explicitly:
 ``python -m pytest benchmarks/limits.py``.
@@ -13,6 +17,7 @@ benchmarks). pytest still collects ``test_*`` here when asked for explicitly:
 import json
 import subprocess
 import sys
+import time
 
 import av
 import numpy as np
@@ -116,12 +121,39 @@ def test_8k_frames_are_streamed_not_held(tmp_path):
     print(f"  ten 8K frames: peak {peak / GIB:.2f} GiB (ceiling 0.6 GiB)")
 
 
-def main() -> int:
+def test_a_100_000_frame_bvh_walk_is_found_in_minutes(tmp_path):
+    from videoloop.mocap.bvh import write_bvh
+    from videoloop.mocap.synth import synthetic_walk
+
+    walk = synthetic_walk(n_strides=100_000 / 36, stride_frames=36.0, fps=30.0)
+    write_bvh(walk.motion, tmp_path / "long.bvh")
+    start = time.perf_counter()
+    proc, peak = _peak_child_rss_after(["find", "long.bvh", "-o", "b.loop", "-q"], tmp_path)
+    seconds = time.perf_counter() - start
+    assert proc.returncode == 0, proc.stderr
+    report = json.loads((tmp_path / "b.loop" / "report.json").read_text())
+    assert report["source"]["decoded_frames"] == 100_000
+    assert abs(report["loop"]["length"] - 36) <= 1, report["loop"]
+    assert peak is not None and peak < 1.5 * GIB, f"peak {peak / GIB:.2f} GiB"
+    assert seconds < 300, f"{seconds:.0f} s"
+    print(f"  100 000-frame BVH: {seconds:.0f} s, peak {peak / GIB:.2f} GiB (ceilings 300 s, 1.5 GiB)")
+
+
+TESTS = (
+    test_a_long_clip_of_tiny_frames_uses_the_band,
+    test_8k_frames_are_streamed_not_held,
+    test_a_100_000_frame_bvh_walk_is_found_in_minutes,
+)
+
+
+def main(names=()) -> int:
     import tempfile
     from pathlib import Path
 
     failed = 0
-    for test in (test_a_long_clip_of_tiny_frames_uses_the_band, test_8k_frames_are_streamed_not_held):
+    for test in TESTS:
+        if names and not any(n in test.__name__ for n in names):
+            continue
         with tempfile.TemporaryDirectory() as tmp:
             try:
                 test(Path(tmp))
@@ -133,4 +165,4 @@ def main() -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(main(sys.argv[1:]))
