@@ -17,7 +17,11 @@ articulated walker of :mod:`samples.synthetic` or a drawn jumping jack:
 - ``drawn_twos``: a flat-shaded character on green, drawn on twos at 24 fps
   and converted to 30 fps with blended in-betweens;
 - ``jumping_jack``: a one-repeat cycle (no left/right legs to tell apart) on
-  a black stage, framed so tightly that the hands leave the frame's sides.
+  a black stage, framed so tightly that the hands leave the frame's sides;
+- ``blink``: dark clothes crossing a dark blue-grey wall, where in some frames
+  (listed in :attr:`FootageClip.blinks`) the leading limb is pulled most of
+  the way to the wall's colour (a compression burst, a flash of glare): the
+  matte loses it for that frame while the frames around see it.
 
 :func:`make_footage` returns a :class:`FootageClip`: the frames, the true
 alpha (where known), the true period and what a correct result looks like.
@@ -63,6 +67,8 @@ class FootageClip:
         ``'any'`` for a one-repeat cycle.
     what : str
         One line: what the clip shows.
+    blinks : tuple of int
+        Frames where a limb was made to blink out of the matte (``blink`` only).
     """
 
     name: str
@@ -74,6 +80,7 @@ class FootageClip:
     drawn_on: int = 1
     gait: str = "biped"
     what: str = ""
+    blinks: tuple[int, ...] = ()
 
 
 def _walker(n_frames: int, **kw):
@@ -177,6 +184,47 @@ def _jumping_jack(n_frames: int, period: float, size=(150, 260), seed: int = 0):
     return frames, alpha
 
 
+#: ``blink``: the wall's colour, how far the limb is pulled toward it, and the blob's radius
+#: (a fraction of the figure's height) around the leading extremity.
+_BLINK_WALL = (30.0, 38.0, 52.0)
+_BLINK_PULL = 0.85
+_BLINK_RADIUS = 0.14
+
+
+def _blink(n_frames: int, seed: int = 8):
+    """Dark clothes crossing a dark wall; a limb blinks out in every fifth frame or so."""
+    c = _walker(
+        n_frames,
+        period_frames=24,
+        background="plain",
+        clothes="dark",
+        noise_sigma=0.0,
+        flicker=0.0,
+        shadow=False,
+        seed=seed,
+    )
+    a = c.alpha[..., None]
+    wall = np.asarray(_BLINK_WALL, np.float32)
+    out = c.frames.astype(np.float32) - (1.0 - a) * 128.0 + (1.0 - a) * wall
+    rng = np.random.default_rng(seed)
+    h, w = c.frames.shape[1:3]
+    ys, xs = np.mgrid[0:h, 0:w].astype(np.float32)
+    radius = _BLINK_RADIUS * 0.6 * h
+    blinks, k = [], int(rng.integers(3, 6))
+    while k < n_frames:
+        pts = np.argwhere(c.alpha[k] > 0.5)
+        if len(pts) > 200:
+            # the leading extremity: the subject's pixel furthest along the walk (the walker goes left)
+            low = pts[pts[:, 0] > np.median(pts[:, 0])]
+            y, x = low[np.argmin(low[:, 1])] if rng.random() < 0.5 else pts[np.argmin(pts[:, 1])]
+            blob = np.exp(-((ys - y) ** 2 + (xs - x) ** 2) / (2 * radius**2))
+            out[k] += (_BLINK_PULL * blob)[..., None] * a[k] * (wall - out[k])
+            blinks.append(k)
+        k += int(rng.integers(4, 7))
+    out += rng.normal(0.0, 2.0, out.shape).astype(np.float32)
+    return np.clip(np.rint(out), 0, 255).astype(np.uint8), c.alpha, tuple(blinks)
+
+
 def make_footage(name: str, *, n_frames: int | None = None) -> FootageClip:
     """Render one synthetic footage class.
 
@@ -249,6 +297,9 @@ def make_footage(name: str, *, n_frames: int | None = None) -> FootageClip:
     if name == "drawn_twos":
         f, a = _drawn_twos(n)
         return FootageClip(frames=f, alpha=a, period_frames=30.0, drawn_on=2, **{**common, "fps": 30.0})
+    if name == "blink":
+        f, a, blinks = _blink(n)
+        return FootageClip(frames=f, alpha=a, period_frames=24.0, blinks=blinks, **common)
     f, a = _jumping_jack(n, 20.0)
     return FootageClip(
         frames=f, alpha=a, period_frames=20.0, cut_sides=("left", "right"), gait="any", **common
@@ -264,4 +315,5 @@ FOOTAGE_CLASSES = {
     "feet_cut": ("walking in place on green, feet below the bottom edge", 90),
     "drawn_twos": ("a character drawn on twos at 24 fps, converted to 30 fps with blends", 100),
     "jumping_jack": ("jumping jacks on a black stage, hands out of the frame's sides", 80),
+    "blink": ("dark clothes crossing a dark wall, the leading limb blinking out every ~5th frame", 96),
 }

@@ -26,6 +26,7 @@ from collections.abc import Callable
 import cv2
 import numpy as np
 
+from .matte.temporal import BlinkFilter
 from .similarity import thumbnail
 from .track import Box, box_from_alpha, torso_x
 
@@ -132,8 +133,11 @@ class Analyser:
     :func:`next_window`). It looks at the whole frame every
     ``config.full_every`` frames, after a frame with no subject, whenever the
     subject reaches the window's edge, and whenever a coarse look at the
-    whole frame sees something outside the window: so the boxes are those a
-    whole-frame matte gives.
+    whole frame sees something outside the window: so the alphas are those a
+    whole-frame matte gives. A part that blinks out of the matte for a frame
+    is filled from the frames around it (:class:`~videoloop.matte.temporal.BlinkFilter`,
+    ``model.config.temporal_gap``), so each frame's results come that many
+    frames later: :meth:`feed` returns those now complete, :meth:`finish` the rest.
     """
 
     _TO_BYTES = np.array([1, 1, 1, 255], np.float32)
@@ -144,20 +148,28 @@ class Analyser:
         self.model, self.scale, self.config = model, scale, config
         self.threshold = alpha_threshold
         self.torso_band = torso_band
-        #: the torso's x of the last frame (:func:`videoloop.track.torso_x`), NaN without a box
-        self.last_torso = float("nan")
-        #: the last frame, grey, about ``GLIMPSE_SIDE`` px wide
-        self.last_glimpse = None
         self.window: Box | None = None
         self.previous: Box | None = None
         self.since_full = 0
         self.full_frames = 0
+        cfg = getattr(model, "config", None)
+        gap = 0 if model.method == "none" or cfg is None else cfg.temporal_gap
+        self._blinks = BlinkFilter(gap, cfg.temporal_colour if cfg is not None else 24.0)
 
-    def __call__(self, frame: np.ndarray):
-        """``(box, area, thumbnail)`` of the next frame; box and thumbnail None without a subject."""
+    def feed(self, frame: np.ndarray) -> list:
+        """Matte the next frame; returns ``[(box, area, thumbnail, torso_x, glimpse), ...]`` of the
+        frames now complete, in order (box and thumbnail None without a subject, torso NaN)."""
+        alpha = self._alpha(frame)
+        return [self._result(f, a, g) for g, f, a in self._blinks.push(frame, alpha, glimpse(frame))]
+
+    def finish(self) -> list:
+        """The results of the frames still held (the last ``temporal_gap``)."""
+        return [self._result(f, a, g) for g, f, a in self._blinks.flush()]
+
+    def _alpha(self, frame: np.ndarray) -> np.ndarray:
+        """The frame's whole-frame alpha (matted in a window when that gives the same), and the next window."""
         model = self.model
         h, w = frame.shape[:2]
-        self.last_glimpse = glimpse(frame)
         window, alpha = self.window, None
         if (
             window is not None
@@ -167,34 +179,32 @@ class Analyser:
             alpha = model.alpha_in(frame, window)
             if not model.window_is_clear(alpha, window, (h, w)):
                 alpha = None
+            else:  # nothing lies outside the window: the whole frame's alpha is this, zero elsewhere
+                whole = np.zeros((h, w), np.float32)
+                whole[window.top : window.bottom, window.left : window.right] = alpha
+                alpha = whole
         if alpha is None:
-            window, self.since_full = Box(0, 0, h, w), 0
+            self.since_full = 0
             alpha = model.alpha(frame)
             self.full_frames += 1
         self.since_full += 1
-        sub_box, area = box_from_alpha(alpha, threshold=self.threshold)
-        box = thumb = None
-        self.last_torso = float("nan")
-        if sub_box is not None:
-            box = Box(
-                sub_box.top + window.top,
-                sub_box.left + window.left,
-                sub_box.bottom + window.top,
-                sub_box.right + window.left,
-            )
-            inner = (slice(sub_box.top, sub_box.bottom), slice(sub_box.left, sub_box.right))
-            sub_alpha = alpha[inner]
-            self.last_torso = window.left + torso_x(
-                alpha, sub_box, threshold=self.threshold, band=self.torso_band
-            )
-            colour = model.premultiplied(frame[box.top : box.bottom, box.left : box.right], sub_alpha)
-            t = thumbnail(
-                colour, sub_alpha, Box(0, 0, box.height, box.width), scale=self.scale, premultiplied=True
-            )
-            thumb = np.clip(t * self._TO_BYTES + 0.5, 0, 255).astype(np.uint8)
+        box, _ = box_from_alpha(alpha, threshold=self.threshold)
         self.window = next_window(box, self.previous, (h, w), config=self.config)
         self.previous = box
-        return box, area, thumb
+        return alpha
+
+    def _result(self, frame: np.ndarray, alpha: np.ndarray, glance: np.ndarray):
+        box, area = box_from_alpha(alpha, threshold=self.threshold)
+        if box is None:
+            return None, area, None, float("nan"), glance
+        torso = torso_x(alpha, box, threshold=self.threshold, band=self.torso_band)
+        sub_alpha = alpha[box.top : box.bottom, box.left : box.right]
+        colour = self.model.premultiplied(frame[box.top : box.bottom, box.left : box.right], sub_alpha)
+        t = thumbnail(
+            colour, sub_alpha, Box(0, 0, box.height, box.width), scale=self.scale, premultiplied=True
+        )
+        thumb = np.clip(t * self._TO_BYTES + 0.5, 0, 255).astype(np.uint8)
+        return box, area, thumb, torso, glance
 
 
 def scan_clip(
@@ -226,18 +236,30 @@ def scan_clip(
         return scan
     busy = 0.0
     analyse = Analyser(model, scale, alpha_threshold=alpha_threshold, config=config, torso_band=torso_band)
+
+    def add(results):
+        for index, (box, area, thumb, torso, glance) in zip(pending, results):
+            scan.frames.append(index)
+            scan.boxes.append(box)
+            scan.areas.append(area)
+            scan.thumbs.append(thumb)
+            scan.torso.append(torso)
+            scan.glimpses.append(glance)
+        del pending[: len(results)]
+
+    pending: list = []  # source indices of the frames fed and not yet complete
     for index, frame in src.iter_frames(max_side=analysis_size, prefetch=config.prefetch):
         tm = time.perf_counter()
-        box, area, thumb = analyse(frame)
-        scan.torso.append(analyse.last_torso)
-        scan.glimpses.append(analyse.last_glimpse)
+        pending.append(index)
+        add(analyse.feed(frame))
         busy += time.perf_counter() - tm
-        scan.frames.append(index)
-        scan.boxes.append(box)
-        scan.areas.append(area)
-        scan.thumbs.append(thumb)
-        if progress is not None and (len(scan.frames) % 25 == 0 or len(scan.frames) == total):
+        if progress is not None and (len(scan.frames) % 25 == 0 or len(scan.frames) == total) and scan.frames:
             progress("analysing", len(scan.frames), total)
+    tm = time.perf_counter()
+    add(analyse.finish())
+    busy += time.perf_counter() - tm
+    if progress is not None and scan.frames:
+        progress("analysing", len(scan.frames), total)
     scan.full_frames = analyse.full_frames
     timings["decode_wait"] = time.perf_counter() - t1 - busy
     timings["matte_track_thumbnails"] = busy
@@ -267,17 +289,36 @@ def _scan_buffered(
     lock = threading.Lock()
     stop = threading.Event()
 
+    # a part's first and last frames are filled from the frames just outside it too:
+    # each part mattes that many frames more on either side, and keeps those frames
+    gap = 0 if model.method == "none" else model.config.temporal_gap
+    edges = {int(k) for b in bounds[1:-1] for k in range(b - gap, b + gap)}
+
     def part(lo: int, hi: int) -> int:
         analyse = Analyser(
             model, scale, alpha_threshold=alpha_threshold, config=config, torso_band=torso_band
         )
-        for k in range(lo, hi):
+        first, last = max(0, lo - gap), min(n, hi + gap)
+        k_out = first
+        for k in range(first, last):
             if stop.is_set():
                 break
-            results[k] = (*analyse(buffered[k][1]), analyse.last_torso, analyse.last_glimpse)
-            buffered[k] = (buffered[k][0], None)
-            with lock:
-                done[0] += 1
+            got = analyse.feed(buffered[k][1])
+            if k not in edges:
+                buffered[k] = (buffered[k][0], None)
+            for res in got:
+                if lo <= k_out < hi:
+                    results[k_out] = res
+                    with lock:
+                        done[0] += 1
+                k_out += 1
+        if not stop.is_set():
+            for res in analyse.finish():
+                if lo <= k_out < hi:
+                    results[k_out] = res
+                    with lock:
+                        done[0] += 1
+                k_out += 1
         return analyse.full_frames
 
     with concurrent.futures.ThreadPoolExecutor(workers, thread_name_prefix="videoloop-matte") as pool:

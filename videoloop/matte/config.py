@@ -20,6 +20,8 @@ METHODS = ("auto", "chroma", "difference", "backdrop", "mog2", "none")
 #: Per-frame corrections of the background methods: on, off, or on when the pilots show the need.
 CORRECTIONS = ("auto", "on", "off")
 KEY_NAMES = ("auto", "green", "blue")
+#: :attr:`MatteConfig.temporal_gap` is at most this many frames.
+MAX_TEMPORAL_GAP = 3
 #: A given key's channels must spread at least this much (0..255): grey cannot be keyed.
 MIN_KEY_CHROMA = 16
 
@@ -178,6 +180,16 @@ class MatteConfig:
         Difference matte: the darkest a shadow can make the background, as a
         ratio of brightness; a pixel with the background's chromaticity and
         a brightness ratio in ``[shadow_floor, 1]`` is shadow (background).
+    temporal_gap : int
+        Temporal consistency over consecutive frames (the analysis pass and
+        every export): a part of the subject lost from the matte for up to
+        this many frames, seen in the frames on both sides once they are
+        moved onto it (the body's motion, then optical flow between the
+        silhouettes), and of the colour it has there, is restored
+        (:mod:`videoloop.matte.temporal`). 0 turns it off.
+    temporal_colour : float
+        The largest channel difference (0..255) between a restored pixel and
+        the subject's colour there in the frames around it.
 
     Raises
     ------
@@ -210,6 +222,8 @@ class MatteConfig:
     shadow_floor: float = 0.5
     exposure: str = "auto"
     jitter: str = "auto"
+    temporal_gap: int = 1
+    temporal_colour: float = 24.0
 
     def __post_init__(self) -> None:
         if self.method not in METHODS:
@@ -250,6 +264,16 @@ class MatteConfig:
         _check_frac("margin_frac", self.margin_frac, 0.0, 0.25)
         _check_frac("edge_frac", self.edge_frac, 0.0, 0.1)
         _check_frac("shadow_floor", self.shadow_floor, 0.0, 1.0)
+        if (
+            isinstance(self.temporal_gap, bool)
+            or not isinstance(self.temporal_gap, (int, np.integer))
+            or not 0 <= self.temporal_gap <= MAX_TEMPORAL_GAP
+        ):
+            raise ValueError(
+                f"temporal_gap: expected an int in 0..{MAX_TEMPORAL_GAP}, got {self.temporal_gap!r}"
+            )
+        object.__setattr__(self, "temporal_gap", int(self.temporal_gap))
+        _check_frac("temporal_colour", self.temporal_colour, 0.0, 255.0)
         for name in ("exposure", "jitter"):
             if getattr(self, name) not in CORRECTIONS:
                 raise ValueError(f"{name}: expected one of {CORRECTIONS}, got {getattr(self, name)!r}")

@@ -1,0 +1,479 @@
+"""Temporal consistency: a part that blinks out of the matte for a frame or two is filled from its neighbours.
+
+A limb crossing a background of its own colour (a dark sleeve over a dark
+post), a compression burst or a noisy frame can make the matte lose a part
+of the subject, or open a hole in it, for a frame or two, while the frames
+around see it. :func:`fill_blinks` looks at the frames within ``reach`` of a
+frame, moves each onto it by the subject's motion (a point on its head and
+torso, :func:`subject_anchor`, at constant velocity), and restores a pixel when
+
+- the subject covers it on *both* sides in time (in at least one frame
+  before and one after: a part that moved away is covered on one side only,
+  so a moving subject is not smeared), and
+- its colour in this frame is within ``colour_tol`` (0..255, largest channel
+  difference) of the subject's colour there in the nearest covering frame
+  on either side (the part is still there and looks the same; where the
+  background shows through, it does not).
+
+Restored alpha is the smaller of the two sides' cover, so edges stay soft.
+:class:`BlinkFilter` does this on a stream (a window of ``2 * reach + 1``
+frames, ``reach`` frames behind), :func:`fill_sequence` on an iterator of
+consecutive crops.
+"""
+
+from __future__ import annotations
+
+import collections
+import threading
+from collections.abc import Iterable, Iterator
+
+import cv2
+import numpy as np
+
+__all__ = [
+    "subject_anchor",
+    "alpha_shift",
+    "fill_blinks",
+    "BlinkFilter",
+    "fill_sequence",
+    "with_context",
+    "fill_rgba",
+    "MAX_SHIFT_FRAC",
+]
+
+#: :func:`fill_blinks` restores only parts wider than about twice this fraction of the frame's shorter side.
+RIM_FRAC = 0.004
+#: ... and whose farthest pixel is at least this many rims from the frame's own silhouette.
+_REACH_RIMS = 3.5
+#: :func:`fill_blinks`' optical flow runs on the silhouettes blurred by this sigma (px).
+_FLOW_BLUR = 2.0
+#: Flow that does not come back to within this many px of where it started is not trusted.
+_FLOW_CHECK_PX = 1.0
+#: A neighbour that moved by more than this fraction of the frame's longer side is not used.
+MAX_SHIFT_FRAC = 0.15
+
+
+def subject_anchor(alpha: np.ndarray, *, threshold: float = 0.5) -> tuple[float, float] | None:
+    """A point that moves with the subject's body: ``(x, y)``.
+
+    x is the median column of the subject's pixels in the upper half of its
+    box (head and torso move together; the legs scissor), y the box's top.
+    None without a subject.
+
+    Examples
+    --------
+    >>> a = np.zeros((60, 80), np.float32); a[10:50, 20:30] = 1; a[40:50, 30:60] = 1  # a leg out
+    >>> subject_anchor(a)
+    (25.0, 10.0)
+    """
+    mask = alpha > threshold
+    rows = np.flatnonzero(mask.any(axis=1))
+    if rows.size == 0:
+        return None
+    top, bottom = int(rows[0]), int(rows[-1]) + 1
+    band = mask[top : top + max(1, (bottom - top) // 2)]
+    mass = np.count_nonzero(band, axis=0).astype(np.float64)
+    cum = np.cumsum(mass)
+    k = int(np.searchsorted(cum, cum[-1] / 2.0))
+    before = cum[k - 1] if k > 0 else 0.0
+    return float(k + (cum[-1] / 2.0 - before) / mass[k]), float(top)
+
+
+def alpha_shift(a: np.ndarray, b: np.ndarray) -> tuple[float, float] | None:
+    """The subject's ``(dx, dy)`` motion from alpha `a` to alpha `b` (:func:`subject_anchor`).
+
+    Parameters
+    ----------
+    a, b : (H, W) ndarray of float32
+        Alphas of two frames (or two aligned crops) of one size.
+
+    Returns
+    -------
+    (float, float) or None
+        None when either is empty or the motion is implausibly large
+        (``MAX_SHIFT_FRAC`` of the frame's longer side).
+
+    Examples
+    --------
+    >>> a = np.zeros((60, 80), np.float32); a[10:40, 20:30] = 1
+    >>> b = np.roll(a, (2, 5), axis=(0, 1))
+    >>> [round(v) for v in alpha_shift(a, b)]
+    [5, 2]
+    """
+    pa, pb = subject_anchor(a), subject_anchor(b)
+    if pa is None or pb is None:
+        return None
+    dx, dy = pb[0] - pa[0], pb[1] - pa[1]
+    if max(abs(dx), abs(dy)) > MAX_SHIFT_FRAC * max(a.shape):
+        return None
+    return dx, dy
+
+
+def _moved(image: np.ndarray, dx: float, dy: float) -> np.ndarray:
+    """`image` moved by ``(dx, dy)``; zeros where it comes from outside."""
+    if abs(dx) < 1e-3 and abs(dy) < 1e-3:
+        return image
+    h, w = image.shape[:2]
+    m = np.float32([[1, 0, dx], [0, 1, dy]])
+    return cv2.warpAffine(image, m, (w, h), flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT)
+
+
+_FLOW = threading.local()
+
+
+def _flow(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Dense motion from alpha `a` to alpha `b` (DIS optical flow on the blurred silhouettes), (h, w, 2)."""
+    dis = getattr(_FLOW, "dis", None)
+    if dis is None:
+        dis = _FLOW.dis = cv2.DISOpticalFlow_create(cv2.DISOPTICAL_FLOW_PRESET_FAST)
+
+    def grey(x):
+        return cv2.GaussianBlur(np.uint8(np.clip(x * 255.0 + 0.5, 0, 255)), (0, 0), _FLOW_BLUR)
+
+    return dis.calc(grey(a), grey(b), None)
+
+
+def _consistent(fwd: np.ndarray, back: np.ndarray) -> np.ndarray:
+    """1.0 where following `fwd` and then `back` returns within ``_FLOW_CHECK_PX``, else 0.0 (float32)."""
+    h, w = fwd.shape[:2]
+    ys, xs = np.mgrid[0:h, 0:w].astype(np.float32)
+    there = cv2.remap(
+        back, xs + fwd[..., 0], ys + fwd[..., 1], cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE
+    )
+    err = np.hypot(fwd[..., 0] + there[..., 0], fwd[..., 1] + there[..., 1])
+    return (err <= _FLOW_CHECK_PX).astype(np.float32)
+
+
+def _pulled(image: np.ndarray, flow: np.ndarray, frac: float) -> np.ndarray:
+    """`image` moved `frac` of the way along `flow` (sampled where each pixel comes from)."""
+    h, w = flow.shape[:2]
+    ys, xs = np.mgrid[0:h, 0:w].astype(np.float32)
+    mx = xs - np.float32(frac) * flow[..., 0]
+    my = ys - np.float32(frac) * flow[..., 1]
+    return cv2.remap(image, mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT)
+
+
+def _region(alphas: np.ndarray, pad: int):
+    """The rows and columns where any of the alphas has subject, grown by `pad` (None: nowhere)."""
+    solid = (alphas > 0.05).any(axis=0)
+    rows, cols = np.flatnonzero(solid.any(axis=1)), np.flatnonzero(solid.any(axis=0))
+    if rows.size == 0:
+        return None
+    h, w = solid.shape
+    return (
+        slice(max(0, rows[0] - pad), min(h, rows[-1] + 1 + pad)),
+        slice(max(0, cols[0] - pad), min(w, cols[-1] + 1 + pad)),
+    )
+
+
+def fill_blinks(
+    frames: np.ndarray,
+    alphas: np.ndarray,
+    centre: int,
+    *,
+    offsets=None,
+    gap: int = 1,
+    flow: bool = True,
+    colour_tol: float = 24.0,
+) -> np.ndarray:
+    """The centre frame's alpha with the parts that blinked out restored from its neighbours.
+
+    Parameters
+    ----------
+    frames : (N, H, W, 3) ndarray of uint8
+        Consecutive frames (or crops), the centre among them.
+    alphas : (N, H, W) ndarray of float32
+        Their alphas.
+    centre : int
+        Which of the N is filled.
+    offsets : (N, 2) array_like of float or None, optional
+        Each frame's subject motion ``(dx, dy)`` relative to the centre frame
+        (NaN: do not use that frame); by default a constant velocity, the
+        motion from the first frame to the last (:func:`alpha_shift`) over
+        the frames between: the centre's own alpha, the one that may have
+        lost a part, does not pull the estimate.
+    gap : int
+        The longest blink bridged, in frames: a part lost in the centre
+        frame (and in at most ``gap - 1`` frames next to it) is restored
+        when the frames just outside the blink see it.
+    flow : bool
+        After moving the neighbours by the body's motion, move each pair of
+        them toward the centre along the optical flow between their
+        silhouettes (a swinging foot moves faster than the body), the
+        fraction of the way the centre lies between them.
+    colour_tol : float
+        Largest channel difference (0..255) from the covering neighbour's colour.
+
+    Returns
+    -------
+    (H, W) ndarray of float32
+        ``>= alphas[centre]`` everywhere.
+
+    Examples
+    --------
+    >>> f = np.full((3, 60, 80, 3), 200, np.uint8); f[:, 10:50, 10:40] = 60
+    >>> a = np.zeros((3, 60, 80), np.float32); a[:, 10:50, 10:40] = 1
+    >>> a[1, 10:50, 32:40] = 0          # the right side blinks out in the middle frame
+    >>> float(fill_blinks(f, a, 1)[10:50, 32:40].min())
+    1.0
+    >>> f[1, 10:50, 32:40] = 200        # ... but there the background shows: it stays out
+    >>> float(fill_blinks(f, a, 1)[10:50, 32:40].max())
+    0.0
+    """
+    frames = np.asarray(frames)
+    alphas = np.asarray(alphas, np.float32)
+    n = len(alphas)
+    out = alphas[centre]
+    if centre == 0 or centre == n - 1:
+        return out
+    if offsets is None:
+        shift = alpha_shift(alphas[0], alphas[-1])
+        step = np.full(2, np.nan) if shift is None else np.asarray(shift) / (n - 1)
+        offsets = (np.arange(n) - centre)[:, None] * step
+    offsets = np.asarray(offsets, np.float64).reshape(n, 2)
+    usable = [k == centre or bool(np.isfinite(offsets[k]).all()) for k in range(n)]
+    moved_a = np.stack(
+        [alphas[k] if k == centre or not usable[k] else _moved(alphas[k], *-offsets[k]) for k in range(n)]
+    )
+    rim = max(1, int(round(RIM_FRAC * min(out.shape))))
+    region = _region(moved_a, pad=4 * rim + 2)
+    if region is None:
+        return out
+    cur = out[region]
+    colour = frames[centre][region].astype(np.int16)
+    moved_f = {}
+    for k in range(n):
+        if k != centre and usable[k]:
+            moved_f[k] = _moved(frames[k], *-offsets[k])[region]
+    a = moved_a[(slice(None), *region)]
+    # a part lost in the frames from i+1 to j-1 (the centre among them) and seen in i and j
+    support = np.zeros_like(cur)
+    close = np.zeros(cur.shape, bool)
+    for i in range(centre - 1, -1, -1):
+        for j in range(centre + 1, n):
+            between = [k for k in range(i + 1, j) if k != centre]
+            if j - i - 1 > gap or not all(usable[k] for k in (i, j, *between)):
+                continue
+            ai, aj, ci, cj = a[i], a[j], moved_f[i], moved_f[j]
+            if flow:
+                frac = (centre - i) / (j - i)
+                fwd, back = _flow(ai, aj), _flow(aj, ai)
+                trust = _consistent(fwd, back)
+                ai, ci = _pulled(ai, fwd, frac), _pulled(ci, fwd, frac)
+                aj, cj = _pulled(aj, back, 1.0 - frac), _pulled(cj, back, 1.0 - frac)
+                trust = (_pulled(trust, fwd, frac) > 0.5) & (
+                    _pulled(_consistent(back, fwd), back, 1.0 - frac) > 0.5
+                )
+            seen = np.minimum(ai, aj)
+            if flow:
+                seen = np.where(trust, seen, 0.0)
+            for k in between:
+                seen = np.where(a[k] > 0.5, 0.0, seen)
+            d = np.minimum(
+                np.abs(colour - ci.astype(np.int16)).max(axis=2),
+                np.abs(colour - cj.astype(np.int16)).max(axis=2),
+            )
+            better = seen > support
+            support = np.where(better, seen, support)
+            close = np.where(better, d <= colour_tol, close)
+    lost = (support > 0.5) & (cur <= 0.5) & close
+    # a sliver along an outline is the neighbours' edge a pixel off: only a part at least
+    # ``2 * rim + 1`` px across is restored
+    kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * rim + 1, 2 * rim + 1))
+    lost = cv2.morphologyEx(lost.astype(np.uint8), cv2.MORPH_OPEN, kernel)
+    if not lost.any():
+        return out
+    # ... and only a part reaching at least ``_REACH_RIMS * rim`` px from the frame's own
+    # silhouette: a band along an edge is a limb's neighbours not quite lined up, not a lost part
+    n_parts, labels = cv2.connectedComponents(lost, connectivity=8)
+    far = cv2.distanceTransform(np.uint8(cur <= 0.5), cv2.DIST_L2, 3)
+    reach = np.zeros(n_parts, np.float32)
+    np.maximum.at(reach, labels.ravel(), far.ravel())
+    keep = reach >= _REACH_RIMS * rim
+    keep[0] = False
+    lost = keep[labels].astype(np.uint8)
+    if not lost.any():
+        return out
+    grown = cv2.dilate(lost, np.ones((3, 3), np.uint8)) > 0  # with its soft edge
+    out = out.copy()
+    out[region] = np.where(grown & (support > cur), support, cur)
+    return out
+
+
+class BlinkFilter:
+    """:func:`fill_blinks` over a stream of consecutive frames, ``reach`` frames behind.
+
+    :meth:`push` each frame with its alpha (and anything to carry along); it
+    returns the items whose neighbours are all in, filled, in order;
+    :meth:`flush` returns the rest at the end. The first and last frames are
+    filled from the neighbours there are (at least one on each side).
+
+    Parameters
+    ----------
+    reach : int
+        The longest blink bridged (:func:`fill_blinks`' ``gap``), and the
+        frames looked at on each side (0: alphas pass through unchanged).
+    colour_tol : float
+
+    Examples
+    --------
+    >>> f = np.full((60, 80, 3), 200, np.uint8); f[10:50, 10:40] = 60
+    >>> a = np.zeros((60, 80), np.float32); a[10:50, 10:40] = 1
+    >>> blink = a.copy(); blink[10:50, 32:40] = 0
+    >>> bf = BlinkFilter(reach=1)
+    >>> out = bf.push(f, a, "a") + bf.push(f, blink, "b") + bf.push(f, a, "c") + bf.flush()
+    >>> [key for key, _, _ in out], float(out[1][2][10:50, 10:40].min())
+    (['a', 'b', 'c'], 1.0)
+    """
+
+    def __init__(self, reach: int, colour_tol: float = 24.0, *, flow: bool = True):
+        if reach < 0:
+            raise ValueError(f"reach must be >= 0, got {reach!r}")
+        self.reach, self.colour_tol, self.flow = int(reach), float(colour_tol), bool(flow)
+        self._items: collections.deque = collections.deque()  # (key, frame, alpha)
+        self._done = 0  # how many of the items held have been returned
+
+    def push(self, frame: np.ndarray, alpha: np.ndarray, key=None) -> list:
+        """Add the next frame; returns ``[(key, frame, filled alpha), ...]`` now complete."""
+        if self.reach == 0:
+            return [(key, frame, alpha)]
+        self._items.append((key, frame, np.asarray(alpha, np.float32)))
+        out = []
+        # the item `reach` frames back now has all its neighbours
+        while len(self._items) - 1 - self._done >= self.reach:
+            out.append(self._emit(self._done))
+            self._done += 1
+            while self._done > self.reach:  # no longer needed as a neighbour
+                self._items.popleft()
+                self._done -= 1
+        return out
+
+    def flush(self) -> list:
+        """The items not yet returned, filled from the neighbours they have."""
+        out = []
+        while self._done < len(self._items):
+            out.append(self._emit(self._done))
+            self._done += 1
+        self._items.clear()
+        self._done = 0
+        return out
+
+    def _emit(self, k: int):
+        items = self._items
+        lo, hi = max(0, k - self.reach), min(len(items), k + self.reach + 1)
+        key, frame, alpha = items[k]
+        if k == lo or k == hi - 1 or not alpha.shape == items[lo][2].shape == items[hi - 1][2].shape:
+            return key, frame, alpha
+        # the subject's motion at constant velocity, from the farthest frames on either side:
+        # the centre's own alpha (the one that may have lost a part) does not pull it
+        shift = alpha_shift(items[lo][2], items[hi - 1][2])
+        offsets = np.full((hi - lo, 2), np.nan)
+        if shift is not None:
+            offsets = (np.arange(lo, hi) - k)[:, None] * (np.asarray(shift) / (hi - 1 - lo))
+        frames = np.stack([items[j][1] for j in range(lo, hi)])
+        alphas = np.stack([items[j][2] for j in range(lo, hi)])
+        filled = fill_blinks(
+            frames,
+            alphas,
+            k - lo,
+            offsets=offsets,
+            gap=self.reach,
+            flow=self.flow,
+            colour_tol=self.colour_tol,
+        )
+        return key, frame, filled
+
+
+def fill_sequence(
+    items: Iterable[tuple[int, np.ndarray, np.ndarray]], *, reach: int, colour_tol: float = 24.0
+) -> Iterator[tuple[int, np.ndarray, np.ndarray]]:
+    """:class:`BlinkFilter` over ``(index, frame, alpha)`` items, restarted wherever the index is not
+    the previous one plus one (only consecutive source frames are neighbours)."""
+    bf = BlinkFilter(reach, colour_tol)
+    last, shape = None, None
+    for index, frame, alpha in items:
+        if last is not None and (index != last + 1 or frame.shape != shape):
+            yield from bf.flush()
+        last, shape = index, frame.shape
+        yield from bf.push(frame, alpha, index)
+    yield from bf.flush()
+
+
+def with_context(wanted, available, gap: int) -> list[tuple[int, bool]]:
+    """`wanted` frames with up to `gap` source frames before and after each run of consecutive ones.
+
+    Parameters
+    ----------
+    wanted : sequence of int
+        Source frames, in the order they are needed.
+    available : container of int
+        Frames that may be read as neighbours (those with a subject).
+    gap : int
+
+    Returns
+    -------
+    list of (int, bool)
+        Each frame to read and whether it was wanted (False: a neighbour only).
+
+    Examples
+    --------
+    >>> with_context([5, 6, 7, 2], available=range(10), gap=1)
+    [(4, False), (5, True), (6, True), (7, True), (8, False), (1, False), (2, True), (3, False)]
+    """
+    out: list[tuple[int, bool]] = []
+    wanted = [int(i) for i in wanted]
+    k = 0
+    while k < len(wanted):
+        end = k + 1
+        while end < len(wanted) and wanted[end] == wanted[end - 1] + 1:
+            end += 1
+        lo, hi = wanted[k], wanted[end - 1]
+        before = []
+        for i in range(lo - 1, lo - 1 - gap, -1):
+            if i < 0 or i not in available:
+                break
+            before.insert(0, (i, False))
+        out += before + [(i, True) for i in wanted[k:end]]
+        for i in range(hi + 1, hi + 1 + gap):
+            if i not in available:
+                break
+            out.append((i, False))
+        k = end
+    return out
+
+
+def fill_rgba(items, plan: list[tuple[int, bool]], *, gap: int, colour_tol: float = 24.0):
+    """Temporal consistency over a stream of aligned RGBA crops (an export's), neighbours dropped after.
+
+    Parameters
+    ----------
+    items : iterable of (int, (h, w, 4) ndarray of uint8)
+        The crops of the frames of `plan`, in its order. Crops that are
+        lined up on the subject (the loop's crop windows) are moved by the
+        body's residual motion only.
+    plan : list of (int, bool)
+        From :func:`with_context`.
+    gap, colour_tol
+        As :func:`fill_blinks`.
+
+    Yields
+    ------
+    (int, (h, w, 4) ndarray of uint8)
+        The wanted crops, their alpha filled where a part blinked out.
+    """
+    plan = list(plan)
+
+    def split():
+        for (index, rgba), (planned, _) in zip(items, plan):
+            if index != planned:
+                raise ValueError(f"crop of frame {index} where frame {planned} was planned")
+            yield index, rgba[..., :3], rgba[..., 3].astype(np.float32) / 255.0
+
+    keep = iter([w for _, w in plan])
+    for index, rgb, alpha in fill_sequence(split(), reach=gap, colour_tol=colour_tol):
+        if not next(keep):
+            continue
+        out = np.empty(rgb.shape[:2] + (4,), np.uint8)
+        out[..., :3] = rgb
+        out[..., 3] = np.clip(alpha * 255.0 + 0.5, 0, 255).astype(np.uint8)
+        yield index, out
