@@ -23,6 +23,7 @@ import numpy as np
 from .errors import InputUnreadable
 from .matte import MatteConfig, fit_matte
 from .matte.cleanup import edge_radius
+from .matte.temporal import fill_rgba, with_context
 from .report import check_source
 from .scan import Progress, ScanConfig
 from .source import load_plate, open_source, prefetched
@@ -133,7 +134,12 @@ def iter_loop_rgba(
             big = 3 * src.info.width * src.info.height > config.one_at_a_time_bytes
             workers = 1 if big else max(1, min(config.threads, os.cpu_count() or 1))
             max_side, window_of = _scaled_windows(src, plan, boxes, pivots, crop_side)
-            yield from _matted_crops(src, wanted, window_of, model, workers, config, max_side)
+            # a part that blinks out of the matte for a frame is filled from the frames around
+            # it, as in find's analysis pass: the frames just outside each run are read too
+            gap = 0 if model.method == "none" else model.config.temporal_gap
+            with_nb = with_context(wanted, {i for i, b in boxes.items() if b is not None}, gap)
+            items = _matted_crops(src, [i for i, _ in with_nb], window_of, model, workers, config, max_side)
+            yield from fill_rgba(items, with_nb, gap=gap, colour_tol=model.config.temporal_colour)
 
     # all that runs a frame or two ahead of the caller (who is usually
     # encoding the previous frame)
