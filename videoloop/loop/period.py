@@ -122,6 +122,41 @@ def _dip_near_half(prof: np.ndarray, lag: int, *, depth: float = _SIGNIFICANT) -
     return best
 
 
+#: The legs' silhouettes at half the first minimum ``m`` are this much nearer
+#: than at a quarter and three quarters of it: ``m`` is a whole stride (the
+#: legs swapped look alike; a step's half is the legs passing against spread).
+_HALF_RATIO = 0.8
+
+
+#: ... and the colours' profile there is at least this much higher (relative
+#: to its own quarters) than the silhouettes'.
+_SWAP_CONTRAST = 0.2
+
+
+def _half_ratio(sprof: np.ndarray, lag: int) -> float:
+    """The legs' silhouette profile at ``lag / 2`` over the nearer of ``lag / 4`` and ``3 lag / 4``.
+
+    Read between whole lags by linear interpolation (a cycle of 33.25 frames
+    has its half at 16.6). Small (well below 1) when ``lag`` is a whole
+    stride even where an uneven gait (a limp, a tired walk, a render seen a
+    little from the front) leaves no clear dip at the half; about 1 or more
+    when ``lag`` is a step or a one-repeat cycle. NaN when it cannot be read.
+
+    A stride of 20 frames: the legs' silhouettes repeat every step of 10.
+
+    >>> legs = 2 - 1.8 * np.cos(2 * np.pi * np.arange(40.0) / 10)
+    >>> bool(_half_ratio(legs, 20) < _HALF_RATIO), bool(_half_ratio(legs, 10) < _HALF_RATIO)
+    (True, False)
+    """
+    x = np.arange(sprof.size, dtype=np.float64)
+    ok = np.isfinite(sprof)
+    if ok.sum() < 4 or 3 * lag / 4 > x[ok].max():
+        return float("nan")
+    at = np.interp([lag / 4, lag / 2, 3 * lag / 4], x[ok], sprof[ok].astype(np.float64))
+    quarter = float(min(at[0], at[2]))
+    return float(at[1] / quarter) if quarter > 0 else float("nan")
+
+
 def _near(minima: list[int], target: float, tol: float) -> int | None:
     best = None
     for m in minima:
@@ -191,9 +226,23 @@ def estimate_period(
         )
     first = minima[0]
     shape_half = None
+    ratio = float("nan")
     if shape_lags is not None and gait != "any":
         sprof = lag_profile(shape_lags)
         shape_half = _dip_near_half(sprof, first, depth=_SIGNIFICANT_SHAPE)
+        ratio = _half_ratio(sprof, first)
+        colour_ratio = _half_ratio(prof, first)
+        if (
+            (shape_half is None or shape_half < 2)
+            and ratio < _HALF_RATIO
+            and colour_ratio >= ratio + _SWAP_CONTRAST
+            and first >= 4
+        ):
+            # no clear dip, but at half the lag the legs' silhouettes are far nearer than at its
+            # quarters while the colours are not: the legs swapped (near and far sides differ in
+            # colour), so the first minimum is a whole stride. A motion that passes the same pose
+            # going and coming back (a jumping jack) is near there in colour as much as in shape.
+            shape_half = int(round(first / 2))
     if gait == "auto":
         half = _dip_near_half(prof, first)
         twice = _near(minima, 2 * first, tolerance)
@@ -201,6 +250,11 @@ def estimate_period(
         contrast = bool(np.isfinite(at_twice) and prof[first] > _STEP_CONTRAST * at_twice + 0.05)
         if (half is not None and half >= 2) or (shape_half is not None and shape_half >= 2):
             gait_note = "auto: biped (a dip at half the first minimum)"
+            if half is None and _dip_near_half(sprof, first, depth=_SIGNIFICANT_SHAPE) is None:
+                gait_note = (
+                    f"auto: biped (the legs' silhouettes at half the first minimum are {ratio:.2f} of "
+                    "those at its quarters: the legs swapped)"
+                )
             gait = "biped"
         elif crossing or contrast:
             why = (
@@ -241,8 +295,13 @@ def estimate_period(
     if (half is None or half < 2) and shape_half is not None and shape_half >= 2:
         half = shape_half
         step, stride = half, first
+        seen = (
+            f"dip at {half}"
+            if _dip_near_half(sprof, first, depth=_SIGNIFICANT_SHAPE) == half
+            else f"at {first / 2:g} are {ratio:.2f} of those at its quarters"
+        )
         choice = (
-            f"lag profile minima at {minima}; the legs' silhouettes dip at {half}: steps of {half} "
+            f"lag profile minima at {minima}; the legs' silhouettes {seen}: steps of {half} "
             f"frames (the legs swapped differ in colour, not in shape), so the stride is {first}"
         )
     elif half is not None and half >= 2:

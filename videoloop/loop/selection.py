@@ -127,12 +127,15 @@ def select_loop(
         )
     best = main[0] if main else None
     note = ""
-    if best is None and period.step_frames and k == 1:
+    if (best is None or p > hi) and period.step_frames and k == 1:
         # the stride does not fit (too long for the usable frames or the
-        # limits) but a cycle of the first minimum's length does: take it
-        # rather than nothing, and say so
+        # limits; a window cut short by the maximum holds no stride) but a
+        # cycle of the first minimum's length does: take it rather than
+        # nothing, and say so
         step = _window_candidates(dp_lags, lag1, _window(period.step_frames, tol, lo, hi), "cycle")
-        if step and step[0].seam_ratio <= config.max_seam:
+        if step and (best is None or step[0].seam_ratio < best.seam_ratio):
+            # even when its seam is over the threshold: that is then the verdict, never
+            # "no loop fits" while a cycle of the first minimum's length does
             best = step[0]
             note = (
                 f"no stride of {p} frames fits the usable frames; a cycle of the first minimum's "
