@@ -111,10 +111,48 @@ def _wait_for_other_writer(path: Path, log) -> None:
         time.sleep(10)
 
 
+#: ``VIDEOLOOP_BENCH_LONG_BY_COPY=1``: a clip in place longer than 60 s whose length is a
+#: multiple of 60 s is the 60 s clip repeated, joined by stream copy (``ffmpeg -f concat -c
+#: copy``: the same encoding, frame sizes and keyframes, made in seconds instead of rendering
+#: 5400 frames, ~25 min at 1080p on a loaded machine). The walk's phase jumps at each join;
+#: the loop is found inside a part. Cached under its own name (``...-bycopy-...``).
+LONG_BY_COPY = os.environ.get("VIDEOLOOP_BENCH_LONG_BY_COPY") == "1"
+
+
+def _by_copy(spec: ClipSpec, log) -> Path | None:
+    """The clip as the 60 s clip repeated by stream copy (see :data:`LONG_BY_COPY`), or None."""
+    import subprocess
+
+    if not (LONG_BY_COPY and spec.mode == "in_place" and spec.seconds > 60 and spec.seconds % 60 == 0):
+        return None
+    path = cache_dir() / f"walker-{spec.label}-bycopy-{spec.key()}.mp4"
+    if path.exists():
+        return path
+    part = ensure_clip(ClipSpec(spec.height, 60, spec.mode), log=log)
+    listing = path.with_name(path.name + f".{os.getpid()}.txt")
+    tmp = path.with_name(path.name + f".tmp{os.getpid()}.mp4")
+    listing.write_text(f"file '{part}'\n" * int(spec.seconds // 60))
+    try:
+        subprocess.run(
+            ["ffmpeg", "-v", "error", "-nostdin", "-f", "concat", "-safe", "0", "-i", str(listing)]
+            + ["-c", "copy", "-y", str(tmp)],
+            check=True,
+        )
+        os.replace(tmp, path)
+    finally:
+        listing.unlink(missing_ok=True)
+        tmp.unlink(missing_ok=True)
+    log(f"  made {spec.label} from {part.name} x{int(spec.seconds // 60)} by stream copy")
+    return path
+
+
 def ensure_clip(spec: ClipSpec, *, log=print) -> Path:
     """Path of the clip, rendering and encoding it first when not cached."""
     import av
 
+    copied = _by_copy(spec, log)
+    if copied is not None:
+        return copied
     path = cache_dir() / f"walker-{spec.label}-{spec.key()}.mp4"
     _wait_for_other_writer(path, log)
     if path.exists():

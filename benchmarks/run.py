@@ -65,13 +65,27 @@ def is_true_cycle(length: int | None, period: float = PERIOD_FRAMES, tol: float 
     return k >= 1 and abs(length - k * period) <= tol
 
 
-def _run_child(args: list[str]) -> tuple[dict | None, int, int, float]:
+def _run_child(args: list[str], *, env: dict | None = None) -> tuple[dict | None, int, int, float]:
     """Run ``python -m benchmarks._child ARGS``; return (json, exit status, ru_maxrss, wall s).
 
     Use the child's own ``peak_rss_bytes`` (VmHWM): ``ru_maxrss`` also counts
     the parent's pages that the fork copied before ``exec``.
     """
-    return _run_measured([sys.executable, "-m", "benchmarks._child", *args], parse_json=True)
+    return _run_measured([sys.executable, "-m", "benchmarks._child", *args], parse_json=True, env=env)
+
+
+#: ``$VIDEOLOOP_BENCH_MOVIEPY_PATH``: a folder put first on moviepy's child's ``PYTHONPATH``
+#: (``pip install --target DIR moviepy pillow==11.3.0 ...``: moviepy 2.2 pins Pillow < 12, which
+#: need not be the Pillow videoloop runs with).
+MOVIEPY_PATH = os.environ.get("VIDEOLOOP_BENCH_MOVIEPY_PATH")
+
+
+def _moviepy_env() -> dict | None:
+    if not MOVIEPY_PATH:
+        return None
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join(p for p in (MOVIEPY_PATH, env.get("PYTHONPATH")) if p)
+    return env
 
 
 def _run_child_tree(
@@ -151,14 +165,22 @@ def _run_child_tree(
     return data, peak
 
 
-def _run_measured(cmd: list[str], *, parse_json: bool = False):
-    """Run a command; its exit status, ``ru_maxrss`` (from ``os.wait4``) and wall time."""
+def _run_measured(cmd: list[str], *, parse_json: bool = False, cpu: bool = False, env: dict | None = None):
+    """Run a command; its exit status, ``ru_maxrss`` (from ``os.wait4``) and wall time.
+
+    With ``cpu``, the first value is ``{"cpu_s": user + sys of the child}`` (its threads
+    and its own children) instead of its JSON.
+    """
     t0 = time.perf_counter()
     with tempfile.TemporaryFile() as out, tempfile.TemporaryFile() as err:
-        p = subprocess.Popen(cmd, stdout=out, stderr=err, cwd=str(Path(__file__).resolve().parents[1]))
+        p = subprocess.Popen(
+            cmd, stdout=out, stderr=err, cwd=str(Path(__file__).resolve().parents[1]), env=env
+        )
         _, status, usage = os.wait4(p.pid, 0)
         p.returncode = os.waitstatus_to_exitcode(status)
         wall = time.perf_counter() - t0
+        if cpu:
+            return {"cpu_s": usage.ru_utime + usage.ru_stime}, p.returncode, usage.ru_maxrss * 1024, wall
         out.seek(0)
         err.seek(0)
         text, etext = out.read().decode(), err.read().decode()
@@ -295,6 +317,8 @@ def case_end_to_end(*, quick: bool) -> list[dict]:
     # a clip with two keyframes: its pilots cost a whole decode, so it is
     # decoded once and kept (the other path through the pipeline)
     specs.append(ClipSpec(1080, 10, "cross"))
+    if CLIPS:
+        specs = [s for s in specs if s.label in CLIPS]
     rows = []
     for spec in specs:
         secs = spec.seconds
@@ -302,8 +326,14 @@ def case_end_to_end(*, quick: bool) -> list[dict]:
         repeats = REPEATS or {10: 3, 60: 2, 180: 2}[secs]
         a_size = _scaled_size(spec.width, spec.height, cfg.analysis_size)
         dec_full, dec_small, find_t, dec_cpu, find_cpu, results, cli_t = [], [], [], [], [], [], []
-        ff = []
+        ff, loads = [], []
         for r in range(repeats):
+            loads.append(os.getloadavg()[0])
+            if ONLY_CLI:
+                # the issue's pair alone, back to back: ffmpeg decode-only, then the whole command
+                ff.append(_ffmpeg_decode(path))
+                cli_t.append(_cli_find(path))
+                continue
             wall, cpu, _ = _timed_cpu(lambda: _decode(path, None))
             dec_full.append(wall)
             dec_cpu.append(cpu)
@@ -315,6 +345,12 @@ def case_end_to_end(*, quick: bool) -> list[dict]:
             # the issue's pair, back to back: ffmpeg decode-only, then the whole command
             ff.append(_ffmpeg_decode(path))
             cli_t.append(_cli_find(path))
+            if WITH_FRAMES:  # the same command asked for frames/ too (their cost per output frame)
+                cli_t[-1]["with_frames"] = _cli_find(path, "--frames")
+        loads.append(os.getloadavg()[0])
+        if ONLY_CLI:
+            rows.append(_cli_row(spec, cli_t, ff, loads))
+            continue
         med = sorted(range(repeats), key=lambda k: find_t[k])[repeats // 2]
         timings = dict(results[med].timings_s)
         total = timings.get("total", find_t[med])
@@ -344,6 +380,7 @@ def case_end_to_end(*, quick: bool) -> list[dict]:
                 [1000 * c["export_s"] / c["loop_frames"] for c in cli_t if c["loop_frames"]] or [float("nan")]
             ),
             "cli_parts_s": cli_t[sorted(range(repeats), key=lambda k: cli_t[k]["wall_s"])[repeats // 2]],
+            "load_average_1min": stats(loads),
             "timings_s": timings,
             "share": {k: v / total for k, v in timings.items() if k != "total"},
             "loop_length": None if loop is None else loop.length,
@@ -353,12 +390,48 @@ def case_end_to_end(*, quick: bool) -> list[dict]:
             f"  e2e {spec.label}: find {row['find_s']['median']:.1f} s, decode {row['decode_rgb24_s']['median']:.1f} s"
             f" -> x{row['ratio_to_decode']['median']:.2f}"
         )
+        if WITH_FRAMES:
+            fr = [c["with_frames"] for c in cli_t]
+            row["with_frames"] = {
+                "cli_s": stats([c["wall_s"] for c in fr]),
+                "cli_cpu_s": stats([c["cpu_s"] for c in fr]),
+                "cli_ratio_to_ffmpeg": stats([c["wall_s"] / w for c, (w, _) in zip(fr, ff)]),
+                "cli_cpu_ratio_to_ffmpeg": stats([c["cpu_s"] / cf for c, (_, cf) in zip(fr, ff)]),
+                "export_ms_per_frame": stats([1000 * c["export_s"] / c["loop_frames"] for c in fr]),
+                "export_cpu_ms_per_frame_upper": stats(
+                    [1000 * (c["cpu_s"] - d["cpu_s"]) / c["loop_frames"] for c, d in zip(fr, cli_t)]
+                ),
+            }
         rows.append(row)
         del results
     return rows
 
 
-def _cli_find(path: Path) -> dict:
+def _cli_row(spec: ClipSpec, cli_t: list, ff: list, loads: list) -> dict:
+    """An end-to-end row of the issue's pair alone (``--only-cli``): ffmpeg and the command line."""
+    return {
+        "clip": spec.label,
+        "frames": spec.n_frames,
+        "size": [spec.width, spec.height],
+        "only_cli": True,
+        "cli_s": stats([c["wall_s"] for c in cli_t]),
+        "cli_cpu_s": stats([c["cpu_s"] for c in cli_t]),
+        "ffmpeg_decode_s": stats([w for w, _ in ff]),
+        "ffmpeg_decode_cpu_s": stats([c for _, c in ff]),
+        "cli_ratio_to_ffmpeg": stats([c["wall_s"] / w for c, (w, _) in zip(cli_t, ff)]),
+        "cli_cpu_ratio_to_ffmpeg": stats([c["cpu_s"] / cf for c, (_, cf) in zip(cli_t, ff)]),
+        "export_ms_per_frame": stats(
+            [1000 * c["export_s"] / c["loop_frames"] for c in cli_t if c["loop_frames"]] or [float("nan")]
+        ),
+        "cli_parts_s": cli_t[sorted(range(len(cli_t)), key=lambda k: cli_t[k]["wall_s"])[len(cli_t) // 2]],
+        "peak_rss_bytes": stats([c["peak_rss_bytes"] for c in cli_t]),
+        "load_average_1min": stats(loads),
+        "loop_length": cli_t[0]["loop_frames"],
+        "true_cycle": is_true_cycle(cli_t[0]["loop_frames"]),
+    }
+
+
+def _cli_find(path: Path, *extra: str) -> dict:
     """``videoloop find CLIP -o DIR --force -q`` in a fresh process: wall time and its parts.
 
     ``analysis`` and ``export`` come from the report's ``timings_s``; the
@@ -367,20 +440,21 @@ def _cli_find(path: Path) -> dict:
     """
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "clip.loop"
-        c0, t0 = _children_cpu(), time.perf_counter()
-        subprocess.run(
-            [sys.executable, "-m", "videoloop", "find", str(path), "-o", str(out), "--force", "-q"],
-            check=True,
-            stdout=subprocess.DEVNULL,
-        )
-        wall, cpu = time.perf_counter() - t0, _children_cpu() - c0
+        cmd = [sys.executable, "-m", "videoloop", "find", str(path), "-o", str(out), "--force", "-q", *extra]
+        data, code, rss, wall = _run_measured(cmd, cpu=True)
+        if code not in (0, 3):
+            raise RuntimeError(f"{' '.join(cmd)} exited {code}")
+        cpu = data["cpu_s"]
         report = json.loads((out / "report.json").read_text())
         timings = report["timings_s"]
-        loop_frames = len(list((out / "frames").glob("*.png"))) if (out / "frames").is_dir() else 0
+        # output frames: those of the loop (the GIF's; and frames/ when asked for)
+        loop = report.get("compound") or report.get("loop") or {}
+        loop_frames = len(loop["frames"]) if "frames" in loop else int(loop.get("length") or 0)
     analysis, export = timings.get("total", 0.0), timings.get("export", 0.0)
     return {
         "wall_s": wall,
         "cpu_s": cpu,
+        "peak_rss_bytes": rss,
         "loop_frames": loop_frames,
         "analysis_s": analysis,
         "export_s": export,
@@ -500,46 +574,59 @@ def case_peer(*, quick: bool) -> list[dict]:
     window = lc.max_seconds
     rows = []
     # 720p only: at 1080p moviepy holds 120 float64 frames (6 GB) and needs ~10 min a clip
-    for height in (720,):
-        for mode in ("in_place", "cross"):
-            spec = ClipSpec(height, 10, mode)
-            path = ensure_clip(spec, log=_log)
-            ours, _, _, _ = _run_child(["find", str(path)])
-            ours_rss = ours["peak_rss_bytes"] if ours else None
-            _log(f"  peer {spec.label}: ours {ours and ours['seconds']:.1f} s; running moviepy ...")
-            theirs, _, _, _ = _run_child(
-                [
-                    "moviepy",
-                    str(path),
-                    "--window",
-                    str(window),
-                    "--threshold",
-                    "10",
-                    "--min-span",
-                    str(lc.min_seconds),
-                ]
+    clips = []
+    for mode in ("in_place", "cross"):
+        spec = ClipSpec(720, 10, mode)
+        clips.append((spec.label, mode, ensure_clip(spec, log=_log), PERIOD_FRAMES))
+    frost = Path(__file__).resolve().parents[2] / "shared/data/video/greenscreen/frostofree_greenscreen.mp4"
+    if frost.exists():  # the issue's real clip (5 cycles take about 191 frames)
+        clips.append(("frostofree 720p", "in_place", frost, 191 / 5))
+    for label, mode, path, period in clips:
+        ours, _, _, _ = _run_child(["find", str(path)])
+        ours_rss = ours["peak_rss_bytes"] if ours else None
+        # the whole command too, in a fresh process: start-up, analysis, report, heat map, GIF
+        cli = _cli_find(path)
+        _log(
+            f"  peer {label}: ours {ours and ours['seconds']:.1f} s (command {cli['wall_s']:.1f} s); moviepy ..."
+        )
+        theirs, _, _, _ = _run_child(
+            [
+                "moviepy",
+                str(path),
+                "--window",
+                str(window),
+                "--threshold",
+                "10",
+                "--min-span",
+                str(lc.min_seconds),
+            ],
+            env=_moviepy_env(),
+        )
+        their_rss = theirs["peak_rss_bytes"] if theirs else None
+        row = {
+            "clip": label,
+            "mode": mode,
+            "window_s": window,
+            "distance_threshold": 10.0,
+            "ours": ours,
+            "ours_peak_rss_bytes": ours_rss,
+            "ours_command": cli,
+            "moviepy": theirs,
+            "moviepy_peak_rss_bytes": their_rss,
+            "load_average_1min": os.getloadavg()[0],
+        }
+        if ours and theirs:
+            row["speedup"] = stats([theirs["seconds"] / ours["seconds"]])
+            row["speedup_command"] = stats([theirs["seconds"] / cli["wall_s"]])
+            row["memory_ratio"] = their_rss / ours_rss
+            row["ours_true_cycle"] = is_true_cycle((ours.get("best") or {}).get("length"), period)
+            row["moviepy_true_cycle"] = is_true_cycle((theirs.get("best") or {}).get("length"), period)
+            _log(
+                f"  peer {label}: moviepy {theirs['seconds']:.1f} s -> x{row['speedup']['median']:.1f}"
+                f" (x{row['speedup_command']['median']:.1f} the whole command);"
+                f" cycle ours={row['ours_true_cycle']} moviepy={row['moviepy_true_cycle']}"
             )
-            their_rss = theirs["peak_rss_bytes"] if theirs else None
-            row = {
-                "clip": spec.label,
-                "mode": mode,
-                "window_s": window,
-                "distance_threshold": 10.0,
-                "ours": ours,
-                "ours_peak_rss_bytes": ours_rss,
-                "moviepy": theirs,
-                "moviepy_peak_rss_bytes": their_rss,
-            }
-            if ours and theirs:
-                row["speedup"] = stats([theirs["seconds"] / ours["seconds"]])
-                row["memory_ratio"] = their_rss / ours_rss
-                row["ours_true_cycle"] = is_true_cycle((ours.get("best") or {}).get("length"))
-                row["moviepy_true_cycle"] = is_true_cycle((theirs.get("best") or {}).get("length"))
-                _log(
-                    f"  peer {spec.label}: moviepy {theirs['seconds']:.1f} s -> x{row['speedup']['median']:.1f};"
-                    f" cycle ours={row['ours_true_cycle']} moviepy={row['moviepy_true_cycle']}"
-                )
-            rows.append(row)
+        rows.append(row)
     return rows
 
 
@@ -553,7 +640,7 @@ def _fmt(s: dict | None, unit: str = "x") -> str:
 def targets(res: dict) -> list[dict]:
     out = []
     for row in res.get("end_to_end", []):
-        if row["size"][1] == 1080:
+        if row["size"][1] == 1080 and "ratio_to_decode" in row:
             r = row["ratio_to_decode"]["median"]
             out.append(
                 {
@@ -618,6 +705,18 @@ def targets(res: dict) -> list[dict]:
         if "speedup" in row:
             v = row["speedup"]["median"]
             out.append({"target": f">= 50x faster than moviepy ({row['clip']})", "value": v, "pass": v >= 50})
+        if "speedup_command" in row:
+            v = row["speedup_command"]["median"]
+            out.append(
+                {"target": f">= 50x moviepy, whole command ({row['clip']})", "value": v, "pass": v >= 50}
+            )
+            out.append(
+                {
+                    "target": f"finds the cycle where moviepy does not ({row['clip']})",
+                    "value": float(row["ours_true_cycle"]),
+                    "pass": bool(row["ours_true_cycle"]),
+                }
+            )
     for row in res.get("distance", []):
         if row["subject"] == "dense distance_matrix":
             v = row["ratio_to_floor"]["median"]
@@ -659,6 +758,8 @@ def print_table(res: dict) -> None:
             f" {'CPU ratio':<10} stage shares"
         )
         for r in res["end_to_end"]:
+            if r.get("only_cli"):
+                continue
             shares = ", ".join(f"{k} {v:.0%}" for k, v in r["share"].items())
             cpu = r.get("cpu_ratio_to_decode")
             p(
@@ -670,25 +771,34 @@ def print_table(res: dict) -> None:
         if any("cli_s" in r for r in res["end_to_end"]):
             p(
                 "\n   the command line, videoloop find CLIP -o DIR (analysis + loop folder: report, heat map,"
-                " full-resolution RGBA frames, GIF)"
+                " GIF; no frames/ unless --frames)"
             )
             p(
                 f"  {'clip':<16} {'find s':>8}  {'ratio to decode':<28} {'ffmpeg s':>8}  {'ratio to ffmpeg':<28}"
-                f" {'CPU ratio':>9}  {'export ms/frame':<26} parts (s)"
+                f" {'CPU ratio to ffmpeg':<26}  {'export ms/frame':<26} parts (s)"
             )
             for r in res["end_to_end"]:
                 if "cli_s" not in r:
                     continue
                 parts = r["cli_parts_s"]
                 ffs = r.get("ffmpeg_decode_s")
+                load = r.get("load_average_1min")
                 p(
-                    f"  {r['clip']:<16} {r['cli_s']['median']:>8.2f}  {_fmt(r['cli_ratio_to_decode']):<28} "
+                    f"  {r['clip']:<16} {r['cli_s']['median']:>8.2f}  {_fmt(r.get('cli_ratio_to_decode')):<28} "
                     f"{ffs['median'] if ffs else float('nan'):>8.2f}  {_fmt(r.get('cli_ratio_to_ffmpeg')):<28} "
-                    f"{(r.get('cli_cpu_ratio_to_ffmpeg') or {}).get('median', float('nan')):>8.2f}x  "
+                    f"{_fmt(r.get('cli_cpu_ratio_to_ffmpeg')):<26}  "
                     f"{_fmt(r.get('export_ms_per_frame'), ' ms'):<26} "
                     f"startup {parts['startup_s']:.2f}, analysis {parts['analysis_s']:.2f}, "
-                    f"export {parts['export_s']:.2f}"
+                    f"export {parts['export_s']:.2f}; {parts['loop_frames']} output frames"
+                    + (f"; load {load['min']:.1f}-{load['max']:.1f}" if load else "")
                 )
+                wf = r.get("with_frames")
+                if wf:
+                    p(
+                        f"  {'  --frames':<16} {wf['cli_s']['median']:>8.2f}  {'':<28} {'':>8}  "
+                        f"{_fmt(wf['cli_ratio_to_ffmpeg']):<28} {_fmt(wf['cli_cpu_ratio_to_ffmpeg']):<26}  "
+                        f"{_fmt(wf['export_ms_per_frame'], ' ms'):<26}"
+                    )
     st = res.get("startup")
     if st:
         p("\n   start-up: fresh interpreters (wall and CPU s, median (min-max, n))")
@@ -723,18 +833,34 @@ def print_table(res: dict) -> None:
         for r in res["peer"]:
             o, t = r.get("ours") or {}, r.get("moviepy") or {}
             ob, tb = o.get("best") or {}, t.get("best") or {}
+            cmd = r.get("speedup_command")
             p(
                 f"  {r['clip']:<18} ours {o.get('seconds', float('nan')):6.1f} s {r['ours_peak_rss_bytes'] / MIB:5.0f} MiB "
                 f"loop {ob.get('length')} ({'cycle' if r.get('ours_true_cycle') else 'not the cycle'}) | moviepy "
                 f"{t.get('seconds', float('nan')):6.1f} s {r['moviepy_peak_rss_bytes'] / MIB:5.0f} MiB "
                 f"best {tb.get('length')} ({'cycle' if r.get('moviepy_true_cycle') else 'not the cycle'}) "
                 f"| speedup x{r.get('speedup', {}).get('median', float('nan')):.1f}"
+                + (f", whole command x{cmd['median']:.1f}" if cmd else "")
             )
     p("\ntargets:")
     for t in res["targets"]:
         verdict = "n/a " if t["pass"] is None else ("PASS" if t["pass"] else "FAIL")
         val = "-" if t["value"] is None else f"{t['value']:.2f}"
         p(f"  [{verdict}] {t['target']}: {val}{'  ' + t['note'] if t.get('note') else ''}")
+
+
+def _code_state() -> dict:
+    """The commit measured and the files that differed from it (a shared checkout)."""
+    root = Path(__file__).resolve().parents[1]
+
+    def git(*args: str) -> str:
+        try:
+            return subprocess.run(["git", *args], cwd=root, capture_output=True, text=True).stdout.strip()
+        except OSError:
+            return ""
+
+    dirty = [ln[3:] for ln in git("status", "--porcelain", "--untracked-files=no").splitlines()]
+    return {"commit": git("rev-parse", "HEAD"), "modified_files": dirty}
 
 
 def all_clip_specs(*, quick: bool) -> list[ClipSpec]:
@@ -756,6 +882,12 @@ CASES = {
 }
 #: ``--repeats``: overrides each case's own repeat count where it has one (end to end).
 REPEATS = 0
+#: ``--clips``: end-to-end clips to run (labels such as ``1080p-10s``); empty: all.
+CLIPS: tuple = ()
+#: ``--only-cli``: end to end times only the issue's pair (ffmpeg, then the command line).
+ONLY_CLI = False
+#: ``--with-frames``: end to end also times ``find --frames`` (the full-resolution frames/).
+WITH_FRAMES = False
 
 
 def main(argv=None) -> int:
@@ -780,9 +912,26 @@ def main(argv=None) -> int:
         default=0,
         help="repeats of each end-to-end clip (default 3 for 10 s, 2 longer)",
     )
+    ap.add_argument(
+        "--clips",
+        default="",
+        help="end to end: comma-separated clip labels (720p-10s, 1080p-60s, 1080p-180s, 1080p-10s-cross, ...)",
+    )
+    ap.add_argument(
+        "--only-cli",
+        action="store_true",
+        help="end to end: only ffmpeg -i CLIP -f null - and videoloop find CLIP, back to back (the issue's pair)",
+    )
+    ap.add_argument(
+        "--with-frames",
+        action="store_true",
+        help="end to end: also time videoloop find CLIP --frames (the full-resolution frames/)",
+    )
     a = ap.parse_args(argv)
-    global REPEATS
+    global REPEATS, CLIPS, ONLY_CLI, WITH_FRAMES
     REPEATS = a.repeats
+    CLIPS = tuple(c.strip() for c in a.clips.split(",") if c.strip())
+    ONLY_CLI, WITH_FRAMES = a.only_cli, a.with_frames
     chosen = [c.strip() for c in a.cases.split(",") if c.strip()]
     for c in chosen:
         if c not in CASES:
@@ -792,6 +941,8 @@ def main(argv=None) -> int:
         "quick": a.quick,
         "started": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
         "machine": machine_facts(),
+        "code": _code_state(),
+        "load_average_at_start": list(os.getloadavg()),
         "clip": {"fps": FPS, "period_frames": PERIOD_FRAMES},
     }
     if a.keep and Path(a.out).exists():

@@ -12,18 +12,14 @@ from __future__ import annotations
 from pathlib import Path
 
 from .errors import BadOption, NoLoopFound
+from .export.config import ExportConfig
 from .export.loop_folder import write_loop_folder
-from .export.run import ExportConfig, export_loop
+from .inputs import is_bvh
 from .pipeline import FindConfig, LoopResult, find_loop
 from .report import Report
 from .scan import Progress
 
 __all__ = ["is_bvh", "find_any", "find_to_folder", "no_loop_error"]
-
-
-def is_bvh(path) -> bool:
-    """Whether a source names a BVH motion capture file."""
-    return str(path).lower().endswith(".bvh")
 
 
 def find_any(source, config: FindConfig | None = None, *, progress: Progress | None = None, joint_map=None):
@@ -82,6 +78,9 @@ def find_to_folder(
     result = find_any(source, config, progress=progress, joint_map=joint_map)
     after = None
     if exports is not None and exports.outputs and result.good:
+        # imported here: export.run loads every writer (plate, PDF, movie, rotoscope kit,
+        # splice), 0.1-0.15 s of CPU at start-up measured, that a find without --export never uses
+        from .export.run import export_loop
 
         def after(loaded, folder):
             export_loop(

@@ -8,7 +8,7 @@ from pathlib import Path
 import click
 
 from ..analyse import find_to_folder, no_loop_error
-from ..export.run import OUTPUTS, ExportConfig
+from ..export.config import OUTPUTS, ExportConfig
 from ..fsutil import check_writable_target
 from ..loop import LoopConfig
 from ..loop.config import GAITS
