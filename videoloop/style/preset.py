@@ -35,13 +35,14 @@ from ..errors import InputUnreadable
 from ..fsutil import atomic_file
 from ..locations import resolve_library
 from .characteristics import FORMAT, READABLE_VERSIONS, VERSION, ChannelMap, StylePreset
+from .proportional.learn import Timing
 from .proportional.preset import proportional_from_dict
 from .proportional.variables import KEY_POSES, POSITION_VARIABLES, ROTATION_VARIABLES
 from .transfer import TransferFunction
 
-#: Accepted ``timing.ratio`` (styled / neutral step time), checked when a preset is read: beyond
-#: 0.1 .. 10 a walk would be resampled to ten times its length or more (1e6 took 8 GB).
-TIMING_RATIO_RANGE = (0.1, 10.0)
+#: Accepted ``timing.ratio`` (styled / neutral step time) of a preset of either method: stated
+#: once, in :attr:`videoloop.style.proportional.learn.Timing.RATIO_RANGE`.
+TIMING_RATIO_RANGE = Timing.RATIO_RANGE
 #: Largest preset file read (bytes).
 MAX_PRESET_BYTES = 64 << 20
 

@@ -48,6 +48,7 @@ from ...mocap.motion import (
     with_root_positions,
 )
 from .blend import Blend, blend_presets
+from .learn import check_ratio
 from .variables import key_frames, position_variables, usable_steps, walk_frame
 
 __all__ = ["EmbedConfig", "EmbeddedWalk", "embed_proportional", "embed_with_facts", "offset_curves"]
@@ -335,6 +336,10 @@ def embed_with_facts(
     """
     c = config
     blend = blend_presets(styles, strength=c.strength)
+    if c.retime:  # each preset's ratio is in range; weights above 1 can take the blend beyond it
+        check_ratio(
+            blend.ratio, "the blended step-duration ratio (each timing.ratio to the power of its weight)"
+        )
     body = body or find_body(motion.skeleton)
     sk = motion.skeleton
     T = motion.n_frames

@@ -90,12 +90,13 @@ def blend_presets(styles, *, strength: float = 1.0) -> Blend:
         log_stride += w * np.log(preset.timing.stride_scale)
         total += w
         names.append((preset.name, w))
+    ratio = float(np.exp(log_ratio))
     return Blend(
         positions=pos,
         rotations=rot,
         styled=sty,
         weight=total,
-        ratio=float(np.exp(log_ratio)),
+        ratio=ratio,
         stride_scale=float(np.exp(log_stride)),
         names=tuple(names),
     )

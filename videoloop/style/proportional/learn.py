@@ -10,8 +10,10 @@ timing: step duration and step length of both walks.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import ClassVar
 
 import numpy as np
 
@@ -21,20 +23,47 @@ from .conceptual import classify_walk
 from .measure import FEET, WalkMeasurement, measure_walk
 from .variables import KEY_POSES, POSITION_VARIABLES, ROTATION_VARIABLES, rotation_offsets
 
-__all__ = ["Timing", "ProportionalPreset", "learn_proportional", "METHOD"]
+__all__ = ["Timing", "check_ratio", "ProportionalPreset", "learn_proportional", "METHOD"]
 
 #: The ``method`` of a proportional preset.
 METHOD = "proportional"
 
 
+def check_ratio(ratio: float, what: str = "the step-duration ratio") -> float:
+    """``ratio`` if it is within :attr:`Timing.RATIO_RANGE`, else ValueError naming ``what``."""
+    lo, hi = Timing.RATIO_RANGE
+    if not lo <= ratio <= hi:
+        raise ValueError(f"{what} must be in {lo:g}..{hi:g}, got {ratio!r}")
+    return ratio
+
+
 @dataclass(frozen=True)
 class Timing:
-    """Step duration (s) and step length (leg lengths) of the neutral and the emotional walk."""
+    """Step duration (s) and step length (leg lengths) of the neutral and the emotional walk.
+
+    Raises
+    ------
+    ValueError
+        A value that is not a positive finite number, or a step-duration
+        ratio outside :attr:`RATIO_RANGE`.
+    """
+
+    #: Accepted step-duration ratio styled / neutral (``timing.ratio`` of every preset, either
+    #: method, checked when one is read or a blend is made): beyond 0.1 .. 10 a walk would be
+    #: resampled to ten times its length or more (a ratio of 1e6 took 8 GB).
+    RATIO_RANGE: ClassVar[tuple[float, float]] = (0.1, 10.0)
 
     neutral_step_s: float
     styled_step_s: float
     neutral_step_length: float
     styled_step_length: float
+
+    def __post_init__(self):
+        for f in ("neutral_step_s", "styled_step_s", "neutral_step_length", "styled_step_length"):
+            v = getattr(self, f)
+            if not (math.isfinite(v) and v > 0):
+                raise ValueError(f"timing.{f} must be a positive number, got {v!r}")
+        check_ratio(self.ratio, "timing.ratio")
 
     @property
     def ratio(self) -> float:
