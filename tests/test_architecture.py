@@ -22,7 +22,16 @@ PACKAGE = Path(__file__).resolve().parent.parent / "videoloop"
 #: Lowest first. A module may import modules of its own layer or lower ones.
 #: Prefixes: ``videoloop.matte`` covers ``videoloop.matte.*``.
 LAYERS: list[tuple[str, tuple[str, ...]]] = [
-    ("base", ("videoloop._version", "videoloop.errors", "videoloop.fsutil", "videoloop.locations")),
+    (
+        "base",
+        (
+            "videoloop._version",
+            "videoloop.errors",
+            "videoloop.fsutil",
+            "videoloop.inputs",
+            "videoloop.locations",
+        ),
+    ),
     (
         "stages",
         (

@@ -14,16 +14,12 @@ from pathlib import Path
 from .errors import BadOption, NoLoopFound
 from .export.config import ExportConfig
 from .export.loop_folder import write_loop_folder
+from .inputs import is_bvh
 from .pipeline import FindConfig, LoopResult, find_loop
 from .report import Report
 from .scan import Progress
 
 __all__ = ["is_bvh", "find_any", "find_to_folder", "no_loop_error"]
-
-
-def is_bvh(path) -> bool:
-    """Whether a source names a BVH motion capture file."""
-    return str(path).lower().endswith(".bvh")
 
 
 def find_any(source, config: FindConfig | None = None, *, progress: Progress | None = None, joint_map=None):

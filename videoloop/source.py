@@ -29,6 +29,7 @@ import cv2
 import numpy as np
 
 from .errors import BadOption, InputUnreadable
+from .inputs import FPS_RANGE  # stated once, in the base layer (the report checks the same range)
 
 __all__ = [
     "VideoInfo",
@@ -55,9 +56,6 @@ _SEQUENTIAL_FORMATS = frozenset(
 )
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".tif", ".tiff", ".bmp", ".exr", ".webp")
 DEFAULT_IMAGE_FPS = 24.0
-#: Frame rates accepted from ``--fps`` (those a report may carry, see
-#: ``videoloop.report.schema.FPS_RANGE``): 0.01 .. 10 000 fps.
-FPS_RANGE = (0.01, 10000.0)
 #: Largest image accepted (pixels, read from its header before decoding: a
 #: 200-byte PNG may claim 60000x60000, 10 GB decoded): 100 M, e.g. 12000x8000.
 MAX_IMAGE_PIXELS = 100_000_000

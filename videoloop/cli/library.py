@@ -9,13 +9,14 @@ from pathlib import Path
 import click
 
 from ..errors import InputUnreadable
+from ..inputs import is_bvh
 from ..library import EntryMeta, Library, add_bvh, add_clip, add_loop_folder, build_gallery
 from ..library.entry import slugify
 from ..library.gallery import facts_rows
 from ..library.relink import relink as do_relink
 from ..pipeline import FindConfig
 from .find import build_config
-from .options import InputPath, Progress, force_option, is_bvh, json_option, quiet_option
+from .options import InputPath, Progress, SourcePath, force_option, json_option, quiet_option
 
 __all__ = ["library"]
 
@@ -102,7 +103,7 @@ Examples:
 
 
 @library.command(epilog=ADD_EPILOG)
-@click.argument("source", type=click.Path(path_type=Path))
+@click.argument("source", type=SourcePath())
 @click.option(
     "--subject",
     help="Subject class: male, female, child, animal, other ... (required for clips and find folders).",

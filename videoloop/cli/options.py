@@ -9,6 +9,7 @@ from pathlib import Path
 import click
 
 from ..errors import InputUnreadable
+from ..inputs import check_input, is_bvh
 
 __all__ = [
     "force_option",
@@ -18,6 +19,9 @@ __all__ = [
     "LengthType",
     "Progress",
     "InputPath",
+    "SourcePath",
+    "BackgroundSpec",
+    "is_bvh",
 ]
 
 force_option = click.option(
@@ -32,6 +36,9 @@ quiet_option = click.option(
 class InputPath(click.ParamType):
     """An input that must exist; a missing one is "input unreadable" (exit 4), one line.
 
+    A FIFO, a device or a socket is refused at once (reading one would hang
+    or never end), and so is a folder where a file is needed.
+
     Parameters
     ----------
     kind : {'any', 'file', 'folder'}
@@ -43,15 +50,41 @@ class InputPath(click.ParamType):
         self.kind = kind
 
     def convert(self, value, param, ctx):
-
         path = Path(value)
         if not path.exists():
             raise InputUnreadable(path, "no such file or folder")
-        if self.kind == "file" and path.is_dir():
-            raise InputUnreadable(path, "is a folder; a file is needed here")
         if self.kind == "folder" and not path.is_dir():
             raise InputUnreadable(path, "is not a folder; give the loop folder that `videoloop find` wrote")
-        return path
+        return check_input(path, kind=self.kind)
+
+
+class SourcePath(click.ParamType):
+    """A footage source: a file, a folder of images or a pattern (``frames/%04d.png``, which names no file).
+
+    What is there is not checked beyond this: a FIFO, a device or a socket
+    is refused at once (exit 4, one line).
+    """
+
+    name = "SOURCE"
+
+    def __init__(self, path_type=Path):
+        self.path_type = path_type
+
+    def convert(self, value, param, ctx):
+        check_input(value)
+        return self.path_type(value)
+
+
+class BackgroundSpec(click.ParamType):
+    """``transparent``, ``#RRGGBB`` or an image file; a special file given as the image is refused."""
+
+    name = "transparent|#RRGGBB|IMAGE"
+
+    def convert(self, value, param, ctx):
+        text = str(value)
+        if text.strip().lower() != "transparent" and not text.strip().startswith("#"):
+            check_input(text, kind="file")
+        return value
 
 
 class LengthType(click.ParamType):
@@ -100,12 +133,6 @@ class Progress:
             sys.stderr.write("\r" + " " * len(self._last) + "\r")
             sys.stderr.flush()
             self._last = ""
-
-
-def is_bvh(path) -> bool:
-    """Whether a source names a BVH motion capture file (the mocap package, and scipy, are
-    imported only then: half a second)."""
-    return str(path).lower().endswith(".bvh")
 
 
 def default_output(source: str, suffix: str) -> Path:

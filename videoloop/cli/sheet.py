@@ -10,7 +10,7 @@ import click
 from ..export.pdf import PageConfig
 from ..export.plate import PlateConfig
 from ..export.sheet import SheetConfig, Span, parse_span, write_sheet
-from .options import Progress, default_output, force_option, json_option, quiet_option
+from .options import Progress, SourcePath, default_output, force_option, json_option, quiet_option
 
 __all__ = ["sheet"]
 
@@ -47,7 +47,7 @@ def _default_name(source: str) -> Path:
 
 
 @click.command(epilog=SHEET_EPILOG)
-@click.argument("source", type=click.Path(path_type=str))
+@click.argument("source", type=SourcePath(str))
 @click.option("--every", type=_SpanType(), help="One cell every 0.5s (seconds) or every 12 (frames).")
 @click.option("--count", type=click.IntRange(min=1), help="N cells spread evenly instead (default 24).")
 @click.option("--start", type=_SpanType(), help="First time shown: 2s, 0:02 or a frame number.")

@@ -11,13 +11,22 @@ with its size and nesting bounded, so a crafted file gives a one-line reason
 
 from __future__ import annotations
 
-import errno
-import json
 import os
 import shutil
 import stat
 from collections.abc import Callable
 from pathlib import Path
+
+# the readers live in the base layer (every input option reads through them); named here as before
+from ..inputs import (
+    MAX_JSON_BYTES,
+    MAX_JSON_DEPTH,
+    json_depth,
+    open_regular,
+    read_bytes,
+    read_json,
+    special_kind,
+)
 
 __all__ = [
     "MAX_JSON_BYTES",
@@ -30,133 +39,6 @@ __all__ = [
     "copy_tree",
     "json_depth",
 ]
-
-#: Largest ``entry.json`` / preset / report read, bytes.
-MAX_JSON_BYTES = 64 << 20
-#: Deepest nesting of arrays and objects accepted in those files.
-MAX_JSON_DEPTH = 64
-
-
-def special_kind(mode: int) -> str:
-    """What a non-regular file is, in words (``'a FIFO'``, ``'a device'``, ...)."""
-    if stat.S_ISFIFO(mode):
-        return "a FIFO"
-    if stat.S_ISCHR(mode) or stat.S_ISBLK(mode):
-        return "a device"
-    if stat.S_ISSOCK(mode):
-        return "a socket"
-    if stat.S_ISDIR(mode):
-        return "a folder"
-    if stat.S_ISLNK(mode):
-        return "a link"
-    return "not a regular file"
-
-
-def read_bytes(path, *, what: str, max_bytes: int = MAX_JSON_BYTES) -> bytes:
-    """The bytes of a regular file that is not a link, at most ``max_bytes``.
-
-    Raises
-    ------
-    FileNotFoundError
-        Nothing is there.
-    ValueError
-        A link, a special file (refused without blocking), too large, or unreadable.
-    """
-    try:
-        fd = open_regular(path, what=what)
-    except FileNotFoundError:
-        raise
-    except OSError as err:
-        raise ValueError(f"{what} cannot be read ({err.strerror or err})") from None
-    try:
-        st = os.fstat(fd)
-        if st.st_size > max_bytes:
-            raise ValueError(f"{what} is {st.st_size} bytes, over the {max_bytes} byte limit")
-        chunks, total = [], 0
-        while True:
-            try:
-                chunk = os.read(fd, 1 << 20)
-            except OSError as err:
-                raise ValueError(f"{what} cannot be read ({err.strerror or err})") from None
-            if not chunk:
-                break
-            total += len(chunk)
-            if total > max_bytes:
-                raise ValueError(f"{what} is over the {max_bytes} byte limit")
-            chunks.append(chunk)
-        return b"".join(chunks)
-    finally:
-        os.close(fd)
-
-
-def json_depth(value) -> int:
-    """How deeply arrays and objects nest in a parsed JSON value (0 for a scalar); no recursion."""
-    deepest, stack = 0, [(value, 1)]
-    while stack:
-        v, d = stack.pop()
-        if isinstance(v, dict):
-            items = v.values()
-        elif isinstance(v, list):
-            items = v
-        else:
-            continue
-        deepest = max(deepest, d)
-        if d > MAX_JSON_DEPTH:
-            return d
-        stack.extend((c, d + 1) for c in items if isinstance(c, (dict, list)))
-    return deepest
-
-
-def read_json(path, *, what: str, max_bytes: int = MAX_JSON_BYTES):
-    """Parse a JSON file read with :func:`read_bytes`; nesting at most :data:`MAX_JSON_DEPTH`.
-
-    Raises
-    ------
-    FileNotFoundError
-        Nothing is there.
-    ValueError
-        Saying what is wrong, on one line (link, FIFO, size, encoding, syntax, nesting).
-    """
-    raw = read_bytes(path, what=what, max_bytes=max_bytes)
-    try:
-        text = raw.decode("utf-8")
-    except UnicodeDecodeError as err:
-        raise ValueError(f"{what} is not UTF-8 text (byte {err.start})") from None
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError as err:
-        raise ValueError(f"{what} is not valid JSON (line {err.lineno}: {err.msg})") from None
-    except RecursionError:
-        raise ValueError(
-            f"{what} nests arrays or objects too deeply (over {MAX_JSON_DEPTH} levels)"
-        ) from None
-    if json_depth(data) > MAX_JSON_DEPTH:
-        raise ValueError(f"{what} nests arrays or objects too deeply (over {MAX_JSON_DEPTH} levels)")
-    return data
-
-
-def open_regular(path, *, what: str) -> int:
-    """A read-only descriptor of a regular file that is not a link (never blocks on a FIFO).
-
-    Raises
-    ------
-    ValueError
-        A link or a special file.
-    OSError
-        Cannot be opened (missing, no permission ...).
-    """
-    flags = os.O_RDONLY | os.O_NONBLOCK | os.O_NOFOLLOW | getattr(os, "O_CLOEXEC", 0)
-    try:
-        fd = os.open(path, flags)
-    except OSError as err:
-        if err.errno == errno.ELOOP:
-            raise ValueError(f"{what} is a link; links are not followed") from None
-        raise
-    st = os.fstat(fd)
-    if not stat.S_ISREG(st.st_mode):
-        os.close(fd)
-        raise ValueError(f"{what} is {special_kind(st.st_mode)}, not a regular file; refused")
-    return fd
 
 
 def copy_file(src, dst) -> None:

@@ -21,6 +21,7 @@ import math
 from collections.abc import Mapping
 from typing import Any
 
+from ..inputs import FPS_RANGE
 from ..track import Box, CropPlan
 
 __all__ = [
@@ -224,10 +225,6 @@ class SourceFacts:
             relative_path=_str(_get(d, "relative_path", w, optional=True), f"{w}.relative_path", none=True),
             joints=_int(_get(d, "joints", w, optional=True), f"{w}.joints", lo=0, none=True),
         )
-
-
-#: Frame rates a report may carry: above 0.01 and at most 10 000 fps.
-FPS_RANGE = (0.01, 10000.0)
 
 
 def _checked_fps(v, field: str) -> float:
