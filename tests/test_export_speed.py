@@ -107,3 +107,16 @@ def test_frames_encoded_beside_the_caller_are_the_frames_given_even_from_a_reuse
     for k, f in enumerate(frames, start=1):
         got = cv2.imread(str(out / f"loop.{k:04d}.png"), cv2.IMREAD_UNCHANGED)
         assert np.array_equal(cv2.cvtColor(got, cv2.COLOR_BGRA2RGBA), f), k
+
+
+@pytest.mark.parametrize("colour", ["#d9d9d4", "#ffffff", "#000000", "#7f3a01"])
+def test_gif_background_by_table_is_compose_background_byte_for_byte(colour):
+    """The GIF lays a plain colour under its frames by table lookup: every (value, alpha) pair as compose_background."""
+    from videoloop.export.background import compose_background, resolve_background
+    from videoloop.export.gif import _over_colour, _over_colour_lut
+
+    bg = resolve_background(colour)
+    a, v = np.meshgrid(np.arange(256), np.arange(256), indexing="ij")
+    px = np.stack([v, 255 - v, (v * 7) % 256, a], axis=-1).astype(np.uint8)  # all 65 536 pairs per channel
+    got = _over_colour(px, _over_colour_lut(bg))
+    assert got.dtype == np.uint8 and np.array_equal(got, compose_background(px, bg))

@@ -13,6 +13,7 @@ from __future__ import annotations
 import collections
 import concurrent.futures
 import json
+import os
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 
@@ -28,10 +29,11 @@ _PNG_PARAMS = [cv2.IMWRITE_PNG_COMPRESSION, 3, cv2.IMWRITE_PNG_FILTER, cv2.IMWRI
 
 SIDECAR_VERSION = 1
 
-#: Frames encoded ahead of the one being written: one encoder thread beside
-#: the caller (OpenCV's PNG encoder releases the GIL), so the next frame is
-#: made while this one is encoded. The files and their bytes are the same.
-_ENCODE_AHEAD = 2
+#: PNG encoder threads beside the caller (OpenCV's encoder releases the GIL), at most
+#: one a core, so that the next frames are made while these are encoded; each thread
+#: has two frames in hand. The files and their bytes are the same as encoded in turn.
+_ENCODERS = max(1, min(2, os.cpu_count() or 1))
+_ENCODE_AHEAD = 2 * _ENCODERS
 
 
 def _encode_png(bgra: np.ndarray, k: int) -> np.ndarray:
@@ -177,7 +179,7 @@ def write_sequence_into(
             (folder / fname).write_bytes(job.result().tobytes())
             files.append(fname)
 
-    with concurrent.futures.ThreadPoolExecutor(1, thread_name_prefix="videoloop-png") as pool:
+    with concurrent.futures.ThreadPoolExecutor(_ENCODERS, thread_name_prefix="videoloop-png") as pool:
         for k, frame in enumerate(frames_rgba):
             rgba = check_rgba(frame)
             if size is None:

@@ -156,6 +156,27 @@ def _global_palette(pixels: np.ndarray, colors: int) -> np.ndarray:
     return pal[np.sort(first)]
 
 
+def _over_colour_lut(colour: tuple) -> np.ndarray:
+    """``(3, 256, 256)`` uint8: channel c of a pixel of value v and alpha a over `colour`, at ``[c, a, v]``.
+
+    Made with :func:`~videoloop.export.background.compose_background`'s own
+    float32 arithmetic on every (alpha, value) pair, so a lookup gives its
+    bytes exactly (tested), in a fraction of the time of the float maths.
+    """
+    a = np.arange(256, dtype=np.uint8)[:, None, None]
+    v = np.arange(256, dtype=np.uint8)[None, :, None]
+    alpha = a.astype(np.float32) * (1.0 / 255.0)
+    under = np.asarray(colour, np.float32).reshape(1, 1, 3)
+    out = v.astype(np.float32) * alpha + under * (1.0 - alpha)
+    return np.ascontiguousarray(np.clip(out + 0.5, 0, 255).astype(np.uint8).transpose(2, 0, 1))
+
+
+def _over_colour(rgba: np.ndarray, lut: np.ndarray) -> np.ndarray:
+    """``compose_background(rgba, colour)`` through :func:`_over_colour_lut`'s table: ``(h, w, 3)`` uint8."""
+    index = rgba[..., 3].astype(np.intp) << 8
+    return np.stack([lut[c].reshape(-1)[index + rgba[..., c]] for c in range(3)], axis=-1)
+
+
 def _key_colour(palette: np.ndarray) -> np.ndarray:
     """A colour not in ``palette`` to reserve for transparent pixels."""
     taken = {tuple(c) for c in palette.tolist()}
@@ -240,6 +261,8 @@ def write_gif(
         raise ValueError(f"colors: must be in 2..256, got {colors!r}")
     bg = resolve_background(background)
     transparent = isinstance(bg, str)
+    # a plain colour is laid under each frame by table lookup (the same bytes, faster)
+    lut = _over_colour_lut(bg) if isinstance(bg, tuple) else None
 
     frames: list[np.ndarray] = []
     size = None
@@ -254,7 +277,10 @@ def write_gif(
                 f"{size[1]}x{size[0]}; all frames must be the same size"
             )
         rgba = resize_rgba(rgba, out_h, out_w)
-        frames.append(rgba if transparent else compose_background(rgba, bg))
+        if transparent:
+            frames.append(rgba)
+        else:
+            frames.append(compose_background(rgba, bg) if lut is None else _over_colour(rgba, lut))
     if not frames:
         raise ValueError("frames_rgba: no frames given")
 
