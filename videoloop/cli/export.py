@@ -16,7 +16,7 @@ from ..export.sequence import parse_start_at
 from ..export.splice import SpliceConfig, read_frames_of, splice_loops, write_splice
 from ..fsutil import check_writable_target
 from ..report import load_report
-from .options import InputPath, Progress, force_option, json_option, quiet_option
+from .options import BackgroundSpec, InputPath, Progress, SourcePath, force_option, json_option, quiet_option
 
 __all__ = ["export", "splice", "composite"]
 
@@ -48,7 +48,7 @@ class _StartAt(click.ParamType):
 
 
 def _background_option(help_text):
-    return click.option("--background", metavar="transparent|#RRGGBB|IMAGE", help=help_text)
+    return click.option("--background", type=BackgroundSpec(), help=help_text)
 
 
 @click.command(epilog=EXPORT_EPILOG)
@@ -162,7 +162,7 @@ def _background_option(help_text):
         "mov: ProRes (4444 with alpha when transparent, else 422 HQ)."
     ),
 )
-@click.option("--source", type=click.Path(path_type=Path), help="Where the source clip is now, if it moved.")
+@click.option("--source", type=SourcePath(), help="Where the source clip is now, if it moved.")
 @click.option(
     "-o",
     "--output",
@@ -318,12 +318,8 @@ Examples:
     type=click.FloatRange(min=0, min_open=True),
     help="Largest seam ratio of a good splice (default: A's report's, as find's --max-seam, 1.5).",
 )
-@click.option(
-    "--source-a", type=click.Path(path_type=Path), help="Where A's source clip is now, if it moved."
-)
-@click.option(
-    "--source-b", type=click.Path(path_type=Path), help="Where B's source clip is now, if it moved."
-)
+@click.option("--source-a", type=SourcePath(), help="Where A's source clip is now, if it moved.")
+@click.option("--source-b", type=SourcePath(), help="Where B's source clip is now, if it moved.")
 @force_option
 @json_option
 @quiet_option

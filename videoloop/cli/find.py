@@ -22,6 +22,7 @@ from ..track import TrackConfig
 from .options import (
     InputPath,
     Progress,
+    SourcePath,
     default_output,
     force_option,
     json_option,
@@ -124,7 +125,7 @@ def _export_hook(text: str):
 
 
 @click.command(epilog=EPILOG)
-@click.argument("source", type=click.Path(path_type=str))
+@click.argument("source", type=SourcePath(str))
 @click.option(
     "-o", "--output", type=click.Path(path_type=Path), help="Folder to write (default ./NAME.loop)."
 )

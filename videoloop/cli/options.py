@@ -80,6 +80,9 @@ class BackgroundSpec(click.ParamType):
 
     name = "transparent|#RRGGBB|IMAGE"
 
+    def get_metavar(self, param, ctx=None):
+        return self.name
+
     def convert(self, value, param, ctx):
         text = str(value)
         if text.strip().lower() != "transparent" and not text.strip().startswith("#"):

@@ -21,6 +21,7 @@ from pathlib import Path
 from ..errors import InputUnreadable
 from ..export import write_movie
 from ..fsutil import atomic_dir
+from ..inputs import check_input
 from ..library import Library, resolve_library
 from ..mocap import read_bvh
 from ..mocap.render import RenderConfig, render_layout, render_rgba
@@ -155,7 +156,7 @@ def _resolve(spec: ClipSpec, library) -> tuple[str, Path]:
         if movie is None or not movie.is_file():
             raise InputUnreadable(spec.path, "the library entry has no movie (loop.mp4) to show")
         return "video", movie
-    path = Path(spec.path)
+    path = check_input(spec.path, kind="file")  # a FIFO, device or socket is refused, not read
     if not path.is_file():
         raise InputUnreadable(path, "no such file")
     suffix = path.suffix.lower()
