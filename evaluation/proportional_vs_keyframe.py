@@ -45,6 +45,7 @@ sys.path.insert(0, str(ROOT / "tests"))
 from videoloop.mocap import find_body, measure, read_bvh  # noqa: E402
 from videoloop.mocap.gait import analyse_gait  # noqa: E402
 from videoloop.mocap.pose import mean_posture, posture_gap  # noqa: E402
+from videoloop.mocap.walking import steady_walk  # noqa: E402
 from videoloop.style import embed, learn  # noqa: E402
 from videoloop.style.proportional import embed_proportional, learn_proportional  # noqa: E402
 
@@ -170,9 +171,12 @@ def _plate(motions, labels, path, *, cells=8, scale_from=None):
     for m, label in zip(motions, labels):  # every body drawn at the same leg length (cm and inches alike)
         cfg = RenderConfig(width=200, height=260, camera="follow", scale=scale0 * ll0 / measure(m).leg_length)
         gait = analyse_gait(m)
-        steps = [s for s in gait.steps if s.foot == "left"]
-        start = steps[len(steps) // 2].contact if steps else 0
-        stride = 2 * gait.step_frames if np.isfinite(gait.step_frames) else m.fps
+        steady = steady_walk(m, gait)  # a stride of the steady walk (not CMU 131_01's kick or turn)
+        pool = steady.steps if steady is not None else gait.steps
+        steps = [s for s in pool if s.foot == "left"]
+        start = steps[(len(steps) - 1) // 2].contact if steps else 0
+        step = steady.step_frames if steady is not None else gait.step_frames
+        stride = 2 * step if np.isfinite(step) else m.fps
         pick = [min(m.n_frames - 1, int(round(start + k * stride / cells))) for k in range(cells)]
         frames = list(render_rgba(m, config=cfg))
         row = []
