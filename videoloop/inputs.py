@@ -115,8 +115,11 @@ def check_input(path, *, kind: str = "any") -> Path:
     return p
 
 
-def open_regular(path, *, what: str) -> int:
-    """A read-only descriptor of a regular file that is not a link (never blocks on a FIFO).
+def open_regular(path, *, what: str, follow: bool = False) -> int:
+    """A read-only descriptor of a regular file (never blocks on a FIFO).
+
+    A link is refused unless ``follow`` (a library never follows one out of
+    its folder; a file the user names may be a link to one).
 
     Raises
     ------
@@ -125,7 +128,7 @@ def open_regular(path, *, what: str) -> int:
     OSError
         Cannot be opened (missing, no permission ...).
     """
-    flags = os.O_RDONLY | os.O_NONBLOCK | os.O_NOFOLLOW | getattr(os, "O_CLOEXEC", 0)
+    flags = os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0) | (0 if follow else os.O_NOFOLLOW)
     try:
         fd = os.open(path, flags)
     except OSError as err:
@@ -141,8 +144,8 @@ def open_regular(path, *, what: str) -> int:
     return fd
 
 
-def read_bytes(path, *, what: str, max_bytes: int = MAX_JSON_BYTES) -> bytes:
-    """The bytes of a regular file that is not a link, at most ``max_bytes``.
+def read_bytes(path, *, what: str, max_bytes: int = MAX_JSON_BYTES, follow: bool = False) -> bytes:
+    """The bytes of a regular file (not a link unless ``follow``), at most ``max_bytes``.
 
     Raises
     ------
@@ -152,7 +155,7 @@ def read_bytes(path, *, what: str, max_bytes: int = MAX_JSON_BYTES) -> bytes:
         A link, a special file (refused without blocking), too large, or unreadable.
     """
     try:
-        fd = open_regular(path, what=what)
+        fd = open_regular(path, what=what, follow=follow)
     except FileNotFoundError:
         raise
     except OSError as err:
@@ -196,7 +199,7 @@ def json_depth(value) -> int:
     return deepest
 
 
-def read_json(path, *, what: str, max_bytes: int = MAX_JSON_BYTES):
+def read_json(path, *, what: str, max_bytes: int = MAX_JSON_BYTES, follow: bool = False):
     """Parse a JSON file read with :func:`read_bytes`; nesting at most :data:`MAX_JSON_DEPTH`.
 
     Raises
@@ -206,7 +209,7 @@ def read_json(path, *, what: str, max_bytes: int = MAX_JSON_BYTES):
     ValueError
         Saying what is wrong, on one line (link, FIFO, size, encoding, syntax, nesting).
     """
-    raw = read_bytes(path, what=what, max_bytes=max_bytes)
+    raw = read_bytes(path, what=what, max_bytes=max_bytes, follow=follow)
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as err:
@@ -214,7 +217,7 @@ def read_json(path, *, what: str, max_bytes: int = MAX_JSON_BYTES):
     try:
         data = json.loads(text)
     except json.JSONDecodeError as err:
-        raise ValueError(f"{what} is not valid JSON (line {err.lineno}: {err.msg})") from None
+        raise ValueError(f"{what} is not JSON (line {err.lineno}: {err.msg})") from None
     except RecursionError:
         raise ValueError(
             f"{what} nests arrays or objects too deeply (over {MAX_JSON_DEPTH} levels)"

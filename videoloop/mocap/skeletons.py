@@ -40,13 +40,13 @@ joint to ankle) with a human's.
 
 from __future__ import annotations
 
-import json
 import math
 import re
 from dataclasses import dataclass
 from pathlib import Path
 
 from ..errors import InputUnreadable
+from ..inputs import read_json
 
 __all__ = [
     "ROLES",
@@ -242,12 +242,12 @@ def load_joint_map(path) -> JointMap:
     """
 
     p = Path(path)
-    try:
-        data = json.loads(p.read_text(encoding="utf-8"))
+    try:  # a regular file of at most 64 MB (a FIFO or /dev/zero is refused, never read)
+        data = read_json(p, what="the joint map", follow=True)
     except OSError as err:
         raise InputUnreadable(p, f"cannot read the joint map: {err.strerror or err}") from err
-    except (UnicodeDecodeError, json.JSONDecodeError) as err:
-        raise InputUnreadable(p, f"the joint map is not JSON: {err}") from err
+    except ValueError as err:
+        raise InputUnreadable(p, str(err)) from err
     try:
         return parse_joint_map(data, source=str(p))
     except ValueError as err:
