@@ -6,6 +6,7 @@ import json
 from pathlib import Path
 
 import click
+import numpy as np
 
 from ..errors import InputUnreadable
 from ..fsutil import atomic_file, check_writable_target
@@ -20,7 +21,7 @@ from ..style.preset import parse_style_spec
 from ..style.proportional import (
     EmbedConfig,
     blend_presets,
-    embed_proportional,
+    embed_with_facts,
     learn_proportional,
     save_proportional,
 )
@@ -358,11 +359,13 @@ def embed(
     proportional = methods == {"proportional"}
     if proportional and part_list:
         raise click.BadParameter("--parts applies to keyframe presets only", param_hint="--parts")
+    facts = None
     try:
         if proportional:
             cfg = EmbedConfig(strength=strength, retime=retime, start=start, end=stop, values=values)
 
-            out = embed_proportional(m, weighted, config=cfg, body=find_body(m.skeleton, joint_map=jm))
+            facts = embed_with_facts(m, weighted, config=cfg, body=find_body(m.skeleton, joint_map=jm))
+            out = facts.motion
         else:
             out = embed_style(
                 m,
@@ -390,6 +393,8 @@ def embed(
         "parts": list(part_list or BODY_PARTS),
         "strength": strength,
     }
+    if facts is not None:
+        info["unreached"] = _unreached(facts)
     if as_json:
         click.echo(json.dumps(info, indent=1))
     elif not quiet:
@@ -397,6 +402,35 @@ def embed(
         click.echo(
             f"wrote {output}: {names} over frames {start}..{stop - 1}; {m.n_frames} -> {out.n_frames} frames"
         )
+        u = info.get("unreached")
+        if u and u["hands_frames"]:
+            click.echo(
+                f"note: a hand could not reach its proportional place in {u['hands_frames']} frames "
+                f"(short by up to {100 * u['hands_max_arm']:.1f} % of the arm: the paper scales wrist.z by the "
+                "leg length, and this body's arms are short for its legs)"
+            )
+        if u and u["hips_drop_max_leg"] > 0:
+            click.echo(
+                f"note: the hips came down by up to {100 * u['hips_drop_max_leg']:.1f} % of a leg so that the "
+                "legs reach the feet's places (ankle.x is scaled by the hip width)"
+            )
+
+
+#: A hand or foot this close to its target (limb lengths) reached it.
+_REACHED = 1e-3
+
+
+def _unreached(facts) -> dict:
+    """How often and how far the hands and feet fell short, and the hips came down (JSON-ready)."""
+    hands = np.maximum(*facts.wrist_short.values())  # per frame, the shorter-falling hand
+    feet = np.maximum(*facts.ankle_short.values())
+    return {
+        "hands_frames": int((hands > _REACHED).sum()),
+        "hands_max_arm": round(float(hands.max()), 4),
+        "feet_frames": int((feet > _REACHED).sum()),
+        "feet_max_leg": round(float(feet.max()), 4),
+        "hips_drop_max_leg": round(float(facts.hips_drop.max()), 4),
+    }
 
 
 def _mix_ratio(weighted, strength: float, proportional: bool) -> float:
