@@ -10,6 +10,7 @@ Run from the project root::
     python -m evaluation.footage_table                 # all of them
     python -m evaluation.footage_table --only synthetic
     python -m evaluation.footage_table --out /tmp/table.md
+    python -m evaluation.footage_table --only temporal   # blinks before/after temporal consistency
 
 Real clips are read from ``../shared/data/video`` (skipped when absent).
 """
@@ -103,6 +104,73 @@ def synthetic_rows(tmp: Path) -> list[dict]:
     return rows
 
 
+#: A frame "blinks" when the matte misses more than this fraction of the subject's true area.
+BLINK_MISS = 0.04
+
+
+def blink_stats(alphas: np.ndarray, truth: np.ndarray) -> dict:
+    """Matte error of consecutive alphas against the truth: MSE, blinked frames, missed and extra area."""
+    t, a = truth > 0.5, alphas > 0.5
+    area = np.maximum(1, t.sum(axis=(1, 2)))
+    miss = (t & ~a).sum(axis=(1, 2)) / area
+    extra = (~t & a).sum(axis=(1, 2)) / area
+    return {
+        "mse": round(matte_error(alphas, truth).mse, 6),
+        "blinked": int((miss > BLINK_MISS).sum()),
+        "missed": round(float(miss.mean()), 4),
+        "extra": round(float(extra.mean()), 4),
+    }
+
+
+def temporal_rows(names=None) -> list[dict]:
+    """Each synthetic class matted frame by frame (the matte ``find`` fits), without and with
+    temporal consistency (:class:`videoloop.matte.temporal.BlinkFilter`, the default gap)."""
+    from videoloop.matte import MatteConfig, fit_matte
+    from videoloop.matte.temporal import BlinkFilter
+
+    rows = []
+    for name in names or FOOTAGE_CLASSES:
+        clip = make_footage(name)
+        cfg = MatteConfig()
+        pilots = clip.frames[np.linspace(0, len(clip.frames) - 1, 24).round().astype(int)]
+        model = fit_matte(pilots, cfg)
+        raw = model.alpha_batch(clip.frames)
+        t0 = time.perf_counter()
+        bf = BlinkFilter(cfg.temporal_gap, cfg.temporal_colour)
+        out = []
+        for f, a in zip(clip.frames, raw):
+            out += bf.push(f, a)
+        out += bf.flush()
+        ms = (time.perf_counter() - t0) / len(clip.frames) * 1000
+        filled = np.stack([a for _, _, a in out])
+        rows.append(
+            {
+                "clip": f"synthetic/{name}",
+                "matte": model.method,
+                "before": blink_stats(raw, clip.alpha),
+                "after": blink_stats(filled, clip.alpha),
+                "ms": round(ms, 1),
+                "made": len(clip.blinks),
+            }
+        )
+    return rows
+
+
+def temporal_table(rows) -> str:
+    head = (
+        "| clip | matte | MSE before | MSE after | blinked frames before | after | "
+        "missed area before | after | extra area before | after | ms/frame |"
+    )
+    lines = [head, "|" + "---|" * 11]
+    for r in rows:
+        b, a = r["before"], r["after"]
+        lines.append(
+            f"| {r['clip']} | {r['matte']} | {b['mse']} | {a['mse']} | {b['blinked']} | {a['blinked']} | "
+            f"{b['missed']} | {a['missed']} | {b['extra']} | {a['extra']} | {r['ms']} |"
+        )
+    return "\n".join(lines)
+
+
 def real_rows() -> list[dict]:
     rows = []
     for rel, (true, _note) in REAL.items():
@@ -142,9 +210,15 @@ def table(rows) -> str:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--only", choices=("real", "synthetic"))
+    ap.add_argument("--only", choices=("real", "synthetic", "temporal"))
     ap.add_argument("--out", type=Path)
     args = ap.parse_args(argv)
+    if args.only == "temporal":
+        text = temporal_table(temporal_rows())
+        if args.out:
+            args.out.write_text(text + "\n")
+        print(text)
+        return 0
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         if args.only != "synthetic":

@@ -18,6 +18,9 @@ articulated walker of :mod:`samples.synthetic` or a drawn jumping jack:
   and converted to 30 fps with blended in-betweens;
 - ``jumping_jack``: a one-repeat cycle (no left/right legs to tell apart) on
   a black stage, framed so tightly that the hands leave the frame's sides;
+- ``cut_rise``: ``feet_cut`` whose walker rises into view through the cut
+  bottom edge over the first ``_RISE_FRAMES`` frames (entering through a
+  cut side: those frames are not usable);
 - ``blink``: dark clothes crossing a dark blue-grey wall, where in some frames
   (listed in :attr:`FootageClip.blinks`) the leading limb is pulled most of
   the way to the wall's colour (a compression burst, a flash of glare): the
@@ -41,7 +44,7 @@ import math
 import cv2
 import numpy as np
 
-from .synthetic import WalkerSpec, render_walker
+from .synthetic import WalkerSpec, render_background, render_walker
 
 __all__ = ["FootageClip", "make_footage", "FOOTAGE_CLASSES"]
 
@@ -184,6 +187,9 @@ def _jumping_jack(n_frames: int, period: float, size=(150, 260), seed: int = 0):
     return frames, alpha
 
 
+#: ``cut_rise``: the walker rises this many px into view over this many frames.
+_RISE_PX = 80
+_RISE_FRAMES = 30
 #: ``blink``: the wall's colour, how far the limb is pulled toward it, and the blob's radius
 #: (a fraction of the figure's height) around the leading extremity.
 _BLINK_WALL = (30.0, 38.0, 52.0)
@@ -297,6 +303,23 @@ def make_footage(name: str, *, n_frames: int | None = None) -> FootageClip:
     if name == "drawn_twos":
         f, a = _drawn_twos(n)
         return FootageClip(frames=f, alpha=a, period_frames=30.0, drawn_on=2, **{**common, "fps": 30.0})
+    if name == "cut_rise":
+        c = _walker(n, period_frames=24, mode="in_place", background="green", figure_height_frac=0.7, seed=6)
+        keep = int(0.8 * c.frames.shape[1])
+        plate = render_background(WalkerSpec(n_frames=1, background="green", figure_height_frac=0.7, seed=6))
+        f, a = c.frames.copy(), c.alpha.copy()
+        for k in range(min(n, _RISE_FRAMES)):
+            drop = int(round(_RISE_PX * (1 - k / _RISE_FRAMES)))
+            if drop:
+                f[k, drop:], a[k, drop:] = c.frames[k, :-drop], c.alpha[k, :-drop]
+                f[k, :drop], a[k, :drop] = plate[:drop], 0.0
+        return FootageClip(
+            frames=np.ascontiguousarray(f[:, :keep]),
+            alpha=np.ascontiguousarray(a[:, :keep]),
+            period_frames=24.0,
+            cut_sides=("bottom",),
+            **common,
+        )
     if name == "blink":
         f, a, blinks = _blink(n)
         return FootageClip(frames=f, alpha=a, period_frames=24.0, blinks=blinks, **common)
@@ -315,5 +338,6 @@ FOOTAGE_CLASSES = {
     "feet_cut": ("walking in place on green, feet below the bottom edge", 90),
     "drawn_twos": ("a character drawn on twos at 24 fps, converted to 30 fps with blends", 100),
     "jumping_jack": ("jumping jacks on a black stage, hands out of the frame's sides", 80),
+    "cut_rise": ("feet_cut, rising into view through the bottom edge over the first 30 frames", 110),
     "blink": ("dark clothes crossing a dark wall, the leading limb blinking out every ~5th frame", 96),
 }

@@ -8,6 +8,10 @@ subject touches in nearly every frame is the framing cutting it (feet below
 the bottom edge, arms out to the sides), not the subject leaving: such a
 *cut side* does not make frames unusable, and the crop is clipped there.
 
+Where the cut changes (the subject entering or leaving through a cut side,
+far less of it in view from that side than usual) frames are not usable
+either.
+
 All crops share one size, the largest usable box plus a margin. Each is
 placed so that the feet (box bottom) sit on one ground line (``align='feet'``,
 the thesis), or, for hops and jumps whose feet leave the floor, so that the
@@ -118,6 +122,12 @@ class TrackConfig:
         The same for a subject that stays in place (its box centre moves
         less than half its median width): arms out to the sides reach them
         in part of every cycle.
+    cut_depth_frac : float
+        Where the cut changes: a frame whose subject touches a cut side but
+        reaches less than this fraction of its usual depth into the frame
+        from that side (the box's extent measured from the side: its height
+        above a bottom cut, its right edge from a left cut) is entering or
+        leaving through it, and is not usable ('cut').
     outlier_ratio : float
         A box whose width or height is more than this many times the median
         of its neighbours' (or whose height is less than its inverse) is an
@@ -142,6 +152,7 @@ class TrackConfig:
     require_inside: bool = True
     cut_frac: float = 0.85
     cut_frac_in_place: float = 0.2
+    cut_depth_frac: float = 0.8
     outlier_ratio: float = 1.8
     outlier_window: int = 6
     torso_band: tuple[float, float] = (0.2, 0.5)
@@ -161,6 +172,8 @@ class TrackConfig:
             raise ValueError(f"edge_px must be >= 0, got {self.edge_px!r}")
         if not 0.5 <= self.cut_frac <= 1.0:
             raise ValueError(f"cut_frac must be in [0.5, 1], got {self.cut_frac!r}")
+        if not 0.0 < self.cut_depth_frac < 1.0:
+            raise ValueError(f"cut_depth_frac must be in (0, 1), got {self.cut_depth_frac!r}")
         if not 0.0 < self.cut_frac_in_place <= 1.0:
             raise ValueError(f"cut_frac_in_place must be in (0, 1], got {self.cut_frac_in_place!r}")
         if not 0.0 <= self.rel_min_area < 1.0:
@@ -215,7 +228,9 @@ class Track:
     usable : (T,) ndarray of bool
     reasons : tuple of str
         Why a frame is not usable ('' when it is): 'missing', 'small',
-        'edge' (touching a side that is not a framing cut), 'outlier'.
+        'edge' (touching a side that is not a framing cut: entering or
+        leaving there), 'cut' (entering or leaving through a cut side: far
+        less of it in view from that side than usual), 'outlier'.
     ground_speed_px : (T,) ndarray of float64
         Horizontal speed of the pivot in px/frame (smoothed; NaN where not
         usable). Signed: negative is right-to-left.
@@ -467,6 +482,37 @@ def _in_place(boxes: Sequence[Box | None]) -> bool:
     return bool(hi - lo < 0.5 * float(np.median([b.width for b in present])))
 
 
+def _cut_changes(boxes, touch, cut, width: int, height: int, depth_frac: float) -> np.ndarray:
+    """Frames entering or leaving through a cut side: touching it, far less deep into the frame than usual.
+
+    The depth from a side is the box's extent measured from it (from the
+    bottom: ``height - top``); its usual value is the median over the
+    frames that touch that side.
+
+    >>> boxes = [Box(60, 100, 240, 140)] * 8 + [Box(200, 100, 240, 140)]  # the last sinks below the edge
+    >>> touch = np.array([[False, True, False, False]] * 9)
+    >>> _cut_changes(boxes, touch, np.array([False, True, False, False]), 320, 240, 0.8).nonzero()[0]
+    array([8])
+    """
+    n = len(boxes)
+    out = np.zeros(n, bool)
+    if not cut.any():
+        return out
+    depth = np.array(
+        [
+            (b.bottom, height - b.top, b.right, width - b.left) if b is not None else (np.nan,) * 4
+            for b in boxes
+        ],
+        np.float64,
+    ).reshape(n, 4)
+    for side in np.flatnonzero(cut):
+        on = touch[:, side]
+        if on.any():
+            usual = float(np.median(depth[on, side]))
+            out |= on & (depth[:, side] < depth_frac * usual)
+    return out
+
+
 def _outliers(boxes: Sequence[Box | None], ratio: float, window: int) -> np.ndarray:
     """Boxes far wider, far taller or far shorter than the median of their neighbours'."""
     n = len(boxes)
@@ -534,6 +580,7 @@ def make_track(
         # that is a matte of everything, not a framing
         if (cut[0] and cut[1]) or cut.sum() >= 3:
             cut[:] = False
+    cutting = _cut_changes(boxes, touch, cut, width, height, config.cut_depth_frac)
     outlier = _outliers(boxes, config.outlier_ratio, config.outlier_window)
     usable = np.zeros(len(boxes), bool)
     reasons = []
@@ -544,6 +591,8 @@ def make_track(
             reasons.append("small")
         elif config.require_inside and np.any(touch[k] & ~cut):
             reasons.append("edge")
+        elif cutting[k]:
+            reasons.append("cut")
         elif outlier[k]:
             reasons.append("outlier")
         else:

@@ -4,8 +4,9 @@ A limb crossing a background of its own colour (a dark sleeve over a dark
 post), a compression burst or a noisy frame can make the matte lose a part
 of the subject, or open a hole in it, for a frame or two, while the frames
 around see it. :func:`fill_blinks` looks at the frames within ``reach`` of a
-frame, moves each onto it by the subject's motion (a point on its head and
-torso, :func:`subject_anchor`, at constant velocity), and restores a pixel when
+frame, lines each up with it twice, by the subject's motion (a point on its head
+and torso, :func:`subject_anchor`, at constant velocity) and as it is (a
+planted foot stays put while the body moves on), and restores a pixel when
 
 - the subject covers it on *both* sides in time (in at least one frame
   before and one after: a part that moved away is covered on one side only,
@@ -166,6 +167,45 @@ def _region(alphas: np.ndarray, pad: int):
     )
 
 
+def _seen(a, moved_f, colour, centre, usable, *, gap, flow, colour_tol):
+    """How much each pixel is seen in the frames around a blink (lined up), and whether its colour matches.
+
+    For every pair ``i < centre < j`` at most ``gap`` frames apart inside, the
+    smaller of the two alphas (moved along the flow between them), where
+    none of the frames between sees it.
+    """
+    support = np.zeros(colour.shape[:2], np.float32)
+    close = np.zeros(colour.shape[:2], bool)
+    n = len(a)
+    for i in range(centre - 1, -1, -1):
+        for j in range(centre + 1, n):
+            between = [k for k in range(i + 1, j) if k != centre]
+            if j - i - 1 > gap or not all(usable[k] for k in (i, j, *between)):
+                continue
+            ai, aj, ci, cj = a[i], a[j], moved_f[i], moved_f[j]
+            if flow:
+                frac = (centre - i) / (j - i)
+                fwd, back = _flow(ai, aj), _flow(aj, ai)
+                trust = (_pulled(_consistent(fwd, back), fwd, frac) > 0.5) & (
+                    _pulled(_consistent(back, fwd), back, 1.0 - frac) > 0.5
+                )
+                ai, ci = _pulled(ai, fwd, frac), _pulled(ci, fwd, frac)
+                aj, cj = _pulled(aj, back, 1.0 - frac), _pulled(cj, back, 1.0 - frac)
+            seen = np.minimum(ai, aj)
+            if flow:
+                seen = np.where(trust, seen, 0.0)
+            for k in between:
+                seen = np.where(a[k] > 0.5, 0.0, seen)
+            d = np.minimum(
+                np.abs(colour - ci.astype(np.int16)).max(axis=2),
+                np.abs(colour - cj.astype(np.int16)).max(axis=2),
+            )
+            better = seen > support
+            support = np.where(better, seen, support)
+            close = np.where(better, d <= colour_tol, close)
+    return support, close
+
+
 def fill_blinks(
     frames: np.ndarray,
     alphas: np.ndarray,
@@ -173,7 +213,7 @@ def fill_blinks(
     *,
     offsets=None,
     gap: int = 1,
-    flow: bool = True,
+    flow: bool = False,
     colour_tol: float = 24.0,
 ) -> np.ndarray:
     """The centre frame's alpha with the parts that blinked out restored from its neighbours.
@@ -197,10 +237,12 @@ def fill_blinks(
         frame (and in at most ``gap - 1`` frames next to it) is restored
         when the frames just outside the blink see it.
     flow : bool
-        After moving the neighbours by the body's motion, move each pair of
-        them toward the centre along the optical flow between their
-        silhouettes (a swinging foot moves faster than the body), the
-        fraction of the way the centre lies between them.
+        After lining the neighbours up, move each pair of them toward the
+        centre along the optical flow between their silhouettes (DIS, with a
+        forward-backward check), the fraction of the way the centre lies
+        between them. Off by default: on the ``blink`` and posts clips it
+        restored no more than the two plain line-ups (the body's motion, and
+        none) and cost six times as long (70 against 11 ms a 320x240 frame).
     colour_tol : float
         Largest channel difference (0..255) from the covering neighbour's colour.
 
@@ -232,50 +274,35 @@ def fill_blinks(
         offsets = (np.arange(n) - centre)[:, None] * step
     offsets = np.asarray(offsets, np.float64).reshape(n, 2)
     usable = [k == centre or bool(np.isfinite(offsets[k]).all()) for k in range(n)]
-    moved_a = np.stack(
-        [alphas[k] if k == centre or not usable[k] else _moved(alphas[k], *-offsets[k]) for k in range(n)]
-    )
+    # two ways to line the neighbours up: with the body's motion, and as they are (a planted
+    # foot stays put while the body moves on); a part counts as seen when either sees it
+    offsets[centre] = 0.0
+    finite = np.isfinite(offsets).all(axis=1)
+    ways = [np.zeros_like(offsets)]
+    if finite.sum() > 1 and np.abs(offsets[finite]).max() > 0.5:
+        ways.insert(0, offsets)
+    usable = [True] * n if len(ways) == 1 else usable
+    lined = [
+        np.stack(
+            [alphas[k] if k == centre or not usable[k] else _moved(alphas[k], *-off[k]) for k in range(n)]
+        )
+        for off in ways
+    ]
     rim = max(1, int(round(RIM_FRAC * min(out.shape))))
-    region = _region(moved_a, pad=4 * rim + 2)
+    region = _region(np.concatenate(lined), pad=4 * rim + 2)
     if region is None:
         return out
     cur = out[region]
     colour = frames[centre][region].astype(np.int16)
-    moved_f = {}
-    for k in range(n):
-        if k != centre and usable[k]:
-            moved_f[k] = _moved(frames[k], *-offsets[k])[region]
-    a = moved_a[(slice(None), *region)]
-    # a part lost in the frames from i+1 to j-1 (the centre among them) and seen in i and j
     support = np.zeros_like(cur)
     close = np.zeros(cur.shape, bool)
-    for i in range(centre - 1, -1, -1):
-        for j in range(centre + 1, n):
-            between = [k for k in range(i + 1, j) if k != centre]
-            if j - i - 1 > gap or not all(usable[k] for k in (i, j, *between)):
-                continue
-            ai, aj, ci, cj = a[i], a[j], moved_f[i], moved_f[j]
-            if flow:
-                frac = (centre - i) / (j - i)
-                fwd, back = _flow(ai, aj), _flow(aj, ai)
-                trust = _consistent(fwd, back)
-                ai, ci = _pulled(ai, fwd, frac), _pulled(ci, fwd, frac)
-                aj, cj = _pulled(aj, back, 1.0 - frac), _pulled(cj, back, 1.0 - frac)
-                trust = (_pulled(trust, fwd, frac) > 0.5) & (
-                    _pulled(_consistent(back, fwd), back, 1.0 - frac) > 0.5
-                )
-            seen = np.minimum(ai, aj)
-            if flow:
-                seen = np.where(trust, seen, 0.0)
-            for k in between:
-                seen = np.where(a[k] > 0.5, 0.0, seen)
-            d = np.minimum(
-                np.abs(colour - ci.astype(np.int16)).max(axis=2),
-                np.abs(colour - cj.astype(np.int16)).max(axis=2),
-            )
-            better = seen > support
-            support = np.where(better, seen, support)
-            close = np.where(better, d <= colour_tol, close)
+    for off, moved_a in zip(ways, lined):
+        a = moved_a[(slice(None), *region)]
+        moved_f = {k: _moved(frames[k], *-off[k])[region] for k in range(n) if k != centre and usable[k]}
+        seen, near = _seen(a, moved_f, colour, centre, usable, gap=gap, flow=flow, colour_tol=colour_tol)
+        better = seen > support
+        support = np.where(better, seen, support)
+        close = np.where(better, near, close)
     lost = (support > 0.5) & (cur <= 0.5) & close
     # a sliver along an outline is the neighbours' edge a pixel off: only a part at least
     # ``2 * rim + 1`` px across is restored
@@ -326,7 +353,7 @@ class BlinkFilter:
     (['a', 'b', 'c'], 1.0)
     """
 
-    def __init__(self, reach: int, colour_tol: float = 24.0, *, flow: bool = True):
+    def __init__(self, reach: int, colour_tol: float = 24.0, *, flow: bool = False):
         if reach < 0:
             raise ValueError(f"reach must be >= 0, got {reach!r}")
         self.reach, self.colour_tol, self.flow = int(reach), float(colour_tol), bool(flow)
