@@ -7,7 +7,10 @@ Layout of the site folder::
     entries/<id>/index.html    the entry: plate, preview, movie, facts, downloads
     entries/<id>/...           copies (hard links where possible) of the assets,
                                <id>-frames.zip (the RGBA sequence, its sidecar
-                               and the rotoscope scripts)
+                               and the rotoscope scripts; made once: a site
+                               built again over an earlier one links the
+                               earlier zip when the entry's files are the
+                               same, by name, size, time and mode)
 
 The filters (subject, motion, tag) are kept in the URL hash
 (``index.html#motion=walk&tag=slow``). Every page sets ``data-ok`` on its
@@ -32,6 +35,7 @@ from __future__ import annotations
 
 import dataclasses
 import datetime as _dt
+import hashlib
 import html
 import math
 import os
@@ -139,39 +143,93 @@ def _size(n: int) -> str:
     return f"{n} B"  # pragma: no cover
 
 
-def _zip_folder(folder: Path, dest: Path, arcroot: str, warn) -> None:
-    """Zip a folder's regular files; links and special files are left out and named through ``warn``."""
+def _zip_listing(folder: Path, warn) -> list[tuple[Path, os.stat_result]]:
+    """The regular files a frames zip holds, in zip order, with their ``lstat``.
+
+    Links and special files are left out and named through ``warn``.
+    """
+    listing = []
+    for root, dirs, names in os.walk(folder):  # never descends into a link to a folder
+        links = sorted(d for d in dirs if os.path.islink(os.path.join(root, d)))
+        dirs[:] = sorted(d for d in dirs if d not in links and not d.startswith("."))
+        for name in sorted(names) + links:
+            if name.startswith("."):
+                continue
+            path = Path(root) / name
+            try:
+                st = os.lstat(path)
+            except OSError as err:
+                raise _Unreadable(f"{path}: {err.strerror or err}") from None
+            if not stat.S_ISREG(st.st_mode):
+                warn(f"{path}: {special_kind(st.st_mode)}; left out of the zip (links are not followed)")
+                continue
+            listing.append((path, st))
+    return listing
+
+
+def _zip_key(folder: Path, listing, arcroot: str) -> bytes:
+    """The zip's comment: what it was made from (names, sizes, times, modes), to reuse it unchanged."""
+    digest = hashlib.sha256(arcroot.encode())
+    for path, st in listing:
+        rel = path.relative_to(folder).as_posix()
+        digest.update(f"\0{rel}\0{st.st_size}\0{st.st_mtime_ns}\0{st.st_mode}".encode())
+    return b"videoloop frames " + digest.hexdigest().encode()
+
+
+def _reusable_zip(earlier: Path | None, key: bytes, count: int) -> bool:
+    """Whether an earlier site's zip was made from the same files (its comment and member count)."""
+    if earlier is None:
+        return False
+    try:
+        if not stat.S_ISREG(os.lstat(earlier).st_mode):
+            return False
+        with zipfile.ZipFile(earlier) as zf:
+            return zf.comment == key and len(zf.infolist()) == count
+    except (OSError, zipfile.BadZipFile, ValueError):
+        return False
+
+
+def _zip_folder(folder: Path, dest: Path, arcroot: str, warn, earlier: Path | None = None) -> None:
+    """Zip a folder's regular files; links and special files are left out and named through ``warn``.
+
+    The zip built for an earlier site from the same files (``earlier``, its
+    comment the same key) is published again as it is, a hard link where
+    possible, instead of being written again.
+    """
+    listing = _zip_listing(folder, warn)
+    key = _zip_key(folder, listing, arcroot)
+    if _reusable_zip(earlier, key, len(listing)):
+        _link_or_copy(earlier, dest)
+        return
     with zipfile.ZipFile(dest, "w") as zf:
-        for root, dirs, names in os.walk(folder):  # never descends into a link to a folder
-            links = sorted(d for d in dirs if os.path.islink(os.path.join(root, d)))
-            dirs[:] = sorted(d for d in dirs if d not in links and not d.startswith("."))
-            for name in sorted(names) + links:
-                if name.startswith("."):
-                    continue
-                path = Path(root) / name
-                try:
-                    fd = open_regular(path, what=str(path))
-                except ValueError:
-                    kind = special_kind(os.lstat(path).st_mode)
-                    warn(f"{path}: {kind}; left out of the zip (links are not followed)")
-                    continue
-                except OSError as err:
-                    raise _Unreadable(f"{path}: {err.strerror or err}") from None
-                st = os.fstat(fd)
-                info = zipfile.ZipInfo(
-                    f"{arcroot}/{path.relative_to(folder).as_posix()}",
-                    date_time=_dt.datetime.fromtimestamp(max(st.st_mtime, 315532800)).timetuple()[:6],
+        zf.comment = key
+        for path, _ in listing:
+            try:
+                fd = open_regular(path, what=str(path))
+            except ValueError:  # it became a link or a special file since it was listed
+                warn(
+                    f"{path}: {special_kind(os.lstat(path).st_mode)}; left out of the zip (links are not followed)"
                 )
-                info.external_attr = (st.st_mode & 0xFFFF) << 16
-                info.compress_type = (
-                    zipfile.ZIP_STORED if path.suffix.lower() == ".png" else zipfile.ZIP_DEFLATED
-                )
-                with os.fdopen(fd, "rb") as fin, zf.open(info, "w", force_zip64=st.st_size > 1 << 31) as out:
-                    shutil.copyfileobj(fin, out, 1 << 20)
+                continue
+            except OSError as err:
+                raise _Unreadable(f"{path}: {err.strerror or err}") from None
+            st = os.fstat(fd)
+            info = zipfile.ZipInfo(
+                f"{arcroot}/{path.relative_to(folder).as_posix()}",
+                date_time=_dt.datetime.fromtimestamp(max(st.st_mtime, 315532800)).timetuple()[:6],
+            )
+            info.external_attr = (st.st_mode & 0xFFFF) << 16
+            info.compress_type = zipfile.ZIP_STORED if path.suffix.lower() == ".png" else zipfile.ZIP_DEFLATED
+            with os.fdopen(fd, "rb") as fin, zf.open(info, "w", force_zip64=st.st_size > 1 << 31) as out:
+                shutil.copyfileobj(fin, out, 1 << 20)
 
 
-def _copy_assets(entry: Entry, out: Path, warn) -> dict:
-    """Copy what the pages link to; returns role -> file name in ``out``."""
+def _copy_assets(entry: Entry, out: Path, warn, earlier: Path | None = None) -> dict:
+    """Copy what the pages link to; returns role -> file name in ``out``.
+
+    ``earlier``: the entry's folder in the site being replaced, whose frames
+    zip is reused when it was made from the same files.
+    """
     out.mkdir(parents=True, exist_ok=True)
     got = {}
     for role, rel in entry.files.items():
@@ -185,7 +243,9 @@ def _copy_assets(entry: Entry, out: Path, warn) -> dict:
     frames = entry.file("frames")
     if frames is not None and frames.is_dir() and not frames.is_symlink():
         name = f"{entry.id}-frames.zip"
-        _zip_folder(frames, out / name, f"{entry.id}-frames", warn)
+        _zip_folder(
+            frames, out / name, f"{entry.id}-frames", warn, None if earlier is None else earlier / name
+        )
         got["frames_zip"] = name
     _link_or_copy(entry.folder / "entry.json", out / "entry.json")
     got["entry"] = "entry.json"
@@ -477,6 +537,8 @@ def build_gallery(library: Library, dest, *, force: bool = False, progress=None)
     entries = sorted(scan.entries, key=lambda e: (e.data.get("created", ""), e.id), reverse=True)
     tpl = resources.files("videoloop.library") / "templates"
     warnings: list[str] = []
+    # a site being replaced lends its frames zips to entries whose frames have not changed
+    earlier = dest / "entries"
     with atomic_dir(dest, force=force) as tmp:
         (tmp / "assets").mkdir()
         for name in ("gallery.css", "gallery.js"):
@@ -488,7 +550,7 @@ def build_gallery(library: Library, dest, *, force: bool = False, progress=None)
             out = tmp / "entries" / entry.id
             said: list[str] = []
             try:
-                assets[entry.id] = _copy_assets(entry, out, said.append)
+                assets[entry.id] = _copy_assets(entry, out, said.append, earlier / entry.id)
             except _Unreadable as err:  # removed or changed while we read it; writing errors propagate
                 shutil.rmtree(out, ignore_errors=True)
                 problems.append(EntryProblem(entry.folder, f"cannot read its files ({err})"))
