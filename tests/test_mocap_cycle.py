@@ -7,9 +7,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from videoloop.loop import LoopCandidate
+from videoloop.mocap.body import find_body
 from videoloop.mocap.bvh import write_bvh
-from videoloop.mocap.find import find_mocap_loop, iter_mocap_rgba
+from videoloop.mocap.find import find_mocap_loop, iter_mocap_rgba, seam_shares
 from videoloop.mocap.gait import analyse_gait, walk_cycle
+from videoloop.mocap.pose import pose_features
 from videoloop.mocap.synth import curving, synthetic_walk
 from videoloop.mocap.walking import steady_walk
 
@@ -74,4 +77,20 @@ def test_cmu_131_01_the_steady_walk_and_its_honest_seam():
     assert steady_walk(r.motion, analyse_gait(r.motion)).stop == 699
     assert r.loop.start >= 497 and r.loop.stop + 1 <= 699
     assert not r.good and "over the threshold" in sel.verdict
+    assert "the jump is in the arms" in sel.verdict  # the report says where: arms 60 %, legs 29 %
     assert 2.4 < r.loop.seam_ratio < 3.0
+
+
+def test_seam_shares_name_the_part_that_jumps():
+    m = synthetic_walk(n_strides=4, stride_frames=36).motion
+    vals = m.values.copy()
+    for j in ("UpperArm_L", "UpperArm_R"):  # the arms held 25 degrees further out from frame 60 on
+        vals[60:, m.skeleton.column(m.skeleton.index(j), "Zrotation")] += 25.0
+    m = m.replace(values=vals)
+    body = find_body(m.skeleton)
+    shares = seam_shares(pose_features(m, body=body), body, LoopCandidate(40, 75, 36, 0.0, 0.0))
+    assert shares["arms"] > 0.9 and abs(sum(shares.values()) - 1) < 1e-9
+    exact = seam_shares(
+        pose_features(synthetic_walk(n_strides=4).motion), body, LoopCandidate(40, 75, 36, 0, 0)
+    )
+    assert exact["arms"] < 0.5

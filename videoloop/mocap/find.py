@@ -42,12 +42,19 @@ from .body import find_body
 from .bvh import read_bvh
 from .gait import analyse_gait, walk_cycle
 from .motion import Motion
-from .pose import pose_features
+from .pose import feature_joints, pose_features
 from .render import RenderConfig, render_layout, render_rgba
 from .skeletons import JointMap, SkeletonUnrecognised
-from .walking import steady_walk
+from .walking import analysis_step, steady_walk
 
-__all__ = ["MocapLoopResult", "find_mocap_loop", "iter_mocap_rgba", "mocap_ground_line", "MOCAP_RENDER"]
+__all__ = [
+    "MocapLoopResult",
+    "find_mocap_loop",
+    "iter_mocap_rgba",
+    "mocap_ground_line",
+    "seam_shares",
+    "MOCAP_RENDER",
+]
 
 #: How mocap loops are drawn for previews and exports: walking in place.
 MOCAP_RENDER = RenderConfig(width=360, height=480, camera="follow")
@@ -188,6 +195,15 @@ def find_mocap_loop(
         config, gait="any", min_length=sel.length_limits[0], max_length=sel.length_limits[1]
     )
     features = pose_features(motion, body=body)
+    if sel.best is not None and not sel.good and sel.verdict.startswith("best seam ratio"):
+        shares = seam_shares(features, body, sel.best, step=analysis_step(motion.fps), m=filter_m)
+        top = sorted(shares.items(), key=lambda kv: -kv[1])[:2]
+        sel = dataclasses.replace(
+            sel,
+            verdict=sel.verdict
+            + "; the jump is in the "
+            + " and the ".join(f"{k} ({v:.0%})" for k, v in top),
+        )
     dp, dp_lags = None, None
     if motion.n_frames <= SimilarityConfig().dense_limit:
         dp = filter_diagonals(distance_matrix(features), m=filter_m)
@@ -232,3 +248,43 @@ def mocap_ground_line(motion: Motion, *, joint_map: JointMap | None = None) -> i
 
 def _jsonable_roles(joint_map: JointMap) -> dict:
     return {role: list(v) if isinstance(v, tuple) else v for role, v in joint_map.roles.items()}
+
+
+def seam_shares(features: np.ndarray, body, loop: LoopCandidate, *, step: int = 1, m: int = 2) -> dict:
+    """Which body parts the seam's jump is in: each part's share of the squared feature distance.
+
+    The distance from the frames around the loop's last frame + 1 to those around its first
+    (offsets ``-m*step .. m*step - 1``, the diagonal filter's span), split by the joints of
+    :data:`~videoloop.mocap.body.BODY_PARTS` (positions and velocities) and ``hips`` (the hips'
+    height and travel).
+
+    Parameters
+    ----------
+    features : (T, d) ndarray
+        From :func:`~videoloop.mocap.pose.pose_features`.
+    body : BodyMap
+    loop : LoopCandidate
+    step, m : int
+        The analysis step and the filter's half-width in analysis frames.
+
+    Returns
+    -------
+    dict of str to float
+        Shares summing to 1 (all 0 when the seam is exact).
+    """
+    T, d = features.shape
+    joints = feature_joints(body)
+    half = 3 * len(joints) + 1  # positions and the hips' height; velocities follow, then the travel
+    groups: dict[str, list[int]] = {}
+    for i, j in enumerate(joints):
+        cols = [3 * i + a for a in range(3)]
+        groups.setdefault(body.part_of(j) or "torso", []).extend(cols + [half + c for c in cols])
+    groups["hips"] = [half - 1, 2 * half - 1, *range(2 * half, d)]
+    offs = [o for o in range(-m * step, max(1, m * step)) if 0 <= loop.start + o and loop.stop + 1 + o < T]
+    if not offs:
+        return {k: 0.0 for k in groups}
+    a = features[[loop.start + o for o in offs]].astype(np.float64)
+    b = features[[loop.stop + 1 + o for o in offs]].astype(np.float64)
+    sq = ((a - b) ** 2).sum(axis=0)
+    total = float(sq.sum())
+    return {k: (float(sq[c].sum()) / total if total > 0 else 0.0) for k, c in groups.items()}
