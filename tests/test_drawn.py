@@ -75,3 +75,24 @@ def test_live_footage_is_not_analysed_as_drawings(tmp_path):
     res = find_loop(write_sequence(tmp_path / "live", clip.frames), FindConfig(fps=25))
     assert res.cadence.drawn_on is None and res.period.drawings is None
     assert "distinct drawings" not in res.period.choice
+
+
+def test_a_compressed_movie_of_the_run_on_twos_still_loops_on_its_raw_repeat(tmp_path):
+    import shutil
+    import subprocess
+
+    if shutil.which("ffmpeg") is None:
+        pytest.skip("ffmpeg not installed")
+    clip = make_drawn("twos_56")
+    folder = write_sequence(tmp_path / "png", clip.frames)
+    movie = tmp_path / "run.mp4"
+    subprocess.run(
+        ["ffmpeg", "-loglevel", "error", "-framerate", "24", "-i", str(folder / "%04d.png")]
+        + ["-c:v", "libx264", "-crf", "23", "-pix_fmt", "yuv420p", str(movie)],
+        check=True,
+    )
+    res = find_loop(movie)
+    # h264 noise: held frames and the repeat are no longer bit-exact, only near
+    assert res.good and res.loop.length == 56, res.period.choice
+    assert res.period.drawings["cycle_drawings"] == 28 and res.period.drawings["exact"]
+    assert res.loop.start in set(clip.drawing_starts.tolist())

@@ -39,9 +39,11 @@ from .period import estimate_period, lag_profile
 __all__ = ["Drawings", "DrawnCycle", "split_drawings", "select_drawn_loop"]
 
 #: A lag repeats *exactly* when its median filtered distance is at most this
-#: fraction of an ordinary step (drawing to drawing, or frame to frame for
-#: the raw frames' seam ratio).
-EXACT = 0.1
+#: fraction of an ordinary step from drawing to drawing (and the raw frames
+#: around a seam when they differ by at most this many drawing steps). Not
+#: 0: a movie's compression leaves a near-zero residue (0.12 at h264 CRF 23
+#: on the run on twos, against 0.54 for its nearest non-repeat).
+EXACT = 0.25
 #: Fewer distinct drawings than this: no cycle can be told from drawings.
 _MIN_DRAWINGS = 8
 
