@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .clips import FPS, PERIOD_FRAMES, ClipSpec, ensure_clip
+from .clips import FPS, PERIOD_FRAMES, ClipSpec, cache_dir, ensure_clip
 from .machine import machine_facts
 
 __all__ = ["main", "all_clip_specs", "is_true_cycle"]
@@ -333,6 +333,8 @@ def case_end_to_end(*, quick: bool) -> list[dict]:
                 # the issue's pair alone, back to back: ffmpeg decode-only, then the whole command
                 ff.append(_ffmpeg_decode(path))
                 cli_t.append(_cli_find(path))
+                if WITH_FRAMES:
+                    cli_t[-1]["with_frames"] = _cli_find(path, "--frames")
                 continue
             wall, cpu, _ = _timed_cpu(lambda: _decode(path, None))
             dec_full.append(wall)
@@ -350,6 +352,8 @@ def case_end_to_end(*, quick: bool) -> list[dict]:
         loads.append(os.getloadavg()[0])
         if ONLY_CLI:
             rows.append(_cli_row(spec, cli_t, ff, loads))
+            if WITH_FRAMES:
+                rows[-1]["with_frames"] = _with_frames(cli_t, ff)
             continue
         med = sorted(range(repeats), key=lambda k: find_t[k])[repeats // 2]
         timings = dict(results[med].timings_s)
@@ -391,20 +395,26 @@ def case_end_to_end(*, quick: bool) -> list[dict]:
             f" -> x{row['ratio_to_decode']['median']:.2f}"
         )
         if WITH_FRAMES:
-            fr = [c["with_frames"] for c in cli_t]
-            row["with_frames"] = {
-                "cli_s": stats([c["wall_s"] for c in fr]),
-                "cli_cpu_s": stats([c["cpu_s"] for c in fr]),
-                "cli_ratio_to_ffmpeg": stats([c["wall_s"] / w for c, (w, _) in zip(fr, ff)]),
-                "cli_cpu_ratio_to_ffmpeg": stats([c["cpu_s"] / cf for c, (_, cf) in zip(fr, ff)]),
-                "export_ms_per_frame": stats([1000 * c["export_s"] / c["loop_frames"] for c in fr]),
-                "export_cpu_ms_per_frame_upper": stats(
-                    [1000 * (c["cpu_s"] - d["cpu_s"]) / c["loop_frames"] for c, d in zip(fr, cli_t)]
-                ),
-            }
+            row["with_frames"] = _with_frames(cli_t, ff)
         rows.append(row)
         del results
     return rows
+
+
+def _with_frames(cli_t: list, ff: list) -> dict:
+    """``find --frames`` beside the default command: its ratios and the export's cost a frame."""
+    fr = [c["with_frames"] for c in cli_t]
+    return {
+        "cli_s": stats([c["wall_s"] for c in fr]),
+        "cli_cpu_s": stats([c["cpu_s"] for c in fr]),
+        "cli_ratio_to_ffmpeg": stats([c["wall_s"] / w for c, (w, _) in zip(fr, ff)]),
+        "cli_cpu_ratio_to_ffmpeg": stats([c["cpu_s"] / cf for c, (_, cf) in zip(fr, ff)]),
+        "export_ms_per_frame": stats([1000 * c["export_s"] / c["loop_frames"] for c in fr]),
+        # the CPU that --frames adds to the default command, a frame
+        "frames_extra_cpu_ms_per_frame": stats(
+            [1000 * (c["cpu_s"] - d["cpu_s"]) / c["loop_frames"] for c, d in zip(fr, cli_t)]
+        ),
+    }
 
 
 def _cli_row(spec: ClipSpec, cli_t: list, ff: list, loads: list) -> dict:
@@ -477,15 +487,15 @@ def case_startup(*, quick: bool) -> dict:
     n = 5 if quick else 9
     cmds = {
         "python -c pass": "pass",
+        "numpy, cv2, av, PIL (the floor)": "import numpy, cv2, av, PIL.Image",
         "find's imports": STARTUP_IMPORTS,
-        # videoloop.track.steady_pivot imports scipy.stats (theilslopes) at run time
-        "find's imports + scipy.stats": STARTUP_IMPORTS + ", scipy.stats",
+        "videoloop find --help": "import sys; from videoloop.cli import main; sys.argv[1:] = ['find', '--help']; main()",
     }
     out = {}
     for _ in range(n):
         for label, code in cmds.items():
             c0, t0 = _children_cpu(), time.perf_counter()
-            subprocess.run([sys.executable, "-c", code], check=True)
+            subprocess.run([sys.executable, "-c", code], check=False, stdout=subprocess.DEVNULL)
             wall, cpu = time.perf_counter() - t0, _children_cpu() - c0
             out.setdefault(label, {"wall": [], "cpu": []})
             out[label]["wall"].append(wall)
@@ -855,7 +865,9 @@ def _code_state() -> dict:
 
     def git(*args: str) -> str:
         try:
-            return subprocess.run(["git", *args], cwd=root, capture_output=True, text=True).stdout.strip()
+            return subprocess.run(["git", *args], cwd=root, capture_output=True, text=True).stdout.rstrip(
+                "\n"
+            )
         except OSError:
             return ""
 
@@ -928,6 +940,10 @@ def main(argv=None) -> int:
         help="end to end: also time videoloop find CLIP --frames (the full-resolution frames/)",
     )
     a = ap.parse_args(argv)
+    # the children run as an installed package does, with its bytecode cached (a setting of
+    # PYTHONDONTWRITEBYTECODE would compile every videoloop module at each start: 0.3 s of CPU)
+    os.environ.pop("PYTHONDONTWRITEBYTECODE", None)
+    os.environ.setdefault("PYTHONPYCACHEPREFIX", str(cache_dir() / "pycache"))
     global REPEATS, CLIPS, ONLY_CLI, WITH_FRAMES
     REPEATS = a.repeats
     CLIPS = tuple(c.strip() for c in a.clips.split(",") if c.strip())
