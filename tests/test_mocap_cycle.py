@@ -59,7 +59,7 @@ def test_a_120_fps_cycle_is_refined_to_the_file_frames():
 def test_cmu_131_01_the_steady_walk_and_its_honest_seam():
     """What the take holds (looked at: renders, the hips' path and heading, the feet).
 
-    Stand (0-120), knee raise (130-228), a turn of about 100 degrees and back
+    Stand (0-120), knee raise (130-228), a turn of about 100 degrees and back with a drop to one knee
     (250-500) with two steps, three straight walking steps (497-699) in which the
     walker speeds up (1.2 -> 1.8 leg lengths a second) and lowers his raised
     arms, a kick (700-789, the foot 0.59 leg lengths up), a closing step and a
