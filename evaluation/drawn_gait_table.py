@@ -45,10 +45,11 @@ def drawn_rows(tmp: Path) -> list[dict]:
         res = find_loop(_write(tmp / name, clip.frames), FindConfig(fps=clip.fps))
         loop, facts = res.loop, res.period.drawings or {}
         starts = set(clip.drawing_starts.tolist())
+        cycles = round(clip.repeat_frames / clip.cycle_frames, 2)
         rows.append(
             {
                 "clip": f"drawn `{name}`",
-                "true": f"{clip.repeat_frames} ({clip.cycle_drawings} drawings)",
+                "true": f"{clip.repeat_frames} ({cycles:g} x {clip.cycle_drawings} drawings)",
                 "found": f"{loop.length} ({facts.get('loop_drawings', '-')} drawings)" if loop else "-",
                 "seam": f"{loop.seam_ratio:.3f}" if loop else "-",
                 "between drawings": "yes"

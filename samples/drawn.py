@@ -27,9 +27,9 @@ the lag at which the raw frames repeat exactly (computed from the frames).
 
 Examples
 --------
->>> clip = make_drawn("threes", n_frames=30)
->>> clip.frames.shape[0], clip.cycle_drawings, clip.repeat_frames, list(clip.drawing_starts[:4])
-(30, 8, 24, [0, 3, 6, 9])
+>>> clip = make_drawn("threes", n_frames=40)
+>>> clip.frames.shape[0], clip.cycle_drawings, clip.repeat_frames, clip.drawing_starts[:4].tolist()
+(40, 8, 24, [0, 3, 6, 9])
 """
 
 from __future__ import annotations
@@ -195,7 +195,7 @@ def make_drawn(name: str, *, n_frames: int | None = None) -> DrawnClip:
         cycle_drawings=per_cycle,
         stride_frames=stride24 * fps / 24.0,
         cycle_frames=per_cycle * float(np.mean(chart)) * fps / 24.0,
-        repeat_frames=_smallest_repeat(frames, n // 2),
+        repeat_frames=_smallest_repeat(frames, n - 8),
         drawn_on=chart[0] if len(set(chart)) == 1 else 0,
         what=what,
     )
