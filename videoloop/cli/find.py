@@ -63,11 +63,12 @@ def build_config(
     align,
     margin,
     compound=None,
+    temporal_gap=MatteConfig.temporal_gap,
 ):
     """Options -> :class:`~videoloop.pipeline.FindConfig` (lengths in seconds stay seconds)."""
     plate = load_plate(background) if background is not None else None
     matte_kw = {"background_name": str(background)} if background is not None else {}
-    matte_cfg = MatteConfig(method=matte, key=key, background=plate, **matte_kw)
+    matte_cfg = MatteConfig(method=matte, key=key, background=plate, temporal_gap=temporal_gap, **matte_kw)
     return FindConfig(
         matte=matte_cfg,
         track=TrackConfig(margin_frac=margin, align=align),
@@ -158,6 +159,14 @@ def _export_hook(text: str):
     "--background",
     type=InputPath(),
     help="Clean plate (image or clip without the subject) for --matte difference.",
+)
+@click.option(
+    "--temporal-gap",
+    type=click.IntRange(0, 3),
+    default=MatteConfig.temporal_gap,
+    show_default=True,
+    help="Fill a part that blinks out of the matte for up to this many frames from the frames "
+    "around it (0: off).",
 )
 @click.option(
     "--min-length", type=length_type, help="Shortest loop: frames (12) or seconds (0.4s). Default 0.25s."
@@ -266,6 +275,7 @@ def find(
     matte,
     key,
     background,
+    temporal_gap,
     min_length,
     max_length,
     cycles,
@@ -316,6 +326,7 @@ def find(
             align=align,
             margin=margin,
             compound=compound,
+            temporal_gap=temporal_gap,
         )
     except ValueError as err:  # a combination of options the configs refuse
         raise click.BadParameter(str(err)) from err
