@@ -11,6 +11,7 @@ import argparse
 import json
 import os
 import resource
+import shlex
 import statistics
 import subprocess
 import sys
@@ -450,7 +451,8 @@ def _cli_find(path: Path, *extra: str) -> dict:
     """
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "clip.loop"
-        cmd = [sys.executable, "-m", "videoloop", "find", str(path), "-o", str(out), "--force", "-q", *extra]
+        cmd = [sys.executable, "-m", "videoloop", "find", str(path), "-o", str(out), "--force", "-q"]
+        cmd += [*FIND_ARGS, *extra]
         data, code, rss, wall = _run_measured(cmd, cpu=True)
         if code not in (0, 3):
             raise RuntimeError(f"{' '.join(cmd)} exited {code}")
@@ -900,6 +902,8 @@ CLIPS: tuple = ()
 ONLY_CLI = False
 #: ``--with-frames``: end to end also times ``find --frames`` (the full-resolution frames/).
 WITH_FRAMES = False
+#: ``--find-args``: more options for every ``videoloop find`` the benchmark runs.
+FIND_ARGS: tuple = ()
 
 
 def main(argv=None) -> int:
@@ -939,12 +943,18 @@ def main(argv=None) -> int:
         action="store_true",
         help="end to end: also time videoloop find CLIP --frames (the full-resolution frames/)",
     )
+    ap.add_argument(
+        "--find-args",
+        default="",
+        help="more options for every videoloop find run, e.g. '--temporal-gap 0' (one string)",
+    )
     a = ap.parse_args(argv)
     # the children run as an installed package does, with its bytecode cached (a setting of
     # PYTHONDONTWRITEBYTECODE would compile every videoloop module at each start: 0.3 s of CPU)
     os.environ.pop("PYTHONDONTWRITEBYTECODE", None)
     os.environ.setdefault("PYTHONPYCACHEPREFIX", str(cache_dir() / "pycache"))
-    global REPEATS, CLIPS, ONLY_CLI, WITH_FRAMES
+    global REPEATS, CLIPS, ONLY_CLI, WITH_FRAMES, FIND_ARGS
+    FIND_ARGS = tuple(shlex.split(a.find_args))
     REPEATS = a.repeats
     CLIPS = tuple(c.strip() for c in a.clips.split(",") if c.strip())
     ONLY_CLI, WITH_FRAMES = a.only_cli, a.with_frames
