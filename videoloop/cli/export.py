@@ -8,7 +8,7 @@ from pathlib import Path
 import click
 
 from ..errors import EXIT_NO_LOOP
-from ..export.composite import Sprite, measured_travel, write_composite
+from ..export.composite import Sprite, check_composite_length, measured_travel, write_composite
 from ..export.pdf import PageConfig
 from ..export.plate import PlateConfig
 from ..export.run import ExportConfig, export_loop, select_frames
@@ -490,6 +490,7 @@ def composite(
 
     if sum(v is not None for v in (duration, n_frames, cycles)) != 1:
         raise click.UsageError("give the output's length: one of --duration, --frames, --cycles")
+    check_composite_length(duration_s=duration, n_frames=n_frames, cycles=cycles, fps=fps)
     specs = _parse_sprites(sprites)
     check_writable_target(output, force=force)
     progress = Progress(quiet=quiet or as_json)

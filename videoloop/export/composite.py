@@ -24,12 +24,62 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import BadOption
+from ..inputs import FPS_RANGE
 from ._image import resize_rgba
 from .background import resolve_background
+from .config import ExportConfig
 from .gif import write_gif
 from .movie import write_movie
 
-__all__ = ["Sprite", "measured_travel", "sprite_position", "render_composite", "write_composite"]
+__all__ = [
+    "Sprite",
+    "measured_travel",
+    "sprite_position",
+    "render_composite",
+    "write_composite",
+    "check_composite_length",
+    "MAX_COMPOSITE_FRAMES",
+    "MAX_COMPOSITE_CYCLES",
+]
+
+#: Caps on a composite's length, checked before any loop is read or frame drawn (``--duration 1e9``
+#: never ended): at most an hour (``ExportConfig.MAX_DURATION_S``, as a movie export), at most this many
+#: output frames (an hour at 25 fps is 90 000), at most this many ``--cycles``; ``--fps`` in ``FPS_RANGE``.
+MAX_COMPOSITE_FRAMES = 100_000
+MAX_COMPOSITE_CYCLES = 10_000
+
+
+def check_composite_length(
+    *,
+    duration_s: float | None = None,
+    n_frames: int | None = None,
+    cycles: int | None = None,
+    fps: float | None = None,
+) -> None:
+    """Refuse a composite longer than the caps above (any of the given lengths).
+
+    Raises
+    ------
+    BadOption
+        Naming the option and its range.
+
+    Examples
+    --------
+    >>> check_composite_length(duration_s=6, fps=25)
+    >>> check_composite_length(duration_s=1e9)
+    Traceback (most recent call last):
+    ...
+    videoloop.errors.BadOption: --duration must be in (0, 3600] seconds, got 1000000000.0
+    """
+    top = ExportConfig.MAX_DURATION_S
+    if duration_s is not None and not (math.isfinite(duration_s) and 0 < duration_s <= top):
+        raise BadOption(f"--duration must be in (0, {top:g}] seconds, got {float(duration_s)!r}")
+    if n_frames is not None and not 1 <= n_frames <= MAX_COMPOSITE_FRAMES:
+        raise BadOption(f"--frames must be in 1..{MAX_COMPOSITE_FRAMES}, got {n_frames!r}")
+    if cycles is not None and not 1 <= cycles <= MAX_COMPOSITE_CYCLES:
+        raise BadOption(f"--cycles must be in 1..{MAX_COMPOSITE_CYCLES}, got {cycles!r}")
+    if fps is not None and not (math.isfinite(fps) and FPS_RANGE[0] <= fps <= FPS_RANGE[1]):
+        raise BadOption(f"--fps must be in {FPS_RANGE[0]:g}..{FPS_RANGE[1]:g}, got {fps!r}")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -214,7 +264,13 @@ def write_composite(
         raise ValueError(f"duration_s: must be positive, got {duration_s!r}")
     if n_frames is not None and n_frames < 1:
         raise ValueError(f"n_frames: must be >= 1, got {n_frames!r}")
+    check_composite_length(duration_s=duration_s, fps=fps)
     n = n_frames if n_frames is not None else max(1, round(duration_s * fps))
+    if n > MAX_COMPOSITE_FRAMES:  # as asked, or --cycles / --duration at this rate
+        raise BadOption(
+            f"the composite would be {n} frames, over the {MAX_COMPOSITE_FRAMES} frame cap; "
+            "ask for a shorter --duration/--frames/--cycles or a lower --fps"
+        )
     dest = Path(dest)
 
     def rgba_frames():
