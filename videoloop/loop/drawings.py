@@ -292,7 +292,6 @@ def select_drawn_loop(
     exact = [lag for lag in range(lo_d, hi_d + 1) if np.isfinite(med[lag]) and med[lag] <= EXACT]
     if not exact and est is None:
         return None
-    cycle = exact[0] if exact else est.period_frames
     lag1 = dp_lags[:, 1] if dp_lags.shape[1] > 1 else np.full(n, np.nan, np.float32)
     f = np.asarray(features, np.float32)
     jumps = np.linalg.norm(f[keys[1:]] - f[keys[:-1]], axis=1)
@@ -300,9 +299,22 @@ def select_drawn_loop(
     raw = (f, scale, int(gaps.max()) + 1)
     k0 = config.cycles
     name = "cycle" if k0 == 1 else f"{k0} cycles"
-    main = _frame_candidates(dp_lags, lag1, keys, k0 * cycle, lo, hi, name, raw)
+    # the exact repeat first; when its frames do not fit the length limits, the lag profile's period
+    options = [(exact[0], True)] if exact else []
+    if est is not None and (not exact or est.period_frames != exact[0]):
+        options.append((est.period_frames, False))
+    main, cycle, too_long = [], 0, ""
+    for cycle, is_exact in options:
+        main = _frame_candidates(dp_lags, lag1, keys, k0 * cycle, lo, hi, name, raw)
+        if main:
+            break
+        if is_exact:
+            too_long = (
+                f"; the drawings repeat exactly every {cycle}, but no loop of them fits {lo}-{hi} frames"
+            )
     if not main:
         return None
+    exact = [cycle] if exact and cycle == exact[0] else []
     (best, best_raw), note = main[0], ""
     # the fewest whole cycles whose raw frames repeat exactly (the holds' timing too)
     k = k0
@@ -359,6 +371,7 @@ def select_drawn_loop(
     )
     if note:
         choice += "; " + note
+    choice += too_long
     prof = lag_profile(dp_lags)
     shown = np.full_like(prof, np.nan)
     shown[2 : hi + 1] = prof[2 : hi + 1]
