@@ -123,17 +123,18 @@ def blink_stats(alphas: np.ndarray, truth: np.ndarray) -> dict:
 
 
 def temporal_rows(names=None) -> list[dict]:
-    """Each synthetic class matted frame by frame (the matte ``find`` fits), without and with
+    """Each synthetic class matted frame by frame (the matte ``find`` fitted), without and with
     temporal consistency (:class:`videoloop.matte.temporal.BlinkFilter`, the default gap)."""
-    from videoloop.matte import MatteConfig, fit_matte
+    from videoloop.matte import MatteConfig
     from videoloop.matte.temporal import BlinkFilter
 
     rows = []
     for name in names or FOOTAGE_CLASSES:
         clip = make_footage(name)
         cfg = MatteConfig()
-        pilots = clip.frames[np.linspace(0, len(clip.frames) - 1, 24).round().astype(int)]
-        model = fit_matte(pilots, cfg)
+        with tempfile.TemporaryDirectory() as tmp:
+            folder = _write_png_sequence(Path(tmp) / name, clip.frames)
+            model = find_loop(folder, FindConfig(fps=clip.fps)).matte  # the matte find fitted
         raw = model.alpha_batch(clip.frames)
         t0 = time.perf_counter()
         bf = BlinkFilter(cfg.temporal_gap, cfg.temporal_colour)

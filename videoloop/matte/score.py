@@ -19,8 +19,11 @@ __all__ = ["MatteScore", "score_alphas", "MIN_PLAUSIBLE"]
 
 #: A candidate scoring below this is not a plausible matte.
 MIN_PLAUSIBLE = 0.08
-#: A subject smaller than this fraction of the frame is missing in that frame.
-_MIN_AREA_FRAC = 0.002
+#: A subject smaller than this fraction of the frame is missing in that frame (the track's
+#: "small" floor, ``TrackConfig.min_area_frac``: a 25-px walker in a 320x240 frame covers about
+#: 0.0025). It was 0.002, which made a walker a tenth of the frame's height "missing" in every
+#: pilot: its best candidate scored 0.0 (``python -m evaluation.tuned_constants``).
+_MIN_AREA_FRAC = 0.0005
 #: A box covering more than this fraction of the frame spans it.
 _SPAN_AREA_FRAC = 0.7
 _SHAPE_SIDE = 24

@@ -154,17 +154,22 @@ def _pulled(image: np.ndarray, flow: np.ndarray, frac: float) -> np.ndarray:
     return cv2.remap(image, mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT)
 
 
-def _region(alphas: np.ndarray, pad: int):
+def _region(alphas, pad: int):
     """The rows and columns where any of the alphas has subject, grown by `pad` (None: nowhere)."""
-    solid = (alphas > 0.05).any(axis=0)
-    rows, cols = np.flatnonzero(solid.any(axis=1)), np.flatnonzero(solid.any(axis=0))
-    if rows.size == 0:
+    rects = [cv2.boundingRect(np.uint8(a > 0.05)) for a in alphas]
+    rects = [r for r in rects if r[2] > 0 and r[3] > 0]
+    if not rects:
         return None
-    h, w = solid.shape
-    return (
-        slice(max(0, rows[0] - pad), min(h, rows[-1] + 1 + pad)),
-        slice(max(0, cols[0] - pad), min(w, cols[-1] + 1 + pad)),
-    )
+    h, w = alphas[0].shape
+    top, left = min(r[1] for r in rects), min(r[0] for r in rects)
+    bottom, right = max(r[1] + r[3] for r in rects), max(r[0] + r[2] for r in rects)
+    return slice(max(0, top - pad), min(h, bottom + pad)), slice(max(0, left - pad), min(w, right + pad))
+
+
+def _colour_gap(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The largest channel difference of two (h, w, 3) uint8 images, (h, w) uint8."""
+    d = cv2.absdiff(a, b)
+    return np.maximum(np.maximum(d[..., 0], d[..., 1]), d[..., 2])
 
 
 def _seen(a, moved_f, colour, centre, usable, *, gap, flow, colour_tol):
@@ -196,10 +201,7 @@ def _seen(a, moved_f, colour, centre, usable, *, gap, flow, colour_tol):
                 seen = np.where(trust, seen, 0.0)
             for k in between:
                 seen = np.where(a[k] > 0.5, 0.0, seen)
-            d = np.minimum(
-                np.abs(colour - ci.astype(np.int16)).max(axis=2),
-                np.abs(colour - cj.astype(np.int16)).max(axis=2),
-            )
+            d = np.minimum(_colour_gap(colour, ci), _colour_gap(colour, cj))
             better = seen > support
             support = np.where(better, seen, support)
             close = np.where(better, d <= colour_tol, close)
@@ -220,9 +222,9 @@ def fill_blinks(
 
     Parameters
     ----------
-    frames : (N, H, W, 3) ndarray of uint8
+    frames : (N, H, W, 3) ndarray of uint8, or a sequence of N (H, W, 3) arrays
         Consecutive frames (or crops), the centre among them.
-    alphas : (N, H, W) ndarray of float32
+    alphas : (N, H, W) ndarray of float32, or a sequence of N (H, W) arrays
         Their alphas.
     centre : int
         Which of the N is filled.
@@ -262,8 +264,7 @@ def fill_blinks(
     >>> float(fill_blinks(f, a, 1)[10:50, 32:40].max())
     0.0
     """
-    frames = np.asarray(frames)
-    alphas = np.asarray(alphas, np.float32)
+    alphas = [np.asarray(a, np.float32) for a in alphas]
     n = len(alphas)
     out = alphas[centre]
     if centre == 0 or centre == n - 1:
@@ -282,23 +283,23 @@ def fill_blinks(
     if finite.sum() > 1 and np.abs(offsets[finite]).max() > 0.5:
         ways.insert(0, offsets)
     usable = [True] * n if len(ways) == 1 else usable
-    lined = [
-        np.stack(
-            [alphas[k] if k == centre or not usable[k] else _moved(alphas[k], *-off[k]) for k in range(n)]
-        )
-        for off in ways
-    ]
+    # everything happens in the box around the subject in all the frames, grown by the motion
     rim = max(1, int(round(RIM_FRAC * min(out.shape))))
-    region = _region(np.concatenate(lined), pad=4 * rim + 2)
+    motion = int(np.ceil(np.abs(offsets[finite]).max())) if finite.any() else 0
+    region = _region(alphas, pad=4 * rim + 2 + motion)
     if region is None:
         return out
-    cur = out[region]
-    colour = frames[centre][region].astype(np.int16)
+    sub_a = [np.ascontiguousarray(a[region]) for a in alphas]
+    sub_f = [np.ascontiguousarray(f[region]) for f in frames]
+    cur = sub_a[centre]
+    colour = np.ascontiguousarray(sub_f[centre])
     support = np.zeros_like(cur)
     close = np.zeros(cur.shape, bool)
-    for off, moved_a in zip(ways, lined):
-        a = moved_a[(slice(None), *region)]
-        moved_f = {k: _moved(frames[k], *-off[k])[region] for k in range(n) if k != centre and usable[k]}
+    for off in ways:
+        a = np.stack(
+            [sub_a[k] if k == centre or not usable[k] else _moved(sub_a[k], *-off[k]) for k in range(n)]
+        )
+        moved_f = {k: _moved(sub_f[k], *-off[k]) for k in range(n) if k != centre and usable[k]}
         seen, near = _seen(a, moved_f, colour, centre, usable, gap=gap, flow=flow, colour_tol=colour_tol)
         better = seen > support
         support = np.where(better, seen, support)
@@ -397,8 +398,8 @@ class BlinkFilter:
         offsets = np.full((hi - lo, 2), np.nan)
         if shift is not None:
             offsets = (np.arange(lo, hi) - k)[:, None] * (np.asarray(shift) / (hi - 1 - lo))
-        frames = np.stack([items[j][1] for j in range(lo, hi)])
-        alphas = np.stack([items[j][2] for j in range(lo, hi)])
+        frames = [items[j][1] for j in range(lo, hi)]
+        alphas = [items[j][2] for j in range(lo, hi)]
         filled = fill_blinks(
             frames,
             alphas,
