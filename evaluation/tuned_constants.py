@@ -24,6 +24,7 @@ import numpy as np
 from PIL import Image
 
 import videoloop.pipeline as pipeline
+from samples.footage import _photographs
 from samples.synthetic import WalkerSpec, render_walker
 from videoloop import FindConfig, find_loop
 from videoloop.matte import MatteConfig, fit_matte
@@ -85,23 +86,6 @@ def gif_cases(tmp: Path):
     return rows
 
 
-def _photographs(n: int, seed: int, figure: float = 0.6):
-    """A walker as a sequence of separate prints: each its own exposure, framing shift and border."""
-    c = render_walker(
-        WalkerSpec(n_frames=n, period_frames=12, background="textured", figure_height_frac=figure, seed=seed)
-    )
-    rng = np.random.default_rng(seed)
-    out = np.empty_like(c.frames)
-    for k, f in enumerate(c.frames):
-        g = rng.uniform(0.75, 1.25) * rng.uniform(0.92, 1.08, 3)
-        dy, dx = rng.integers(-6, 7, 2)
-        x = np.roll(f.astype(np.float32) * g, (dy, dx), axis=(0, 1))
-        b = int(rng.integers(3, 10))
-        x[:b], x[-b:], x[:, :b], x[:, -b:] = 20, 20, 20, 20
-        out[k] = np.clip(x, 0, 255).astype(np.uint8)
-    return out
-
-
 def plausible_cases():
     rows = []
     for fig, noise, flicker in (
@@ -125,7 +109,7 @@ def plausible_cases():
         )
         rows.append((f"walker {fig:.2f} of the height, noise {noise}, flicker {flicker}", "matte", c.frames))
     for seed in (1, 2, 3):
-        rows.append((f"photographs (seed {seed})", "none", _photographs(36, seed)))
+        rows.append((f"photographs (seed {seed})", "none", _photographs(36, seed)[0]))
     out = []
     for name, want, frames in rows:
         pilots = frames[np.linspace(0, len(frames) - 1, 24).round().astype(int)]

@@ -21,6 +21,9 @@ articulated walker of :mod:`samples.synthetic` or a drawn jumping jack:
 - ``cut_rise``: ``feet_cut`` whose walker rises into view through the cut
   bottom edge over the first ``_RISE_FRAMES`` frames (entering through a
   cut side: those frames are not usable);
+- ``photographs``: a walker as a sequence of separate prints (a Muybridge
+  series played as a movie): each frame its own exposure, white balance,
+  framing shift and dark border, so no matte fits and the whole frame cycles;
 - ``blink``: dark clothes crossing a dark blue-grey wall, where in some frames
   (listed in :attr:`FootageClip.blinks`) the leading limb is pulled most of
   the way to the wall's colour (a compression burst, a flash of glare): the
@@ -187,6 +190,22 @@ def _jumping_jack(n_frames: int, period: float, size=(150, 260), seed: int = 0):
     return frames, alpha
 
 
+def _photographs(n_frames: int, seed: int = 1):
+    """A walker as separate prints: per frame a gain of 0.75-1.25, a white balance of +-8%,
+    a framing shift of up to 6 px and a dark border 3-9 px wide."""
+    c = _walker(n_frames, period_frames=12, background="textured", seed=seed)
+    rng = np.random.default_rng(seed)
+    out = np.empty_like(c.frames)
+    for k, f in enumerate(c.frames):
+        gain = rng.uniform(0.75, 1.25) * rng.uniform(0.92, 1.08, 3)
+        dy, dx = rng.integers(-6, 7, 2)
+        x = np.roll(f.astype(np.float32) * gain.astype(np.float32), (dy, dx), axis=(0, 1))
+        b = int(rng.integers(3, 10))
+        x[:b], x[-b:], x[:, :b], x[:, -b:] = 20, 20, 20, 20
+        out[k] = np.clip(x, 0, 255).astype(np.uint8)
+    return out, c.alpha
+
+
 #: ``cut_rise``: the walker rises this many px into view over this many frames.
 _RISE_PX = 80
 _RISE_FRAMES = 30
@@ -320,6 +339,9 @@ def make_footage(name: str, *, n_frames: int | None = None) -> FootageClip:
             cut_sides=("bottom",),
             **common,
         )
+    if name == "photographs":
+        f, a = _photographs(n)
+        return FootageClip(frames=f, alpha=a, period_frames=12.0, **common)
     if name == "blink":
         f, a, blinks = _blink(n)
         return FootageClip(frames=f, alpha=a, period_frames=24.0, blinks=blinks, **common)
@@ -339,5 +361,6 @@ FOOTAGE_CLASSES = {
     "drawn_twos": ("a character drawn on twos at 24 fps, converted to 30 fps with blends", 100),
     "jumping_jack": ("jumping jacks on a black stage, hands out of the frame's sides", 80),
     "cut_rise": ("feet_cut, rising into view through the bottom edge over the first 30 frames", 110),
+    "photographs": ("a walker as separate prints: own exposure, framing and border each frame", 48),
     "blink": ("dark clothes crossing a dark wall, the leading limb blinking out every ~5th frame", 96),
 }
