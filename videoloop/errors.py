@@ -39,6 +39,9 @@ __all__ = [
     "OutputRefused",
     "BadOption",
     "Interrupted",
+    "one_line",
+    "MAX_PATH_SHOWN",
+    "MAX_MESSAGE_SHOWN",
 ]
 
 EXIT_OK = 0
@@ -51,6 +54,36 @@ EXIT_NO_SUBJECT = 5
 EXIT_OUTPUT = 6
 EXIT_INTERRUPTED = 130
 EXIT_TERMINATED = 143
+
+#: A word (a path, a name) longer than this many characters is shown with its middle elided.
+MAX_PATH_SHOWN = 200
+#: A message longer than this is shown with its middle elided (a 1000-joint skeleton listed in full
+#: once made a multi-KB line).
+MAX_MESSAGE_SHOWN = 600
+
+
+def _elide(text: str, limit: int) -> str:
+    if len(text) <= limit:
+        return text
+    head = (limit - 3) * 2 // 3
+    return text[:head] + "..." + text[len(text) - (limit - 3 - head) :]
+
+
+def one_line(message: str) -> str:
+    """A message as one readable line: control characters and line breaks become spaces, a word
+    (a path) over :data:`MAX_PATH_SHOWN` characters and a message over :data:`MAX_MESSAGE_SHOWN`
+    keep their start and end with ``...`` between.
+
+    Examples
+    --------
+    >>> one_line("bad\\nvalue")
+    'bad value'
+    >>> len(one_line("/" + "a" * 4000 + "/clip.mp4: no such file or folder")) < 250
+    True
+    """
+    text = "".join(" " if (ord(c) < 32 or 127 <= ord(c) < 160) else c for c in str(message))
+    words = [_elide(w, MAX_PATH_SHOWN) for w in text.split(" ")]
+    return _elide(" ".join(words).strip(), MAX_MESSAGE_SHOWN)
 
 
 class VideoloopError(Exception):

@@ -24,6 +24,7 @@ from ..errors import (
     Interrupted,
     NoLoopFound,
     VideoloopError,
+    one_line,
 )
 
 __all__ = ["cli", "main"]
@@ -112,21 +113,22 @@ def main(argv: list[str] | None = None) -> None:
     except click.exceptions.Exit as err:
         code = err.exit_code
     except Interrupted as err:
-        click.echo(f"videoloop: {err}", err=True)
+        click.echo(f"videoloop: {one_line(err)}", err=True)
         code = err.exit_code
     except NoLoopFound as err:  # a verdict, not a failure: the report was written
-        click.echo(f"videoloop: {err}", err=True)
+        click.echo(f"videoloop: {one_line(err)}", err=True)
         code = err.exit_code
-    except VideoloopError as err:
-        click.echo(f"videoloop: error: {err}", err=True)
+    except VideoloopError as err:  # one line, long paths shortened (errors.one_line), here only
+        click.echo(f"videoloop: error: {one_line(err)}", err=True)
         code = err.exit_code
     except OSError as err:
         if err.errno != errno.ENAMETOOLONG:
             code = _internal_error(err)
         else:  # a name longer than the file system allows: the user's, not a bug
             name = str(err.filename or "")
-            name = name if len(name) <= 80 else name[:40] + "..." + name[-20:]
-            click.echo(f"videoloop: error: {name}: file name too long for the file system", err=True)
+            click.echo(
+                f"videoloop: error: {one_line(name)}: file name too long for the file system", err=True
+            )
             code = EXIT_USAGE
     except (KeyboardInterrupt, _CtrlC):
         click.echo("videoloop: interrupted; temporary files removed, earlier outputs untouched", err=True)
@@ -169,7 +171,7 @@ def _internal_error(err: BaseException) -> int:
         traceback.print_exc()
     where = "" if _DEBUG["on"] else "; run with --debug for the traceback"
     click.echo(
-        f"videoloop: internal error (a bug, please report it): {type(err).__name__}: {err}{where}",
+        f"videoloop: internal error (a bug, please report it): {type(err).__name__}: {one_line(err)}{where}",
         err=True,
     )
     return EXIT_BUG
