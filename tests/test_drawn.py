@@ -96,3 +96,17 @@ def test_a_compressed_movie_of_the_run_on_twos_still_loops_on_its_raw_repeat(tmp
     assert res.good and res.loop.length == 56, res.period.choice
     assert res.period.drawings["cycle_drawings"] == 28 and res.period.drawings["exact"]
     assert res.loop.start in set(clip.drawing_starts.tolist())
+
+
+def test_a_gif_that_keeps_each_drawing_once_loops_on_its_exact_repeat(tmp_path):
+    from PIL import Image
+
+    clip = make_drawn("twos_56")
+    ims = [Image.fromarray(f) for f in clip.frames]
+    # Pillow merges the held frames into one frame with twice the delay: 75 frames, one a drawing
+    ims[0].save(tmp_path / "run.gif", save_all=True, append_images=ims[1:], duration=42, loop=0)
+    res = find_loop(tmp_path / "run.gif")
+    assert res.decoded_frames == 75 and res.cadence.drawn_on is None
+    # the drawings repeat exactly after 28; a near repeat at 11 (two strides of 5.6) is not the loop
+    assert res.good and res.loop.length == 28, res.period.choice
+    assert res.period.choice.startswith("a GIF whose frames repeat exactly")

@@ -36,6 +36,7 @@ from ._version import __version__
 from .errors import BadOption, InputUnreadable, NoSubjectFound
 from .loop import (
     CompoundLoop,
+    Drawings,
     LoopCandidate,
     LoopConfig,
     PeriodEstimate,
@@ -426,6 +427,36 @@ def find_loop(source, config: FindConfig = FindConfig(), *, progress: Progress |
             crossing=_crosses(track_a),
             m=config.similarity.filter_m,
         )
+    elif info.kind == "gif" and decoded >= 2 * _GIF_MIN_DRAWINGS:
+        # a GIF keeps each held drawing once (the hold is its delay): frames that repeat exactly
+        # are an animator's cycle, taken over a near repeat found earlier in the lag profile
+        each = Drawings(np.arange(decoded), np.zeros(decoded, bool), np.zeros(decoded, bool))
+        drawn = select_drawn_loop(
+            dp_lags,
+            features,
+            each,
+            fps=info.fps,
+            config=config.loop,
+            usable=track.usable,
+            legs=legs,
+            crossing=_crosses(track_a),
+            m=config.similarity.filter_m,
+        )
+        if drawn is not None and not (drawn[1].exact and drawn[0].good):
+            drawn = None
+        elif drawn is not None:
+            drawn = (
+                dataclasses.replace(
+                    drawn[0],
+                    period=dataclasses.replace(
+                        drawn[0].period,
+                        choice=drawn[0].period.choice.replace(
+                            "drawn animation analysed over its", "a GIF whose frames repeat exactly, over its"
+                        ),
+                    ),
+                ),
+                drawn[1],
+            )
     # rows are consecutive source frames from the first analysed one
     sel = _offset_selection(
         drawn[0]
@@ -584,6 +615,9 @@ def _filtered_distances(features, usable, *, max_lag: int, config: FindConfig):
         return dp, dense_to_lags(dp, max_lag=max_lag)
     return None, filter_lags(banded_distances(features, max_lag=max_lag, valid=usable), m=sim.filter_m)
 
+
+#: A GIF is searched for frames that repeat exactly when it has at least twice this many frames.
+_GIF_MIN_DRAWINGS = 8
 
 #: A GIF's whole clip is its loop when its seam ratio is at most this many
 #: times the best loop's inside it.
