@@ -70,6 +70,8 @@ class ExportConfig:
     MAX_REPEAT: ClassVar[int] = 1000
     MAX_DURATION_S: ClassVar[float] = 3600.0
     MAX_LOOP_FRAMES: ClassVar[int] = 20_000
+    #: ``every`` at most 100 (a GIF frame shown K times as long overflowed the format's 655 s delay).
+    MAX_EVERY: ClassVar[int] = 100
 
     def __post_init__(self):
 
@@ -84,6 +86,8 @@ class ExportConfig:
             raise ValueError(f"outputs: unknown {bad!r}; choose from {list(OUTPUTS)}")
         if self.every < 1:
             raise ValueError(f"every: must be >= 1, got {self.every!r}")
+        if self.every > self.MAX_EVERY:
+            raise BadOption(f"--every must be in 1..{self.MAX_EVERY}, got {self.every!r}")
         if not (
             self.start_at in ("first", "contact") or (isinstance(self.start_at, int) and self.start_at >= 0)
         ):
