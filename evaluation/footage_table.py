@@ -135,6 +135,8 @@ def temporal_rows(names=None) -> list[dict]:
         with tempfile.TemporaryDirectory() as tmp:
             folder = _write_png_sequence(Path(tmp) / name, clip.frames)
             model = find_loop(folder, FindConfig(fps=clip.fps)).matte  # the matte find fitted
+        if model.method == "none":  # the whole frame is the subject: no silhouette to compare
+            continue
         raw = model.alpha_batch(clip.frames)
         t0 = time.perf_counter()
         bf = BlinkFilter(cfg.temporal_gap, cfg.temporal_colour)

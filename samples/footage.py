@@ -191,9 +191,10 @@ def _jumping_jack(n_frames: int, period: float, size=(150, 260), seed: int = 0):
 
 
 def _photographs(n_frames: int, seed: int = 1):
-    """A walker as separate prints: per frame a gain of 0.75-1.25, a white balance of +-8%,
-    a framing shift of up to 6 px and a dark border 3-9 px wide."""
-    c = _walker(n_frames, period_frames=12, background="textured", seed=seed)
+    """A walker in place as separate prints (shot tracking it, as Muybridge's were): per frame a
+    gain of 0.75-1.25, a white balance of +-8%, a framing shift of up to 6 px and a dark border
+    3-9 px wide."""
+    c = _walker(n_frames, period_frames=12, mode="in_place", background="textured", seed=seed)
     rng = np.random.default_rng(seed)
     out = np.empty_like(c.frames)
     for k, f in enumerate(c.frames):
