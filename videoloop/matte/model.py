@@ -625,10 +625,14 @@ def _auto_without_screen(samples, config, why_not: str) -> MatteModel:
         return diff[1]
     if best_score.score < MIN_PLAUSIBLE:
         scores = ", ".join(f"{n} {sc.score:.2f}" for n, _, sc in tried)
-        picked = (
-            f"auto: no matte is plausible (scores {scores}, all below {MIN_PLAUSIBLE}): "
-            "the whole frame is the subject"
-        )
+        if max(sc.score for _, _, sc in tried) < MIN_PLAUSIBLE:
+            why = f"all below {MIN_PLAUSIBLE}"
+        else:  # another scored higher, but not by AUTO_PREFER_DIFFERENCE: the difference matte is kept
+            why = (
+                f"none more than {AUTO_PREFER_DIFFERENCE} above difference, "
+                f"whose {diff[2].score:.2f} is below {MIN_PLAUSIBLE}"
+            )
+        picked = f"auto: no matte is plausible (scores {scores}; {why}): the whole frame is the subject"
         candidates.append({"method": "none", "score": None, "why": "fallback"})
         return MatteModel(
             method="none", config=config, picked=picked, fit_shape=samples.shape[1:3], candidates=candidates
