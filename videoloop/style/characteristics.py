@@ -21,6 +21,7 @@ the heading frame. The paper writes the map as ``v' = v . f(v)``; here
 
 from __future__ import annotations
 
+import math
 import warnings
 from dataclasses import dataclass, field
 
@@ -31,6 +32,7 @@ from ..mocap.body import BODY_PARTS, BodyMap, body_roles, find_body, measure
 from ..mocap.feet import plant_feet
 from ..mocap.gait import Gait, Step, analyse_gait
 from ..mocap.motion import Motion, forward_kinematics, local_translations, resample_at
+from .proportional.learn import Timing
 from .space import TRANSLATION_AXES, _yaw, compose, decompose, relative_channels
 from .transfer import TransferFunction
 
@@ -576,6 +578,14 @@ def embed(
         raise ValueError(f"need 0 <= start < end <= {T}, got start={start!r}, end={end!r}")
     if not (np.isfinite(strength) and strength >= 0):
         raise ValueError(f"strength must be >= 0, got {strength!r}")
+    if retime:  # the preset's cap holds for the mix too (weights or --strength 1e9 took 7 GiB or overflowed)
+        lo, hi = Timing.RATIO_RANGE
+        log_ratio = sum(w * strength * math.log(p.timing_ratio) for p, w in _weighted(style))
+        if not math.log(lo) <= log_ratio <= math.log(hi):
+            raise ValueError(
+                f"the mix's timing ratio is outside {lo:g}..{hi:g} (weights times --strength); "
+                "lower them or embed with --no-retime"
+            )
     if hand_over_s < 0:
         raise ValueError(f"hand_over_s must be >= 0, got {hand_over_s!r}")
     weighted = _weighted(style)
