@@ -18,7 +18,7 @@ import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.ndimage import binary_closing, binary_opening
+from scipy.ndimage import binary_closing, binary_opening, gaussian_filter1d, percentile_filter
 
 from ..loop import LoopConfig, best_loop_from_features
 from .body import BodyMap, find_body, measure
@@ -34,6 +34,7 @@ __all__ = [
     "Gait",
     "KEY_POSES",
     "foot_contacts",
+    "swing_contacts",
     "find_steps",
     "analyse_gait",
     "walk_cycle",
@@ -62,12 +63,42 @@ class GaitConfig:
         foot is planted from which its ankle stays within ``height_tol`` of
         its lowest height and slower than this many leg lengths per second:
         the heel is down and the foot slowing, before it is flat and still.
+    swing_fraction : float
+        :func:`swing_contacts`: a foot swings while its ankle moves faster
+        (horizontally) than this fraction of its own fast speed (the 90th
+        percentile over the clip) and than the other foot...
+    swing_peak : float
+        ... and reaches this fraction of that fast speed within the run ...
+    min_swing_s : float
+        ... for at least this long (seconds).
+    swing_height_tol : float
+        :func:`swing_contacts`: a foot not swinging is down while its lowest
+        point (ankle or toe) is within this fraction of the leg length of its
+        running floor (the 5th percentile over :attr:`floor_window_s`): a
+        tiptoe stance lifts the heel, a sliding one moves the foot slowly.
+    floor_window_s : float
+        Seconds.
+    detector : str
+        ``'still'`` (:func:`foot_contacts`), ``'swing'``
+        (:func:`swing_contacts`), or ``'auto'``: still, unless it finds no
+        steady walk and the swing detector does (a sliding, tiptoe walk such
+        as CMU 131_02).
     """
 
     height_tol: float = 0.04
     speed_tol: float = 0.35
     min_run_s: float = 0.07
     strike_speed_tol: float = 1.5
+    swing_fraction: float = 0.3
+    swing_peak: float = 0.6
+    min_swing_s: float = 0.1
+    swing_height_tol: float = 0.1
+    floor_window_s: float = 2.0
+    detector: str = "auto"
+
+    def __post_init__(self):
+        if self.detector not in ("auto", "still", "swing"):
+            raise ValueError(f"detector must be 'auto', 'still' or 'swing', got {self.detector!r}")
 
 
 @dataclass(frozen=True, eq=False)
@@ -124,12 +155,15 @@ class Gait:
         The expected cycle length: the median time from one foot's strike to
         its next over two steps in a row (twice ``step_frames`` when no two
         steps follow each other).
+    detector : str
+        Which contact detector made ``contacts``: ``'still'`` or ``'swing'``.
     """
 
     contacts: FootContacts
     steps: tuple
     step_frames: float
     stride_frames: float
+    detector: str = "still"
 
 
 def _clean(mask: np.ndarray, n: int) -> np.ndarray:
@@ -193,6 +227,81 @@ def foot_contacts(
             )
             down |= (h - low < config.height_tol * leg) & (speed < config.speed_tol * leg)
         out[side] = _clean(down, n)
+    return FootContacts(left=out["left"], right=out["right"])
+
+
+def _runs(mask: np.ndarray):
+    d = np.diff(np.r_[0, mask.astype(np.int8), 0])
+    return zip(np.flatnonzero(d == 1), np.flatnonzero(d == -1))
+
+
+def swing_contacts(
+    motion: Motion,
+    *,
+    config: GaitConfig = GaitConfig(),
+    body: BodyMap | None = None,
+    positions: np.ndarray | None = None,
+) -> FootContacts:
+    """Contacts as the time between swings: for a sliding or tiptoe walk.
+
+    :func:`foot_contacts` wants a planted foot flat and still. In a sliding
+    walk (CMU 131_02, "Michael Jackson styled") the planted foot glides at up
+    to 0.6 leg lengths a second and the heel is up: it finds no steady walk.
+    Here a foot *swings* while its ankle's horizontal speed is over
+    :attr:`GaitConfig.swing_fraction` of its own fast speed (the 90th
+    percentile over the clip) and over the other foot's, for at least
+    :attr:`GaitConfig.min_swing_s`, reaching :attr:`GaitConfig.swing_peak`
+    of the fast speed; it is down when not swinging and its lowest point
+    (ankle or toe) is within :attr:`GaitConfig.swing_height_tol` leg lengths
+    of its running floor (a knee raise or a kick is not down).
+
+    Parameters
+    ----------
+    motion : Motion
+    config : GaitConfig
+    body : BodyMap, optional
+    positions : (T, J, 3) ndarray, optional
+
+    Returns
+    -------
+    FootContacts
+
+    Examples
+    --------
+    >>> from videoloop.mocap.synth import sliding_walk
+    >>> w = sliding_walk(n_strides=3)
+    >>> c = swing_contacts(w.motion)
+    >>> c.strikes("left").tolist()[:2], c.strikes("right").tolist()[:2]
+    ([35, 71], [17, 53])
+    """
+    body = body or find_body(motion.skeleton)
+    P = forward_kinematics(motion).positions if positions is None else positions
+    T = len(P)
+    leg = measure(motion, body=body, positions=P).leg_length
+    fps = motion.fps
+    speed, low = {}, {}
+    for side in ("left", "right"):
+        ankle = (body.left_leg if side == "left" else body.right_leg).foot
+        horiz = np.delete(P[:, ankle], UP_AXIS, axis=1)
+        v = np.linalg.norm(np.gradient(horiz, axis=0), axis=1) * fps / leg if T > 1 else np.zeros(T)
+        speed[side] = gaussian_filter1d(v, max(0.5, 0.02 * fps), mode="nearest")
+        size = max(3, int(round(config.floor_window_s * fps)) | 1)
+        above = [
+            P[:, j, UP_AXIS] - percentile_filter(P[:, j, UP_AXIS], 5, size=size, mode="nearest")
+            for j in _foot_points(body, side)
+        ]
+        low[side] = np.min(above, axis=0) / leg
+    n = max(0, int(round(config.min_run_s * fps / 2)))
+    out = {}
+    for side, other in (("left", "right"), ("right", "left")):
+        s = speed[side]
+        fast = float(np.percentile(s, 90)) if T else 0.0
+        raw = (s > max(config.speed_tol, config.swing_fraction * fast)) & (s > speed[other])
+        swing = np.zeros(T, dtype=bool)
+        for a, b in _runs(_clean(raw, n)):
+            if b - a >= config.min_swing_s * fps and s[a:b].max() >= config.swing_peak * fast:
+                swing[a:b] = True
+        out[side] = _clean(~swing & (low[side] < config.swing_height_tol), n)
     return FootContacts(left=out["left"], right=out["right"])
 
 
@@ -283,11 +392,26 @@ def analyse_gait(motion: Motion, *, config: GaitConfig = GaitConfig(), body: Bod
     """
     body = body or find_body(motion.skeleton)
     P = forward_kinematics(motion).positions
-    contacts = foot_contacts(motion, config=config, body=body, positions=P)
-    steps = find_steps(motion, contacts, body=body, positions=P, config=config)
+    if config.detector != "auto":
+        return _gait(motion, config.detector, config=config, body=body, positions=P)
+    still = _gait(motion, "still", config=config, body=body, positions=P)
+    if steady_walk(motion, still, body=body, positions=P) is not None:
+        return still
+    swing = _gait(motion, "swing", config=config, body=body, positions=P)
+    return swing if steady_walk(motion, swing, body=body, positions=P) is not None else still
+
+
+def _gait(motion, detector, *, config, body, positions) -> Gait:
+    detect = foot_contacts if detector == "still" else swing_contacts
+    contacts = detect(motion, config=config, body=body, positions=positions)
+    steps = find_steps(motion, contacts, body=body, positions=positions, config=config)
     step_frames = float(np.median([s.frames for s in steps])) if steps else float("nan")
     return Gait(
-        contacts=contacts, steps=steps, step_frames=step_frames, stride_frames=_stride(steps, step_frames)
+        contacts=contacts,
+        steps=steps,
+        step_frames=step_frames,
+        stride_frames=_stride(steps, step_frames),
+        detector=detector,
     )
 
 
@@ -368,7 +492,7 @@ def walk_cycle(
             max_length = int(np.ceil(1.25 * stride))
     k = analysis_step(motion.fps, config=walk_config)
     full = pose_features(motion, body=body)
-    full_usable = None if steady is None else steady.mask(motion.n_frames)
+    full_usable = None if steady is None else steady.search_mask(motion.n_frames)
     features, usable = full, full_usable
     full_limits = (min_length, max_length)
     if k > 1:

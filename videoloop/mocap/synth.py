@@ -11,6 +11,7 @@ cycle.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -19,12 +20,13 @@ from scipy.spatial.transform import Rotation
 from .conventions import UP_AXIS
 from .motion import Motion, Skeleton, unwrap_euler
 from .motion.core import local_rotations, local_translations
-from .motion.operations import with_local_rotations, with_root_positions
+from .motion.operations import shift_world, with_local_rotations, with_root_positions
 
 __all__ = [
     "turning_joint",
     "synthetic_walk",
     "curving",
+    "sliding_walk",
     "SyntheticWalk",
     "WalkStepTruth",
     "as_family",
@@ -493,6 +495,40 @@ def as_family(motion: Motion, family: str, *, scale: float = 1.0) -> Motion:
     pos_cols = [k for k, c in enumerate(new_sk.channel_names()) if c.endswith("position")]
     vals[:, pos_cols] *= scale
     return Motion(new_sk, vals, motion.frame_time_s, name=f"{motion.name or 'walk'}_{family}")
+
+
+def sliding_walk(*, glide: float = 0.8, **walk) -> SyntheticWalk:
+    """:func:`synthetic_walk` with planted feet gliding backwards, as in a moonwalk-styled walk.
+
+    The whole body is moved back by ``glide`` times the walk's forward speed
+    (``2 * step_length / stride_frames`` per frame), so a planted foot slides
+    backwards at that speed over the floor while the hips advance at
+    ``1 - glide`` of it: a planted foot is never still, and the contacts and
+    key poses are those of the walk it is made from (CMU 131_02's planted
+    feet glide at up to 0.6 leg lengths a second; at the default 0.8 these
+    glide at 0.9).
+
+    Parameters
+    ----------
+    glide : float
+        Backward slide of the planted feet, as a fraction of the forward speed.
+    **walk
+        Passed to :func:`synthetic_walk`.
+
+    Examples
+    --------
+    >>> from videoloop.mocap.motion import forward_kinematics
+    >>> w = sliding_walk(n_strides=2)
+    >>> P = forward_kinematics(w.motion).positions
+    >>> round(float(P[-1, 0, 2] - P[0, 0, 2]), 1)  # the hips advance about 0.2 of 2 strides of 60 cm
+    23.7
+    """
+    w = synthetic_walk(**walk)
+    stride = float(walk.get("stride_frames", 36.0))
+    v = 2.0 * float(walk.get("step_length", 30.0)) / stride
+    delta = np.zeros((w.motion.n_frames, 3))
+    delta[:, 2] = -glide * v * np.arange(w.motion.n_frames)
+    return dataclasses.replace(w, motion=shift_world(w.motion, delta))
 
 
 def curving(motion: Motion, degrees_per_s: float) -> Motion:

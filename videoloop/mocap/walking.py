@@ -55,6 +55,10 @@ class WalkConfig:
     min_step_legs : float
         At the strike the two ankles are at least this many leg lengths apart
         (horizontally): a step, not a shuffle or a pose.
+    min_swing_step_legs : float
+        The same for contacts from the swing detector
+        (:func:`~videoloop.mocap.gait.swing_contacts`, a sliding walk's
+        short steps: CMU 131_02's feet are 0.12-0.31 leg lengths apart).
     max_lift_legs : float
         During a step the swinging ankle rises at most this many leg lengths
         above its lowest height: higher is a kick or a knee raise, not a
@@ -72,6 +76,7 @@ class WalkConfig:
     min_step_s: float = 0.2
     max_step_s: float = 1.5
     min_step_legs: float = 0.3
+    min_swing_step_legs: float = 0.1
     max_lift_legs: float = 0.5
     regularity: float = 1.4
     min_steps: int = 3
@@ -105,6 +110,13 @@ class SteadyWalk:
         Median step duration in the run, frames.
     stride_frames : float
         Median strike-to-strike time of one foot over two steps, frames.
+    walk_start, walk_stop : int
+        The whole run of real alternating steps around the regular ones
+        (first strike, last step's end; widened to the clip's ends like
+        ``start`` and ``stop``). A styled walk's rhythm can be irregular step
+        by step (CMU 131_02: slow, slow, slow, quick, quick) and still be one
+        walk: the cycle is sought over this span (:meth:`search_mask`), its
+        length guided by the regular steps' stride. None: ``start``, ``stop``.
     """
 
     start: int
@@ -112,6 +124,8 @@ class SteadyWalk:
     steps: tuple
     step_frames: float
     stride_frames: float
+    walk_start: int | None = None
+    walk_stop: int | None = None
 
     def mask(self, n_frames: int) -> np.ndarray:
         """``(n_frames,)`` bool: True from ``start`` to ``stop``."""
@@ -119,13 +133,21 @@ class SteadyWalk:
         m[self.start : self.stop + 1] = True
         return m
 
+    def search_mask(self, n_frames: int) -> np.ndarray:
+        """``(n_frames,)`` bool: True over the whole walk (``walk_start`` .. ``walk_stop``)."""
+        a = self.start if self.walk_start is None else self.walk_start
+        b = self.stop if self.walk_stop is None else self.walk_stop
+        m = np.zeros(n_frames, dtype=bool)
+        m[a : b + 1] = True
+        return m
 
-def _is_step(s, P, body, *, leg, fps, config, ground) -> bool:
+
+def _is_step(s, P, body, *, leg, fps, config, ground, min_legs) -> bool:
     if not config.min_step_s * fps <= s.frames <= config.max_step_s * fps:
         return False
     gap = P[s.contact, body.left_leg.foot] - P[s.contact, body.right_leg.foot]
     gap[UP_AXIS] = 0.0
-    if float(np.linalg.norm(gap)) < config.min_step_legs * leg:
+    if float(np.linalg.norm(gap)) < min_legs * leg:
         return False
     swing = (body.right_leg if s.foot == "left" else body.left_leg).foot
     lift = float(P[s.contact : s.end + 1, swing, UP_AXIS].max()) - ground[swing]
@@ -164,7 +186,12 @@ def steady_walk(
     P = forward_kinematics(motion).positions if positions is None else positions
     leg = measure(motion, body=body, positions=P).leg_length
     ground = {j: float(np.percentile(P[:, j, UP_AXIS], 5)) for j in (body.left_leg.foot, body.right_leg.foot)}
-    good = [_is_step(s, P, body, leg=leg, fps=motion.fps, config=config, ground=ground) for s in gait.steps]
+    swing = getattr(gait, "detector", "still") == "swing"
+    min_legs = config.min_swing_step_legs if swing else config.min_step_legs
+    good = [
+        _is_step(s, P, body, leg=leg, fps=motion.fps, config=config, ground=ground, min_legs=min_legs)
+        for s in gait.steps
+    ]
     runs, cur = [], []
     for s, ok in zip(gait.steps, good):
         if ok and cur and cur[-1].end == s.contact and cur[-1].foot != s.foot:
@@ -182,10 +209,10 @@ def steady_walk(
                 continue
             key = (len(piece), piece[-1].end - piece[0].contact)
             if best is None or key > best[0]:
-                best = (key, piece)
+                best = (key, piece, run)
     if best is None:
         return None
-    steps = tuple(best[1])
+    steps, run = tuple(best[1]), best[2]
     step_frames = float(np.median([s.frames for s in steps]))
     strides = [b.end - a.contact for a, b in zip(steps, steps[1:])]
     # a clip that starts (or ends) within a step of the first (last) regular strike starts mid-walk:
@@ -195,12 +222,18 @@ def steady_walk(
         start = 0
     if motion.n_frames - 1 - stop <= step_frames:
         stop = motion.n_frames - 1
+    walk_start = 0 if start == 0 or run[0].contact <= step_frames else run[0].contact
+    walk_stop = motion.n_frames - 1 if stop == motion.n_frames - 1 else run[-1].end
+    if motion.n_frames - 1 - walk_stop <= step_frames:
+        walk_stop = motion.n_frames - 1
     return SteadyWalk(
         start=start,
         stop=stop,
         steps=steps,
         step_frames=step_frames,
         stride_frames=float(np.median(strides)) if strides else 2 * step_frames,
+        walk_start=min(start, walk_start),
+        walk_stop=max(stop, walk_stop),
     )
 
 
