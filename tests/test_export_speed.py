@@ -120,3 +120,37 @@ def test_gif_background_by_table_is_compose_background_byte_for_byte(colour):
     px = np.stack([v, 255 - v, (v * 7) % 256, a], axis=-1).astype(np.uint8)  # all 65 536 pairs per channel
     got = _over_colour(px, _over_colour_lut(bg))
     assert got.dtype == np.uint8 and np.array_equal(got, compose_background(px, bg))
+
+
+def test_benchmark_targets_of_the_command_alone_and_the_peer():
+    """Rows of ``--only-cli`` runs (no in-process find) and the peer's whole-command speed-up are judged too."""
+    from benchmarks.run import targets
+
+    res = {
+        "end_to_end": [
+            {
+                "clip": "1080p-180s",
+                "frames": 5400,
+                "size": [1920, 1080],
+                "only_cli": True,
+                "cli_ratio_to_ffmpeg": {"median": 1.4},
+                "export_ms_per_frame": {"median": 20.0},
+            }
+        ],
+        "peer": [
+            {
+                "clip": "frostofree 720p",
+                "speedup": {"median": 64.0},
+                "speedup_command": {"median": 43.0},
+                "ours_true_cycle": True,
+            }
+        ],
+    }
+    got = {t["target"]: t["pass"] for t in targets(res)}
+    assert got == {
+        "videoloop find (default outputs) <= 1.5x ffmpeg decode-only (1080p-180s)": True,
+        "loop folder export <= 15 ms per 1080p output frame (1080p-180s)": False,
+        ">= 50x faster than moviepy (frostofree 720p)": True,
+        ">= 50x moviepy, whole command (frostofree 720p)": False,
+        "finds the cycle where moviepy does not (frostofree 720p)": True,
+    }
