@@ -210,7 +210,10 @@ def find_mocap_loop(
     else:  # the band the heat map draws: lags up to the longest length allowed
         hi = cfg.length_limits(motion.fps, motion.n_frames)[1]
         dp_lags = filter_lags(banded_distances(features, max_lag=max(2, hi + 1)), m=filter_m)
-    stride = float(steady.stride_frames if steady is not None else gait.stride_frames)
+    # the stride over the whole walk the cycle is sought in (a styled rhythm's steps are uneven)
+    stride = float(
+        gait.stride_frames if steady is None else steady.walk_stride_frames or steady.stride_frames
+    )
     return MocapLoopResult(
         str(Path(path).resolve()),
         motion,

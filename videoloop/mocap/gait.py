@@ -486,7 +486,7 @@ def walk_cycle(
     if steady == "auto":
         steady = steady_walk(motion, gait, body=body, config=walk_config)
     if min_length is None and max_length is None:
-        stride = steady.stride_frames if steady is not None else gait.stride_frames
+        stride = gait.stride_frames if steady is None else steady.walk_stride_frames or steady.stride_frames
         if np.isfinite(stride):
             min_length = max(2, int(np.floor(0.8 * stride)))
             max_length = int(np.ceil(1.25 * stride))

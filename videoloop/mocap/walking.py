@@ -117,6 +117,10 @@ class SteadyWalk:
         by step (CMU 131_02: slow, slow, slow, quick, quick) and still be one
         walk: the cycle is sought over this span (:meth:`search_mask`), its
         length guided by the regular steps' stride. None: ``start``, ``stop``.
+    walk_stride_frames : float or None
+        Median strike-to-strike time of one foot over two steps in a row
+        over that whole run (None: ``stride_frames``): the cycle's length is
+        held near it.
     """
 
     start: int
@@ -126,6 +130,7 @@ class SteadyWalk:
     stride_frames: float
     walk_start: int | None = None
     walk_stop: int | None = None
+    walk_stride_frames: float | None = None
 
     def mask(self, n_frames: int) -> np.ndarray:
         """``(n_frames,)`` bool: True from ``start`` to ``stop``."""
@@ -222,6 +227,7 @@ def steady_walk(
         start = 0
     if motion.n_frames - 1 - stop <= step_frames:
         stop = motion.n_frames - 1
+    walk_strides = [b.end - a.contact for a, b in zip(run, run[1:])]
     walk_start = 0 if start == 0 or run[0].contact <= step_frames else run[0].contact
     walk_stop = motion.n_frames - 1 if stop == motion.n_frames - 1 else run[-1].end
     if motion.n_frames - 1 - walk_stop <= step_frames:
@@ -234,6 +240,7 @@ def steady_walk(
         stride_frames=float(np.median(strides)) if strides else 2 * step_frames,
         walk_start=min(start, walk_start),
         walk_stop=max(stop, walk_stop),
+        walk_stride_frames=float(np.median(walk_strides)) if len(walk_strides) else None,
     )
 
 
