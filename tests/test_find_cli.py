@@ -183,7 +183,11 @@ def test_real_casia_cycle(tmp_path, plate):
     code, report = _find("video/casia_b/001-nm-01-090.avi", *args, cwd=tmp_path)
     assert code == 0
     assert 22 <= report["loop"]["length"] <= 26
-    assert report["matte"]["method"] == "difference"
+    # a background learnt from the clip (the per-pixel median or MOG2; auto scores both), never a key
+    assert report["matte"]["method"] in ("difference", "mog2")
+    # and the walker sizes the crop: no wider than the 320 px source, taller than wide
+    crop = report["crop"]
+    assert crop["width"] < 320 and crop["height"] > crop["width"]
 
 
 def test_real_cockatoo_no_good_loop(tmp_path):
