@@ -25,7 +25,7 @@ from samples.synthetic import SCREEN_RGB, WalkerSpec, render_walker
 from tests.conftest import shared
 from videoloop.errors import InputUnreadable
 from videoloop.matte import MatteConfig, MatteError, estimate_key, fit_matte, matte_error, parse_key
-from videoloop.matte.chroma import border_pixels
+from videoloop.matte.chroma import EDGE_SPILL_FRAC, border_pixels
 from videoloop.matte.colour import chroma, hue_deg
 
 CHROMA_SAD, CHROMA_MSE = 0.06, 3e-4
@@ -502,7 +502,11 @@ def test_premultiplied_matches_unspill_on_the_subject():
     pm = model.premultiplied(frame, alpha)
     assert pm.dtype == np.float32 and pm.shape == frame.shape
     assert np.all(pm >= 0) and np.all(pm <= 255.0 * alpha[..., None] + 1e-3)
-    opaque = alpha >= 1.0
+    # opaque and past the edge band, where unspill lowers a warm colour's key further
+    inner = cv2.distanceTransform((alpha > 0.5).astype(np.uint8), cv2.DIST_L2, 3)
+    band = EDGE_SPILL_FRAC * np.ptp(np.flatnonzero((alpha > 0.5).any(axis=1)))
+    opaque = (alpha >= 1.0) & (inner > band + 1)
+    assert opaque.sum() > 100
     ref = model.unspill(frame, alpha).astype(np.float32)
     assert np.abs(pm[opaque] - ref[opaque]).max() <= 1.0
     assert np.all(pm[alpha <= 0] == 0)

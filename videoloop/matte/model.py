@@ -11,7 +11,7 @@ import numpy as np
 
 from ..errors import InputUnreadable
 from .backdrop import backdrop_image, estimate_backdrop, frame_gain, frame_shift, shift_image
-from .chroma import INSET_FRAC, KeyEstimate, border_pixels, estimate_key, spill_to_remove, unspill
+from .chroma import INSET_FRAC, KeyEstimate, border_pixels, estimate_key, unspill
 from .cleanup import LABEL_SIDE, edge_radius, refine_edges, soft_ramp, static_garbage, subject_mask
 from .colour import KeyAxes
 from .config import MatteConfig
@@ -425,7 +425,9 @@ class MatteModel:
         screen), clamps to ``[0, 255 a]`` and removes spill, which commutes
         with premultiplying; otherwise it is ``a I``. About half the cost of
         :meth:`unspill` followed by premultiplying (0.5 against 1.2 ms for a
-        130x75 box), and the same on opaque pixels.
+        130x75 box), and the same on opaque pixels, but for warm ones in the
+        edge band, where :meth:`unspill` lowers the key further (see
+        :func:`~videoloop.matte.chroma.unspill`).
 
         Parameters
         ----------
@@ -447,7 +449,9 @@ class MatteModel:
             return f * a
         f -= (1.0 - a) * self._axes.rgb.astype(np.float32)
         np.clip(f, 0.0, 255.0 * a, out=f)
-        f -= spill_to_remove(f, alpha, self._axes)[..., None] * self._axes.spill_dir.astype(np.float32)
+        # the gentle limit only: the edge band's stronger one (unspill) would cost a distance
+        # transform of every analysed frame, for colours the features hardly see
+        f -= self._axes.spill(f)[..., None] * self._axes.spill_dir.astype(np.float32)
         return np.maximum(f, 0.0, out=f)
 
     # -- report --------------------------------------------------------------
