@@ -71,6 +71,9 @@ def test_cmu_131_02_thirteen_gliding_steps_and_a_good_cycle():
     assert len(walking) == 12  # 13 strikes 278..987: 12 strike-to-strike steps
     assert [s.foot for s in walking] == ["left", "right"] * 6
     assert 260 <= w.walk_start <= 290 and 975 <= w.walk_stop <= 1000
+    # the swing foot passes the planted one inside the swing, before the strike (along the body's
+    # facing: a gliding step's hips sway more than they travel; the first step's sway once put it at end - 2)
+    assert all(s.end - s.passing >= 5 for s in walking)
     # strides (one foot's strike to its next) in the walk run from 77 (quick pair) to 146 frames
     assert 100 <= w.walk_stride_frames <= 146
     r = find_mocap_loop(CMU_02)

@@ -24,7 +24,7 @@ from ..loop import LoopConfig, best_loop_from_features
 from .body import BodyMap, find_body, measure
 from .conventions import UP_AXIS
 from .motion import Motion, forward_kinematics
-from .pose import pose_features, travel_direction
+from .pose import facing, pose_features, travel_direction
 from .walking import WalkConfig, analysis_step, refine_at_full_rate, selection_at_full_rate, steady_walk
 
 __all__ = [
@@ -341,7 +341,10 @@ def find_steps(
     :attr:`GaitConfig.strike_speed_tol`) to ``end``: ``passing``, where the
     swing foot passes the planted one; ``down``, the lowest hips point after
     contact and before passing; ``up``, the highest after passing and before
-    the end (so ``contact < down < passing < up < end``).
+    the end (so ``contact < down < passing < up < end``). "Passing" is along
+    the hips' travel over the step, or along the body's facing when the hips
+    travel less than a quarter of the leg (a gliding step, where their sway
+    is no direction).
 
     Returns
     -------
@@ -366,6 +369,12 @@ def find_steps(
         stance = (body.left_leg if foot == "left" else body.right_leg).foot
         swing = (body.right_leg if foot == "left" else body.left_leg).foot
         fwd = travel_direction(P, body, start=c, stop=e + 1)
+        travel = np.delete(P[e, body.hips] - P[c, body.hips], UP_AXIS)
+        if np.linalg.norm(travel) < 0.25 * leg:
+            # a gliding step barely moves the hips (CMU 131_02: 0.1 leg): their sway is no direction
+            f = facing(P[c : e + 1], body, fps=1.0, smooth_s=0).mean(axis=0)
+            if np.linalg.norm(f) > 1e-9:
+                fwd = f / np.linalg.norm(f)
         ahead = (P[c : e + 1, swing] - P[c : e + 1, stance]) @ fwd  # < 0 behind, > 0 in front
         cross = np.flatnonzero((ahead[:-1] < 0) & (ahead[1:] >= 0))
         if cross.size:
