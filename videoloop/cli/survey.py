@@ -11,6 +11,7 @@ import click
 
 from ..errors import InputUnreadable
 from ..fsutil import check_writable_target
+from ..mocap.render import RenderConfig
 from ..survey.analysis import AnalysisConfig, analyse
 from ..survey.create import CreateConfig, create_study, parse_clip_spec
 from ..survey.deps import require
@@ -43,6 +44,9 @@ def _size(ctx, param, value):
     m = re.fullmatch(r"\s*(\d+)\s*[xX]\s*(\d+)\s*", value)
     if not m or int(m.group(1)) < 16 or int(m.group(2)) < 16 or int(m.group(1)) % 2 or int(m.group(2)) % 2:
         raise click.BadParameter(f"{value!r} is not WIDTHxHEIGHT, both even and >= 16 (e.g. 480x360)")
+    lo, hi = RenderConfig.SIZE_RANGE  # checked here, before any clip is read
+    if not (lo <= int(m.group(1)) <= hi and lo <= int(m.group(2)) <= hi):
+        raise click.BadParameter(f"{value!r}: width and height must be in {lo}..{hi}")
     return int(m.group(1)), int(m.group(2))
 
 
