@@ -109,3 +109,16 @@ def test_a_keyframe_mix_beyond_the_timing_cap_is_refused(root, preset, tmp_path,
     assert not out.exists()
     code, err = cli(["style", "embed", root / "n.bvh", "--style", preset, "--no-retime", "-o", out], capsys)
     assert code == EXIT_OK, err
+
+
+@pytest.mark.parametrize(
+    "option, value, top",
+    [("--workers", "1000000", 256), ("--retries", "1000000", 100), ("--window", "100000000", 100_000)],
+)
+def test_batch_sizes_are_capped_before_the_cluster_starts(tmp_path, capsys, option, value, top):
+    archive = tmp_path / "archive"
+    archive.mkdir()
+    shutil.copy(SAMPLES / "walker_green.mp4", archive / "walk.mp4")
+    code, err = cli(["batch", archive, "--library", tmp_path / "lib", option, value, "-q"], capsys)
+    assert code == EXIT_USAGE and one_line(err) and f"{option} must be at most {top}" in err, err
+    assert not (tmp_path / "lib").exists()

@@ -23,8 +23,9 @@ import time
 import uuid
 from collections.abc import Callable
 from pathlib import Path
+from typing import ClassVar
 
-from ..errors import EXIT_INPUT, InputUnreadable, VideoloopError
+from ..errors import EXIT_INPUT, BadOption, InputUnreadable, VideoloopError
 from ..library import EntryMeta, Library, add_bvh, add_loop_folder, build_gallery
 from ..pipeline import FindConfig
 from .archive import Clip, count_clips, walk_archive
@@ -90,6 +91,12 @@ class BatchConfig:
     gallery: bool = True
     count_first: bool = True
 
+    #: Caps checked before the cluster starts (``--workers 1000000`` would start a million processes):
+    #: worker processes, retries per clip, tasks in flight.
+    MAX_WORKERS: ClassVar[int] = 256
+    MAX_RETRIES: ClassVar[int] = 100
+    MAX_WINDOW: ClassVar[int] = 100_000
+
     def __post_init__(self):
         if self.workers is not None and self.workers < 1:
             raise ValueError(f"workers must be >= 1, got {self.workers!r}")
@@ -97,6 +104,13 @@ class BatchConfig:
             raise ValueError(f"retries must be >= 0, got {self.retries!r}")
         if self.window is not None and self.window < 1:
             raise ValueError(f"window must be >= 1, got {self.window!r}")
+        for option, value, top in (
+            ("--workers", self.workers, self.MAX_WORKERS),
+            ("--retries", self.retries, self.MAX_RETRIES),
+            ("--window", self.window, self.MAX_WINDOW),
+        ):
+            if value is not None and value > top:
+                raise BadOption(f"{option} must be at most {top}, got {value!r}")
         if isinstance(self.tags, str):
             raise TypeError("tags: expected a sequence of str, not one str")
 
