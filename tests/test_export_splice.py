@@ -147,3 +147,26 @@ def test_splice_of_another_person_exits_3_with_a_verdict(takes, tmp_path):
     # a higher threshold accepts it, as find's --max-seam does
     res = run("splice", takes["walk"], takes["other"], "-o", spliced, "--force", "--max-seam", "50")
     assert res.exit_code == 0 and (spliced / "loop.gif").is_file()
+
+
+@pytest.mark.parametrize(
+    "damage",
+    [
+        {"a_frames": 5},
+        {"b_frames": ["x"]},
+        {"seams": [{"seam_ratio": "abc"}]},
+        {"seams": [{"seam_ratio": float("nan")}]},
+        {"seams": "no"},
+    ],
+    ids=["a_frames_int", "b_frames_str", "seam_str", "seam_nan", "seams_str"],
+)
+def test_damaged_splice_facts_exit_4_before_any_output(takes, tmp_path, damage):
+    spliced = tmp_path / "ab.loop"
+    assert run("splice", takes["walk"], takes["take2"], "-o", spliced, "-q").exit_code == 0
+    doc = json.loads((spliced / "report.json").read_text())
+    doc["params"]["splice"].update(damage)
+    (spliced / "report.json").write_text(json.dumps(doc))
+    res = CliRunner().invoke(_videoloop, ["export", str(spliced), "--plate", "-o", str(tmp_path / "out")])
+    assert res.exit_code == 4, res.output
+    assert "params.splice is damaged" in res.output and len(res.output.strip().splitlines()) == 1
+    assert not (tmp_path / "out" / "plate.png").exists()

@@ -19,6 +19,7 @@ Thinning keeps the cycle's duration: every K-th frame plays at ``fps / K``.
 from __future__ import annotations
 
 import dataclasses
+import math
 from pathlib import Path
 
 from ..errors import InputUnreadable, OutputRefused
@@ -155,6 +156,10 @@ def export_loop(
                 )
             check_writable_target(dest_dir / name, force=True)  # fail before reading anything
     may = {o: all(ours[n] for n in targets[o]) for o in config.outputs}
+    # a splice's plate names its takes' frames: checked before anything is read or written
+    splice_line = (
+        _splice_line(report) if report.source.kind == "splice" and "plate" in config.outputs else None
+    )
     fades = config.crossfaded
     if fades and model is None and report.source.kind not in ("bvh", "splice"):
         model = refit_matte(report, check_source(report, source))  # once: the loop and the frames beside it
@@ -184,8 +189,8 @@ def export_loop(
             shown=len(frames),
             every=chosen.every,
         )
-        if src.kind == "splice":
-            caption[0], caption[1] = src.name, _splice_line(report)
+        if splice_line is not None:
+            caption[0], caption[1] = src.name, splice_line
         info = write_plate(
             frames,
             dest_dir / "plate.png",
@@ -293,14 +298,29 @@ def _splice_line(report) -> str:
     """The plate's frame line for a splice: which frames of each take, and the two seams.
 
     (A splice's "best frames" would count its own frames 0..n-1, which says nothing.)
+
+    Raises
+    ------
+    InputUnreadable
+        ``params.splice`` is not what ``splice`` writes (a crafted or damaged report).
     """
     facts = report.report.params.get("splice", {})
+    damaged = "its params.splice is damaged"
+    if not isinstance(facts, dict):
+        raise InputUnreadable(report.path, damaged)
     parts = []
     for take in ("a", "b"):
         frames = facts.get(f"{take}_frames") or []
+        if not isinstance(frames, list) or not all(type(f) is int for f in frames):
+            raise InputUnreadable(report.path, f"{damaged} ({take}_frames)")
         # in play order, cyclic within the take's loop: where the run starts says it plainly
         span = f" from source frame {frames[0]}" if frames else ""
         parts.append(f"{len(frames)} of {take.upper()}{span}")
     seams = facts.get("seams") or []
-    ratios = " and ".join(f"{float(s.get('seam_ratio', 0.0)):.2f}" for s in seams if isinstance(s, dict))
-    return "Spliced: " + " + ".join(parts) + (f", seam ratios {ratios}" if ratios else "")
+    ratios = (
+        [s.get("seam_ratio") for s in seams if isinstance(s, dict)] if isinstance(seams, list) else [None]
+    )
+    if not all(isinstance(r, int | float) and not isinstance(r, bool) and math.isfinite(r) for r in ratios):
+        raise InputUnreadable(report.path, f"{damaged} (seams)")
+    joined = " and ".join(f"{r:.2f}" for r in ratios)
+    return "Spliced: " + " + ".join(parts) + (f", seam ratios {joined}" if joined else "")
