@@ -139,3 +139,20 @@ def test_exports_fill_the_blinked_frames_too(tmp_path):
             truth = crop_rgba(clip.frames[k], clip.alpha[k], window)[..., 3] > 127
             missed[name] += int((truth & (crops[k][..., 3] <= 127)).sum())
     assert missed["on"] < 0.7 * missed["off"]
+
+
+def test_a_report_from_before_temporal_consistency_is_exported_without_it(tmp_path):
+    """Its params.matte has no temporal_gap: its find never filled blinks, so its export does not either."""
+    from videoloop.report import LoopReport, Report
+    from videoloop.reread import refit_matte
+
+    clip = make_footage("blink", n_frames=48)
+    folder = write_sequence(tmp_path / "blink", clip.frames)
+    res = find_loop(folder, FindConfig(fps=25))
+    doc = res.to_report().to_json()
+    assert (
+        refit_matte(LoopReport(tmp_path / "r.json", Report.from_json(doc)), folder).config.temporal_gap == 1
+    )
+    del doc["params"]["matte"]["temporal_gap"]
+    old = LoopReport(tmp_path / "r.json", Report.from_json(doc))
+    assert refit_matte(old, folder).config.temporal_gap == 0

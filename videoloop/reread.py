@@ -252,6 +252,8 @@ def refit_matte(report, path):
         if not plate_path.is_absolute():
             plate_path = report.folder.parent / plate_path
         plate = load_plate(plate_path)
+    # a report from before temporal consistency was analysed without it: export it the same way
+    m.setdefault("temporal_gap", 0)
     try:
         if isinstance(m.get("key"), list):
             m["key"] = tuple(m["key"])
