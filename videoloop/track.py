@@ -49,6 +49,7 @@ __all__ = [
     "SIDES",
     "Cadence",
     "drawn_cadence",
+    "held_and_blended",
 ]
 
 #: The frame's sides, in the order :attr:`Track.cut_sides` lists them.
@@ -808,6 +809,55 @@ _BLEND_RESIDUAL = 0.35
 _MIN_HELD = 0.2
 
 
+def held_and_blended(features: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Which frames repeat the one before (held) and which mix their two neighbours (blended).
+
+    The one rule behind :func:`drawn_cadence`'s label and the drawings that
+    :func:`videoloop.loop.drawings.split_drawings` analyses.
+
+    Parameters
+    ----------
+    features : (T, d) ndarray of float
+        One vector per consecutive frame.
+
+    Returns
+    -------
+    held, blended : (T,) ndarray of bool
+        A frame is held when its step from the one before is under ``_HELD_FRAC``
+        of a typical step (every frame held when all are the same); blended when
+        it lies between its neighbours, on the segment joining them, neither end
+        held.
+    """
+    f = np.asarray(features, np.float32)
+    n = len(f)
+    held = np.zeros(n, bool)
+    blended = np.zeros(n, bool)
+    if n < 3:
+        return held, blended
+    step = np.linalg.norm(f[1:] - f[:-1], axis=1)
+    typical = float(np.percentile(step, 75))
+    if not typical > 0:
+        held[1:] = True
+        return held, blended
+    held[1:] = step < _HELD_FRAC * typical
+    # a blend lies on the segment between its neighbours (a mix of the two)
+    seg = f[2:] - f[:-2]
+    rel = f[1:-1] - f[:-2]
+    span2 = np.einsum("ij,ij->i", seg, seg)
+    t = np.einsum("ij,ij->i", rel, seg) / np.maximum(span2, 1e-12)
+    off = np.linalg.norm(rel - t[:, None] * seg, axis=1)
+    span = np.sqrt(span2)
+    blended[1:-1] = (
+        (~held[1:-1])
+        & ~held[2:]
+        & (span > _HELD_FRAC * typical)
+        & (t > 0.1)
+        & (t < 0.9)
+        & (off < _BLEND_RESIDUAL * span)
+    )
+    return held, blended
+
+
 def drawn_cadence(features: np.ndarray, fps: float) -> Cadence:
     """Find held frames and blended in-betweens in per-frame feature vectors.
 
@@ -831,28 +881,9 @@ def drawn_cadence(features: np.ndarray, fps: float) -> Cadence:
     n = len(f)
     if n < 4:
         return Cadence(0, 0, n, 1.0, None, "")
-    step = np.linalg.norm(f[1:] - f[:-1], axis=1)
-    typical = float(np.percentile(step, 75))
-    if not typical > 0:
+    held, blended = held_and_blended(f)
+    if held[1:].all():  # every frame the same: a still, not a drawing held
         return Cadence(n - 1, 0, 1, float(n), None, "")
-    held = np.zeros(n, bool)
-    held[1:] = step < _HELD_FRAC * typical
-    # a blend lies on the segment between its neighbours (a mix of the two)
-    seg = f[2:] - f[:-2]
-    rel = f[1:-1] - f[:-2]
-    span2 = np.einsum("ij,ij->i", seg, seg)
-    t = np.einsum("ij,ij->i", rel, seg) / np.maximum(span2, 1e-12)
-    off = np.linalg.norm(rel - t[:, None] * seg, axis=1)
-    span = np.sqrt(span2)
-    blended = np.zeros(n, bool)
-    blended[1:-1] = (
-        (~held[1:-1])
-        & ~held[2:]
-        & (span > _HELD_FRAC * typical)
-        & (t > 0.1)
-        & (t < 0.9)
-        & (off < _BLEND_RESIDUAL * span)
-    )
     n_held, n_blend = int(held.sum()), int(blended.sum())
     if n_held < _MIN_HELD * n:
         return Cadence(n_held, n_blend, n, 1.0, None, "")

@@ -32,7 +32,7 @@ import math
 import numpy as np
 
 from ..similarity import banded_distances, filter_lags
-from ..track import _BLEND_RESIDUAL, _HELD_FRAC
+from ..track import held_and_blended
 from .config import LoopCandidate, LoopConfig, PeriodEstimate, Selection
 from .period import estimate_period, lag_profile
 
@@ -89,31 +89,9 @@ def split_drawings(glimpses: np.ndarray) -> Drawings:
     [0, 2, 4, 6, 8]
     """
     f = np.asarray(glimpses, np.float32)
-    n = len(f)
-    held = np.zeros(n, bool)
-    blended = np.zeros(n, bool)
-    if n < 3:
-        return Drawings(np.arange(n), held, blended)
-    step = np.linalg.norm(f[1:] - f[:-1], axis=1)
-    typical = float(np.percentile(step, 75))
-    if not typical > 0:
-        held[1:] = True
-        return Drawings(np.array([0]), held, blended)
-    held[1:] = step < _HELD_FRAC * typical
-    seg = f[2:] - f[:-2]
-    rel = f[1:-1] - f[:-2]
-    span2 = np.einsum("ij,ij->i", seg, seg)
-    t = np.einsum("ij,ij->i", rel, seg) / np.maximum(span2, 1e-12)
-    off = np.linalg.norm(rel - t[:, None] * seg, axis=1)
-    span = np.sqrt(span2)
-    blended[1:-1] = (
-        ~held[1:-1]
-        & ~held[2:]
-        & (span > _HELD_FRAC * typical)
-        & (t > 0.1)
-        & (t < 0.9)
-        & (off < _BLEND_RESIDUAL * span)
-    )
+    if len(f) < 3:
+        return Drawings(np.arange(len(f)), np.zeros(len(f), bool), np.zeros(len(f), bool))
+    held, blended = held_and_blended(f)
     # a blend that ends the clip's first frames cannot start a drawing either
     keys = np.flatnonzero(~held & ~blended)
     return Drawings(keys, held, blended)
