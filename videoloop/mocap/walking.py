@@ -25,6 +25,7 @@ video's while the cycle's length need not be a multiple of ``k``.
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -335,7 +336,9 @@ def refine_at_full_rate(features, cand, k: int, *, m: int, usable=None, length_l
     Returns
     -------
     LoopCandidate
-        ``cand`` itself when ``k == 1`` or no nearby cycle has a lower seam ratio.
+        The nearby cycle (``cand``'s start and length included) with the lowest seam ratio at
+        the file's rate, its ``cost`` and ``seam_ratio`` measured there; ``cand`` itself when
+        ``k == 1`` or no cycle of the grid can be measured.
     """
     if k <= 1 or cand is None:
         return cand
@@ -348,7 +351,9 @@ def refine_at_full_rate(features, cand, k: int, *, m: int, usable=None, length_l
     max_lag = cand.length + k
     band = filter_lags(banded_distances(f, max_lag=max_lag, valid=valid), m=mk)
     lo, hi = length_limits if length_limits is not None else (2, T)
-    best = cand
+    # every cycle of the grid, ``cand`` included, is measured the same way at the file's rate, so
+    # the one kept and the ratio reported are on one scale (not the analysis rate's against these)
+    best, best_ratio = cand, math.inf
     for start in range(cand.start - (k - 1), cand.start + k):
         for length in range(cand.length - (k - 1), cand.length + k):
             stop = start + length - 1
@@ -363,7 +368,8 @@ def refine_at_full_rate(features, cand, k: int, *, m: int, usable=None, length_l
             if not np.isfinite(cost) or steps.size == 0 or not np.median(steps) > 0:
                 continue
             ratio = cost / float(np.median(steps))
-            if ratio < best.seam_ratio:
+            if ratio < best_ratio:
+                best_ratio = ratio
                 best = dataclasses.replace(
                     cand, start=int(start), stop=int(stop), length=int(length), cost=cost, seam_ratio=ratio
                 )
