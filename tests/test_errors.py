@@ -120,7 +120,9 @@ def test_disk_filling_up_during_a_write(tiny_disk):
     earlier.mkdir()
     (earlier / "report.json").write_text("{}")
     code, out, err = run(
-        ["find", str(SAMPLES / "walker_green.mp4"), "-o", str(earlier), "--force"], tiny_disk
+        # with --frames the folder is well over the 300 KB (without, find's report, map and GIF fit)
+        ["find", str(SAMPLES / "walker_green.mp4"), "-o", str(earlier), "--force", "--frames"],
+        tiny_disk,
     )
     assert code == EXIT_OUTPUT and one_line(err) and "disk full" in err
     assert sorted(p.name for p in tiny_disk.iterdir()) == ["w.loop"]
