@@ -34,3 +34,23 @@ def test_render_rgba_draws_only_the_frames_asked_for():
     assert len(images) == 2
     np.testing.assert_array_equal(images[0], whole[5])
     np.testing.assert_array_equal(images[1], whole[2])
+
+
+def test_an_export_draws_only_the_wanted_frames(tmp_path, monkeypatch):
+    """Counts the images drawn: drawing every frame up to the loop (the old way) fails."""
+    import videoloop.mocap.find as find_mod
+
+    motion = synthetic_walk(n_strides=1.5).motion
+    path = write_bvh(motion, tmp_path / "walk.bvh")
+    drawn = []
+    real = find_mod.render_rgba
+
+    def counting(*args, **kwargs):
+        for image in real(*args, **kwargs):
+            drawn.append(image)
+            yield image
+
+    monkeypatch.setattr(find_mod, "render_rgba", counting)
+    got = list(iter_mocap_rgba(path, [40, 3, 40, 17]))
+    assert [i for i, _ in got] == [40, 3, 40, 17]
+    assert len(drawn) == 3  # frames 3, 17 and 40, each once
