@@ -165,3 +165,12 @@ def test_compose_background_kinds(tmp_path):
     assert got.shape == (4, 6, 3) and tuple(got[0, 5]) == (255, 255, 255)
     with pytest.raises(ValueError, match="background"):
         resolve_background("#12")
+
+
+def test_a_delay_past_the_formats_16_bits_is_a_bad_option():
+    from videoloop.errors import BadOption
+    from videoloop.export.gif import MAX_DELAY_CS, gif_delays_ms
+
+    assert max(gif_delays_ms(3, 100 / MAX_DELAY_CS)) == 10 * MAX_DELAY_CS
+    with pytest.raises(BadOption, match="at most 655.35 s"):
+        gif_delays_ms(3, 0.001)  # 1000 s a frame

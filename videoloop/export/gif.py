@@ -25,6 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..errors import BadOption
 from ..fsutil import atomic_file
 from ._image import capped_size, check_rgba, resize_rgba
 from .background import Background, compose_background, resolve_background
@@ -95,6 +96,10 @@ class GifStructure:
     transparent_indices: tuple
 
 
+#: Longest delay a GIF frame can hold: 16 bits of centiseconds.
+MAX_DELAY_CS = 65535
+
+
 def gif_delays_ms(n_frames: int, fps: float) -> list[int]:
     """Per-frame GIF delays (ms, multiples of 10) that keep ``fps`` over the loop.
 
@@ -121,6 +126,12 @@ def gif_delays_ms(n_frames: int, fps: float) -> list[int]:
         raise ValueError(f"n_frames: must be >= 0, got {n_frames!r}")
     if not (fps > 0 and math.isfinite(fps)):
         raise ValueError(f"fps: must be a positive number, got {fps!r}")
+    if 100.0 / fps > MAX_DELAY_CS:
+        # the format stores a delay in 16 bits of centiseconds: a longer one would wrap round
+        raise BadOption(
+            f"a GIF frame lasts at most {MAX_DELAY_CS / 100:g} s; {fps:g} fps asks {1 / fps:g} s "
+            "(use a smaller --every or a movie)"
+        )
     starts = [math.floor(k * 100.0 / fps + 0.5) for k in range(n_frames + 1)]
     return [10 * (b - a) for a, b in zip(starts[:-1], starts[1:])]
 
