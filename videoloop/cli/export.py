@@ -17,6 +17,7 @@ from ..export.splice import SpliceConfig, read_frames_of, splice_loops, write_sp
 from ..fsutil import check_writable_target
 from ..report import load_report
 from .options import BackgroundSpec, InputPath, Progress, SourcePath, force_option, json_option, quiet_option
+from .page import page_options
 
 __all__ = ["export", "splice", "composite"]
 
@@ -117,27 +118,7 @@ def _background_option(help_text):
     show_default=True,
     help="Plate (muybridge style): the cells' ground; auto picks the one the subject stands out on.",
 )
-@click.option(
-    "--paper",
-    type=click.Choice(["a4", "letter", "a3", "fit"]),
-    default="a4",
-    show_default=True,
-    help="plate.pdf: paper size (fit: the page is the plate at --dpi).",
-)
-@click.option(
-    "--orientation",
-    type=click.Choice(["auto", "portrait", "landscape"]),
-    default="auto",
-    show_default=True,
-    help="plate.pdf: page orientation (auto: the one the plate fills more of).",
-)
-@click.option(
-    "--dpi",
-    type=click.IntRange(36, 1200),
-    default=300,
-    show_default=True,
-    help="plate.pdf: pixels per inch of the plate on paper (also recorded in plate.png).",
-)
+@page_options("plate.pdf", "plate", "plate.png")
 @click.option(
     "--cell-height",
     type=click.IntRange(16, 4000),

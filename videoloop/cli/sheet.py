@@ -11,6 +11,7 @@ from ..export.pdf import PageConfig
 from ..export.plate import PlateConfig
 from ..export.sheet import SheetConfig, Span, parse_span, write_sheet
 from .options import Progress, SourcePath, default_output, force_option, json_option, quiet_option
+from .page import page_options
 
 __all__ = ["sheet"]
 
@@ -69,27 +70,7 @@ def _default_name(source: str) -> Path:
     help="Dark mount or white for printing.",
 )
 @click.option("--pdf", "with_pdf", is_flag=True, help="Also write the sheet as a PDF beside the PNG.")
-@click.option(
-    "--paper",
-    type=click.Choice(["a4", "letter", "a3", "fit"]),
-    default="a4",
-    show_default=True,
-    help="The PDF's paper (fit: the page is the sheet at --dpi).",
-)
-@click.option(
-    "--orientation",
-    type=click.Choice(["auto", "portrait", "landscape"]),
-    default="auto",
-    show_default=True,
-    help="The PDF's orientation (auto: the one the sheet fills more of).",
-)
-@click.option(
-    "--dpi",
-    type=click.IntRange(36, 1200),
-    default=300,
-    show_default=True,
-    help="Pixels per inch of the sheet on paper (also recorded in the PNG).",
-)
+@page_options("The PDF", "sheet", "the PNG")
 @click.option(
     "--max-cells",
     type=click.IntRange(min=1),

@@ -20,6 +20,7 @@ import dataclasses
 import zlib
 from collections.abc import Sequence
 from functools import lru_cache
+from typing import ClassVar
 
 import numpy as np
 
@@ -52,13 +53,18 @@ class PageConfig:
     dpi: int = 300
     margin_mm: float = 10.0
 
+    #: Papers named (``fit``: the page is the picture's own size) and the dpi allowed.
+    PAPER_NAMES: ClassVar[tuple] = (*PAPERS, "fit")
+    DPI_RANGE: ClassVar[tuple] = (36, 1200)
+
     def __post_init__(self):
-        if self.paper not in (*PAPERS, "fit"):
-            raise ValueError(f"paper: expected one of {[*PAPERS, 'fit']}, got {self.paper!r}")
+        if self.paper not in self.PAPER_NAMES:
+            raise ValueError(f"paper: expected one of {list(self.PAPER_NAMES)}, got {self.paper!r}")
         if self.orientation not in ORIENTATIONS:
             raise ValueError(f"orientation: expected one of {list(ORIENTATIONS)}, got {self.orientation!r}")
-        if not 36 <= self.dpi <= 1200:
-            raise ValueError(f"dpi: must be in 36..1200, got {self.dpi!r}")
+        lo, hi = self.DPI_RANGE
+        if not lo <= self.dpi <= hi:
+            raise ValueError(f"dpi: must be in {lo}..{hi}, got {self.dpi!r}")
         if not 0 <= self.margin_mm <= 50:
             raise ValueError(f"margin_mm: must be in 0..50, got {self.margin_mm!r}")
 
