@@ -441,22 +441,10 @@ def find_loop(source, config: FindConfig = FindConfig(), *, progress: Progress |
             legs=legs,
             crossing=_crosses(track_a),
             m=config.similarity.filter_m,
+            what="a GIF whose frames repeat exactly, over its",
         )
         if drawn is not None and not (drawn[1].exact and drawn[0].good):
             drawn = None
-        elif drawn is not None:
-            drawn = (
-                dataclasses.replace(
-                    drawn[0],
-                    period=dataclasses.replace(
-                        drawn[0].period,
-                        choice=drawn[0].period.choice.replace(
-                            "drawn animation analysed over its", "a GIF whose frames repeat exactly, over its"
-                        ),
-                    ),
-                ),
-                drawn[1],
-            )
     # rows are consecutive source frames from the first analysed one
     sel = _offset_selection(
         drawn[0]

@@ -209,6 +209,7 @@ def select_drawn_loop(
     legs: np.ndarray | None = None,
     crossing: bool | None = None,
     m: int = 2,
+    what: str = "drawn animation analysed over its",
 ) -> tuple[Selection, DrawnCycle] | None:
     """The loop of a drawn animation, found over its distinct drawings (see module docs).
 
@@ -229,6 +230,9 @@ def select_drawn_loop(
     crossing : bool, optional
     m : int
         Half-width of the diagonal filter (in drawings here).
+    what : str
+        How the period's choice text names what was analysed (a GIF whose held drawings are stored
+        once says so).
 
     Returns
     -------
@@ -342,7 +346,7 @@ def select_drawn_loop(
         else f"in drawings, {est.choice}" + ("" if cycle == est.period_frames else f"; cycle {cycle}")
     )
     choice = (
-        f"drawn animation analysed over its {len(keys)} distinct drawings ({per:.2f} frames a drawing: "
+        f"{what} {len(keys)} distinct drawings ({per:.2f} frames a drawing: "
         f"{facts.held} held frames and {facts.blended} blended in-betweens collapsed); {how}: a cycle of "
         f"{cycle} drawings is {cycle_frames:.2f} frames; the loop is {loop_d} drawings, {best.length} frames, "
         f"from drawing {first} (frame {best.start}), its seam between two drawings"
