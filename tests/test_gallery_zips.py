@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import io
 import os
 import shutil
 import zipfile
@@ -67,3 +68,76 @@ def test_an_earlier_zip_that_was_changed_is_not_reused(lib, tmp_path):
     build_gallery(lib, site, force=True)
     with zipfile.ZipFile(_zips(site)[k]) as zf:
         assert not any(n.endswith("extra.txt") for n in zf.namelist())
+
+
+def _snapshot(folder: Path) -> dict:
+    return {
+        p.relative_to(folder).as_posix(): (p.is_symlink(), p.read_bytes() if p.is_file() else None)
+        for p in sorted(folder.rglob("*"))
+    }
+
+
+def test_another_site_links_the_library_sites_zips_and_stays_whole_when_copied(lib, tmp_path):
+    """A site outside the library shares the zips of LIBRARY/site (no bytes), leaves the library as it
+    was, and its copy elsewhere (hard links become files) keeps every download."""
+    own = build_gallery(lib, lib.root / "site")
+    assert own.zips_written == len(_zips(lib.root / "site")) and own.zips_linked == 0
+    before = _snapshot(lib.root)
+    other = tmp_path / "other"
+    info = build_gallery(lib, other)
+    assert (info.zips_written, info.zips_linked) == (0, own.zips_written)
+    assert _snapshot(lib.root) == before  # the library (and its site) untouched
+    ours, theirs = _zips(other), _zips(lib.root / "site")
+    assert set(ours) == set(theirs)
+    for k, p in ours.items():
+        assert os.path.samefile(p, theirs[k]) and p.stat().st_nlink == 2
+    copy = tmp_path / "copied"
+    shutil.copytree(other, copy)  # a copy is files of its own, as on another disk
+    shutil.rmtree(other)
+    shutil.rmtree(lib.root / "site")
+    for k, p in _zips(copy).items():
+        assert p.stat().st_nlink == 1
+        with zipfile.ZipFile(p) as zf:
+            assert zf.testzip() is None
+            assert sum(n.endswith(".png") for n in zf.namelist()) == 24
+        assert (copy / "entries" / k / "index.html").read_text().count(f'href="{k}-frames.zip" download') == 1
+
+
+def _forge(site: Path, k: str, payload: bytes) -> Path:
+    """A zip carrying the genuine zip's comment and member names and sizes, but other bytes."""
+    real = _zips(site)[k]
+    forged = real.parent / "forged.zip"
+    with zipfile.ZipFile(real) as zin, zipfile.ZipFile(forged, "w") as zout:
+        zout.comment = zin.comment
+        for info in zin.infolist():
+            data = zin.read(info)
+            zout.writestr(info, (payload * (len(data) // len(payload) + 1))[: len(data)])
+    return forged
+
+
+def test_a_linked_or_changed_zip_in_the_library_site_is_not_reused(lib, tmp_path):
+    site = lib.root / "site"
+    build_gallery(lib, site)
+    k, z = sorted(_zips(site).items())[0]
+    genuine = z.read_bytes()
+    # a zip with one member more, under the genuine comment: not the same files
+    with zipfile.ZipFile(z, "a") as zf:
+        zf.comment = zf.comment
+        zf.writestr(f"{k}-frames/extra.txt", "x")
+    # the other loop's site folder replaced by a link to a folder whose zip is forged (the right
+    # comment, member names and sizes, other bytes): no link is followed to a zip
+    k2, z2 = sorted(_zips(site).items())[1]
+    _forge(site, k2, b"FORGED")
+    elsewhere = tmp_path / "elsewhere"
+    shutil.move(z2.parent, elsewhere)
+    (elsewhere / "forged.zip").replace(elsewhere / z2.name)
+    z2.parent.symlink_to(elsewhere, target_is_directory=True)
+    info = build_gallery(lib, tmp_path / "other")
+    assert (info.zips_written, info.zips_linked) == (2, 0)
+    for key, p in _zips(tmp_path / "other").items():
+        assert not p.is_symlink() and p.stat().st_nlink == 1
+        with zipfile.ZipFile(p) as zf:
+            assert not any(n.endswith("extra.txt") for n in zf.namelist())
+            assert b"FORGED" not in b"".join(zf.read(n) for n in zf.namelist())
+            if key == k:
+                assert len(zf.namelist()) == len(zipfile.ZipFile(io.BytesIO(genuine)).namelist())

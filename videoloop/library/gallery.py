@@ -8,9 +8,10 @@ Layout of the site folder::
     entries/<id>/...           copies (hard links where possible) of the assets,
                                <id>-frames.zip (the RGBA sequence, its sidecar
                                and the rotoscope scripts; made once: a site
-                               built again over an earlier one links the
-                               earlier zip when the entry's files are the
-                               same, by name, size, time and mode)
+                               links the zip of the site it replaces, or of
+                               the library's own site LIBRARY/site, when it
+                               was made from the same files, by name, size,
+                               time and mode; see :mod:`.frames_zip`)
 
 The filters (subject, motion, tag) are kept in the URL hash
 (``index.html#motion=walk&tag=slow``). Every page sets ``data-ok`` on its
@@ -35,13 +36,10 @@ from __future__ import annotations
 
 import dataclasses
 import datetime as _dt
-import hashlib
 import html
 import math
 import os
 import shutil
-import stat
-import zipfile
 from importlib import resources
 from pathlib import Path
 
@@ -50,7 +48,10 @@ from ..style.modify import POSTURE_PRESETS, RECIPES
 from ..style.preset import preset_from_dict, preset_holds
 from ..style.proportional.preset import proportional_from_dict
 from .entry import Entry, EntryProblem
-from .safeio import open_regular, read_json, special_kind
+from .frames_zip import Unreadable as _Unreadable
+from .frames_zip import link_or_copy as _link_or_copy
+from .frames_zip import publish_frames_zip
+from .safeio import read_json
 from .store import Library, check_outside_library, publish_permissions
 
 __all__ = ["GalleryInfo", "build_gallery", "DOWNLOADS", "CSP"]
@@ -94,6 +95,9 @@ class GalleryInfo:
         Style presets listed.
     warnings : tuple of str
         Files left out (links, special files), one line each.
+    zips_written, zips_linked : int
+        Frames zips written for this site, and zips built earlier (the site
+        replaced, the library's site) linked again unchanged.
     """
 
     folder: Path
@@ -102,37 +106,12 @@ class GalleryInfo:
     skipped: tuple
     styles: tuple
     warnings: tuple = ()
-
-
-class _Unreadable(Exception):
-    """An entry's file could not be read (it vanished, or became a link): skip the entry."""
+    zips_written: int = 0
+    zips_linked: int = 0
 
 
 def _e(text) -> str:
     return html.escape("" if text is None else str(text), quote=True)
-
-
-def _link_or_copy(src: Path, dst: Path) -> None:
-    """Publish the regular file ``src`` at ``dst`` (a hard link where possible).
-
-    Raises ``_Unreadable`` when ``src`` cannot be read (gone, a link, a FIFO);
-    OSError when ``dst`` cannot be written (a full disk).
-    """
-    dst.parent.mkdir(parents=True, exist_ok=True)
-    try:
-        os.link(src, dst, follow_symlinks=False)
-    except OSError:
-        pass
-    else:
-        if stat.S_ISREG(os.lstat(dst).st_mode):
-            return
-        os.unlink(dst)  # src was a link or a special file: never published
-    try:
-        fd = open_regular(src, what=str(src))
-    except (OSError, ValueError) as err:
-        raise _Unreadable(str(err)) from None
-    with os.fdopen(fd, "rb") as fin, open(dst, "wb") as fout:
-        shutil.copyfileobj(fin, fout, 1 << 20)
 
 
 def _size(n: int) -> str:
@@ -143,95 +122,15 @@ def _size(n: int) -> str:
     return f"{n} B"  # pragma: no cover
 
 
-def _zip_listing(folder: Path, warn) -> list[tuple[Path, os.stat_result]]:
-    """The regular files a frames zip holds, in zip order, with their ``lstat``.
+def _copy_assets(entry: Entry, out: Path, warn, earlier=()) -> tuple[dict, str | None]:
+    """Copy what the pages link to; returns (role -> file name in ``out``, how the zip was made).
 
-    Links and special files are left out and named through ``warn``.
-    """
-    listing = []
-    for root, dirs, names in os.walk(folder):  # never descends into a link to a folder
-        links = sorted(d for d in dirs if os.path.islink(os.path.join(root, d)))
-        dirs[:] = sorted(d for d in dirs if d not in links and not d.startswith("."))
-        for name in sorted(names) + links:
-            if name.startswith("."):
-                continue
-            path = Path(root) / name
-            try:
-                st = os.lstat(path)
-            except OSError as err:
-                raise _Unreadable(f"{path}: {err.strerror or err}") from None
-            if not stat.S_ISREG(st.st_mode):
-                warn(f"{path}: {special_kind(st.st_mode)}; left out of the zip (links are not followed)")
-                continue
-            listing.append((path, st))
-    return listing
-
-
-def _zip_key(folder: Path, listing, arcroot: str) -> bytes:
-    """The zip's comment: what it was made from (names, sizes, times, modes), to reuse it unchanged."""
-    digest = hashlib.sha256(arcroot.encode())
-    for path, st in listing:
-        rel = path.relative_to(folder).as_posix()
-        digest.update(f"\0{rel}\0{st.st_size}\0{st.st_mtime_ns}\0{st.st_mode}".encode())
-    return b"videoloop frames " + digest.hexdigest().encode()
-
-
-def _reusable_zip(earlier: Path | None, key: bytes, count: int) -> bool:
-    """Whether an earlier site's zip was made from the same files (its comment and member count)."""
-    if earlier is None:
-        return False
-    try:
-        if not stat.S_ISREG(os.lstat(earlier).st_mode):
-            return False
-        with zipfile.ZipFile(earlier) as zf:
-            return zf.comment == key and len(zf.infolist()) == count
-    except (OSError, zipfile.BadZipFile, ValueError):
-        return False
-
-
-def _zip_folder(folder: Path, dest: Path, arcroot: str, warn, earlier: Path | None = None) -> None:
-    """Zip a folder's regular files; links and special files are left out and named through ``warn``.
-
-    The zip built for an earlier site from the same files (``earlier``, its
-    comment the same key) is published again as it is, a hard link where
-    possible, instead of being written again.
-    """
-    listing = _zip_listing(folder, warn)
-    key = _zip_key(folder, listing, arcroot)
-    if _reusable_zip(earlier, key, len(listing)):
-        _link_or_copy(earlier, dest)
-        return
-    with zipfile.ZipFile(dest, "w") as zf:
-        zf.comment = key
-        for path, _ in listing:
-            try:
-                fd = open_regular(path, what=str(path))
-            except ValueError:  # it became a link or a special file since it was listed
-                warn(
-                    f"{path}: {special_kind(os.lstat(path).st_mode)}; left out of the zip (links are not followed)"
-                )
-                continue
-            except OSError as err:
-                raise _Unreadable(f"{path}: {err.strerror or err}") from None
-            st = os.fstat(fd)
-            info = zipfile.ZipInfo(
-                f"{arcroot}/{path.relative_to(folder).as_posix()}",
-                date_time=_dt.datetime.fromtimestamp(max(st.st_mtime, 315532800)).timetuple()[:6],
-            )
-            info.external_attr = (st.st_mode & 0xFFFF) << 16
-            info.compress_type = zipfile.ZIP_STORED if path.suffix.lower() == ".png" else zipfile.ZIP_DEFLATED
-            with os.fdopen(fd, "rb") as fin, zf.open(info, "w", force_zip64=st.st_size > 1 << 31) as out:
-                shutil.copyfileobj(fin, out, 1 << 20)
-
-
-def _copy_assets(entry: Entry, out: Path, warn, earlier: Path | None = None) -> dict:
-    """Copy what the pages link to; returns role -> file name in ``out``.
-
-    ``earlier``: the entry's folder in the site being replaced, whose frames
-    zip is reused when it was made from the same files.
+    ``earlier``: folders of sites built before (the site being replaced, the
+    library's own site) whose ``<id>/<id>-frames.zip`` is linked when it was
+    made from the same files (:func:`~.frames_zip.publish_frames_zip`).
     """
     out.mkdir(parents=True, exist_ok=True)
-    got = {}
+    got, how = {}, None
     for role, rel in entry.files.items():
         if rel.endswith("/"):
             continue
@@ -243,13 +142,13 @@ def _copy_assets(entry: Entry, out: Path, warn, earlier: Path | None = None) -> 
     frames = entry.file("frames")
     if frames is not None and frames.is_dir() and not frames.is_symlink():
         name = f"{entry.id}-frames.zip"
-        _zip_folder(
-            frames, out / name, f"{entry.id}-frames", warn, None if earlier is None else earlier / name
+        how = publish_frames_zip(
+            frames, out / name, f"{entry.id}-frames", warn, [e / entry.id / name for e in earlier]
         )
         got["frames_zip"] = name
     _link_or_copy(entry.folder / "entry.json", out / "entry.json")
     got["entry"] = "entry.json"
-    return got
+    return got, how
 
 
 def _fmt(v, digits=2) -> str:
@@ -537,8 +436,13 @@ def build_gallery(library: Library, dest, *, force: bool = False, progress=None)
     entries = sorted(scan.entries, key=lambda e: (e.data.get("created", ""), e.id), reverse=True)
     tpl = resources.files("videoloop.library") / "templates"
     warnings: list[str] = []
-    # a site being replaced lends its frames zips to entries whose frames have not changed
-    earlier = dest / "entries"
+    # the site being replaced, then the library's own site, lend their frames zips to
+    # entries whose frames have not changed (resolved: no link is followed to one)
+    earlier = [Path(os.path.realpath(dest)) / "entries"]
+    own = Path(os.path.realpath(library.root)) / "site" / "entries"
+    if own != earlier[0]:
+        earlier.append(own)
+    made = {"written": 0, "linked": 0}
     with atomic_dir(dest, force=force) as tmp:
         (tmp / "assets").mkdir()
         for name in ("gallery.css", "gallery.js"):
@@ -550,12 +454,14 @@ def build_gallery(library: Library, dest, *, force: bool = False, progress=None)
             out = tmp / "entries" / entry.id
             said: list[str] = []
             try:
-                assets[entry.id] = _copy_assets(entry, out, said.append, earlier / entry.id)
+                assets[entry.id], how = _copy_assets(entry, out, said.append, earlier)
             except _Unreadable as err:  # removed or changed while we read it; writing errors propagate
                 shutil.rmtree(out, ignore_errors=True)
                 problems.append(EntryProblem(entry.folder, f"cannot read its files ({err})"))
                 continue
             warnings.extend(said)
+            if how is not None:
+                made[how] += 1
             (out / "index.html").write_text(_entry_html(entry, assets[entry.id], out), encoding="utf-8")
             shown.append(entry)
         (tmp / "index.html").write_text(
@@ -571,4 +477,6 @@ def build_gallery(library: Library, dest, *, force: bool = False, progress=None)
         skipped=tuple(problems),
         styles=tuple(s.name for s in styles),
         warnings=tuple(warnings),
+        zips_written=made["written"],
+        zips_linked=made["linked"],
     )
