@@ -119,6 +119,15 @@ class FindConfig:
     compound_length : int, optional
         Also build a compound loop (several primitive loops played as one)
         of this many frames; exports then use its play order.
+    deblock : bool, optional
+        Whether the analysis pass decodes with the codec's in-loop
+        deblocking filter (:attr:`videoloop.source.Source.deblock`). None
+        (auto): skipped for a chroma key, whose margins are tens of grey
+        levels, kept for every other matte, which compares the frames with a
+        background a few levels apart: skipping it there changed the loop on
+        H.264 footage without a screen (``python -m evaluation.deblock``).
+        The pilot frames are always decoded with it (an export refits the
+        matte on them), and so is everything an export writes.
     """
 
     matte: MatteConfig = MatteConfig()
@@ -133,6 +142,7 @@ class FindConfig:
     pilot_frames: int = 40
     background_path: str | None = None
     compound_length: int | None = None
+    deblock: bool | None = True
 
     #: Allowed ``analysis_size`` (px, the longer side).
     ANALYSIS_SIZE_RANGE: ClassVar[tuple[int, int]] = (64, 8192)
@@ -181,6 +191,7 @@ class FindConfig:
                 "pilot_frames": self.pilot_frames,
                 "background_path": self.background_path,
                 "compound_length": self.compound_length,
+                "deblock": self.deblock,
             }
         )
 
@@ -367,6 +378,9 @@ def find_loop(source, config: FindConfig = FindConfig(), *, progress: Progress |
         info = src.info
         a_w, a_h = src.size_for(config.analysis_size)
         model, pilot_idx, scale, buffered = _fit_on_pilot(src, config, timings)
+        if config.deblock is None:  # recorded as done
+            config = dataclasses.replace(config, deblock=model.method != "chroma")
+        src.deblock = config.deblock
         timings["pilot_and_fit"] = time.perf_counter() - t0 - timings.get("decode_kept", 0.0)
         scan = scan_clip(
             src,

@@ -113,13 +113,27 @@ def _resize(frame: np.ndarray, size: tuple[int, int]) -> np.ndarray:
 
 
 class Source:
-    """An opened clip. Use :func:`open_source`; use it as a context manager."""
+    """An opened clip. Use :func:`open_source`; use it as a context manager.
+
+    Attributes
+    ----------
+    deblock : bool
+        Decode with the codec's in-loop deblocking filter (H.264, HEVC; the
+        default). Set it False before reading to skip the filter, as video
+        thumbnailers do: about a third less decoding work on H.264, but the
+        decoder's reference frames then differ from the encoder's and the
+        error grows until the next keyframe (on the shared cockatoo clip, 3
+        grey levels on average at 400 px, 75 at worst; ``python -m
+        evaluation.deblock``). Frames stay deterministic: one reached by
+        seeking equals the same frame decoded on from the clip's start.
+    """
 
     def __init__(self, info: VideoInfo, *, start: int, end: int):
         self.info = info
         self.start = start
         self.end = end  # inclusive
         self.decoded_frames: int | None = None
+        self.deblock = True
 
     # -- subclasses provide _iter_all and _iter_sorted ---------------------
     def _iter_all(self, size: tuple[int, int]) -> Iterator[tuple[int, np.ndarray]]:
@@ -414,6 +428,10 @@ class _VideoSource(Source):
         # before handing out the first.
         big = self.info.width * self.info.height > _FRAME_THREADING_MAX_PIXELS
         stream.thread_type = "SLICE" if big or single else "AUTO"
+        if not self.deblock:
+            # the codec's in-loop deblocking filter skipped (H.264, HEVC; other codecs have none
+            # or ignore it), as thumbnailers do: a third or more of H.264's decoding work
+            stream.codec_context.options = {"skip_loop_filter": "all"}
         return container, stream
 
     def _to_rgb(self, frame, size: tuple[int, int]) -> np.ndarray:
