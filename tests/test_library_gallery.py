@@ -281,3 +281,43 @@ def test_entry_removed_during_build_is_skipped(site, tmp_path, monkeypatch):
     assert {p.folder.name for p in info.skipped} == {"broken-one", "child-walk"}
     assert not (tmp_path / "site" / "entries" / "child-walk").exists()
     assert "child-walk" in (tmp_path / "site" / "index.html").read_text()  # listed as skipped
+
+
+def test_frames_as_files_cost_no_bytes_and_work_when_copied(site, tmp_path):
+    """--frames-files: no zip; each frame a hard link of the library's file, listed on the entry page
+    (a hostile file name escaped and quoted); a copy of the site, the library gone, still has them all."""
+    import os
+
+    lib = tmp_path / "lib"
+    shutil.copytree(site.parent / "lib", lib)
+    frames = lib / "entries" / "child-walk" / "rotoscope"
+    odd = 'odd "name" <b>#1?.txt'
+    (frames / odd).write_text("odd")
+    out = tmp_path / "site"
+    res = run("library", "--library", lib, "gallery", "-o", out, "--frames-files", "--json")
+    assert res.exit_code == 0, res.output
+    assert json.loads(res.stdout)["zips"] == {"written": 0, "linked": 0}
+    assert not list(out.rglob("*.zip"))
+    folder = out / "entries" / "child-walk" / "child-walk-frames"
+    published = sorted(p.relative_to(folder).as_posix() for p in folder.rglob("*") if p.is_file())
+    want = sorted(p.name for p in frames.iterdir() if p.is_file() and not p.name.startswith("."))
+    assert published == want and sum(n.endswith(".png") for n in want) == 24
+    assert all(os.path.samefile(folder / n, frames / n) for n in want)  # links: no bytes
+    page = (out / "entries" / "child-walk" / "index.html").read_text()
+    assert odd not in page and "<b>" not in page
+    copy = tmp_path / "copied"
+    shutil.copytree(out, copy)
+    shutil.rmtree(out)
+    shutil.rmtree(lib)
+    dom = chromium_dom((copy / "entries" / "child-walk" / "index.html").resolve().as_uri())
+    links = [a["href"] for a in dom.find("a") if "download" in a and "child-walk-frames/" in a["href"]]
+    assert len(links) == len(want)
+    page_dir = copy / "entries" / "child-walk"
+    targets = sorted(
+        (page_dir / unquote(urlsplit(h).path)).relative_to(page_dir / "child-walk-frames").as_posix()
+        for h in links
+    )
+    assert targets == want
+    assert (page_dir / "child-walk-frames" / odd).read_text() == "odd"
+    assert all((page_dir / unquote(urlsplit(h).path)).stat().st_nlink == 1 for h in links)
+    assert dom.find("details") and dom.find("body")[0]["data-images-broken"] == "0"

@@ -430,11 +430,17 @@ def reindex(ctx, as_json, quiet):
     type=click.Path(file_okay=False, path_type=Path),
     help="Site folder to write (default LIBRARY/site).",
 )
+@click.option(
+    "--frames-zip/--frames-files",
+    default=True,
+    help="Offer each loop's PNG sequence as one zip (default; made once, shared by every site), "
+    "or as its files one by one, hard-linked (no zip: no frame bytes on the library's disk).",
+)
 @force_option
 @json_option
 @quiet_option
 @click.pass_context
-def gallery(ctx, output, force, as_json, quiet):
+def gallery(ctx, output, frames_zip, force, as_json, quiet):
     """Write a static gallery site (works from file://, no server, no network).
 
     The site may not be the library, hold it, or lie inside its entries or
@@ -446,7 +452,7 @@ def gallery(ctx, output, force, as_json, quiet):
     dest = output or lib.root / "site"
     progress = Progress(quiet=quiet or as_json)
     try:
-        info = build_gallery(lib, dest, force=force, progress=progress)
+        info = build_gallery(lib, dest, force=force, frames_zip=frames_zip, progress=progress)
     finally:
         progress.done()
     _warn_problems(info.skipped, quiet=quiet or as_json)
@@ -463,6 +469,7 @@ def gallery(ctx, output, force, as_json, quiet):
                     "problems": [p.as_dict() for p in info.skipped],
                     "styles": list(info.styles),
                     "warnings": list(info.warnings),
+                    "zips": {"written": info.zips_written, "linked": info.zips_linked},
                 },
                 indent=1,
             )

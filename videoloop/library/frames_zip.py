@@ -29,7 +29,14 @@ from pathlib import Path
 
 from .safeio import open_regular, special_kind
 
-__all__ = ["Unreadable", "link_or_copy", "publish_frames_zip", "zip_key", "zip_listing"]
+__all__ = [
+    "Unreadable",
+    "link_or_copy",
+    "publish_frames_files",
+    "publish_frames_zip",
+    "zip_key",
+    "zip_listing",
+]
 
 
 class Unreadable(Exception):
@@ -186,3 +193,26 @@ def publish_frames_zip(folder: Path, dest: Path, arcroot: str, warn, candidates=
             return "linked"
     _write_zip(folder, dest, listing, arcroot, key, warn)
     return "written"
+
+
+def publish_frames_files(folder: Path, dest: Path, warn) -> str:
+    """Publish ``folder``'s regular files one by one under ``dest`` (hard links where possible).
+
+    The same files a zip would hold (:func:`zip_listing`: links and special
+    files left out and named through ``warn``, hidden names left out).
+
+    Returns
+    -------
+    str
+        ``"files"``.
+
+    Raises
+    ------
+    Unreadable
+        A listed file vanished, or became a link, while it was published.
+    OSError
+        ``dest`` could not be written (a full disk).
+    """
+    for path, _st in zip_listing(folder, warn):
+        link_or_copy(path, dest / path.relative_to(folder))
+    return "files"

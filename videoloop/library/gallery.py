@@ -42,6 +42,7 @@ import os
 import shutil
 from importlib import resources
 from pathlib import Path
+from urllib.parse import quote
 
 from ..fsutil import atomic_dir
 from ..style.modify import POSTURE_PRESETS, RECIPES
@@ -50,7 +51,7 @@ from ..style.proportional.preset import proportional_from_dict
 from .entry import Entry, EntryProblem
 from .frames_zip import Unreadable as _Unreadable
 from .frames_zip import link_or_copy as _link_or_copy
-from .frames_zip import publish_frames_zip
+from .frames_zip import publish_frames_files, publish_frames_zip
 from .safeio import read_json
 from .store import Library, check_outside_library, publish_permissions
 
@@ -61,6 +62,9 @@ CSP = (
     "default-src 'none'; script-src 'self'; style-src 'self'; img-src 'self'; media-src 'self'; "
     "connect-src 'none'; object-src 'none'; base-uri 'none'; form-action 'none'"
 )
+
+#: The downloads' item for frames published one by one (``frames_zip=False``).
+FRAMES_FILES_LABEL = "PNG sequence, RGBA, with sidecar and rotoscope scripts (one file each)"
 
 #: Download links of an entry page: (files role, label), in page order.
 DOWNLOADS = (
@@ -122,12 +126,14 @@ def _size(n: int) -> str:
     return f"{n} B"  # pragma: no cover
 
 
-def _copy_assets(entry: Entry, out: Path, warn, earlier=()) -> tuple[dict, str | None]:
-    """Copy what the pages link to; returns (role -> file name in ``out``, how the zip was made).
+def _copy_assets(entry: Entry, out: Path, warn, earlier=(), *, frames_zip: bool = True) -> tuple:
+    """Copy what the pages link to; returns (role -> file name in ``out``, how the frames were published).
 
     ``earlier``: folders of sites built before (the site being replaced, the
     library's own site) whose ``<id>/<id>-frames.zip`` is linked when it was
     made from the same files (:func:`~.frames_zip.publish_frames_zip`).
+    ``frames_zip=False``: the frames folder's regular files are published one
+    by one instead (hard links: no bytes on the same disk), in ``<id>-frames/``.
     """
     out.mkdir(parents=True, exist_ok=True)
     got, how = {}, None
@@ -140,7 +146,13 @@ def _copy_assets(entry: Entry, out: Path, warn, earlier=()) -> tuple[dict, str |
         _link_or_copy(entry.folder / rel, out / name)
         got[role] = name
     frames = entry.file("frames")
-    if frames is not None and frames.is_dir() and not frames.is_symlink():
+    if frames is not None and frames.is_dir() and not frames.is_symlink() and not frames_zip:
+        name = f"{entry.id}-frames"
+        if (out / name).exists():
+            name = f"frames-{name}"
+        how = publish_frames_files(frames, out / name, warn)
+        got["frames_files"] = name
+    elif frames is not None and frames.is_dir() and not frames.is_symlink():
         name = f"{entry.id}-frames.zip"
         how = publish_frames_zip(
             frames, out / name, f"{entry.id}-frames", warn, [e / entry.id / name for e in earlier]
@@ -366,6 +378,23 @@ def _index_html(library: Library, shown: list, assets: dict, problems, styles) -
     return _page("Motion library", "\n".join(parts), root="")
 
 
+def _frames_files_html(out: Path, name: str) -> str:
+    """The downloads' item for frames published as files: each file a link, under a disclosure."""
+    files = sorted(p for p in (out / name).rglob("*") if p.is_file())
+    total = sum(p.stat().st_size for p in files)
+    items = "".join(
+        f'<li><a href="{_e(quote(p.relative_to(out).as_posix()))}" download>'
+        f"{_e(p.relative_to(out / name).as_posix())}</a> "
+        f'<span class="size">{_e(_size(p.stat().st_size))}</span></li>'
+        for p in files
+    )
+    return (
+        f'<li class="frame-files"><details><summary>{_e(FRAMES_FILES_LABEL)} '
+        f'<span class="size">{_e(name)}/, {len(files)} files, {_e(_size(total))}</span></summary>'
+        f'<ul class="downloads">{items}</ul></details></li>'
+    )
+
+
 def _entry_html(entry: Entry, assets: dict, out: Path) -> str:
     d = entry.data
     figs = []
@@ -388,6 +417,10 @@ def _entry_html(entry: Entry, assets: dict, out: Path) -> str:
                 f'<li><a href="{_e(assets[role])}" download>{_e(label)}</a> '
                 f'<span class="size">{_e(assets[role])}, {_e(_size(size))}</span></li>'
             )
+    if "frames_files" in assets:
+        downloads.insert(
+            sum(r in assets for r in ("gif", "movie")), _frames_files_html(out, assets["frames_files"])
+        )
     plate = ""
     if "plate" in assets:
         plate = (
@@ -406,7 +439,9 @@ def _entry_html(entry: Entry, assets: dict, out: Path) -> str:
     return _page(f"{entry.title} – motion library", body, root="../../")
 
 
-def build_gallery(library: Library, dest, *, force: bool = False, progress=None) -> GalleryInfo:
+def build_gallery(
+    library: Library, dest, *, force: bool = False, frames_zip: bool = True, progress=None
+) -> GalleryInfo:
     """Write the gallery site of a library.
 
     Parameters
@@ -417,6 +452,10 @@ def build_gallery(library: Library, dest, *, force: bool = False, progress=None)
         library itself, a folder holding it, or a place inside its entries
         or styles (``LIBRARY/site`` is the default and allowed).
     force : bool
+    frames_zip : bool
+        Offer each loop's frames folder as one zip (made once and shared, see
+        :mod:`.frames_zip`), else as its files one by one, hard-linked (the
+        site then costs no frame bytes on the library's disk).
     progress : callable(stage, done, total), optional
 
     Returns
@@ -442,7 +481,7 @@ def build_gallery(library: Library, dest, *, force: bool = False, progress=None)
     own = Path(os.path.realpath(library.root)) / "site" / "entries"
     if own != earlier[0]:
         earlier.append(own)
-    made = {"written": 0, "linked": 0}
+    made = {"written": 0, "linked": 0, "files": 0}
     with atomic_dir(dest, force=force) as tmp:
         (tmp / "assets").mkdir()
         for name in ("gallery.css", "gallery.js"):
@@ -454,7 +493,7 @@ def build_gallery(library: Library, dest, *, force: bool = False, progress=None)
             out = tmp / "entries" / entry.id
             said: list[str] = []
             try:
-                assets[entry.id], how = _copy_assets(entry, out, said.append, earlier)
+                assets[entry.id], how = _copy_assets(entry, out, said.append, earlier, frames_zip=frames_zip)
             except _Unreadable as err:  # removed or changed while we read it; writing errors propagate
                 shutil.rmtree(out, ignore_errors=True)
                 problems.append(EntryProblem(entry.folder, f"cannot read its files ({err})"))
