@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+
 import av
 import numpy as np
 import pytest
@@ -88,3 +90,18 @@ def test_the_chroma_loop_is_the_same_either_way(clips):
     both = [find_loop(clips["green"], FindConfig(deblock=d)) for d in (True, False)]
     assert {r.loop.length for r in both} == {both[0].loop.length}
     assert abs(both[0].loop.seam_ratio - both[1].loop.seam_ratio) < 0.1
+
+
+def test_the_cli_option_is_recorded(clips, tmp_path):
+    from click.testing import CliRunner
+
+    from videoloop.cli import cli
+
+    out = tmp_path / "green.loop"
+    result = CliRunner().invoke(
+        cli, ["find", str(clips["green"]), "-o", str(out), "-q", "--deblock", "auto"], catch_exceptions=False
+    )
+    assert result.exit_code in (0, 3), result.output
+    assert (
+        json.loads((out / "report.json").read_text())["params"]["deblock"] is False
+    )  # done: chroma, skipped

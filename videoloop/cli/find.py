@@ -43,6 +43,11 @@ Examples:
 """
 
 
+#: ``--deblock`` -> :attr:`FindConfig.deblock <videoloop.pipeline.FindConfig>`.
+DEBLOCK_CHOICES = {"auto": None, "on": True, "off": False}
+_DEBLOCK_DEFAULT = next(k for k, v in DEBLOCK_CHOICES.items() if v is FindConfig.deblock)
+
+
 def build_config(
     *,
     fps,
@@ -64,6 +69,7 @@ def build_config(
     margin,
     compound=None,
     temporal_gap=MatteConfig.temporal_gap,
+    deblock=_DEBLOCK_DEFAULT,
 ):
     """Options -> :class:`~videoloop.pipeline.FindConfig` (lengths in seconds stay seconds)."""
     plate = load_plate(background) if background is not None else None
@@ -82,6 +88,7 @@ def build_config(
         analysis_size=analysis_size,
         background_path=str(Path(background).resolve()) if background else None,
         compound_length=compound,
+        deblock=DEBLOCK_CHOICES[deblock],
     )
 
 
@@ -221,6 +228,14 @@ def _export_hook(text: str):
     help="Longer side at which frames are matted and tracked, px.",
 )
 @click.option(
+    "--deblock",
+    type=click.Choice(list(DEBLOCK_CHOICES)),
+    default=_DEBLOCK_DEFAULT,
+    show_default=True,
+    help="Decode the analysis with H.264's deblocking filter: auto skips it for a chroma key "
+    "(a third less decoding) and keeps it for other mattes, where skipping it changes results.",
+)
+@click.option(
     "--align",
     type=click.Choice(["feet", "floor"]),
     default=TrackConfig.align,
@@ -285,6 +300,7 @@ def find(
     filter_m,
     feature_size,
     analysis_size,
+    deblock,
     align,
     margin,
     exports,
@@ -323,6 +339,7 @@ def find(
             filter_m=filter_m,
             feature_size=feature_size,
             analysis_size=analysis_size,
+            deblock=deblock,
             align=align,
             margin=margin,
             compound=compound,
