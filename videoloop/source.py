@@ -504,14 +504,40 @@ class _VideoSource(Source):
         try:
             for pts in seeks:
                 container.seek(pts, stream=stream, backward=True, any_frame=False)
-                for frame in self._decode(container, stream):
-                    i = self._index_of(frame.pts)
-                    if i is not None and self.start <= i <= self.end and i not in got:
-                        got[i] = self._to_rgb(frame, size)
-                    break
+                frame = self._lone_keyframe(container, stream)
+                if frame is None:  # not a keyframe decodable alone: decode on to the first frame
+                    container.seek(pts, stream=stream, backward=True, any_frame=False)
+                    frame = next(iter(self._decode(container, stream)), None)
+                i = None if frame is None else self._index_of(frame.pts)
+                if i is not None and self.start <= i <= self.end and i not in got:
+                    got[i] = self._to_rgb(frame, size)
         finally:
             container.close()
         return got
+
+    @staticmethod
+    def _lone_keyframe(container, stream):
+        """The keyframe a seek landed on, decoded from its packet alone (None when that gives none).
+
+        The decoder holds a frame back until it has seen the frames reordered
+        before it: draining it after the keyframe's packet hands the keyframe
+        out at once, instead of after decoding two or three frames more (half
+        the pilot frames' decoding at 1080p; the same pixels).
+        """
+        ctx = stream.codec_context
+        try:
+            for packet in container.demux(stream):
+                if packet.size == 0:
+                    continue
+                if not packet.is_keyframe:
+                    return None
+                frames = [*ctx.decode(packet), *ctx.decode(None)]
+                return frames[0] if frames else None
+        except Exception:  # a damaged packet: the caller decodes on as before
+            return None
+        finally:
+            ctx.flush_buffers()
+        return None
 
     def _seek_is_shorter(self, at: int, target: int) -> bool:
         """Whether seeking beats decoding on from frame `at` to frame `target`.
