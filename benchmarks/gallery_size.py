@@ -1,6 +1,6 @@
 """What a gallery build costs on disk and in time, for a library of N entries (issue 15).
 
-``python -m benchmarks.gallery_size [--entries 30,300] [--repeats 1] [--other-fs /dev/shm] [--json OUT]``
+``python -m benchmarks.gallery_size [--entries 30,300] [--repeats 3] [--other-fs /dev/shm] [--code DIR] [--json OUT]``
 
 The library is made cheaply: the shipped example library's four entries
 (two video loops with their rotoscope frames, two BVH entries) copied again
@@ -8,7 +8,10 @@ and again under new ids until there are N (real copies, not links, so each
 entry has its own files as a filed entry has). Then, in a fresh process each,
 the real command line ``videoloop library --library LIB gallery -q``:
 
-- ``first``: a first build of the default site ``LIB/site``;
+- ``first, files``: a first build with ``--frames-files`` outside the
+  library (no zips: the frames published as hard-linked files);
+- ``first``: a first build of the default site ``LIB/site`` (timed
+  ``--repeats`` times, the site removed between: median, min-max);
 - ``again``: the same site rebuilt with ``--force`` (nothing changed);
 - ``second site``: a first build of another site outside the library on the
   same disk (``-o OTHER``);
@@ -37,11 +40,14 @@ import json
 import os
 import shutil
 import stat
+import statistics
 import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
+
+from .machine import machine_facts
 
 ROOT = Path(__file__).resolve().parents[1]
 SHIPPED = ROOT / "library"
@@ -64,12 +70,14 @@ def make_library(folder: Path, n: int) -> Path:
     return folder
 
 
-def _inodes(folder: Path) -> dict:
-    """``{(dev, ino): (path, lstat)}`` of every regular file under ``folder``."""
+def _inodes(folder: Path, *, skip: Path | None = None) -> dict:
+    """``{(dev, ino): (path, lstat)}`` of every regular file under ``folder`` (not under ``skip``)."""
     seen = {}
     if not folder.exists():
         return seen
-    for root, _dirs, names in os.walk(folder):
+    for root, dirs, names in os.walk(folder):
+        if skip is not None:
+            dirs[:] = [d for d in dirs if Path(root) / d != skip]
         for name in names:
             p = Path(root) / name
             st = os.lstat(p)
@@ -93,21 +101,21 @@ def _du(path: Path) -> tuple[int, int]:
     return out[0], out[1]
 
 
-def measure(lib: Path, site: Path, extra: list[str], *, scratch: Path, outside=()) -> dict:
-    """One gallery build in a fresh process, and what it wrote."""
+def measure(lib: Path, site: Path, extra: list[str], *, scratch: Path, outside=(), code=None) -> dict:
+    """One gallery build in a fresh process (of the package at ``code``, else the installed one)."""
     before = _inodes(lib)
     for o in outside:
         before.update(_inodes(o))
     cmd = [sys.executable, "-m", "videoloop", "library", "--library", str(lib), "gallery", "-q", *extra]
     t0 = time.perf_counter()
     r0 = os.times()
-    res = subprocess.run(cmd, capture_output=True, text=True)
+    res = subprocess.run(cmd, capture_output=True, text=True, **_child(code))
     r1 = os.times()
     wall = time.perf_counter() - t0
     if res.returncode != 0:
         raise SystemExit(f"gallery failed ({res.returncode}): {res.stderr.strip()}")
     cpu = (r1.children_user - r0.children_user) + (r1.children_system - r0.children_system)
-    lib_after = _inodes(lib)
+    lib_after = _inodes(lib, skip=site)
     site_inodes = _inodes(site)
     after = dict(lib_after)
     for o in outside:
@@ -141,6 +149,24 @@ def measure(lib: Path, site: Path, extra: list[str], *, scratch: Path, outside=(
     }
 
 
+def _child(code: Path | None) -> dict:
+    """Where a child process runs: the package under ``code`` first on its path (its folder the cwd)."""
+    if code is None:
+        return {"cwd": tempfile.gettempdir()}
+    return {"cwd": code, "env": {**os.environ, "PYTHONPATH": str(code)}}
+
+
+def _package(code: Path | None) -> str:
+    res = subprocess.run(
+        [sys.executable, "-c", "import videoloop; print(videoloop.__file__)"],
+        capture_output=True,
+        text=True,
+        check=True,
+        **_child(code),
+    )
+    return res.stdout.strip()
+
+
 def _mb(n: int) -> str:
     return f"{n / 1e6:7.1f} MB"
 
@@ -156,24 +182,52 @@ def _print(label: str, m: dict) -> None:
         print(f"      {k:<34} {v['files']:5d} files {_mb(v['disk'])} on disk, {_mb(v['apparent'])} apparent")
 
 
-def run(n: int, other_fs: Path | None) -> dict:
+def _repeated(lib: Path, site: Path, extra: list[str], repeats: int, label: str, **m) -> dict:
+    """A first build ``repeats`` times (the site removed between): sizes of the last, times of all."""
+    rows = []
+    for _ in range(repeats):
+        shutil.rmtree(site, ignore_errors=True)
+        rows.append(measure(lib, site, extra, **m))
+    out = dict(rows[-1])
+    for k in ("wall_s", "cpu_s"):
+        v = sorted(r[k] for r in rows)
+        out[k] = statistics.median(v)
+        out[k.replace("_s", "_min_max")] = [v[0], v[-1]]
+    _print(label, out)
+    if repeats > 1:
+        print(
+            f"      {repeats} runs: wall {out['wall_min_max'][0]:.2f}-{out['wall_min_max'][1]:.2f} s, "
+            f"cpu {out['cpu_min_max'][0]:.2f}-{out['cpu_min_max'][1]:.2f} s (median above)"
+        )
+    return out
+
+
+def run(
+    n: int, other_fs: Path | None, code: Path | None = None, files: bool = True, repeats: int = 1
+) -> dict:
     with tempfile.TemporaryDirectory(prefix="gallery-size-") as tmp:
         tmp = Path(tmp)
         lib = make_library(tmp / "lib", n)
         lib_disk = _disk(_inodes(lib))
         print(f"N = {n}: library {_mb(lib_disk[0])} on disk ({_mb(lib_disk[1])} apparent)")
         out = {"entries": n, "library_disk": lib_disk[0], "library_apparent": lib_disk[1]}
-        out["first"] = measure(lib, lib / "site", [], scratch=tmp)
-        _print("first", out["first"])
-        out["again"] = measure(lib, lib / "site", ["--force"], scratch=tmp)
+        m = dict(scratch=tmp, code=code)
+        if files:
+            site = tmp / "files-site"
+            out["first_files"] = _repeated(
+                lib, site, ["-o", str(site), "--frames-files"], repeats, "first, files", **m
+            )
+            shutil.rmtree(site)
+        out["first"] = _repeated(lib, lib / "site", [], repeats, "first", **m)
+        out["again"] = measure(lib, lib / "site", ["--force"], **m)
         _print("again", out["again"])
         other = tmp / "other-site"
-        out["second_site"] = measure(lib, other, ["-o", str(other)], scratch=tmp, outside=[lib / "site"])
+        out["second_site"] = measure(lib, other, ["-o", str(other)], outside=[lib / "site"], **m)
         _print("second site", out["second_site"])
         if other_fs is not None:
             with tempfile.TemporaryDirectory(prefix="gallery-size-", dir=other_fs) as o:
                 site = Path(o) / "site"
-                out["other_fs"] = measure(lib, site, ["-o", str(site)], scratch=Path(o))
+                out["other_fs"] = measure(lib, site, ["-o", str(site)], **dict(m, scratch=Path(o)))
                 _print("other fs", out["other_fs"])
         return out
 
@@ -185,10 +239,22 @@ def main(argv=None) -> int:
         "--other-fs", type=Path, help="also build a site on this other file system (e.g. /dev/shm)"
     )
     ap.add_argument("--json", type=Path, help="write the figures here")
+    ap.add_argument(
+        "--code",
+        type=Path,
+        help="measure the package in this folder instead (e.g. an older commit: "
+        "git archive COMMIT videoloop | tar -x -C DIR); it has no --frames-files before issue 15's",
+    )
+    ap.add_argument("--no-files", action="store_true", help="skip the --frames-files build")
+    ap.add_argument("--repeats", type=int, default=3, help="first builds timed this many times (default 3)")
     args = ap.parse_args(argv)
-    results = [run(int(n), args.other_fs) for n in args.entries.split(",")]
+    code = None if args.code is None else args.code.resolve()
+    print(f"package: {_package(code)}; {machine_facts().get('cpu', '')}; load {os.getloadavg()[0]:.1f}")
+    results = [
+        run(int(n), args.other_fs, code, not args.no_files, args.repeats) for n in args.entries.split(",")
+    ]
     if args.json:
-        args.json.write_text(json.dumps(results, indent=1))
+        args.json.write_text(json.dumps({"package": _package(code), "runs": results}, indent=1))
     return 0
 
 
