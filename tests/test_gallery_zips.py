@@ -141,3 +141,24 @@ def test_a_linked_or_changed_zip_in_the_library_site_is_not_reused(lib, tmp_path
             assert b"FORGED" not in b"".join(zf.read(n) for n in zf.namelist())
             if key == k:
                 assert len(zf.namelist()) == len(zipfile.ZipFile(io.BytesIO(genuine)).namelist())
+
+
+@pytest.mark.parametrize("frames_zip", [True, False])
+def test_a_build_leaves_the_library_files_modes_alone(lib, tmp_path, frames_zip):
+    """The site's hard links are the library's files: the site's modes are never set through them."""
+    entry = lib.get(next(iter(_loop_ids(lib))))
+    private = [entry.folder / "plate.png", sorted(entry.file("frames").glob("*.png"))[0]]
+    for p in private:
+        p.chmod(0o600)
+    modes = {p: p.stat().st_mode for p in (lib.root / "entries").rglob("*")}
+    site = tmp_path / "site"
+    build_gallery(lib, site, frames_zip=frames_zip)
+    assert {p: p.stat().st_mode for p in (lib.root / "entries").rglob("*")} == modes
+    mask = os.umask(0)
+    os.umask(mask)
+    assert (site / "index.html").stat().st_mode & 0o777 == 0o666 & ~mask
+    assert (site / "entries").stat().st_mode & 0o777 == 0o777 & ~mask
+
+
+def _loop_ids(lib) -> list:
+    return [e.id for e in lib.scan().entries if e.file("frames") is not None]

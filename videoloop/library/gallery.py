@@ -40,6 +40,7 @@ import html
 import math
 import os
 import shutil
+import stat
 from importlib import resources
 from pathlib import Path
 from urllib.parse import quote
@@ -53,7 +54,7 @@ from .frames_zip import Unreadable as _Unreadable
 from .frames_zip import link_or_copy as _link_or_copy
 from .frames_zip import publish_frames_files, publish_frames_zip
 from .safeio import read_json
-from .store import Library, check_outside_library, publish_permissions
+from .store import Library, check_outside_library
 
 __all__ = ["GalleryInfo", "build_gallery", "DOWNLOADS", "CSP"]
 
@@ -161,6 +162,23 @@ def _copy_assets(entry: Entry, out: Path, warn, earlier=(), *, frames_zip: bool 
     _link_or_copy(entry.folder / "entry.json", out / "entry.json")
     got["entry"] = "entry.json"
     return got, how
+
+
+def _publish_modes(folder: Path) -> None:
+    """Give the site's own folders and files the umask's usual modes; hard links are left alone.
+
+    A file hard-linked from the library (or an earlier site) is the library's
+    file: changing its mode here would change the library's.
+    """
+    mask = os.umask(0)
+    os.umask(mask)
+    for root, _dirs, names in os.walk(folder):
+        os.chmod(root, 0o777 & ~mask)
+        for name in names:
+            path = os.path.join(root, name)
+            st = os.lstat(path)
+            if stat.S_ISREG(st.st_mode) and st.st_nlink == 1:
+                os.chmod(path, 0o666 & ~mask)
 
 
 def _fmt(v, digits=2) -> str:
@@ -506,7 +524,7 @@ def build_gallery(
         (tmp / "index.html").write_text(
             _index_html(library, shown, assets, problems, styles), encoding="utf-8"
         )
-        publish_permissions(tmp)
+        _publish_modes(tmp)
     if progress is not None:
         progress("gallery", len(entries), len(entries))
     return GalleryInfo(
