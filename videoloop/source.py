@@ -348,6 +348,10 @@ def prefetched(iterator, depth: int):
 
 
 # ---------------------------------------------------------------- video files
+#: :meth:`_VideoSource._keyframes_near` splits its keyframes between two readers from twice this many.
+_MIN_SEEKS_A_READER = 4
+
+
 class _VideoSource(Source):
     def __init__(self, path: Path, *, fps: float | None, start: int | None, end: int | None):
         import av
@@ -500,6 +504,25 @@ class _VideoSource(Source):
         if len(self._key_pts):
             at = np.searchsorted(self._key_pts, seeks, side="right") - 1
             seeks = sorted({int(self._key_pts[k]) if k >= 0 else s for k, s in zip(at, seeks)})
+        # each keyframe is decoded alone on one thread (a single slice): two readers side by side
+        parts = (
+            [seeks]
+            if len(seeks) < 2 * _MIN_SEEKS_A_READER
+            else [seeks[: len(seeks) // 2], seeks[len(seeks) // 2 :]]
+        )
+        if len(parts) == 1 or (os.cpu_count() or 1) < 2:
+            return self._keyframes_at(seeks, size)
+        import concurrent.futures
+
+        with concurrent.futures.ThreadPoolExecutor(len(parts), thread_name_prefix="videoloop-keys") as pool:
+            for part in pool.map(lambda p: self._keyframes_at(p, size), parts):
+                for i, frame in part.items():
+                    got.setdefault(i, frame)
+        return got
+
+    def _keyframes_at(self, seeks: list[int], size) -> dict[int, np.ndarray]:
+        """The first frame at or after each seek position (a keyframe's pts), in order."""
+        got: dict[int, np.ndarray] = {}
         container, stream = self._open_stream(single=True)
         try:
             for pts in seeks:
