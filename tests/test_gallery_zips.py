@@ -162,3 +162,30 @@ def test_a_build_leaves_the_library_files_modes_alone(lib, tmp_path, frames_zip)
 
 def _loop_ids(lib) -> list:
     return [e.id for e in lib.scan().entries if e.file("frames") is not None]
+
+
+def test_a_moved_library_keeps_its_site_and_shares_its_zips_again(lib, tmp_path):
+    """Moved (renamed on its disk) or copied with its times (cp -a), a library's own site still
+    lends its zips; a plain copy (new times) makes them again rather than trust them."""
+    build_gallery(lib, lib.root / "site")
+    n = len(_zips(lib.root / "site"))
+    moved = tmp_path / "elsewhere" / "lib"
+    moved.parent.mkdir()
+    shutil.move(lib.root, moved)
+    info = build_gallery(Library(moved), tmp_path / "site-a")
+    assert (info.zips_written, info.zips_linked) == (0, n)
+    kept = tmp_path / "kept-times"
+    shutil.copytree(moved, kept)  # copy2: times kept, as cp -a
+    info = build_gallery(Library(kept), tmp_path / "site-b")
+    assert (info.zips_written, info.zips_linked) == (0, n)
+    assert all(
+        not os.path.samefile(p, q)
+        for p, q in zip(_zips(kept / "site").values(), _zips(moved / "site").values())
+    )
+    plain = tmp_path / "plain-copy"
+    shutil.copytree(moved, plain, copy_function=shutil.copyfile)  # new times, as cp -r
+    info = build_gallery(Library(plain), plain / "site", force=True)
+    assert (info.zips_written, info.zips_linked) == (n, 0)
+    for p in _zips(plain / "site").values():
+        with zipfile.ZipFile(p) as zf:
+            assert zf.testzip() is None
