@@ -189,3 +189,22 @@ def test_a_moved_library_keeps_its_site_and_shares_its_zips_again(lib, tmp_path)
     for p in _zips(plain / "site").values():
         with zipfile.ZipFile(p) as zf:
             assert zf.testzip() is None
+
+
+def test_frames_files_never_follow_a_link_nor_open_a_fifo(lib, tmp_path):
+    secret = tmp_path / "secret.txt"
+    secret.write_text("SECRET")
+    k = _loop_ids(lib)[0]
+    frames = lib.get(k).file("frames")
+    (frames / "zz.png").symlink_to(secret)
+    (frames / "sub").symlink_to(tmp_path, target_is_directory=True)
+    os.mkfifo(frames / "pipe.png")  # opening it for reading would block the build
+    info = build_gallery(lib, tmp_path / "site", frames_zip=False)
+    assert k in info.entries
+    out = tmp_path / "site" / "entries" / k / f"{k}-frames"
+    names = {p.name for p in out.rglob("*")}
+    assert {"zz.png", "sub", "pipe.png"}.isdisjoint(names) and sum(n.endswith(".png") for n in names) == 24
+    assert all(not p.is_symlink() and (p.is_dir() or p.is_file()) for p in (tmp_path / "site").rglob("*"))
+    said = " | ".join(info.warnings)
+    assert "zz.png: a link" in said and "sub: a link" in said and "pipe.png: a FIFO" in said
+    assert b"SECRET" not in b"".join(p.read_bytes() for p in (tmp_path / "site").rglob("*") if p.is_file())
