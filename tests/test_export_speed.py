@@ -154,3 +154,92 @@ def test_benchmark_targets_of_the_command_alone_and_the_peer():
         ">= 50x moviepy, whole command (frostofree 720p)": False,
         "finds the cycle where moviepy does not (frostofree 720p)": True,
     }
+
+
+def _rgb_frames(n, h, w, seed):
+    rng = np.random.default_rng(seed)
+    base = rng.integers(0, 256, (h, w, 3), dtype=np.uint8)
+    return [np.roll(base, 3 * k, axis=1) ^ np.uint8(k) for k in range(n)]
+
+
+@pytest.mark.parametrize(
+    ("n", "h", "w"),
+    [(1, 9, 7), (5, 30, 20), (40, 12, 10), (33, 130, 100), (6, 300, 250)],
+)
+def test_palette_sample_taken_as_frames_arrive_is_the_whole_loops(n, h, w):
+    """The GIF's palette sample gathered frame by frame (opaque frames) is _sample_pixels' own, pixel for pixel.
+
+    Covers fewer frames than the sample's 32, more, and totals under and over its 400 000 pixels
+    (the random choice among them).
+    """
+    import concurrent.futures
+
+    from videoloop.export.gif import _sample_pixels, _StreamedSample
+
+    frames = _rgb_frames(n, h, w, seed=n)
+    with concurrent.futures.ThreadPoolExecutor(1) as pool:
+        sample = _StreamedSample(n, h * w, pool)
+        for k, f in enumerate(frames):
+            sample.add(k, f)
+        got = sample.result()
+    want = _sample_pixels(frames, None)
+    assert got.dtype == np.uint8 and np.array_equal(got, want)
+
+
+@pytest.mark.parametrize("background", ["#d9d9d4", "transparent"])
+def test_gif_streamed_with_its_count_is_the_gif_of_the_list(tmp_path, background):
+    """write_gif from an iterator with n_frames (right or wrong) writes the file a list of the frames gives."""
+    from videoloop.export.gif import write_gif
+
+    rng = np.random.default_rng(7)
+    yy, xx = np.mgrid[0:150, 0:110]
+    frames = []
+    for k in range(36):
+        rgba = np.zeros((150, 110, 4), np.uint8)
+        rgba[..., 0], rgba[..., 1], rgba[..., 2] = (xx * 2 + k) % 256, (yy + 5 * k) % 256, 90
+        blob = (xx - 30 - k) ** 2 + (yy - 75) ** 2
+        rgba[..., 3] = np.clip(255 - (blob - 600) // 3, 0, 255).astype(np.uint8)
+        rgba[rng.random((150, 110)) < 0.01, 3] = 128
+        frames.append(rgba)
+    want = write_gif(frames, tmp_path / "list.gif", fps=30, background=background).path.read_bytes()
+    for n in (36, 35, 40, None):
+        got = write_gif(iter(frames), tmp_path / f"it{n}.gif", fps=30, background=background, n_frames=n)
+        assert got.path.read_bytes() == want, n
+
+
+class _SerialPool:
+    """A stand-in for ThreadPoolExecutor that runs everything in the caller's thread, in order."""
+
+    def __init__(self, *args, **kwargs):
+        pass
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        return False
+
+    def submit(self, fn, *args):
+        import concurrent.futures
+
+        done = concurrent.futures.Future()
+        done.set_result(fn(*args))
+        return done
+
+    def map(self, fn, items):
+        return [fn(x) for x in items]
+
+
+@pytest.mark.parametrize("background", ["#d9d9d4", "transparent"])
+def test_gif_made_by_threads_is_the_gif_made_in_one_thread(tmp_path, monkeypatch, background):
+    """Frames mapped to the palette two at a time, the sample drawn beside: the bytes of a one-thread run."""
+    import videoloop.export.gif as gif
+
+    rng = np.random.default_rng(11)
+    frames = [rng.integers(0, 256, (120, 90, 4), dtype=np.uint8) for _ in range(40)]
+    for f in frames:
+        f[..., 3] = np.where(f[..., 3] > 60, 255, f[..., 3])
+    threaded = gif.write_gif(iter(frames), tmp_path / "a.gif", fps=30, background=background, n_frames=40)
+    monkeypatch.setattr(gif.concurrent.futures, "ThreadPoolExecutor", _SerialPool)
+    serial = gif.write_gif(iter(frames), tmp_path / "b.gif", fps=30, background=background, n_frames=40)
+    assert threaded.path.read_bytes() == serial.path.read_bytes()

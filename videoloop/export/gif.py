@@ -16,8 +16,10 @@ Three things make a loop GIF look right:
 
 from __future__ import annotations
 
+import concurrent.futures
 import math
 import struct
+import threading
 import warnings
 from collections.abc import Iterable
 from dataclasses import dataclass
@@ -153,6 +155,66 @@ def _sample_pixels(frames: list[np.ndarray], masks: list[np.ndarray] | None) -> 
     return pixels
 
 
+class _StreamedSample:
+    """:func:`_sample_pixels`'s exact pixels for `n` opaque frames of ``hw`` pixels, gathered as they arrive.
+
+    The frames it picks and, past ``_MAX_PALETTE_SAMPLES``, the random
+    choice among their pixels depend only on `n` and ``hw``; the choice is
+    drawn in a thread while the frames are being made, and each picked
+    frame's share taken when it comes, so that the palette need not wait
+    for them after the last frame.
+    """
+
+    def __init__(self, n: int, hw: int, pool):
+        self.n, self.hw = n, hw
+        self.picks = np.unique(np.linspace(0, n - 1, min(n, _MAX_PALETTE_FRAMES)).round().astype(int))
+        self._slot = {int(k): j for j, k in enumerate(self.picks)}
+        self._plan = pool.submit(self._draw)
+        self._waiting: list[tuple[int, np.ndarray]] = []
+        self.pixels: np.ndarray | None = None
+
+    def _draw(self):
+        total = len(self.picks) * self.hw
+        if total <= _MAX_PALETTE_SAMPLES:
+            return None
+        rng = np.random.default_rng(0)
+        idx = rng.choice(total, _MAX_PALETTE_SAMPLES, replace=False)
+        slot = idx // self.hw
+        order = np.argsort(slot, kind="stable")
+        bounds = np.searchsorted(slot[order], np.arange(len(self.picks) + 1))
+        return [
+            (order[bounds[j] : bounds[j + 1]], idx[order[bounds[j] : bounds[j + 1]]] - j * self.hw)
+            for j in range(len(self.picks))
+        ]
+
+    def add(self, k: int, rgb: np.ndarray) -> None:
+        """Frame `k` (0-based, ``(h, w, 3)``) has arrived."""
+        j = self._slot.get(k)
+        if j is not None:
+            self._waiting.append((j, rgb))
+        if self._plan.done():
+            self._take()
+
+    def _take(self) -> None:
+        plan = self._plan.result()
+        if self.pixels is None:
+            total = len(self.picks) * self.hw
+            self.pixels = np.empty((min(total, _MAX_PALETTE_SAMPLES), 3), np.uint8)
+        for j, rgb in self._waiting:
+            flat = rgb.reshape(-1, 3)
+            if plan is None:
+                self.pixels[j * self.hw : (j + 1) * self.hw] = flat
+            else:
+                where, offsets = plan[j]
+                self.pixels[where] = flat[offsets]
+        self._waiting.clear()
+
+    def result(self) -> np.ndarray:
+        """The sample, once all `n` frames have been added."""
+        self._take()
+        return self.pixels
+
+
 def _global_palette(pixels: np.ndarray, colors: int) -> np.ndarray:
     """(n, 3) uint8 distinct palette colours (n <= colors) for the sampled pixels."""
     from PIL import Image
@@ -161,7 +223,7 @@ def _global_palette(pixels: np.ndarray, colors: int) -> np.ndarray:
         return np.zeros((1, 3), np.uint8)
     strip = Image.fromarray(np.ascontiguousarray(pixels.reshape(1, -1, 3)))
     q = strip.quantize(colors=colors, method=Image.Quantize.MEDIANCUT, dither=Image.Dither.NONE)
-    used = np.unique(np.asarray(q))
+    used = np.flatnonzero(np.bincount(np.asarray(q).reshape(-1), minlength=256))
     pal = np.asarray(q.getpalette()[: 3 * (int(used.max()) + 1)], np.uint8).reshape(-1, 3)[used]
     _, first = np.unique(pal, axis=0, return_index=True)
     return pal[np.sort(first)]
@@ -183,9 +245,22 @@ def _over_colour_lut(colour: tuple) -> np.ndarray:
 
 
 def _over_colour(rgba: np.ndarray, lut: np.ndarray) -> np.ndarray:
-    """``compose_background(rgba, colour)`` through :func:`_over_colour_lut`'s table: ``(h, w, 3)`` uint8."""
-    index = rgba[..., 3].astype(np.intp) << 8
-    return np.stack([lut[c].reshape(-1)[index + rgba[..., c]] for c in range(3)], axis=-1)
+    """``compose_background(rgba, colour)`` through :func:`_over_colour_lut`'s table: ``(h, w, 3)`` uint8.
+
+    An opaque pixel is its own colour and a clear one the background's (the
+    table's rows 255 and 0), so only the partly transparent ones are looked up.
+    """
+    a = rgba[..., 3]
+    out = np.empty(rgba.shape[:2] + (3,), np.uint8)
+    out[...] = lut[:, 0, 0]
+    np.copyto(out, rgba[..., :3], where=(a == 255)[..., None])
+    part = np.flatnonzero((a - np.uint8(1)) < 254)  # 0 < a < 255 (uint8 wraps 0 round to 255)
+    if part.size:
+        index = a.reshape(-1)[part].astype(np.intp) << 8
+        rgb, flat = rgba.reshape(-1, 4), out.reshape(-1, 3)
+        for c in range(3):
+            flat[part, c] = lut[c].reshape(-1)[index + rgb[part, c]]
+    return out
 
 
 def _key_colour(palette: np.ndarray) -> np.ndarray:
@@ -218,6 +293,7 @@ def write_gif(
     alpha_threshold: float = 0.5,
     colors: int = 255,
     force: bool = False,
+    n_frames: int | None = None,
 ) -> GifInfo:
     """Write frames as a GIF that loops forever at their true rate with one palette.
 
@@ -242,6 +318,12 @@ def write_gif(
         Palette size, 2..256 (one entry is reserved when transparent).
     force : bool
         Replace an existing ``dest``.
+    n_frames : int, optional
+        How many frames `frames_rgba` holds, when it is an iterator (a
+        sequence's length is used by itself). Speed only: over a plain
+        background the palette's sample is then taken as the frames arrive,
+        and the palette made as soon as the last one is in; a different
+        count gives the same file, only later.
 
     Returns
     -------
@@ -275,44 +357,61 @@ def write_gif(
     # a plain colour is laid under each frame by table lookup (the same bytes, faster)
     lut = _over_colour_lut(bg) if isinstance(bg, tuple) else None
 
-    frames: list[np.ndarray] = []
-    size = None
-    for k, frame in enumerate(frames_rgba):
-        rgba = check_rgba(frame)
-        if size is None:
-            size = rgba.shape[:2]
-            out_h, out_w = capped_size(*size, max_size)
-        elif rgba.shape[:2] != size:
-            raise ValueError(
-                f"frames_rgba: frame {k} is {rgba.shape[1]}x{rgba.shape[0]}, the first was "
-                f"{size[1]}x{size[0]}; all frames must be the same size"
-            )
-        rgba = resize_rgba(rgba, out_h, out_w)
-        if transparent:
-            frames.append(rgba)
+    if n_frames is None and hasattr(frames_rgba, "__len__"):
+        n_frames = len(frames_rgba)
+    with concurrent.futures.ThreadPoolExecutor(2, thread_name_prefix="videoloop-gif") as pool:
+        frames: list[np.ndarray] = []
+        sample = None
+        size = None
+        for k, frame in enumerate(frames_rgba):
+            rgba = check_rgba(frame)
+            if size is None:
+                size = rgba.shape[:2]
+                out_h, out_w = capped_size(*size, max_size)
+                if not transparent and n_frames:
+                    sample = _StreamedSample(n_frames, out_h * out_w, pool)
+            elif rgba.shape[:2] != size:
+                raise ValueError(
+                    f"frames_rgba: frame {k} is {rgba.shape[1]}x{rgba.shape[0]}, the first was "
+                    f"{size[1]}x{size[0]}; all frames must be the same size"
+                )
+            rgba = resize_rgba(rgba, out_h, out_w)
+            if transparent:
+                frames.append(rgba)
+            else:
+                frames.append(compose_background(rgba, bg) if lut is None else _over_colour(rgba, lut))
+                if sample is not None:
+                    sample.add(k, frames[-1])
+        if not frames:
+            raise ValueError("frames_rgba: no frames given")
+
+        threshold = min(255, max(1, math.ceil(alpha_threshold * 255 - 1e-9)))
+        masks = [f[..., 3] >= threshold for f in frames] if transparent else None
+        n_colours = colors - 1 if transparent else colors
+        if sample is not None and len(frames) == n_frames:
+            pixels = sample.result()
         else:
-            frames.append(compose_background(rgba, bg) if lut is None else _over_colour(rgba, lut))
-    if not frames:
-        raise ValueError("frames_rgba: no frames given")
+            pixels = _sample_pixels(frames, masks)
+        palette = _global_palette(pixels, min(n_colours, 256))
+        key = len(palette)
+        full = np.concatenate([palette, _key_colour(palette)[None]]) if transparent else palette
+        full_bytes = full.tobytes()
+        own = threading.local()
 
-    threshold = min(255, max(1, math.ceil(alpha_threshold * 255 - 1e-9)))
-    masks = [f[..., 3] >= threshold for f in frames] if transparent else None
-    n_colours = colors - 1 if transparent else colors
-    palette = _global_palette(_sample_pixels(frames, masks), min(n_colours, 256))
-    palette_image = Image.new("P", (1, 1))
-    palette_image.putpalette(palette.tobytes())
-    key = len(palette)
-    full = np.concatenate([palette, _key_colour(palette)[None]]) if transparent else palette
-    full_bytes = full.tobytes()
+        def indexed(k: int):
+            # Pillow maps to the palette without the GIL: two frames at a time, each thread with
+            # its own copy of the palette (Pillow keeps its colour cache in it)
+            if not hasattr(own, "palette"):
+                own.palette = Image.new("P", (1, 1))
+                own.palette.putpalette(palette.tobytes())
+            idx = _index_frame(frames[k][..., :3], own.palette)
+            if transparent:
+                idx = np.where(masks[k], idx, np.uint8(key))
+            im = Image.frombytes("P", (out_w, out_h), np.ascontiguousarray(idx).tobytes())
+            im.putpalette(full_bytes)
+            return im
 
-    images = []
-    for k, frame in enumerate(frames):
-        idx = _index_frame(frame[..., :3], palette_image)
-        if transparent:
-            idx = np.where(masks[k], idx, np.uint8(key))
-        im = Image.frombytes("P", (out_w, out_h), np.ascontiguousarray(idx).tobytes())
-        im.putpalette(full_bytes)
-        images.append(im)
+        images = list(pool.map(indexed, range(len(frames))))
     frames.clear()
 
     delays = gif_delays_ms(len(images), fps)

@@ -13,6 +13,7 @@ complete (:func:`videoloop.fsutil.atomic_dir`).
 
 from __future__ import annotations
 
+import concurrent.futures
 import dataclasses
 import time
 from pathlib import Path
@@ -79,52 +80,65 @@ def write_loop_folder(
         rel = relative_source(report.source.path, dest)
         if rel is not None:
             report = report.replace(source=dataclasses.replace(report.source, relative_path=rel))
-        _write_png(tmp / "similarity.png", render_similarity_map(result))
-        if result.loop is not None and result.good:
-            files["gif"] = "loop.gif"
-            if frames:
-                files["frames"] = "frames/"
-            report = report.replace(files=dict(files))
-            loaded = LoopReport(path=tmp / "report.json", report=report)
-            crop = report.crop
-            h, w = capped_size(crop.height, crop.width, PREVIEW_MAX_SIZE)
-            # the model find fitted, so that the frames need not fit it again
-            model = getattr(result, "matte", None) if report.source.kind != "bvh" else None
-            if frames:
-                previews = []
-
-                def frames_and_previews():
-                    for _, rgba in iter_loop_rgba(loaded, model=model, progress=progress):
-                        previews.append(resize_rgba(rgba, h, w))
-                        yield rgba
-
-                write_frames(
-                    frames_and_previews(),
-                    tmp / "frames",
-                    name="loop",
-                    fps=report.fps,
-                    ground_line=crop.ground_line,
-                    pivot_x=crop.width // 2,
-                    source_frames=result.loop_frames(),
-                )
-            else:
-                # decoded and matted at about the preview's size: the GIF streams from them
-                previews = (
-                    resize_rgba(rgba, h, w)
-                    for _, rgba in iter_loop_rgba(
-                        loaded, model=model, progress=progress, crop_side=PREVIEW_MAX_SIZE
-                    )
-                )
-            gif = write_gif(previews, tmp / "loop.gif", fps=report.fps, background=PREVIEW_BACKGROUND)
-            report = report.replace(
-                gif=GifFacts(gif.size_bytes, gif.width, gif.height, round(gif.duration_s, 4))
-            )
+        # the heat map is drawn in a thread while the loop's frames are read (their first ones
+        # wait on the decoder's seek)
+        with concurrent.futures.ThreadPoolExecutor(1, thread_name_prefix="videoloop-map") as pool:
+            heat_map = pool.submit(lambda: _write_png(tmp / "similarity.png", render_similarity_map(result)))
+            if result.loop is not None and result.good:
+                report = _write_gif_and_frames(result, report, files, tmp, frames, progress)
+            heat_map.result()
         # the heat map, the GIF and the loop's frames (when asked for)
         timings = {**report.timings_s, "export": round(time.perf_counter() - t0, 4)}
         report = report.replace(timings_s=timings)
         write_report(report, tmp / "report.json")
         if after is not None:
             after(LoopReport(path=tmp / "report.json", report=report), tmp)
+    return report
+
+
+def _write_gif_and_frames(result, report: Report, files: dict, tmp: Path, frames: bool, progress) -> Report:
+    """``loop.gif`` (and ``frames/``) of a good loop into `tmp`; the report with their facts."""
+
+    files["gif"] = "loop.gif"
+    if frames:
+        files["frames"] = "frames/"
+    report = report.replace(files=dict(files))
+    loaded = LoopReport(path=tmp / "report.json", report=report)
+    crop = report.crop
+    h, w = capped_size(crop.height, crop.width, PREVIEW_MAX_SIZE)
+    # the model find fitted, so that the frames need not fit it again
+    model = getattr(result, "matte", None) if report.source.kind != "bvh" else None
+    if frames:
+        previews = []
+
+        def frames_and_previews():
+            for _, rgba in iter_loop_rgba(loaded, model=model, progress=progress):
+                previews.append(resize_rgba(rgba, h, w))
+                yield rgba
+
+        write_frames(
+            frames_and_previews(),
+            tmp / "frames",
+            name="loop",
+            fps=report.fps,
+            ground_line=crop.ground_line,
+            pivot_x=crop.width // 2,
+            source_frames=result.loop_frames(),
+        )
+    else:
+        # decoded and matted at about the preview's size: the GIF streams from them
+        previews = (
+            resize_rgba(rgba, h, w)
+            for _, rgba in iter_loop_rgba(loaded, model=model, progress=progress, crop_side=PREVIEW_MAX_SIZE)
+        )
+    gif = write_gif(
+        previews,
+        tmp / "loop.gif",
+        fps=report.fps,
+        background=PREVIEW_BACKGROUND,
+        n_frames=len(loaded.loop_frames()),
+    )
+    report = report.replace(gif=GifFacts(gif.size_bytes, gif.width, gif.height, round(gif.duration_s, 4)))
     return report
 
 
