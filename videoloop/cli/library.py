@@ -432,9 +432,10 @@ def reindex(ctx, as_json, quiet):
 )
 @click.option(
     "--frames-zip/--frames-files",
-    default=True,
-    help="Offer each loop's PNG sequence as one zip (default; made once, shared by every site), "
-    "or as its files one by one, hard-linked (no zip: no frame bytes on the library's disk).",
+    default=build_gallery.__kwdefaults__["frames_zip"],
+    help="Offer each loop's PNG sequence as one zip (default; made once: a site links the unchanged "
+    "zips of the site it replaces or of LIBRARY/site), or as its files one by one, hard-linked "
+    "(no zip: no frame bytes on the library's disk).",
 )
 @force_option
 @json_option
