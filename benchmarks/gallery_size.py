@@ -1,6 +1,7 @@
 """What a gallery build costs on disk and in time, for a library of N entries (issue 15).
 
 ``python -m benchmarks.gallery_size [--entries 30,300] [--repeats 3] [--other-fs /dev/shm] [--code DIR] [--json OUT]``
+``python -m benchmarks.gallery_size --ab OLD_DIR [--entries 30,300] [--repeats 5]`` (an A/B of first builds)
 
 The library is made cheaply: the shipped example library's four entries
 (two video loops with their rotoscope frames, two BVH entries) copied again
@@ -232,6 +233,30 @@ def run(
         return out
 
 
+def ab(n: int, old: Path, repeats: int) -> dict:
+    """First builds of ``LIB/site`` by the package in ``old`` and by this one, alternately, ``repeats`` each."""
+    with tempfile.TemporaryDirectory(prefix="gallery-size-") as tmp:
+        tmp = Path(tmp)
+        lib = make_library(tmp / "lib", n)
+        rows: dict = {"old": [], "new": []}
+        for _ in range(repeats):
+            for which, code in (("old", old), ("new", None)):
+                shutil.rmtree(lib / "site", ignore_errors=True)
+                rows[which].append(measure(lib, lib / "site", [], scratch=tmp, code=code))
+        out = {"entries": n, "load_after": os.getloadavg()[0]}
+        for which, ms in rows.items():
+            out[which] = {
+                k: [min(m[k] for m in ms), statistics.median(m[k] for m in ms), max(m[k] for m in ms)]
+                for k in ("wall_s", "cpu_s", "added_disk", "site_disk")
+            }
+            w, c, a = out[which]["wall_s"], out[which]["cpu_s"], out[which]["added_disk"][1]
+            print(
+                f"N = {n} {which}: first build wall {w[1]:.2f} s ({w[0]:.2f}-{w[2]:.2f}), "
+                f"cpu {c[1]:.2f} s ({c[0]:.2f}-{c[2]:.2f}), added to the disk {_mb(a)}"
+            )
+        return out
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n", 1)[0])
     ap.add_argument("--entries", default="30,300", help="comma-separated library sizes (default 30,300)")
@@ -246,9 +271,21 @@ def main(argv=None) -> int:
         "git archive COMMIT videoloop | tar -x -C DIR); it has no --frames-files before issue 15's",
     )
     ap.add_argument("--no-files", action="store_true", help="skip the --frames-files build")
+    ap.add_argument(
+        "--ab",
+        type=Path,
+        metavar="OLD",
+        help="only time first builds of LIB/site, alternately by the package in OLD and by this one",
+    )
     ap.add_argument("--repeats", type=int, default=3, help="first builds timed this many times (default 3)")
     args = ap.parse_args(argv)
     code = None if args.code is None else args.code.resolve()
+    if args.ab is not None:
+        print(f"old: {_package(args.ab.resolve())}, new: {_package(None)}; load {os.getloadavg()[0]:.1f}")
+        results = [ab(int(n), args.ab.resolve(), args.repeats) for n in args.entries.split(",")]
+        if args.json:
+            args.json.write_text(json.dumps({"ab": results}, indent=1))
+        return 0
     print(f"package: {_package(code)}; {machine_facts().get('cpu', '')}; load {os.getloadavg()[0]:.1f}")
     results = [
         run(int(n), args.other_fs, code, not args.no_files, args.repeats) for n in args.entries.split(",")
