@@ -159,15 +159,17 @@ class Analyser:
     def feed(self, frame: np.ndarray) -> list:
         """Matte the next frame; returns ``[(box, area, thumbnail, torso_x, glimpse), ...]`` of the
         frames now complete, in order (box and thumbnail None without a subject, torso NaN)."""
-        alpha = self._alpha(frame)
-        return [self._result(f, a, g) for g, f, a in self._blinks.push(frame, alpha, glimpse(frame))]
+        alpha, box, area = self._alpha(frame)
+        done = self._blinks.push(frame, alpha, (glimpse(frame), alpha, box, area))
+        return [self._result(f, a, *key) for key, f, a in done]
 
     def finish(self) -> list:
         """The results of the frames still held (the last ``temporal_gap``)."""
-        return [self._result(f, a, g) for g, f, a in self._blinks.flush()]
+        return [self._result(f, a, *key) for key, f, a in self._blinks.flush()]
 
-    def _alpha(self, frame: np.ndarray) -> np.ndarray:
-        """The frame's whole-frame alpha (matted in a window when that gives the same), and the next window."""
+    def _alpha(self, frame: np.ndarray):
+        """The frame's whole-frame alpha (matted in a window when that gives the same), its box and
+        area (:func:`~videoloop.track.box_from_alpha`); sets the next window."""
         model = self.model
         h, w = frame.shape[:2]
         window, alpha = self.window, None
@@ -187,14 +189,30 @@ class Analyser:
             self.since_full = 0
             alpha = model.alpha(frame)
             self.full_frames += 1
+            box, area = box_from_alpha(alpha, threshold=self.threshold)
+        elif self.threshold >= 0:  # the zeros outside the window are not subject: its box is the frame's
+            box, area = box_from_alpha(
+                alpha[window.top : window.bottom, window.left : window.right], threshold=self.threshold
+            )
+            if box is not None:
+                box = Box(
+                    box.top + window.top,
+                    box.left + window.left,
+                    box.bottom + window.top,
+                    box.right + window.left,
+                )
+        else:
+            box, area = box_from_alpha(alpha, threshold=self.threshold)
         self.since_full += 1
-        box, _ = box_from_alpha(alpha, threshold=self.threshold)
         self.window = next_window(box, self.previous, (h, w), config=self.config)
         self.previous = box
-        return alpha
+        return alpha, box, area
 
-    def _result(self, frame: np.ndarray, alpha: np.ndarray, glance: np.ndarray):
-        box, area = box_from_alpha(alpha, threshold=self.threshold)
+    def _result(self, frame: np.ndarray, alpha: np.ndarray, glance: np.ndarray, raw=None, box=None, area=0):
+        """One frame's results from its filled `alpha`; `box` and `area` are those of the `raw`
+        alpha it was pushed with (found again unless the filter returned that one unchanged)."""
+        if alpha is not raw:
+            box, area = box_from_alpha(alpha, threshold=self.threshold)
         if box is None:
             return None, area, None, float("nan"), glance
         torso = torso_x(alpha, box, threshold=self.threshold, band=self.torso_band)

@@ -67,7 +67,30 @@ def subject_anchor(alpha: np.ndarray, *, threshold: float = 0.5) -> tuple[float,
     >>> subject_anchor(a)
     (25.0, 10.0)
     """
-    mask = alpha > threshold
+    if type(threshold) in (int, float) and threshold >= _SOME:
+        # a plain number compares in the alpha's float32, as ``_SOME`` does: every pixel over
+        # the threshold is in the box of the faint ones
+        return _anchor_in(alpha, _rect(alpha), threshold)
+    return _anchor_in(alpha, (0, 0, alpha.shape[1], alpha.shape[0]), threshold)
+
+
+#: An alpha above this is "some subject" (the boxes of :func:`_region`).
+_SOME = 0.05
+
+
+def _rect(alpha: np.ndarray) -> tuple[int, int, int, int]:
+    """``cv2.boundingRect`` ``(x, y, w, h)`` of ``alpha > _SOME``; zero size where there is none."""
+    return cv2.boundingRect((alpha > _SOME).view(np.uint8))
+
+
+def _anchor_in(alpha: np.ndarray, rect, threshold: float = 0.5) -> tuple[float, float] | None:
+    """:func:`subject_anchor`, looking only inside `rect` (``(x, y, w, h)``, every pixel over
+    `threshold` in it); the same numbers as over the whole alpha (column sums of the band
+    outside `rect` are zero, and the column index is added as an integer)."""
+    x0, y0, w, h = rect
+    if w <= 0 or h <= 0:
+        return None
+    mask = alpha[y0 : y0 + h, x0 : x0 + w] > threshold
     rows = np.flatnonzero(mask.any(axis=1))
     if rows.size == 0:
         return None
@@ -77,7 +100,7 @@ def subject_anchor(alpha: np.ndarray, *, threshold: float = 0.5) -> tuple[float,
     cum = np.cumsum(mass)
     k = int(np.searchsorted(cum, cum[-1] / 2.0))
     before = cum[k - 1] if k > 0 else 0.0
-    return float(k + (cum[-1] / 2.0 - before) / mass[k]), float(top)
+    return float((x0 + k) + (cum[-1] / 2.0 - before) / mass[k]), float(y0 + top)
 
 
 def alpha_shift(a: np.ndarray, b: np.ndarray) -> tuple[float, float] | None:
@@ -101,11 +124,15 @@ def alpha_shift(a: np.ndarray, b: np.ndarray) -> tuple[float, float] | None:
     >>> [round(v) for v in alpha_shift(a, b)]
     [5, 2]
     """
-    pa, pb = subject_anchor(a), subject_anchor(b)
+    return _shift(subject_anchor(a), subject_anchor(b), a.shape)
+
+
+def _shift(pa, pb, shape) -> tuple[float, float] | None:
+    """:func:`alpha_shift` from the two anchors (None: no subject) in alphas of `shape`."""
     if pa is None or pb is None:
         return None
     dx, dy = pb[0] - pa[0], pb[1] - pa[1]
-    if max(abs(dx), abs(dy)) > MAX_SHIFT_FRAC * max(a.shape):
+    if max(abs(dx), abs(dy)) > MAX_SHIFT_FRAC * max(shape):
         return None
     return dx, dy
 
@@ -154,9 +181,12 @@ def _pulled(image: np.ndarray, flow: np.ndarray, frac: float) -> np.ndarray:
     return cv2.remap(image, mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT)
 
 
-def _region(alphas, pad: int):
-    """The rows and columns where any of the alphas has subject, grown by `pad` (None: nowhere)."""
-    rects = [cv2.boundingRect(np.uint8(a > 0.05)) for a in alphas]
+def _region(alphas, pad: int, rects=None):
+    """The rows and columns where any of the alphas has subject, grown by `pad` (None: nowhere).
+
+    `rects`: the alphas' :func:`_rect`, when known already.
+    """
+    rects = [_rect(a) for a in alphas] if rects is None else rects
     rects = [r for r in rects if r[2] > 0 and r[3] > 0]
     if not rects:
         return None
@@ -265,6 +295,22 @@ def fill_blinks(
     0.0
     """
     alphas = [np.asarray(a, np.float32) for a in alphas]
+    return _fill(frames, alphas, centre, offsets, gap=gap, flow=flow, colour_tol=colour_tol)
+
+
+def _fill(frames, alphas, centre, offsets, *, gap, flow, colour_tol, rects=None, exhaustive=False):
+    """:func:`fill_blinks` of float32 `alphas` (their :func:`_rect` in `rects` when known).
+
+    Without `flow`, the support (how much of each pixel the neighbours see) is
+    found from the alphas alone, and the colours are looked at only when a
+    part could be restored whatever they are: ``support > 0.5`` where the
+    frame has no subject, at least ``2 * rim + 1`` px across and reaching
+    ``_REACH_RIMS * rim`` from its silhouette. The colour test only takes
+    pixels away from that part (and the opening and the reach are monotone),
+    so a frame that fails it comes out as the full test would leave it:
+    unchanged. On most frames nothing is restored. `exhaustive` looks at the
+    colours of every frame (what the shortcut must equal: the tests).
+    """
     n = len(alphas)
     out = alphas[centre]
     if centre == 0 or centre == n - 1:
@@ -286,24 +332,40 @@ def fill_blinks(
     # everything happens in the box around the subject in all the frames, grown by the motion
     rim = max(1, int(round(RIM_FRAC * min(out.shape))))
     motion = int(np.ceil(np.abs(offsets[finite]).max())) if finite.any() else 0
-    region = _region(alphas, pad=4 * rim + 2 + motion)
+    region = _region(alphas, pad=4 * rim + 2 + motion, rects=rects)
     if region is None:
         return out
     sub_a = [np.ascontiguousarray(a[region]) for a in alphas]
-    sub_f = [np.ascontiguousarray(f[region]) for f in frames]
     cur = sub_a[centre]
-    colour = np.ascontiguousarray(sub_f[centre])
-    support = np.zeros_like(cur)
-    close = np.zeros(cur.shape, bool)
-    for off in ways:
-        a = np.stack(
-            [sub_a[k] if k == centre or not usable[k] else _moved(sub_a[k], *-off[k]) for k in range(n)]
-        )
-        moved_f = {k: _moved(sub_f[k], *-off[k]) for k in range(n) if k != centre and usable[k]}
-        seen, near = _seen(a, moved_f, colour, centre, usable, gap=gap, flow=flow, colour_tol=colour_tol)
-        better = seen > support
-        support = np.where(better, seen, support)
-        close = np.where(better, near, close)
+    far = None
+    if flow:
+        sub_f = [np.ascontiguousarray(f[region]) for f in frames]
+        support, close = _flow_support(sub_a, sub_f, centre, usable, ways, gap=gap, colour_tol=colour_tol)
+    else:
+        # the alphas alone: the pixels of every line-up and pair, and the support they give
+        per_way = []
+        support = np.zeros_like(cur)
+        for off in ways:
+            a = [sub_a[k] if k == centre or not usable[k] else _moved(sub_a[k], *-off[k]) for k in range(n)]
+            pairs = _seen_pairs(a, centre, usable, gap=gap)
+            seen = np.zeros_like(cur)
+            for _, _, s in pairs:
+                seen = np.where(s > seen, s, seen)
+            better = seen > support
+            support = np.where(better, seen, support)
+            per_way.append((off, pairs))
+        if not exhaustive:  # could a part be restored whatever the colours?
+            could = (support > 0.5) & (cur <= 0.5)
+            if not could.any():
+                return out
+            kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * rim + 1, 2 * rim + 1))
+            could = cv2.morphologyEx(could.astype(np.uint8), cv2.MORPH_OPEN, kernel)
+            if not could.any():
+                return out
+            far = cv2.distanceTransform(np.uint8(cur <= 0.5), cv2.DIST_L2, 3)
+            if not (far[could > 0] >= _REACH_RIMS * rim).any():
+                return out
+        close = _colour_close(frames, region, centre, per_way, support, colour_tol=colour_tol)
     lost = (support > 0.5) & (cur <= 0.5) & close
     # a sliver along an outline is the neighbours' edge a pixel off: only a part at least
     # ``2 * rim + 1`` px across is restored
@@ -314,7 +376,8 @@ def fill_blinks(
     # ... and only a part reaching at least ``_REACH_RIMS * rim`` px from the frame's own
     # silhouette: a band along an edge is a limb's neighbours not quite lined up, not a lost part
     n_parts, labels = cv2.connectedComponents(lost, connectivity=8)
-    far = cv2.distanceTransform(np.uint8(cur <= 0.5), cv2.DIST_L2, 3)
+    if far is None:
+        far = cv2.distanceTransform(np.uint8(cur <= 0.5), cv2.DIST_L2, 3)
     reach = np.zeros(n_parts, np.float32)
     np.maximum.at(reach, labels.ravel(), far.ravel())
     keep = reach >= _REACH_RIMS * rim
@@ -326,6 +389,72 @@ def fill_blinks(
     out = out.copy()
     out[region] = np.where(grown & (support > cur), support, cur)
     return out
+
+
+def _seen_pairs(a, centre, usable, *, gap):
+    """``[(i, j, seen), ...]``: for every pair ``i < centre < j`` at most ``gap`` frames apart inside,
+    the smaller of their (lined-up) alphas `a`, where none of the frames between sees it; in
+    :func:`_seen`'s order."""
+    pairs = []
+    n = len(a)
+    for i in range(centre - 1, -1, -1):
+        for j in range(centre + 1, n):
+            between = [k for k in range(i + 1, j) if k != centre]
+            if j - i - 1 > gap or not all(usable[k] for k in (i, j, *between)):
+                continue
+            seen = np.minimum(a[i], a[j])
+            for k in between:
+                seen = np.where(a[k] > 0.5, 0.0, seen)
+            pairs.append((i, j, seen))
+    return pairs
+
+
+def _colour_close(frames, region, centre, per_way, support, *, colour_tol):
+    """Whether each pixel's colour is within `colour_tol` of the neighbours' that give it its support.
+
+    The colour of the first line-up and pair (in :func:`_seen`'s order) whose
+    seen alpha is the largest, as :func:`_seen` and :func:`fill_blinks` pick it.
+    """
+    colour = np.ascontiguousarray(frames[centre][region])
+    sub_f = {}
+    best = np.zeros_like(support)
+    close = np.zeros(support.shape, bool)
+    for off, pairs in per_way:
+        moved = {}
+        for k in sorted({k for i, j, _ in pairs for k in (i, j)}):
+            if k not in sub_f:
+                sub_f[k] = np.ascontiguousarray(frames[k][region])
+            moved[k] = _moved(sub_f[k], *-off[k])
+        seen = np.zeros_like(support)
+        near = np.zeros(support.shape, bool)
+        for i, j, s in pairs:
+            d = np.minimum(_colour_gap(colour, moved[i]), _colour_gap(colour, moved[j]))
+            better = s > seen
+            seen = np.where(better, s, seen)
+            near = np.where(better, d <= colour_tol, near)
+        better = seen > best
+        best = np.where(better, seen, best)
+        close = np.where(better, near, close)
+    return close
+
+
+def _flow_support(sub_a, sub_f, centre, usable, ways, *, gap, colour_tol):
+    """The support and colour test of :func:`fill_blinks` with ``flow=True`` (:func:`_seen` per line-up)."""
+    n = len(sub_a)
+    cur = sub_a[centre]
+    colour = np.ascontiguousarray(sub_f[centre])
+    support = np.zeros_like(cur)
+    close = np.zeros(cur.shape, bool)
+    for off in ways:
+        a = np.stack(
+            [sub_a[k] if k == centre or not usable[k] else _moved(sub_a[k], *-off[k]) for k in range(n)]
+        )
+        moved_f = {k: _moved(sub_f[k], *-off[k]) for k in range(n) if k != centre and usable[k]}
+        seen, near = _seen(a, moved_f, colour, centre, usable, gap=gap, flow=True, colour_tol=colour_tol)
+        better = seen > support
+        support = np.where(better, seen, support)
+        close = np.where(better, near, close)
+    return support, close
 
 
 class BlinkFilter:
@@ -358,14 +487,17 @@ class BlinkFilter:
         if reach < 0:
             raise ValueError(f"reach must be >= 0, got {reach!r}")
         self.reach, self.colour_tol, self.flow = int(reach), float(colour_tol), bool(flow)
-        self._items: collections.deque = collections.deque()  # (key, frame, alpha)
+        self._items: collections.deque = collections.deque()  # (key, frame, alpha, facts)
         self._done = 0  # how many of the items held have been returned
 
     def push(self, frame: np.ndarray, alpha: np.ndarray, key=None) -> list:
         """Add the next frame; returns ``[(key, frame, filled alpha), ...]`` now complete."""
         if self.reach == 0:
             return [(key, frame, alpha)]
-        self._items.append((key, frame, np.asarray(alpha, np.float32)))
+        alpha = np.asarray(alpha, np.float32)
+        # (key, frame, alpha, [its _rect, its anchor]): each alpha is a neighbour of up to
+        # ``2 * reach`` frames, its box and anchor are found once
+        self._items.append((key, frame, alpha, [_rect(alpha), _UNSET]))
         out = []
         # the item `reach` frames back now has all its neighbours
         while len(self._items) - 1 - self._done >= self.reach:
@@ -389,27 +521,36 @@ class BlinkFilter:
     def _emit(self, k: int):
         items = self._items
         lo, hi = max(0, k - self.reach), min(len(items), k + self.reach + 1)
-        key, frame, alpha = items[k]
+        key, frame, alpha, _ = items[k]
         if k == lo or k == hi - 1 or not alpha.shape == items[lo][2].shape == items[hi - 1][2].shape:
             return key, frame, alpha
         # the subject's motion at constant velocity, from the farthest frames on either side:
         # the centre's own alpha (the one that may have lost a part) does not pull it
-        shift = alpha_shift(items[lo][2], items[hi - 1][2])
+        shift = _shift(self._anchor(lo), self._anchor(hi - 1), alpha.shape)
         offsets = np.full((hi - lo, 2), np.nan)
         if shift is not None:
             offsets = (np.arange(lo, hi) - k)[:, None] * (np.asarray(shift) / (hi - 1 - lo))
-        frames = [items[j][1] for j in range(lo, hi)]
-        alphas = [items[j][2] for j in range(lo, hi)]
-        filled = fill_blinks(
-            frames,
-            alphas,
+        filled = _fill(
+            [items[j][1] for j in range(lo, hi)],
+            [items[j][2] for j in range(lo, hi)],
             k - lo,
-            offsets=offsets,
+            offsets,
             gap=self.reach,
             flow=self.flow,
             colour_tol=self.colour_tol,
+            rects=[items[j][3][0] for j in range(lo, hi)],
         )
         return key, frame, filled
+
+    def _anchor(self, k: int):
+        """:func:`subject_anchor` of item `k`'s alpha (found once)."""
+        _, _, alpha, facts = self._items[k]
+        if facts[1] is _UNSET:
+            facts[1] = _anchor_in(alpha, facts[0])
+        return facts[1]
+
+
+_UNSET = object()
 
 
 def fill_sequence(
