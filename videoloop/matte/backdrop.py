@@ -193,14 +193,32 @@ def frame_shift(frame: np.ndarray, background: np.ndarray) -> tuple[float, float
     >>> [round(v) for v in frame_shift(moved, bg)]
     [-3, 2]
     """
-    a, b = _grey(background), _grey(frame)
-    win = cv2.createHanningWindow((a.shape[1], a.shape[0]), cv2.CV_32F)
-    dx = dy = 0.0
-    for _ in range(3):
-        moved = shift_image(a, dx, dy) if (dx or dy) else a
-        far = cv2.dilate((np.abs(b - moved) > _FAR_GREY).astype(np.uint8), np.ones((5, 5), np.uint8))
-        (dx, dy), _ = cv2.phaseCorrelate(a, np.where(far > 0, moved, b), win)
-    return float(dx), float(dy)
+    return ShiftReference(background).shift_of(frame)
+
+
+class ShiftReference:
+    """A background ready for :func:`frame_shift` (its grey image and window, made once).
+
+    Parameters
+    ----------
+    background : (H, W, 3) ndarray of uint8
+    """
+
+    def __init__(self, background: np.ndarray) -> None:
+        self.grey = _grey(background)
+        self.window = cv2.createHanningWindow((self.grey.shape[1], self.grey.shape[0]), cv2.CV_32F)
+        self._kernel = np.ones((5, 5), np.uint8)
+
+    def shift_of(self, frame: np.ndarray) -> tuple[float, float]:
+        """``frame_shift(frame, background)``."""
+        a, b = self.grey, _grey(frame)
+        dx = dy = 0.0
+        for _ in range(3):
+            moved = shift_image(a, dx, dy) if (dx or dy) else a
+            # |b - moved| > _FAR_GREY and the where below, in OpenCV: the same float32 values
+            far = cv2.dilate(cv2.compare(cv2.absdiff(b, moved), _FAR_GREY, cv2.CMP_GT), self._kernel)
+            (dx, dy), _ = cv2.phaseCorrelate(a, cv2.copyTo(moved, far, b.copy()), self.window)
+        return float(dx), float(dy)
 
 
 #: :func:`frame_shift` leaves out pixels this far (grey levels) from the moved background.

@@ -224,15 +224,14 @@ def unspill(frame: np.ndarray, alpha: np.ndarray, axes: KeyAxes) -> np.ndarray:
         New colours (the input is not modified).
     """
     out = frame.copy()
-    rows = np.flatnonzero((alpha > 0).any(axis=1))
-    if rows.size == 0:
+    x, y, bw, bh = cv2.boundingRect(np.greater(alpha, 0).view(np.uint8))  # the box of alpha > 0
+    if bw == 0:
         return out
-    cols = np.flatnonzero((alpha > 0).any(axis=0))
     h, w = alpha.shape
     pad = UNSPILL_PAD + UNMIX_RADIUS
     roi = (
-        slice(max(rows[0] - pad, 0), min(rows[-1] + 1 + pad, h)),
-        slice(max(cols[0] - pad, 0), min(cols[-1] + 1 + pad, w)),
+        slice(max(y - pad, 0), min(y + bh + pad, h)),
+        slice(max(x - pad, 0), min(x + bw + pad, w)),
     )
     f = frame[roi].astype(np.float32)
     a_roi = alpha[roi]
@@ -279,18 +278,20 @@ def spill_to_remove(f: np.ndarray, alpha: np.ndarray, axes: KeyAxes) -> np.ndarr
     """
     s_raw, t_raw = axes.st_raw(f)
     gentle = np.maximum(s_raw - np.abs(t_raw) * np.float32(1.0 / SQRT3), 0.0)
-    rows = np.flatnonzero((alpha > 0.5).any(axis=1))
-    if rows.size == 0:
+    solid = np.greater(alpha, 0.5).view(np.uint8)  # 0/1
+    _, _, bw, bh = cv2.boundingRect(solid)
+    if bw == 0:
         return gentle
-    band = max(3.0, EDGE_SPILL_FRAC * float(rows[-1] - rows[0] + 1))
-    solid = np.ascontiguousarray(alpha > 0.5, dtype=np.uint8)
-    if solid.all():
+    band = max(3.0, EDGE_SPILL_FRAC * float(bh))
+    if bw * bh == solid.size and cv2.countNonZero(solid) == solid.size:
         return gentle  # no transparent pixel in view: no edge band
     dist = cv2.distanceTransform(solid, cv2.DIST_L2, 3)
     near_edge = np.clip(4.0 - dist * np.float32(4.0 / band), 0.0, 1.0)  # 1 to 3/4 of the band, 0 at its end
     # t points +90 degrees from the key's hue: its sign toward skin says which side is warm
     toward_skin = np.float32(1.0 if math.sin(math.radians(SKIN_HUE_DEG - axes.hue)) >= 0 else -1.0)
-    brightness = f.max(axis=2) + np.float32(EPS)
+    # the channels' maximum pairwise: the same values as f.max(axis=2), several times faster
+    brightness = np.maximum(np.maximum(f[..., 0], f[..., 1]), f[..., 2])
+    brightness += np.float32(EPS)
     warm = np.clip(toward_skin * t_raw / (brightness * np.float32(WARM_CHROMA)), 0.0, 1.0)
     strong = np.maximum(s_raw, 0.0)
     return gentle + near_edge * warm * (strong - gentle)

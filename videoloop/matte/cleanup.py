@@ -13,6 +13,8 @@ alpha cannot see, while a shadow further away stays background.
 
 from __future__ import annotations
 
+import functools
+
 import cv2
 import numpy as np
 
@@ -109,8 +111,69 @@ def static_garbage(raw_alpha: np.ndarray, *, margin_frac: float, grow_px: int = 
     return garbage.astype(bool)
 
 
+@functools.lru_cache(maxsize=64)
 def _disk(radius: int) -> np.ndarray:
-    return cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1, 2 * radius + 1))
+    """The elliptic structuring element of `radius` (made once per radius; not to be written to)."""
+    disk = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1, 2 * radius + 1))
+    disk.flags.writeable = False
+    return disk
+
+
+#: From this radius on, :func:`close_disk` closes by the disk's rectangles (faster than OpenCV's
+#: general kernel there; below it, slower).
+RECT_CLOSE_RADIUS = 12
+
+
+@functools.lru_cache(maxsize=64)
+def _disk_rects(radius: int) -> tuple[np.ndarray, ...]:
+    """Rectangles whose union is ``_disk(radius)``: one per distinct row width, as tall as the
+    rows at least that wide (the disk is convex and symmetric, so each lies inside it)."""
+    disk = _disk(radius)
+    half = radius
+    reach: dict[int, int] = {}  # half-width -> the largest |row offset| of a row at least that wide
+    for i, row in enumerate(disk):
+        cols = np.flatnonzero(row)
+        if cols.size:
+            w = half - int(cols[0])
+            reach[w] = max(reach.get(w, 0), abs(i - half))
+    rects = []
+    for w in sorted(reach):
+        tall = max(r for ww, r in reach.items() if ww >= w)
+        rects.append(cv2.getStructuringElement(cv2.MORPH_RECT, (2 * w + 1, 2 * tall + 1)))
+    return tuple(rects)
+
+
+def close_disk(mask: np.ndarray, radius: int) -> np.ndarray:
+    """``cv2.morphologyEx(mask, MORPH_CLOSE, _disk(radius))`` with a zero border, the same array.
+
+    A dilation by a union of rectangles is the maximum of the dilations by
+    each, an erosion the minimum of the erosions: exact, and cheaper than
+    OpenCV's general kernel for a large disk (each rectangle is separable).
+
+    Parameters
+    ----------
+    mask : (H, W) ndarray of uint8
+    radius : int
+        >= 1.
+
+    Returns
+    -------
+    (H, W) ndarray of uint8
+    """
+    if radius < RECT_CLOSE_RADIUS:
+        return cv2.morphologyEx(
+            mask, cv2.MORPH_CLOSE, _disk(radius), borderType=cv2.BORDER_CONSTANT, borderValue=0
+        )
+    rects = _disk_rects(radius)
+    grown = None
+    for rect in rects:
+        d = cv2.dilate(mask, rect, borderType=cv2.BORDER_CONSTANT, borderValue=0)
+        grown = d if grown is None else cv2.max(grown, d, dst=grown)
+    closed = None
+    for rect in rects:
+        e = cv2.erode(grown, rect, borderType=cv2.BORDER_CONSTANT, borderValue=0)
+        closed = e if closed is None else cv2.min(closed, e, dst=closed)
+    return closed
 
 
 #: Pieces are labelled on a copy of the mask pooled down to about this many
@@ -180,34 +243,77 @@ def subject_mask(
     (0, 1, 400)
     """
     h, w = alpha.shape if frame_shape is None else frame_shape[:2]
-    core = (alpha >= 0.5).astype(np.uint8)
+    core = np.greater_equal(alpha, 0.5).view(np.uint8)  # 0/1, no copy
     if garbage is not None:
         core[garbage] = 0
     kept = _large_pieces(core, min_area_frac, (h, w))
-    rows = np.flatnonzero(kept.any(axis=1))
-    if rows.size == 0:
+    x, y, bw, bh = cv2.boundingRect(kept)
+    if bw == 0:
         return kept
-    cols = np.flatnonzero(kept.any(axis=0))
-    roi = (slice(rows[0], rows[-1] + 1), slice(cols[0], cols[-1] + 1))
-    kept[roi] |= _small_holes(kept[roi], max_hole_frac * h * w)
-    if (enclosed_frac > 0 or close_frac > 0) and frame is not None:
+    rows, cols = (y, y + bh - 1), (x, x + bw - 1)
+    roi = (slice(y, y + bh), slice(x, x + bw))
+    refill = (enclosed_frac > 0 or close_frac > 0) and frame is not None
+    labels, areas, outside = _holes(kept[roi])
+    max_area = max_hole_frac * h * w
+    if labels is not None and max_area >= 1:
+        small = areas < max_area
+        small[0] = small[outside] = False
+        if small.any():
+            kept[roi] |= small.view(np.uint8)[labels]
+    if refill:
         radius = int(round(close_frac * (rows[-1] + 1 - rows[0])))
         top, left = max(0, rows[0] - radius), max(0, cols[0] - radius)
         bottom, right = min(kept.shape[0], rows[-1] + 1 + radius), min(kept.shape[1], cols[-1] + 1 + radius)
         win = (slice(top, bottom), slice(left, right))
         sub = kept[win]
-        cand = np.zeros_like(sub)
         if radius >= 1:
-            closed = cv2.morphologyEx(
-                sub, cv2.MORPH_CLOSE, _disk(radius), borderType=cv2.BORDER_CONSTANT, borderValue=0
-            )
-            cand |= closed & (1 - sub)
-        if enclosed_frac > 0:
-            cand |= _small_holes(sub, enclosed_frac * float(np.count_nonzero(sub)))
+            cand = cv2.subtract(close_disk(sub, radius), sub)  # 0/1: closed & (1 - sub)
+        else:
+            cand = np.zeros_like(sub)
+        if enclosed_frac > 0 and labels is not None:
+            # the holes of `sub` are those of kept[roi] (all of `sub` outside
+            # the roi is background joined to the outside), less the small
+            # ones filled above: no second labelling
+            limit = enclosed_frac * float(cv2.countNonZero(sub))
+            if limit >= 1:
+                enclosed = areas < limit
+                enclosed[0] = enclosed[outside] = False
+                if max_area >= 1:
+                    enclosed &= ~small
+                if enclosed.any():
+                    cand[
+                        roi[0].start - top : roi[0].stop - top, roi[1].start - left : roi[1].stop - left
+                    ] |= enclosed.view(np.uint8)[labels]
         if garbage is not None:
             cand[garbage[win]] = 0
         kept[win] |= _ambiguous(sub, cand, frame[win])
     return kept
+
+
+def _holes(kept: np.ndarray):
+    """The background pieces of `kept` (4-connected): labels, areas, and the label of the outside.
+
+    ``(None, None, None)`` when `kept` has no background pixel.
+    """
+    if cv2.countNonZero(kept) == kept.size:
+        return None, None, None
+    padded = cv2.copyMakeBorder(1 - kept, 1, 1, 1, 1, cv2.BORDER_CONSTANT, value=1)
+    n, labels, stats, _ = cv2.connectedComponentsWithStats(
+        padded, connectivity=4, ltype=_label_type(padded, 4)
+    )
+    return labels[1:-1, 1:-1], stats[:, cv2.CC_STAT_AREA], labels[0, 0]
+
+
+def _label_type(image: np.ndarray, connectivity: int) -> int:
+    """16-bit labels where they cannot overflow: the same pieces, found several
+    times faster with their stats than with 32-bit labels.
+
+    An image holds at most one 8-connected piece per 2x2 block, and one
+    4-connected piece on every other pixel (a checkerboard); label 0 is one more.
+    """
+    h, w = image.shape[:2]
+    most = -(-h // 2) * -(-w // 2) if connectivity == 8 else -(-(h * w) // 2)
+    return cv2.CV_16U if most + 1 <= 0xFFFF else cv2.CV_32S
 
 
 #: A hole or notch whose mean colour is within this distance (0..255 RGB)
@@ -217,11 +323,20 @@ AMBIGUOUS_RGB = 28.0
 
 def _ambiguous(kept: np.ndarray, cand: np.ndarray, frame: np.ndarray) -> np.ndarray:
     """The pieces of `cand` whose mean colour matches the body's around them."""
+    if not cv2.countNonZero(cand):
+        return np.zeros_like(kept)
     n, labels = cv2.connectedComponents(cand, connectivity=8)
     if n <= 1:
         return np.zeros_like(kept)
-    pixels = frame.reshape(-1, 3)
-    flat = labels.reshape(-1)
+    # everything below looks only at the pieces' box grown by the ring's reach
+    # (3 px): label 0 lies all round it, and the ring's dilation of labels >= 0
+    # sees the same maximum inside it (integer sums: the same in any order)
+    x, y, bw, bh = cv2.boundingRect(cand)
+    h, w = cand.shape
+    box = (slice(max(0, y - 3), min(h, y + bh + 3)), slice(max(0, x - 3), min(w, x + bw + 3)))
+    labels_box = labels[box]
+    flat = labels_box.reshape(-1)
+    pixels = frame[box].reshape(-1, 3)
     # only the pixels of a piece (or of a ring) are summed: label 0's are
     # never used, and leaving them out adds the same values in the same order
     # (identical sums) at a fraction of the cost on a full-resolution window
@@ -230,8 +345,8 @@ def _ambiguous(kept: np.ndarray, cand: np.ndarray, frame: np.ndarray) -> np.ndar
     f = pixels[at].astype(np.float64)
     mean_in = np.stack([np.bincount(flat[at], f[:, c], minlength=n) for c in range(3)], axis=1)
     # the ring of body pixels around each piece, labelled by the nearest piece
-    ring = cv2.dilate(labels.astype(np.float32), _disk(3)).astype(np.int32).reshape(-1)
-    ring = np.where(kept.reshape(-1) > 0, ring, 0)
+    ring = cv2.dilate(labels_box.astype(np.float32), _disk(3)).astype(np.int32).reshape(-1)
+    ring = np.where(kept[box].reshape(-1) > 0, ring, 0)
     at = np.flatnonzero(ring)
     ring_count = np.bincount(ring[at], minlength=n).astype(np.float64)
     f = pixels[at].astype(np.float64)
@@ -242,7 +357,9 @@ def _ambiguous(kept: np.ndarray, cand: np.ndarray, frame: np.ndarray) -> np.ndar
     diff[ok] = np.linalg.norm(mean_in[ok] / count[ok, None] - mean_ring[ok] / ring_count[ok, None], axis=1)
     lut = (diff <= AMBIGUOUS_RGB).astype(np.uint8)
     lut[0] = 0
-    return lut[labels]
+    out = np.zeros_like(kept)
+    out[box] = lut[labels_box]
+    return out
 
 
 def _large_pieces(core: np.ndarray, min_area_frac: float, frame_shape: tuple[int, int]) -> np.ndarray:
@@ -256,10 +373,12 @@ def _large_pieces(core: np.ndarray, min_area_frac: float, frame_shape: tuple[int
         padded = cv2.copyMakeBorder(core, 0, ph - h, 0, pw - w, cv2.BORDER_CONSTANT, value=0)
         small = cv2.resize(padded, (pw // factor, ph // factor), interpolation=cv2.INTER_AREA) > 0
         small = small.astype(np.uint8)
-    n, labels, stats, _ = cv2.connectedComponentsWithStats(small, connectivity=8)
+    n, labels, stats, _ = cv2.connectedComponentsWithStats(small, connectivity=8, ltype=_label_type(small, 8))
     min_area = max(1.0, min_area_frac * -(-frame_shape[0] // factor) * -(-frame_shape[1] // factor))
     big = np.flatnonzero(stats[1:, cv2.CC_STAT_AREA] >= min_area) + 1
     if big.size == n - 1:
+        if factor == 1:
+            return core  # every piece kept: core & core
         keep = small
     elif big.size == 0:
         return np.zeros_like(core)

@@ -173,12 +173,17 @@ class KeyAxes:
             along its hue count as the key.
         """
         s_raw, t_raw = self.st_raw(frame)
-        r, g, b = cv2.split(frame)
-        inv = cv2.LUT(cv2.max(cv2.max(r, g), b), _INV_BRIGHTNESS)
-        along = np.float32(self.chroma_len) - s_raw * inv
+        # numpy's maximum reads the channels of a (possibly strided) window in
+        # place, where cv2.split would copy it first; the same values
+        brightest = np.maximum(np.maximum(frame[..., 0], frame[..., 1]), frame[..., 2])
+        inv = cv2.LUT(brightest, _INV_BRIGHTNESS)
+        # the same float32 operations as ``chroma_len - s_raw * inv`` and ``t_raw * inv``, in place
+        along = np.multiply(s_raw, inv, out=s_raw)
+        np.subtract(np.float32(self.chroma_len), along, out=along)
         np.maximum(along, 0.0, out=along)
-        across = t_raw * inv
-        return cv2.magnitude(along, across) * np.float32(1.0 / self.chroma_len)
+        across = np.multiply(t_raw, inv, out=t_raw)
+        out = cv2.magnitude(along, across)
+        return np.multiply(out, np.float32(1.0 / self.chroma_len), out=out)
 
     def spill(self, frame: np.ndarray) -> np.ndarray:
         """Spill of each pixel, ``(H, W)`` float32 >= 0 (0..255 units)."""

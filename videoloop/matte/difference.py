@@ -123,12 +123,14 @@ class DifferenceBackground:
         Darkest brightness ratio a shadow reaches.
     """
 
-    def __init__(self, background: np.ndarray, sigma, *, shadow_floor: float) -> None:
+    def __init__(self, background: np.ndarray, sigma, *, shadow_floor: float, _inv_sigma_img=None) -> None:
         self.image = background
         self.sigma = np.asarray(sigma, dtype=np.float32).reshape(3)
         self.shadow_floor = float(shadow_floor)
         self._inv_sigma = (1.0 / self.sigma).astype(np.float32)
-        self._inv_sigma_img = np.broadcast_to(self._inv_sigma, background.shape).copy()
+        if _inv_sigma_img is None:  # (a moved copy of this background shares it: read only)
+            _inv_sigma_img = np.broadcast_to(self._inv_sigma, background.shape).copy()
+        self._inv_sigma_img = _inv_sigma_img
         self._bw = cv2.multiply(_prepare(background), self._inv_sigma_img)  # whitened background
         self._bb = cv2.transform(cv2.multiply(self._bw, self._bw), _SUM) + np.float32(1e-6)
         self._bnorm = np.sqrt(self._bb)
@@ -142,7 +144,9 @@ class DifferenceBackground:
         m = np.float32([[1, 0, dx], [0, 1, dy]])
         h, w = self.shape
         image = cv2.warpAffine(self.image, m, (w, h), flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
-        return DifferenceBackground(image, self.sigma, shadow_floor=self.shadow_floor)
+        return DifferenceBackground(
+            image, self.sigma, shadow_floor=self.shadow_floor, _inv_sigma_img=self._inv_sigma_img
+        )
 
     def score(self, frame: np.ndarray, *, window: tuple[slice, slice] | None = None, gain=None) -> np.ndarray:
         """Difference of a frame from the background, shadows discounted.
@@ -172,7 +176,14 @@ class DifferenceBackground:
         ib = cv2.transform(cv2.multiply(iw, bw), _SUM)
         ii = cv2.transform(cv2.multiply(iw, iw), _SUM)
         beta = ib / bb
-        chroma2 = np.maximum(ii - beta * ib, 0.0)
-        out_of_range = np.maximum(np.float32(self.shadow_floor) - beta, 0.0) + np.maximum(beta - 1.0, 0.0)
-        bright = self._bnorm[win] * out_of_range
-        return np.sqrt(chroma2 + bright * bright).astype(np.float32, copy=False)
+        # in place, the same float32 operations as
+        # sqrt(max(ii - beta ib, 0) + (bnorm (max(floor - beta, 0) + max(beta - 1, 0)))^2)
+        chroma2 = np.subtract(ii, np.multiply(beta, ib, out=ib), out=ii)
+        np.maximum(chroma2, 0.0, out=chroma2)
+        out_of_range = np.subtract(np.float32(self.shadow_floor), beta)
+        np.maximum(out_of_range, 0.0, out=out_of_range)
+        above = np.subtract(beta, 1.0, out=beta)
+        out_of_range += np.maximum(above, 0.0, out=above)
+        bright = np.multiply(self._bnorm[win], out_of_range, out=out_of_range)
+        chroma2 += np.multiply(bright, bright, out=bright)
+        return np.sqrt(chroma2, out=chroma2)

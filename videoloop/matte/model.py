@@ -10,7 +10,7 @@ import cv2
 import numpy as np
 
 from ..errors import InputUnreadable
-from .backdrop import backdrop_image, estimate_backdrop, frame_gain, frame_shift, shift_image
+from .backdrop import ShiftReference, backdrop_image, estimate_backdrop, frame_gain, shift_image
 from .chroma import INSET_FRAC, KeyEstimate, border_pixels, estimate_key, unspill
 from .cleanup import LABEL_SIDE, edge_radius, refine_edges, soft_ramp, static_garbage, subject_mask
 from .colour import KeyAxes
@@ -92,6 +92,7 @@ class MatteModel:
         self._jitter = bool(jitter)
         self._subtractor = subtractor
         self._lock = threading.Lock()
+        self._shift_ref = None
         self.candidates = list(candidates or [])
 
     # -- alpha ---------------------------------------------------------------
@@ -320,7 +321,9 @@ class MatteModel:
         """The background for one frame (moved with it), its gain, and the shift."""
         background, gain, shift = self._background, None, (0.0, 0.0)
         if self._jitter:
-            dx, dy = frame_shift(work, background.image)
+            if self._shift_ref is None:  # the fitted background's grey and window, made once
+                self._shift_ref = ShiftReference(background.image)
+            dx, dy = self._shift_ref.shift_of(work)
             if abs(dx) > 0.25 or abs(dy) > 0.25:
                 background, shift = background.shifted(dx, dy), (dx, dy)
         if self._exposure:
@@ -691,7 +694,8 @@ def _fit_chroma(samples, config, key, match, picked) -> MatteModel:
 
 def _corrections(samples, image, config):
     """Whether to correct exposure and jitter, the samples aligned, and the background again."""
-    shifts = np.array([frame_shift(x, image) for x in samples]) if config.jitter != "off" else None
+    ref = ShiftReference(image) if config.jitter != "off" else None
+    shifts = np.array([ref.shift_of(x) for x in samples]) if ref is not None else None
     jitter = config.jitter == "on" or (
         config.jitter == "auto" and shifts is not None and float(np.abs(shifts).max()) > JITTER_PX
     )
