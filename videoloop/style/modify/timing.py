@@ -25,7 +25,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.ndimage import gaussian_filter1d
-from scipy.signal import find_peaks
 
 from ...mocap.body import BodyMap, find_body
 from ...mocap.motion import (
@@ -166,6 +165,8 @@ def frame_durations(displacement: np.ndarray, *, fps: float, config: TimingConfi
         v = np.concatenate([s[:1], 0.5 * (s[1:] + s[:-1]), s[-1:]])  # per frame
         v = gaussian_filter1d(v, sigma=1.0, mode="nearest") if n > 2 else v
         rng = float(np.ptp(v))
+        from scipy.signal import find_peaks  # here: scipy.signal takes ~1 s to import, for this call only
+
         minima, _ = find_peaks(-v, prominence=config.prominence * rng if rng > 0 else None)
         centres = np.arange(n) + 0.5
         sigma = config.spread_s * fps
