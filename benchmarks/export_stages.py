@@ -2,13 +2,15 @@
 
 ``python -m benchmarks.export_stages FOLDER [--repeats 3]`` re-reads the loop
 of an existing find folder (``FOLDER/report.json``) exactly as
-``write_loop_folder`` does, but runs every stage in the main thread and
-charges its thread CPU time (``time.thread_time``) to it: decode at full
+``write_loop_folder`` does, but runs every stage in turn in the main thread
+and charges the process's CPU time (``time.process_time``: it counts the
+threads FFmpeg decodes in, OpenCV's and the GIF's own two) to it: decode at full
 resolution, matte of the crop window, spill removal and crop, PNG encoding
 (``frames.py``'s settings, and the alternatives measured), the preview
 resize, and the GIF; and the same for ``find``'s default folder (no
 ``frames/``: the GIF from crops decoded and matted at about its own size,
-``preview path``). CPU time, unlike wall time, is little changed by other
+``preview path``, and its seek: decoding from the keyframe before the
+loop, once). CPU time, unlike wall time, is little changed by other
 jobs on a shared machine. Prints ms per frame: min / median / max over
 repeats of the per-frame mean.
 """
@@ -38,9 +40,9 @@ def _stages(folder: Path) -> dict[str, float]:
 
     report = load_report(folder / "report.json")
     t = {}
-    c0 = time.thread_time()
+    c0 = time.process_time()
     model = refit_matte(report, report.source.path)
-    t["refit_matte (once)"] = time.thread_time() - c0
+    t["refit_matte (once)"] = time.process_time() - c0
     plan, boxes, pivots = report.crop_plan(), report.boxes(), report.pivots()
     wanted = list(report.loop_frames())
     cfg = RereadConfig()
@@ -60,23 +62,23 @@ def _stages(folder: Path) -> dict[str, float]:
     with open_source(report.source.path, fps=report.source.fps) as src:
         it = src.iter_selected(wanted)
         while True:
-            c0 = time.thread_time()
+            c0 = time.process_time()
             try:
                 index, frame = next(it)
             except StopIteration:
                 break
-            c1 = time.thread_time()
+            c1 = time.process_time()
             rgba = _export_crop(model, frame, crop_window(boxes[index], plan, pivots.get(index)), cfg)
-            c2 = time.thread_time()
+            c2 = time.process_time()
             bgra = cv2.cvtColor(rgba, cv2.COLOR_RGBA2BGRA)
             ok, buf = cv2.imencode(".png", bgra, _PNG_PARAMS)
-            c3 = time.thread_time()
+            c3 = time.process_time()
             ok, buf1 = cv2.imencode(".png", bgra, [cv2.IMWRITE_PNG_COMPRESSION, 1, *_PNG_PARAMS[2:]])
-            c4 = time.thread_time()
+            c4 = time.process_time()
             np.ascontiguousarray(rgba).copy()
-            c5 = time.thread_time()
+            c5 = time.process_time()
             previews.append(resize_rgba(rgba, h, w))
-            c6 = time.thread_time()
+            c6 = time.process_time()
             acc["decode"] += c1 - c0
             acc["matte+unspill+crop"] += c2 - c1
             acc["png (frames.py)"] += c3 - c2
@@ -86,9 +88,9 @@ def _stages(folder: Path) -> dict[str, float]:
             n += 1
     t.update({k: v / n for k, v in acc.items()})
     with tempfile.TemporaryDirectory() as tmp:
-        c0 = time.thread_time()
+        c0 = time.process_time()
         write_gif(previews, Path(tmp) / "loop.gif", fps=report.report.fps, background=PREVIEW_BACKGROUND)
-        t["gif (per frame)"] = (time.thread_time() - c0) / n
+        t["gif (per frame)"] = (time.process_time() - c0) / n
     # find's default (no frames/): the GIF from crops decoded and matted at about its own size
     from videoloop.reread import _scaled_windows
 
@@ -96,28 +98,41 @@ def _stages(folder: Path) -> dict[str, float]:
         ["preview path: decode", "preview path: matte+unspill+crop", "preview path: resize"], 0.0
     )
     previews = []
+    seek = None
     with open_source(report.source.path, fps=report.source.fps) as src:
         max_side, window_of = _scaled_windows(src, plan, boxes, pivots, PREVIEW_MAX_SIZE)
         it = src.iter_selected(wanted, max_side=max_side)
         while True:
-            c0 = time.thread_time()
+            c0 = time.process_time()
             try:
                 index, frame = next(it)
             except StopIteration:
                 break
-            c1 = time.thread_time()
+            c1 = time.process_time()
+            if seek is None:
+                # the first frame costs the seek: decoding from the keyframe before it
+                seek = c1 - c0
+                c0 = c1  # the seek has its own row
             rgba = _export_crop(model, frame, window_of(index), cfg)
-            c2 = time.thread_time()
+            c2 = time.process_time()
             previews.append(resize_rgba(rgba, h, w))
-            c3 = time.thread_time()
+            c3 = time.process_time()
             acc["preview path: decode"] += c1 - c0
             acc["preview path: matte+unspill+crop"] += c2 - c1
             acc["preview path: resize"] += c3 - c2
     t.update({k: v / n for k, v in acc.items()})
+    t["preview path: seek (once)"] = seek or 0.0
     with tempfile.TemporaryDirectory() as tmp:
-        c0 = time.thread_time()
-        write_gif(previews, Path(tmp) / "loop.gif", fps=report.report.fps, background=PREVIEW_BACKGROUND)
-        t["preview path: gif"] = (time.thread_time() - c0) / n
+        # as the folder writes it (frames streamed, their count given)
+        c0 = time.process_time()
+        write_gif(
+            iter(previews),
+            Path(tmp) / "loop.gif",
+            fps=report.report.fps,
+            background=PREVIEW_BACKGROUND,
+            n_frames=len(previews),
+        )
+        t["preview path: gif"] = (time.process_time() - c0) / n
     t["frames"] = n
     t["crop"] = f"{report.report.crop.width}x{report.report.crop.height}"
     return t
@@ -134,7 +149,7 @@ def main(argv=None) -> int:
     for key in first:
         if key in ("frames", "crop"):
             continue
-        xs = [1000 * r[key] for r in runs]
+        xs = [1000 * r[key] for r in runs]  # ms (per frame, or once for the "(once)" rows)
         print(f"  {key:24s} {min(xs):7.1f} {statistics.median(xs):7.1f} {max(xs):7.1f}")
     return 0
 

@@ -179,7 +179,7 @@ class _StreamedSample:
             return None
         rng = np.random.default_rng(0)
         idx = rng.choice(total, _MAX_PALETTE_SAMPLES, replace=False)
-        slot = idx // self.hw
+        slot = (idx // self.hw).astype(np.uint8)  # at most _MAX_PALETTE_FRAMES: numpy's radix sort
         order = np.argsort(slot, kind="stable")
         bounds = np.searchsorted(slot[order], np.arange(len(self.picks) + 1))
         return [
@@ -411,32 +411,32 @@ def write_gif(
             im.putpalette(full_bytes)
             return im
 
-        images = list(pool.map(indexed, range(len(frames))))
-    frames.clear()
-
-    delays = gif_delays_ms(len(images), fps)
-    if min(delays) < 20:
-        warnings.warn(
-            f"GIF at {fps:g} fps needs delays under 20 ms, which browsers play at 100 ms; "
-            f"thin the loop (every=2) for a GIF that plays at the right speed",
-            UserWarning,
-            stacklevel=2,
+        delays = gif_delays_ms(len(frames), fps)
+        if min(delays) < 20:
+            warnings.warn(
+                f"GIF at {fps:g} fps needs delays under 20 ms, which browsers play at 100 ms; "
+                f"thin the loop (every=2) for a GIF that plays at the right speed",
+                UserWarning,
+                stacklevel=2,
+            )
+        # Pillow takes each frame as it is mapped (the next ones are mapped meanwhile)
+        images = iter(pool.map(indexed, range(len(frames))))
+        options = dict(
+            save_all=True,
+            append_images=images,
+            duration=delays,
+            loop=0,
+            palette=full_bytes,
+            optimize=False,
         )
-    options = dict(
-        save_all=True,
-        append_images=images[1:],
-        duration=delays,
-        loop=0,
-        palette=full_bytes,
-        optimize=False,
-    )
-    if transparent:
-        options.update(transparency=key, disposal=2, background=key)
-    else:
-        options.update(disposal=1)
-    dest = Path(dest)
-    with atomic_file(dest, force=force) as tmp:
-        images[0].save(tmp, format="GIF", **options)
+        if transparent:
+            options.update(transparency=key, disposal=2, background=key)
+        else:
+            options.update(disposal=1)
+        dest = Path(dest)
+        with atomic_file(dest, force=force) as tmp:
+            next(images).save(tmp, format="GIF", **options)
+    frames.clear()
     found = inspect_gif(dest)
     return GifInfo(
         path=dest,
