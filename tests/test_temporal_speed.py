@@ -13,7 +13,15 @@ import numpy as np
 import pytest
 
 from videoloop.matte import temporal
-from videoloop.matte.temporal import BlinkFilter, _fill, alpha_shift, fill_blinks, subject_anchor
+from videoloop.matte.temporal import (
+    BlinkFilter,
+    _fill,
+    alpha_shift,
+    fill_blinks,
+    fill_rgba,
+    subject_anchor,
+    with_context,
+)
 
 
 def _reference_anchor(alpha, threshold=0.5):
@@ -195,6 +203,21 @@ def test_parts_at_the_edge_of_the_early_test(reach_px, across_px, support, colou
     assert restored == (reach_px >= 4 and across_px >= 3 and support > 0.5 and colour_same)
 
 
+def _reference_stream(frames, alphas, gap):
+    """The plain algorithm over a stream, as :class:`BlinkFilter` runs it."""
+    n = len(alphas)
+    for k in range(n):
+        lo, hi = max(0, k - gap), min(n, k + gap + 1)
+        if k in (lo, hi - 1):
+            yield np.asarray(alphas[k], np.float32)
+            continue
+        shift = _reference_shift(alphas[lo], alphas[hi - 1])
+        offsets = np.full((hi - lo, 2), np.nan)
+        if shift is not None:
+            offsets = (np.arange(lo, hi) - k)[:, None] * (np.asarray(shift) / (hi - 1 - lo))
+        yield _reference_fill(frames[lo:hi], alphas[lo:hi], k - lo, offsets=offsets, gap=gap)
+
+
 def test_the_filter_on_a_stream_is_the_plain_algorithm_frame_by_frame():
     rng = np.random.default_rng(7)
     for gap in (1, 2, 1, 2):
@@ -208,17 +231,38 @@ def test_the_filter_on_a_stream_is_the_plain_algorithm_frame_by_frame():
             out += bf.push(f, a, k)
         out += bf.flush()
         assert [k for k, _, _ in out] == list(range(24))
-        for k, _, got in out:
-            lo, hi = max(0, k - gap), min(24, k + gap + 1)
-            if k in (lo, hi - 1):
-                want = alphas[k]
-            else:
-                shift = _reference_shift(alphas[lo], alphas[hi - 1])
-                offsets = np.full((hi - lo, 2), np.nan)
-                if shift is not None:
-                    offsets = (np.arange(lo, hi) - k)[:, None] * (np.asarray(shift) / (hi - 1 - lo))
-                want = _reference_fill(frames[lo:hi], alphas[lo:hi], k - lo, offsets=offsets, gap=gap)
+        for (k, _, got), want in zip(out, _reference_stream(frames, alphas, gap)):
             assert _same(got, want), k
+
+
+def test_an_export_s_crops_are_filled_as_before():
+    # a body and limb moving 1.5 px a frame; the limb blinks out in frames 4, 9 and 13, in 9 with
+    # the background's colour (it really went)
+    frames = np.full((20, 90, 120, 3), 220, np.uint8)
+    alphas = np.zeros((20, 90, 120), np.float32)
+    for k in range(20):
+        x = 20 + int(round(1.5 * k))
+        frames[k, 20:80, x : x + 25], alphas[k, 20:80, x : x + 25] = 50, 1.0
+        frames[k, 40:48, x + 25 : x + 37], alphas[k, 40:48, x + 25 : x + 37] = 90, 0.9
+        if k in (4, 9, 13):
+            alphas[k, 40:48, x + 25 : x + 37] = 0.0
+            frames[k, 40:48, x + 25 : x + 37] = 220 if k == 9 else 90
+    crops = np.concatenate([frames, np.uint8(np.round(alphas * 255))[..., None]], axis=3)
+    plan = with_context(list(range(2, 17)), range(20), 1)
+    items = [(i, crops[i]) for i, _ in plan]
+    got = list(fill_rgba(iter(items), plan, gap=1))
+    used = [i for i, _ in plan]
+    a = crops[used, ..., 3].astype(np.float32) / 255.0
+    want = list(_reference_stream(frames[used], a, 1))
+    changed = 0
+    for (index, rgba), (k, (i, wanted)) in zip(got, [(k, p) for k, p in enumerate(plan) if p[1]]):
+        assert index == i and wanted
+        assert rgba.dtype == np.uint8 and rgba.flags.c_contiguous
+        assert np.array_equal(rgba[..., :3], crops[i, ..., :3])
+        assert np.array_equal(rgba[..., 3], np.clip(want[k] * 255.0 + 0.5, 0, 255).astype(np.uint8))
+        assert not np.shares_memory(rgba, crops)
+        changed += not np.array_equal(rgba[..., 3], crops[i, ..., 3])
+    assert len(got) == 15 and changed == 2
 
 
 def test_subject_anchor_looks_in_the_box_and_finds_the_same_point():

@@ -335,7 +335,7 @@ def _fill(frames, alphas, centre, offsets, *, gap, flow, colour_tol, rects=None,
     region = _region(alphas, pad=4 * rim + 2 + motion, rects=rects)
     if region is None:
         return out
-    sub_a = [np.ascontiguousarray(a[region]) for a in alphas]
+    sub_a = [a[region] for a in alphas]  # views: every step below reads them pixel by pixel
     cur = sub_a[centre]
     far = None
     if flow:
@@ -354,10 +354,14 @@ def _fill(frames, alphas, centre, offsets, *, gap, flow, colour_tol, rects=None,
             better = seen > support
             support = np.where(better, seen, support)
             per_way.append((off, pairs))
+        near = (slice(None), slice(None))  # where the colours are compared
         if not exhaustive:  # could a part be restored whatever the colours?
             could = (support > 0.5) & (cur <= 0.5)
             if not could.any():
                 return out
+            # ... and outside the box of those pixels nothing is restored whatever they are
+            x, y, w, h = cv2.boundingRect(could.view(np.uint8))
+            near = slice(y, y + h), slice(x, x + w)
             kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * rim + 1, 2 * rim + 1))
             could = cv2.morphologyEx(could.astype(np.uint8), cv2.MORPH_OPEN, kernel)
             if not could.any():
@@ -365,7 +369,7 @@ def _fill(frames, alphas, centre, offsets, *, gap, flow, colour_tol, rects=None,
             far = cv2.distanceTransform(np.uint8(cur <= 0.5), cv2.DIST_L2, 3)
             if not (far[could > 0] >= _REACH_RIMS * rim).any():
                 return out
-        close = _colour_close(frames, region, centre, per_way, support, colour_tol=colour_tol)
+        close = _colour_close(frames, region, centre, per_way, support, colour_tol=colour_tol, near=near)
     lost = (support > 0.5) & (cur <= 0.5) & close
     # a sliver along an outline is the neighbours' edge a pixel off: only a part at least
     # ``2 * rim + 1`` px across is restored
@@ -409,33 +413,37 @@ def _seen_pairs(a, centre, usable, *, gap):
     return pairs
 
 
-def _colour_close(frames, region, centre, per_way, support, *, colour_tol):
+def _colour_close(frames, region, centre, per_way, support, *, colour_tol, near):
     """Whether each pixel's colour is within `colour_tol` of the neighbours' that give it its support.
 
     The colour of the first line-up and pair (in :func:`_seen`'s order) whose
-    seen alpha is the largest, as :func:`_seen` and :func:`fill_blinks` pick it.
+    seen alpha is the largest, as :func:`_seen` and :func:`fill_blinks` pick
+    it; compared inside the slices `near` of the region only (False outside).
     """
-    colour = np.ascontiguousarray(frames[centre][region])
+    colour = np.ascontiguousarray(frames[centre][region][near])
     sub_f = {}
-    best = np.zeros_like(support)
-    close = np.zeros(support.shape, bool)
+    best = np.zeros_like(support[near])
+    close = np.zeros(best.shape, bool)
     for off, pairs in per_way:
         moved = {}
         for k in sorted({k for i, j, _ in pairs for k in (i, j)}):
             if k not in sub_f:
                 sub_f[k] = np.ascontiguousarray(frames[k][region])
-            moved[k] = _moved(sub_f[k], *-off[k])
-        seen = np.zeros_like(support)
-        near = np.zeros(support.shape, bool)
+            moved[k] = _moved(sub_f[k], *-off[k])[near]
+        seen = np.zeros_like(best)
+        nearby = np.zeros(best.shape, bool)
         for i, j, s in pairs:
             d = np.minimum(_colour_gap(colour, moved[i]), _colour_gap(colour, moved[j]))
+            s = s[near]
             better = s > seen
             seen = np.where(better, s, seen)
-            near = np.where(better, d <= colour_tol, near)
+            nearby = np.where(better, d <= colour_tol, nearby)
         better = seen > best
         best = np.where(better, seen, best)
-        close = np.where(better, near, close)
-    return close
+        close = np.where(better, nearby, close)
+    out = np.zeros(support.shape, bool)
+    out[near] = close
+    return out
 
 
 def _flow_support(sub_a, sub_f, centre, usable, ways, *, gap, colour_tol):
@@ -631,16 +639,24 @@ def fill_rgba(items, plan: list[tuple[int, bool]], *, gap: int, colour_tol: floa
         The wanted crops, their alpha filled where a part blinked out.
     """
     plan = list(plan)
+    held = collections.deque()  # (crop, its alpha as float) in the order they come back
 
     def split():
         for (index, rgba), (planned, _) in zip(items, plan):
             if index != planned:
                 raise ValueError(f"crop of frame {index} where frame {planned} was planned")
-            yield index, rgba[..., :3], rgba[..., 3].astype(np.float32) / 255.0
+            alpha = rgba[..., 3].astype(np.float32) / 255.0
+            held.append((rgba, alpha))
+            yield index, rgba[..., :3], alpha
 
     keep = iter([w for _, w in plan])
     for index, rgb, alpha in fill_sequence(split(), reach=gap, colour_tol=colour_tol):
+        rgba, alpha_in = held.popleft()
         if not next(keep):
+            continue
+        if alpha is alpha_in and rgba.dtype == np.uint8:
+            # nothing filled: ``u / 255`` in float32 comes back to ``u`` for every byte
+            yield index, rgba.copy(order="C")
             continue
         out = np.empty(rgb.shape[:2] + (4,), np.uint8)
         out[..., :3] = rgb
