@@ -304,3 +304,50 @@ def test_frame_shift_from_a_made_reference():
         frame[20:50, 30:60] = (200, 40, 90)  # a subject, left out of the estimate
         want = _frame_shift_reference(frame, bg)
         assert ref.shift_of(frame) == want == frame_shift(frame, bg)
+
+
+def test_holes_at_exactly_the_size_limits():
+    # a hole of exactly max_hole_frac of the frame is not filled, nor one of exactly
+    # enclosed_frac of the subject (both limits are strict), one pixel less is
+    alpha = np.zeros((100, 100), np.float32)
+    alpha[20:80, 30:70] = 1.0  # 2400 px
+    alpha[30:33, 40:43] = 0.0  # 9 px: max_hole_frac 0.0009 of 100x100 is 9.0
+    alpha[50:52, 40:42] = 0.0  # 4 px: filled as a small hole
+    alpha[60:62, 50:55] = 0.0  # 10 px
+    frame = np.full((100, 100, 3), 30, np.uint8)
+    frame[20:80, 30:70] = (150, 90, 60)  # the holes have the body's colour: ambiguous when candidates
+    enclosed = 9 / 2381  # of the 2381 px after the small hole is filled: exactly 9.0
+    assert enclosed * 2381.0 == 9.0
+    kw = dict(
+        garbage=None,
+        min_area_frac=0.0003,
+        max_hole_frac=0.0009,
+        frame_shape=(100, 100),
+        enclosed_frac=enclosed,
+        close_frac=0.0,
+        frame=frame,
+    )
+    got = cleanup.subject_mask(alpha, **kw)
+    assert np.array_equal(got, _subject_mask_reference(alpha, **kw))
+    assert got[50:52, 40:42].all() and not got[30:33, 40:43].any() and not got[60:62, 50:55].any()
+    kw["enclosed_frac"] = 10.5 / 2381  # now the 9 and 10 px holes are candidates, and filled
+    got = cleanup.subject_mask(alpha, **kw)
+    assert np.array_equal(got, _subject_mask_reference(alpha, **kw)) and got[20:80, 30:70].all()
+
+
+@pytest.mark.parametrize("outer", [80, 200])
+def test_ambiguous_ring_reaches_three_pixels_past_the_pieces(outer):
+    # the ring is the body within 3 px of a piece: its far part decides here
+    kept = np.zeros((40, 40), np.uint8)
+    kept[5:35, 5:35] = 1
+    cand = np.zeros_like(kept)
+    cand[18:23, 18:23] = 1
+    kept[cand > 0] = 0
+    frame = np.zeros((40, 40, 3), np.uint8)
+    frame[...] = outer  # the ring 2-3 px out (and the rest of the body)
+    frame[17:24, 17:24] = 150  # the ring 1 px out
+    frame[18:23, 18:23] = 100  # the piece
+    got = cleanup._ambiguous(kept, cand, frame)
+    # all of the ring: about (24 x 150 + 56 x 80) / 80 = 101, close to the piece's 100; with 200 far
+    assert bool(got[20, 20]) == (outer == 80)
+    assert got.sum() == (25 if outer == 80 else 0)

@@ -289,12 +289,19 @@ def spill_to_remove(f: np.ndarray, alpha: np.ndarray, axes: KeyAxes) -> np.ndarr
     near_edge = np.clip(4.0 - dist * np.float32(4.0 / band), 0.0, 1.0)  # 1 to 3/4 of the band, 0 at its end
     # t points +90 degrees from the key's hue: its sign toward skin says which side is warm
     toward_skin = np.float32(1.0 if math.sin(math.radians(SKIN_HUE_DEG - axes.hue)) >= 0 else -1.0)
-    # the channels' maximum pairwise: the same values as f.max(axis=2), several times faster
-    brightness = np.maximum(np.maximum(f[..., 0], f[..., 1]), f[..., 2])
-    brightness += np.float32(EPS)
-    warm = np.clip(toward_skin * t_raw / (brightness * np.float32(WARM_CHROMA)), 0.0, 1.0)
-    strong = np.maximum(s_raw, 0.0)
-    return gentle + near_edge * warm * (strong - gentle)
+    # beyond the band near_edge is 0 and the warm term adds nothing (a finite value times 0):
+    # it is computed on the band's pixels alone, with the same operations
+    at = np.flatnonzero(near_edge)
+    out = gentle.reshape(-1)
+    if at.size:
+        col = f.reshape(-1, 3)[at]
+        brightness = np.maximum(np.maximum(col[:, 0], col[:, 1]), col[:, 2])  # the values of max(axis=1)
+        brightness += np.float32(EPS)
+        warm = np.clip(toward_skin * t_raw.reshape(-1)[at] / (brightness * np.float32(WARM_CHROMA)), 0.0, 1.0)
+        strong = np.maximum(s_raw.reshape(-1)[at], 0.0)
+        g = out[at]
+        out[at] = g + near_edge.reshape(-1)[at] * warm * (strong - g)
+    return gentle
 
 
 def _local_mean(img, where, flat_idx, *, default):

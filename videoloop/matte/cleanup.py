@@ -456,14 +456,13 @@ def refine_edges(
     """
     h, w = alpha.shape
     out = np.zeros((h, w), dtype=np.float32)
-    rows = np.flatnonzero(mask.any(axis=1))
-    if rows.size == 0:
+    x, y, bw, bh = cv2.boundingRect(mask if mask.dtype == np.uint8 else mask.astype(np.uint8))
+    if bw == 0:
         return out
-    cols = np.flatnonzero(mask.any(axis=0))
     radius = edge_px + 2
     pad = edge_px + radius + 1
-    y0, y1 = max(rows[0] - pad, 0), min(rows[-1] + 1 + pad, h)
-    x0, x1 = max(cols[0] - pad, 0), min(cols[-1] + 1 + pad, w)
+    y0, y1 = max(y - pad, 0), min(y + bh + pad, h)
+    x0, x1 = max(x - pad, 0), min(x + bw + pad, w)
     roi = (slice(y0, y1), slice(x0, x1))
     m, a = mask[roi], alpha[roi]
     if edge_px <= 0:
@@ -517,11 +516,11 @@ def _mixing_alpha(frame, alpha, fg, near, band, radius, background) -> np.ndarra
         return box_sums_at(x, band, radius, mask)
 
     bg = cv2.bitwise_and(cv2.compare(alpha, 0.02, cv2.CMP_LE), cv2.compare(near, 0, cv2.CMP_EQ))
-    f_w = local_sum((fg > 0).astype(np.uint8))
+    f_w = local_sum(cv2.min(fg, 1))  # uint8: fg > 0 as 0/1
     fg_col = local_sum(frame, fg) / np.maximum(f_w, 1.0)
     colour = frame.reshape(-1, 3)[band].astype(np.float32)
     if background is None:
-        b_w = local_sum((bg > 0).astype(np.uint8))
+        b_w = local_sum(cv2.min(bg, 1))
         bg_col = local_sum(frame, bg) / np.maximum(b_w, 1.0)
         usable = (f_w[:, 0] > 0) & (b_w[:, 0] > 0)
     else:

@@ -188,5 +188,7 @@ class KeyAxes:
     def spill(self, frame: np.ndarray) -> np.ndarray:
         """Spill of each pixel, ``(H, W)`` float32 >= 0 (0..255 units)."""
         s_raw, t_raw = self.st_raw(frame)
-        spill = s_raw - np.abs(t_raw) * np.float32(1.0 / SQRT3)
+        # in place, the same float32 operations as max(s_raw - |t_raw| / sqrt(3), 0)
+        across = np.abs(t_raw, out=t_raw)
+        spill = np.subtract(s_raw, np.multiply(across, np.float32(1.0 / SQRT3), out=across), out=s_raw)
         return np.maximum(spill, 0.0, out=spill)
