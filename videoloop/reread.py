@@ -139,7 +139,11 @@ def iter_loop_rgba(
             gap = 0 if model.method == "none" else model.config.temporal_gap
             with_nb = with_context(wanted, {i for i, b in boxes.items() if b is not None}, gap)
             items = _matted_crops(src, [i for i, _ in with_nb], window_of, model, workers, config, max_side)
-            yield from fill_rgba(items, with_nb, gap=gap, colour_tol=model.config.temporal_colour)
+            # the decoder's thread only decodes (and hands frames to the matte): the temporal
+            # fill runs in a thread of its own, so that neither waits on the other
+            yield from fill_rgba(
+                prefetched(items, 2), with_nb, gap=gap, colour_tol=model.config.temporal_colour
+            )
 
     # all that runs a frame or two ahead of the caller (who is usually
     # encoding the previous frame)
