@@ -243,3 +243,68 @@ def test_gif_made_by_threads_is_the_gif_made_in_one_thread(tmp_path, monkeypatch
     monkeypatch.setattr(gif.concurrent.futures, "ThreadPoolExecutor", _SerialPool)
     serial = gif.write_gif(iter(frames), tmp_path / "b.gif", fps=30, background=background, n_frames=40)
     assert threaded.path.read_bytes() == serial.path.read_bytes()
+
+
+@pytest.fixture(scope="module")
+def found_walker(tmp_path_factory):
+    """A small walker clip found once (its default folder written)."""
+    import av
+
+    from samples.synthetic import WalkerSpec, iter_walker
+    from videoloop.export.loop_folder import write_loop_folder
+    from videoloop.pipeline import find_loop
+
+    root = tmp_path_factory.mktemp("export_speed")
+    path = root / "walk.mp4"
+    spec = WalkerSpec(width=640, height=360, n_frames=40, period_frames=16, mode="in_place", seed=5)
+    with av.open(str(path), "w") as out:
+        stream = out.add_stream("libx264", rate=25)
+        stream.width, stream.height, stream.pix_fmt = 640, 360, "yuv420p"
+        stream.options = {"crf": "16", "preset": "veryfast"}
+        for item in iter_walker(spec):
+            for packet in stream.encode(av.VideoFrame.from_ndarray(item.frame, format="rgb24")):
+                out.mux(packet)
+        for packet in stream.encode():
+            out.mux(packet)
+    result = find_loop(str(path))
+    assert result.good
+    write_loop_folder(result, root / "walk.loop")
+    return result, root / "walk.loop"
+
+
+def test_folder_gif_is_the_gif_of_its_crops_made_one_step_after_another(found_walker, tmp_path):
+    """The folder's GIF (heat map beside, palette sampled as frames arrive, fill in its own thread) is
+    the GIF of the same crops collected first and written without any of that."""
+    from videoloop.export._image import capped_size, resize_rgba
+    from videoloop.export.gif import write_gif
+    from videoloop.export.loop_folder import PREVIEW_BACKGROUND, PREVIEW_MAX_SIZE
+    from videoloop.report import load_report
+    from videoloop.reread import iter_loop_rgba
+
+    result, folder = found_walker
+    loaded = load_report(folder / "report.json")
+    h, w = capped_size(loaded.report.crop.height, loaded.report.crop.width, PREVIEW_MAX_SIZE)
+    crops = [resize_rgba(x, h, w) for _, x in iter_loop_rgba(loaded, crop_side=PREVIEW_MAX_SIZE)]
+    assert len(crops) == result.loop.length
+    plain = write_gif(
+        iter(crops), tmp_path / "plain.gif", fps=loaded.report.fps, background=PREVIEW_BACKGROUND
+    )
+    assert (folder / "loop.gif").read_bytes() == plain.path.read_bytes()
+
+
+def test_reading_stopped_early_ends_its_threads(found_walker):
+    """A consumer that stops after one frame leaves no decoding or fill thread running."""
+    import threading
+    import time
+
+    from videoloop.report import load_report
+    from videoloop.reread import iter_loop_rgba
+
+    _, folder = found_walker
+    frames = iter_loop_rgba(load_report(folder / "report.json"), crop_side=120)
+    next(frames)
+    frames.close()
+    deadline = time.monotonic() + 5
+    while time.monotonic() < deadline and any(t.name.startswith("videoloop-") for t in threading.enumerate()):
+        time.sleep(0.05)
+    assert not [t.name for t in threading.enumerate() if t.name.startswith("videoloop-")]
