@@ -181,7 +181,7 @@ class MatteModel:
         else:
             gain = frame_gain(frame, self._background.image) if self._exposure else None
             raw = soft_ramp(self._background.score(sub, window=win, gain=gain), *self._tol)
-            background = self._gained(self._background.image, gain)[win]
+            background = self._gained(self._background.image[win], gain)  # per pixel: the window's alone
         cfg = self.config
         mask = subject_mask(
             raw,
@@ -449,7 +449,7 @@ class MatteModel:
         f = frame.astype(np.float32)
         a = alpha[..., None]
         if self.method != "chroma" or not self.config.despill:
-            return f * a
+            return np.multiply(f, a, out=f)
         f -= (1.0 - a) * self._axes.rgb.astype(np.float32)
         np.clip(f, 0.0, 255.0 * a, out=f)
         # the gentle limit only: the edge band's stronger one (unspill) would cost a distance
