@@ -244,17 +244,23 @@ def _over_colour_lut(colour: tuple) -> np.ndarray:
     return np.ascontiguousarray(np.clip(out + 0.5, 0, 255).astype(np.uint8).transpose(2, 0, 1))
 
 
-def _over_colour(rgba: np.ndarray, lut: np.ndarray) -> np.ndarray:
+def _over_colour(rgba: np.ndarray, lut: np.ndarray, under: np.ndarray | None = None) -> np.ndarray:
     """``compose_background(rgba, colour)`` through :func:`_over_colour_lut`'s table: ``(h, w, 3)`` uint8.
 
     An opaque pixel is its own colour and a clear one the background's (the
-    table's rows 255 and 0), so only the partly transparent ones are looked up.
+    table's rows 255 and 0), so only the partly transparent ones are looked
+    up. ``under``, an ``(h, w, 3)`` image of the background colour, may be
+    given to save making it again for each frame.
     """
-    a = rgba[..., 3]
-    out = np.empty(rgba.shape[:2] + (3,), np.uint8)
-    out[...] = lut[:, 0, 0]
-    np.copyto(out, rgba[..., :3], where=(a == 255)[..., None])
-    part = np.flatnonzero((a - np.uint8(1)) < 254)  # 0 < a < 255 (uint8 wraps 0 round to 255)
+    import cv2
+
+    a = cv2.extractChannel(rgba, 3)
+    out = cv2.cvtColor(rgba, cv2.COLOR_RGBA2RGB)
+    if under is None:
+        under = np.empty_like(out)
+        under[...] = lut[:, 0, 0]
+    cv2.copyTo(under, cv2.compare(a, 0, cv2.CMP_EQ), out)
+    part = np.flatnonzero(cv2.inRange(a, 1, 254).reshape(-1))
     if part.size:
         index = a.reshape(-1)[part].astype(np.intp) << 8
         rgb, flat = rgba.reshape(-1, 4), out.reshape(-1, 3)
@@ -361,7 +367,7 @@ def write_gif(
         n_frames = len(frames_rgba)
     with concurrent.futures.ThreadPoolExecutor(2, thread_name_prefix="videoloop-gif") as pool:
         frames: list[np.ndarray] = []
-        sample = None
+        sample = under = None
         size = None
         for k, frame in enumerate(frames_rgba):
             rgba = check_rgba(frame)
@@ -379,7 +385,13 @@ def write_gif(
             if transparent:
                 frames.append(rgba)
             else:
-                frames.append(compose_background(rgba, bg) if lut is None else _over_colour(rgba, lut))
+                if lut is None:
+                    frames.append(compose_background(rgba, bg))
+                else:
+                    if under is None:
+                        under = np.empty((out_h, out_w, 3), np.uint8)
+                        under[...] = bg
+                    frames.append(_over_colour(rgba, lut, under))
                 if sample is not None:
                     sample.add(k, frames[-1])
         if not frames:
