@@ -11,7 +11,7 @@ import cv2
 import numpy as np
 import pytest
 
-from videoloop.matte import cleanup
+from videoloop.matte import cleanup, colour
 from videoloop.matte.backdrop import ShiftReference, frame_shift, shift_image
 from videoloop.matte.chroma import spill_to_remove, unspill
 from videoloop.matte.colour import _INV_BRIGHTNESS, KeyAxes
@@ -195,7 +195,8 @@ def _distance_reference(axes, frame):
     along = np.float32(axes.chroma_len) - s_raw * inv
     np.maximum(along, 0.0, out=along)
     across = t_raw * inv
-    return cv2.magnitude(along, across) * np.float32(1.0 / axes.chroma_len)
+    out = cv2.magnitude(along, across, colour._aligned_like(along))  # see the test below
+    return out * np.float32(1.0 / axes.chroma_len)
 
 
 @pytest.mark.parametrize("key", [(0, 200, 0), (20, 60, 230), (90, 180, 70)])
@@ -204,11 +205,29 @@ def test_distance_on_windows_and_colour_lists(key):
     frame = rng.integers(0, 256, (60, 90, 3), dtype=np.uint8)
     axes = KeyAxes(key)
     for x in (frame, frame[5:50, 11:73], frame.reshape(-1, 1, 3)):
-        # cv2.magnitude's last bit depends on where its output lands in memory (its SIMD body
-        # and scalar tail round differently), in the old code as in the new: a few ulp at most
         got, want = axes.distance(x), _distance_reference(axes, np.ascontiguousarray(x))
-        assert got.shape == want.shape and got.dtype == want.dtype
-        np.testing.assert_allclose(got, want, rtol=1e-6, atol=1e-7)
+        assert got.shape == want.shape and got.dtype == want.dtype and np.array_equal(got, want)
+
+
+def test_distance_does_not_depend_on_where_its_output_lands():
+    # cv2.magnitude rounds a few values' last bit by its output's address (mod 32 bytes here):
+    # distance gives it an aligned output, so the same frame always gives the same alpha
+    rng = np.random.default_rng(3)  # values where the two roundings differ (data-dependent)
+    a = rng.standard_normal((45, 62)).astype(np.float32)
+    b = rng.standard_normal((45, 62)).astype(np.float32)
+    buf = np.empty(a.size + 64, np.float32)
+    start = (-buf.ctypes.data % 64) // 4
+    moved = [
+        cv2.magnitude(a, b, buf[start + k : start + k + a.size].reshape(a.shape)).copy() for k in range(16)
+    ]
+    assert any(not np.array_equal(m, moved[0]) for m in moved)  # the premise: it does depend
+    axes = KeyAxes((0, 200, 0))
+    frame = rng.integers(0, 256, (60, 90, 3), dtype=np.uint8)
+    first = axes.distance(frame[3:57, 5:80])
+    for size in range(1, 40):
+        clutter = [np.empty(size * 7 + k, np.float32) for k in range(3)]  # shift the allocator about
+        assert np.array_equal(axes.distance(frame[3:57, 5:80]), first)
+        del clutter
 
 
 def _spill_reference(f, alpha, axes):

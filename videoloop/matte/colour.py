@@ -102,6 +102,20 @@ def hue_name(hue: float) -> str:
     return names[int(round((hue % 360.0) / 60.0)) % 6]
 
 
+#: cv2.magnitude rounds the last bit of a few values differently with its output's address
+#: modulo this (its vector body and scalar ends differ): an output at this alignment always
+#: gives the same values, so a frame mattes the same in ``find`` and in an export.
+_MAGNITUDE_ALIGN = 64
+
+
+def _aligned_like(a: np.ndarray) -> np.ndarray:
+    """An uninitialised float32 array of `a`'s shape whose data starts on ``_MAGNITUDE_ALIGN`` bytes."""
+    n = a.size
+    buf = np.empty(n + _MAGNITUDE_ALIGN // 4, np.float32)
+    start = (-buf.ctypes.data % _MAGNITUDE_ALIGN) // 4
+    return buf[start : start + n].reshape(a.shape)
+
+
 class KeyAxes:
     """A key colour and the per-frame quantities measured against it.
 
@@ -182,7 +196,7 @@ class KeyAxes:
         np.subtract(np.float32(self.chroma_len), along, out=along)
         np.maximum(along, 0.0, out=along)
         across = np.multiply(t_raw, inv, out=t_raw)
-        out = cv2.magnitude(along, across)
+        out = cv2.magnitude(along, across, _aligned_like(along))
         return np.multiply(out, np.float32(1.0 / self.chroma_len), out=out)
 
     def spill(self, frame: np.ndarray) -> np.ndarray:
