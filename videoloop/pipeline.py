@@ -23,10 +23,8 @@ matting each in its crop window (:func:`iter_loop_rgba`).
 
 from __future__ import annotations
 
-import concurrent.futures
 import dataclasses
 import datetime as _dt
-import os
 import time
 from pathlib import Path
 from typing import ClassVar
@@ -536,12 +534,7 @@ def _fit_on_pilot(src, config: FindConfig, timings: dict | None = None):
     # the plate stays at its own size: the matte checks its aspect and uses it
     # sharp at export's full resolution
     model = fit_matte(pilot, config.matte)
-    # the pilots' mattes side by side (OpenCV and numpy release the GIL; the model is shared
-    # by the scan's threads too): each frame's alpha is the same as alone
-    workers = max(1, min(config.scan.threads, os.cpu_count() or 1, len(pilot)))
-    with concurrent.futures.ThreadPoolExecutor(workers, thread_name_prefix="videoloop-pilot") as pool:
-        alphas = pool.map(model.alpha, pilot)
-        boxes = [box_from_alpha(a, threshold=config.track.alpha_threshold)[0] for a in alphas]
+    boxes = [box_from_alpha(a, threshold=config.track.alpha_threshold)[0] for a in model.alpha_batch(pilot)]
     sizes = [(b.width, b.height) for b in boxes if b is not None]
     grow = 1 + 2 * config.track.margin_frac
     est = max(max(s[0] for s in sizes), max(s[1] for s in sizes)) * grow if sizes else max(a_w, a_h)

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import concurrent.futures
 import dataclasses
+import os
 import threading
 import warnings
 
@@ -36,6 +38,8 @@ EXPOSURE_SPREAD = 0.04
 #: Auto keeps the difference matte unless another candidate scores this much higher.
 AUTO_PREFER_DIFFERENCE = 0.1
 _SUBTRACTORS = ("mog2",)
+#: :meth:`MatteModel.alpha_batch` mattes this many frames at once (at most one a core).
+ALPHA_BATCH_THREADS = 4
 
 
 class MatteModel:
@@ -282,14 +286,23 @@ class MatteModel:
         Returns
         -------
         (T, H, W) ndarray of float32
-            Identical to calling :meth:`alpha` on each frame.
+            Identical to calling :meth:`alpha` on each frame (done in up to
+            :data:`ALPHA_BATCH_THREADS` threads).
         """
         frames = np.asarray(frames)
         if frames.ndim != 4 or frames.shape[-1] != 3:
             raise ValueError(f"frames: expected a (T, H, W, 3) array, got shape {frames.shape}")
         out = np.empty(frames.shape[:3], dtype=np.float32)
-        for i, frame in enumerate(frames):
-            out[i] = self.alpha(frame)
+        # side by side: OpenCV and numpy release the GIL, each frame's alpha is its own (the
+        # caches filled on the way hold the same values whichever thread fills them)
+        workers = max(1, min(ALPHA_BATCH_THREADS, os.cpu_count() or 1, len(frames)))
+        if workers == 1:
+            for i, frame in enumerate(frames):
+                out[i] = self.alpha(frame)
+            return out
+        with concurrent.futures.ThreadPoolExecutor(workers, thread_name_prefix="videoloop-alpha") as pool:
+            for i, a in enumerate(pool.map(self.alpha, frames)):
+                out[i] = a
         return out
 
     def _chroma_alpha(self, frame: np.ndarray) -> np.ndarray:
