@@ -165,7 +165,10 @@ def _package(code: Path | None) -> str:
         check=True,
         **_child(code),
     )
-    return res.stdout.strip()
+    path = Path(res.stdout.strip())
+    root = Path(__file__).resolve().parents[1]
+    # named relative to the checkout (a results file names no machine's paths)
+    return str(path.relative_to(root)) if path.is_relative_to(root) else f"(another tree)/{path.parent.name}"
 
 
 def _mb(n: int) -> str:
