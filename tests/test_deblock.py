@@ -75,14 +75,14 @@ def test_auto_skips_it_for_a_chroma_key_only_and_never_for_the_pilots(clips, mon
     seen = _decodes(monkeypatch)
     green = find_loop(clips["green"], FindConfig(deblock=None))
     assert green.matte.method == "chroma"
-    assert green.config.deblock is False and green.config.params()["deblock"] is False
+    assert green.deblocked is False and green.config.params()["deblock"] is None  # asked: auto
     pilots, analysis = seen[0], seen[-1]
     assert pilots == (True, True)  # keyframes, one at a time, deblocked: an export refits on them
     assert analysis == (False, False)  # the analysis pass streams without it
     seen.clear()
     textured = find_loop(clips["textured"], FindConfig(deblock=None))
     assert textured.matte.method != "chroma"
-    assert textured.config.deblock is True
+    assert textured.deblocked is True
     assert all(deblock for _, deblock in seen)
 
 
@@ -90,6 +90,20 @@ def test_the_chroma_loop_is_the_same_either_way(clips):
     both = [find_loop(clips["green"], FindConfig(deblock=d)) for d in (True, False)]
     assert {r.loop.length for r in both} == {both[0].loop.length}
     assert abs(both[0].loop.seam_ratio - both[1].loop.seam_ratio) < 0.1
+
+
+def test_auto_keeps_it_when_the_pilots_needed_decoding(clips, monkeypatch, tmp_path):
+    """Too few keyframes: the clip may be kept from the pilots' decode (with the filter) or streamed
+    again, by the scan's speed settings; both keep the filter, so the result is the same."""
+    from videoloop.scan import ScanConfig
+
+    few = tmp_path / "few.mp4"
+    _encode(few, "green", n=60)  # 6 keyframes: too few for 40 pilots
+    kept = find_loop(few, FindConfig(deblock=None))
+    streamed = find_loop(few, FindConfig(deblock=None, scan=ScanConfig(keep_clip_bytes=0)))
+    assert kept.matte.method == "chroma" and kept.deblocked and streamed.deblocked
+    assert kept.loop == streamed.loop
+    assert np.array_equal(kept.dp_lags, streamed.dp_lags, equal_nan=True)
 
 
 def test_the_cli_option_is_recorded(clips, tmp_path):
@@ -102,6 +116,10 @@ def test_the_cli_option_is_recorded(clips, tmp_path):
         cli, ["find", str(clips["green"]), "-o", str(out), "-q", "--deblock", "auto"], catch_exceptions=False
     )
     assert result.exit_code in (0, 3), result.output
-    assert (
-        json.loads((out / "report.json").read_text())["params"]["deblock"] is False
-    )  # done: chroma, skipped
+    assert json.loads((out / "report.json").read_text())["params"]["deblock"] is None  # asked: auto
+    out2 = tmp_path / "green-off.loop"
+    result = CliRunner().invoke(
+        cli, ["find", str(clips["green"]), "-o", str(out2), "-q", "--deblock", "off"], catch_exceptions=False
+    )
+    assert result.exit_code in (0, 3), result.output
+    assert json.loads((out2 / "report.json").read_text())["params"]["deblock"] is False

@@ -123,11 +123,13 @@ class FindConfig:
         Whether the analysis pass decodes with the codec's in-loop
         deblocking filter (:attr:`videoloop.source.Source.deblock`). None
         (auto): skipped for a chroma key, whose margins are tens of grey
-        levels, kept for every other matte, which compares the frames with a
-        background a few levels apart: skipping it there changed the loop on
-        H.264 footage without a screen (``python -m evaluation.deblock``).
-        The pilot frames are always decoded with it (an export refits the
-        matte on them), and so is everything an export writes.
+        levels, when the pilots are keyframes (see :func:`_deblock`); kept
+        for every other matte, which compares the frames with a background a
+        few levels apart: skipping it there changed the loop on H.264
+        footage without a screen (``python -m evaluation.deblock``). The
+        pilot frames are always decoded with it (an export refits the matte
+        on them), and so is everything an export writes. What was done is
+        :attr:`LoopResult.deblocked`.
     """
 
     matte: MatteConfig = MatteConfig()
@@ -142,7 +144,7 @@ class FindConfig:
     pilot_frames: int = 40
     background_path: str | None = None
     compound_length: int | None = None
-    deblock: bool | None = True
+    deblock: bool | None = None
 
     #: Allowed ``analysis_size`` (px, the longer side).
     ANALYSIS_SIZE_RANGE: ClassVar[tuple[int, int]] = (64, 8192)
@@ -244,6 +246,11 @@ class LoopResult:
         The frames the matte was fitted on (exports refit it from them).
     compound : CompoundLoop or None
         With ``config.compound_length``: the compound loop.
+    cadence : Cadence or None
+        Held drawings and blends (:func:`videoloop.loop.drawn_cadence`).
+    deblocked : bool
+        Whether the analysis pass decoded with the deblocking filter
+        (``config.deblock``, decided when it is None).
     """
 
     info: VideoInfo
@@ -263,6 +270,7 @@ class LoopResult:
     pilot_frames: tuple[int, ...] = ()
     compound: CompoundLoop | None = None
     cadence: Cadence | None = None
+    deblocked: bool = True
 
     @property
     def period(self) -> PeriodEstimate | None:
@@ -378,9 +386,7 @@ def find_loop(source, config: FindConfig = FindConfig(), *, progress: Progress |
         info = src.info
         a_w, a_h = src.size_for(config.analysis_size)
         model, pilot_idx, scale, buffered = _fit_on_pilot(src, config, timings)
-        if config.deblock is None:  # recorded as done
-            config = dataclasses.replace(config, deblock=model.method != "chroma")
-        src.deblock = config.deblock
+        src.deblock = _deblock(config, model, src, pilot_idx, buffered)
         timings["pilot_and_fit"] = time.perf_counter() - t0 - timings.get("decode_kept", 0.0)
         scan = scan_clip(
             src,
@@ -509,7 +515,23 @@ def find_loop(source, config: FindConfig = FindConfig(), *, progress: Progress |
         config=config,
         pilot_frames=tuple(int(i) for i in pilot_idx),
         cadence=cadence,
+        deblocked=src.deblock,
     )
+
+
+def _deblock(config: FindConfig, model, src, pilot_idx, buffered) -> bool:
+    """Whether the analysis pass decodes with the deblocking filter (``config.deblock``; None: auto).
+
+    Auto skips it for a chroma key whose pilots were keyframes read alone:
+    then the pass streams the clip whatever :class:`~videoloop.scan.ScanConfig`
+    says. A clip whose pilots had to be decoded to (too few keyframes) may be
+    kept from that decode, made with the filter, or streamed again: with the
+    filter both ways, so the result never depends on the scan's speed settings.
+    """
+    if config.deblock is not None:
+        return config.deblock
+    alone = buffered is None and bool(np.isin(pilot_idx, src.keyframe_indices()).all())
+    return not (model.method == "chroma" and alone)
 
 
 def _fit_on_pilot(src, config: FindConfig, timings: dict | None = None):

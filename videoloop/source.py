@@ -197,6 +197,10 @@ class Source:
         else:
             self.decoded_frames = count
 
+    def keyframe_indices(self) -> np.ndarray:
+        """The frames that decode on their own (every frame of an image sequence)."""
+        return np.arange(self.info.n_frames)
+
     def spread_indices(self, k: int) -> list[int]:
         """``k`` (or fewer) evenly spaced frame indices of the trim range."""
         idx = np.array(list(self.indices))
@@ -492,6 +496,9 @@ class _VideoSource(Source):
                     yield i, self._to_rgb(frame, size)
         finally:
             container.close()
+
+    def keyframe_indices(self) -> np.ndarray:
+        return self._key_index.copy()
 
     def _keyframes_near(self, targets, size) -> dict[int, np.ndarray]:
         got: dict[int, np.ndarray] = {}
