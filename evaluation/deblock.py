@@ -86,6 +86,7 @@ def _frame_gap(path: Path) -> tuple[float, float]:
 
 def main(argv=None) -> int:
     from videoloop.pipeline import FindConfig, find_loop
+    from videoloop.scan import ScanConfig
 
     ap = argparse.ArgumentParser(prog="python -m evaluation.deblock", description=__doc__.splitlines()[0])
     ap.add_argument("--clips", nargs="*", default=[*REAL, "walker", "walker_cross", *SYNTHETIC])
@@ -103,7 +104,11 @@ def main(argv=None) -> int:
             res, cpu = {}, {}
             for deblock in (True, False):
                 t = time.process_time()
-                res[deblock] = find_loop(path, FindConfig(deblock=deblock))
+                # streamed (never kept from the pilots' decode, which always deblocks), so that
+                # False skips the filter for the whole analysis pass whatever the clip
+                res[deblock] = find_loop(
+                    path, FindConfig(deblock=deblock, scan=ScanConfig(keep_clip_bytes=0))
+                )
                 cpu[deblock] = time.process_time() - t
 
             def loop(r):

@@ -527,10 +527,14 @@ def _deblock(config: FindConfig, model, src, pilot_idx, buffered) -> bool:
     says. A clip whose pilots had to be decoded to (too few keyframes) may be
     kept from that decode, made with the filter, or streamed again: with the
     filter both ways, so the result never depends on the scan's speed settings.
+    ``deblock=False`` skips it in a streamed pass only: a kept clip was
+    decoded with it, as its pilots need.
     """
+    if buffered is not None:  # kept from the pilots' decode, which the filter always runs in
+        return True
     if config.deblock is not None:
         return config.deblock
-    alone = buffered is None and bool(np.isin(pilot_idx, src.keyframe_indices()).all())
+    alone = bool(np.isin(pilot_idx, src.keyframe_indices()).all())
     return not (model.method == "chroma" and alone)
 
 
