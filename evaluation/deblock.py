@@ -78,7 +78,8 @@ def _frame_gap(path: Path) -> tuple[float, float]:
 
     got = {}
     for deblock in (True, False):
-        with open_source(path, deblock=deblock) as src:
+        with open_source(path) as src:
+            src.deblock = deblock
             got[deblock] = dict(src.iter_frames(max_side=400))
     d = [np.abs(got[True][i].astype(np.int16) - got[False][i]).mean() for i in got[True]]
     return float(np.mean(d)), float(np.max(d))
