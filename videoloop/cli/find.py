@@ -232,8 +232,9 @@ def _export_hook(text: str):
     type=click.Choice(list(DEBLOCK_CHOICES)),
     default=_DEBLOCK_DEFAULT,
     show_default=True,
-    help="Decode the analysis with H.264's deblocking filter: auto skips it for a chroma key "
-    "(a third less decoding) and keeps it for other mattes, where skipping it changes results.",
+    help="Decode the analysis with H.264's deblocking filter: auto skips it for a chroma key whose "
+    "pilot frames are keyframes (a third less decoding) and keeps it otherwise: for other mattes "
+    "skipping it changes results.",
 )
 @click.option(
     "--align",

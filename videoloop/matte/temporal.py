@@ -211,31 +211,37 @@ def _seen(a, moved_f, colour, centre, usable, *, gap, flow, colour_tol):
     """
     support = np.zeros(colour.shape[:2], np.float32)
     close = np.zeros(colour.shape[:2], bool)
-    n = len(a)
+    for i, j, between in _pairs(len(a), centre, usable, gap=gap):
+        ai, aj, ci, cj = a[i], a[j], moved_f[i], moved_f[j]
+        if flow:
+            frac = (centre - i) / (j - i)
+            fwd, back = _flow(ai, aj), _flow(aj, ai)
+            trust = (_pulled(_consistent(fwd, back), fwd, frac) > 0.5) & (
+                _pulled(_consistent(back, fwd), back, 1.0 - frac) > 0.5
+            )
+            ai, ci = _pulled(ai, fwd, frac), _pulled(ci, fwd, frac)
+            aj, cj = _pulled(aj, back, 1.0 - frac), _pulled(cj, back, 1.0 - frac)
+        seen = np.minimum(ai, aj)
+        if flow:
+            seen = np.where(trust, seen, 0.0)
+        for k in between:
+            seen = np.where(a[k] > 0.5, 0.0, seen)
+        d = np.minimum(_colour_gap(colour, ci), _colour_gap(colour, cj))
+        better = seen > support
+        support = np.where(better, seen, support)
+        close = np.where(better, d <= colour_tol, close)
+    return support, close
+
+
+def _pairs(n: int, centre: int, usable, *, gap: int):
+    """``(i, j, between)`` for every pair ``i < centre < j`` of `n` frames with at most `gap` frames
+    inside and every one of them usable; `between` the frames inside but the centre."""
     for i in range(centre - 1, -1, -1):
         for j in range(centre + 1, n):
             between = [k for k in range(i + 1, j) if k != centre]
             if j - i - 1 > gap or not all(usable[k] for k in (i, j, *between)):
                 continue
-            ai, aj, ci, cj = a[i], a[j], moved_f[i], moved_f[j]
-            if flow:
-                frac = (centre - i) / (j - i)
-                fwd, back = _flow(ai, aj), _flow(aj, ai)
-                trust = (_pulled(_consistent(fwd, back), fwd, frac) > 0.5) & (
-                    _pulled(_consistent(back, fwd), back, 1.0 - frac) > 0.5
-                )
-                ai, ci = _pulled(ai, fwd, frac), _pulled(ci, fwd, frac)
-                aj, cj = _pulled(aj, back, 1.0 - frac), _pulled(cj, back, 1.0 - frac)
-            seen = np.minimum(ai, aj)
-            if flow:
-                seen = np.where(trust, seen, 0.0)
-            for k in between:
-                seen = np.where(a[k] > 0.5, 0.0, seen)
-            d = np.minimum(_colour_gap(colour, ci), _colour_gap(colour, cj))
-            better = seen > support
-            support = np.where(better, seen, support)
-            close = np.where(better, d <= colour_tol, close)
-    return support, close
+            yield i, j, between
 
 
 def fill_blinks(
@@ -400,16 +406,11 @@ def _seen_pairs(a, centre, usable, *, gap):
     the smaller of their (lined-up) alphas `a`, where none of the frames between sees it; in
     :func:`_seen`'s order."""
     pairs = []
-    n = len(a)
-    for i in range(centre - 1, -1, -1):
-        for j in range(centre + 1, n):
-            between = [k for k in range(i + 1, j) if k != centre]
-            if j - i - 1 > gap or not all(usable[k] for k in (i, j, *between)):
-                continue
-            seen = np.minimum(a[i], a[j])
-            for k in between:
-                seen = np.where(a[k] > 0.5, 0.0, seen)
-            pairs.append((i, j, seen))
+    for i, j, between in _pairs(len(a), centre, usable, gap=gap):
+        seen = np.minimum(a[i], a[j])
+        for k in between:
+            seen = np.where(a[k] > 0.5, 0.0, seen)
+        pairs.append((i, j, seen))
     return pairs
 
 
