@@ -1,0 +1,123 @@
+"""Where the whole command's CPU goes, by library: ``perf`` samples grouped (issue 15).
+
+``python -m benchmarks.cpu_shares CLIP [--repeats 2] [-- extra find options]``
+runs ``videoloop find CLIP -o TMP -q`` under ``perf record`` (every thread,
+1 kHz) and prints, for each group of libraries, its share of the samples
+and its CPU seconds: the decoder (libavcodec), the scaler (libswscale),
+Python's interpreter, numpy, OpenCV, BLAS (its idle threads spin after a
+call, which shows here as ``blas`` with few matrix products), the kernel
+(scheduling, page faults), libc (copies, malloc) and the rest.
+
+Shares of samples, unlike wall times, change little when the shared
+machine's speed changes from one minute to the next (by up to 2x in the
+sessions that measured issue 15), so an A/B of a change is best judged on
+them and on the CPU seconds, over a few repeats. Needs ``perf`` (Linux
+``linux-tools``); prints why and exits 2 without it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+#: Library groups, the first whose pattern matches a DSO's name wins.
+GROUPS = (
+    ("decoder", re.compile(r"libavcodec|libdav1d|libvpx|libx26|libopenh264")),
+    ("scaler", re.compile(r"libswscale")),
+    ("python", re.compile(r"libpython|^python3")),
+    ("numpy", re.compile(r"_multiarray_umath|_umath_linalg|numpy")),
+    ("opencv", re.compile(r"cv2|libopencv")),
+    ("blas", re.compile(r"openblas|libblas|mkl")),
+    ("kernel", re.compile(r"\[kernel")),
+    ("libc", re.compile(r"^libc\.so|^libm\.so|^ld-linux|libstdc\+\+")),
+)
+
+_LINE = re.compile(r"^\s*([0-9.]+)%\s+(\S.*?)\s*$")
+
+
+def group_of(dso: str) -> str:
+    """The group a DSO's name falls in (``other`` when none matches).
+
+    Examples
+    --------
+    >>> group_of("libavcodec-6f073685.so.62.28.103"), group_of("[kernel.kallsyms]"), group_of("frame.abi3.so")
+    ('decoder', 'kernel', 'other')
+    """
+    for name, pattern in GROUPS:
+        if pattern.search(dso):
+            return name
+    return "other"
+
+
+def shares_from_report(text: str) -> dict[str, float]:
+    """Percent of samples per group from ``perf report --sort dso --stdio`` text.
+
+    Examples
+    --------
+    >>> shares_from_report("# c\\n  60.00%  libavcodec.so.62\\n  30.00%  cv2.abi3.so\\n  10.00%  x.so\\n")
+    {'decoder': 60.0, 'opencv': 30.0, 'other': 10.0}
+    """
+    out: dict[str, float] = {}
+    for line in text.splitlines():
+        if line.startswith("#"):
+            continue
+        m = _LINE.match(line)
+        if m:
+            group = group_of(m.group(2))
+            out[group] = round(out.get(group, 0.0) + float(m.group(1)), 2)
+    return out
+
+
+def _run_once(clip: Path, extra: list[str], freq: int) -> tuple[dict[str, float], int]:
+    with tempfile.TemporaryDirectory() as tmp:
+        data = Path(tmp) / "perf.data"
+        cmd = [sys.executable, "-m", "videoloop", "find", str(clip), "-o", str(Path(tmp) / "x.loop"), "-q"]
+        subprocess.run(
+            ["perf", "record", "-q", "-F", str(freq), "-o", str(data), "--", *cmd, *extra],
+            check=True,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+        )
+        report = subprocess.run(
+            ["perf", "report", "-i", str(data), "--sort", "dso", "--stdio"],
+            check=True,
+            capture_output=True,
+            text=True,
+        ).stdout
+        samples = re.search(r"# Samples: (\d+)([KM]?)", report)
+        n = 0
+        if samples:
+            n = int(samples.group(1)) * {"": 1, "K": 1000, "M": 1_000_000}[samples.group(2)]
+        return shares_from_report(report), n
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("clip", type=Path)
+    ap.add_argument("--repeats", type=int, default=2)
+    ap.add_argument("--freq", type=int, default=999, help="samples a second a CPU")
+    ap.add_argument("extra", nargs="*", help="more options for find (after --)")
+    args = ap.parse_args(argv)
+    if shutil.which("perf") is None:
+        print("cpu_shares: needs perf (linux-tools); not found on PATH", file=sys.stderr)
+        return 2
+    runs = [_run_once(args.clip, args.extra, args.freq) for _ in range(args.repeats)]
+    groups = [g for g, _ in GROUPS] + ["other"]
+    print(f"{args.clip.name}: videoloop find, perf at {args.freq} Hz, {args.repeats} runs")
+    print(f"  {'group':10s} {'share of samples':>22s} {'CPU s':>14s}")
+    for g in groups:
+        shares = [r.get(g, 0.0) for r, _ in runs]
+        secs = [r.get(g, 0.0) / 100 * n / args.freq for r, n in runs]
+        print(f"  {g:10s} {min(shares):9.1f} - {max(shares):5.1f} %   {min(secs):6.2f} - {max(secs):5.2f}")
+    total = [n / args.freq for _, n in runs]
+    print(f"  {'all':10s} {'':>22s} {min(total):6.2f} - {max(total):5.2f}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
