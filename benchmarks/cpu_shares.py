@@ -73,7 +73,7 @@ def shares_from_report(text: str) -> dict[str, float]:
     return out
 
 
-def _run_once(clip: Path, extra: list[str], freq: int) -> tuple[dict[str, float], int]:
+def _run_once(clip: Path, extra: list[str], freq: int) -> tuple[dict[str, float], float]:
     with tempfile.TemporaryDirectory() as tmp:
         data = Path(tmp) / "perf.data"
         cmd = [sys.executable, "-m", "videoloop", "find", str(clip), "-o", str(Path(tmp) / "x.loop"), "-q"]
@@ -89,11 +89,30 @@ def _run_once(clip: Path, extra: list[str], freq: int) -> tuple[dict[str, float]
             capture_output=True,
             text=True,
         ).stdout
-        samples = re.search(r"# Samples: (\d+)([KM]?)", report)
-        n = 0
-        if samples:
-            n = int(samples.group(1)) * {"": 1, "K": 1000, "M": 1_000_000}[samples.group(2)]
-        return shares_from_report(report), n
+        return shares_from_report(report), cpu_seconds(report, freq)
+
+
+def cpu_seconds(text: str, freq: int) -> float:
+    """The profiled CPU time from a ``perf report`` header.
+
+    A software clock event (``cpu-clock``, what a VM without hardware
+    counters samples) counts nanoseconds; otherwise the sample count over
+    the sampling rate (perf prints it rounded to thousands).
+
+    Examples
+    --------
+    >>> cpu_seconds("# Samples: 3K of event 'cpu-clock:pppH'\\n# Event count (approx.): 3926926923\\n", 999)
+    3.927
+    >>> cpu_seconds("# Samples: 12K of event 'cycles'\\n# Event count (approx.): 9\\n", 1000)
+    12.0
+    """
+    event = re.search(r"# Samples: (\d+)([KM]?) of event '([^']*)'", text)
+    if event is None:
+        return 0.0
+    count = re.search(r"# Event count \(approx\.\): (\d+)", text)
+    if count and event.group(3).split(":")[0] in ("cpu-clock", "task-clock"):
+        return round(int(count.group(1)) / 1e9, 3)
+    return int(event.group(1)) * {"": 1, "K": 1000, "M": 1_000_000}[event.group(2)] / freq
 
 
 def main(argv=None) -> int:
@@ -112,9 +131,9 @@ def main(argv=None) -> int:
     print(f"  {'group':10s} {'share of samples':>22s} {'CPU s':>14s}")
     for g in groups:
         shares = [r.get(g, 0.0) for r, _ in runs]
-        secs = [r.get(g, 0.0) / 100 * n / args.freq for r, n in runs]
+        secs = [r.get(g, 0.0) / 100 * total for r, total in runs]
         print(f"  {g:10s} {min(shares):9.1f} - {max(shares):5.1f} %   {min(secs):6.2f} - {max(secs):5.2f}")
-    total = [n / args.freq for _, n in runs]
+    total = [t for _, t in runs]
     print(f"  {'all':10s} {'':>22s} {min(total):6.2f} - {max(total):5.2f}")
     return 0
 

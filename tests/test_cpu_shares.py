@@ -51,3 +51,11 @@ def test_without_perf_it_says_so_and_exits_2(monkeypatch, capsys, tmp_path):
     monkeypatch.setattr(shutil, "which", lambda name: None)
     assert cpu_shares.main([str(tmp_path / "clip.mp4")]) == 2
     assert "needs perf" in capsys.readouterr().err
+
+
+def test_cpu_seconds_from_the_clock_event_or_the_sample_count():
+    clock = "# Samples: 12K of event 'cpu-clock:pppH'\n# Event count (approx.): 24367000000\n"
+    assert cpu_shares.cpu_seconds(clock, 999) == 24.367
+    cycles = "# Samples: 12K of event 'cycles:P'\n# Event count (approx.): 99999\n"
+    assert cpu_shares.cpu_seconds(cycles, 1000) == 12.0
+    assert cpu_shares.cpu_seconds("no header", 1000) == 0.0

@@ -10,13 +10,29 @@ from __future__ import annotations
 
 import errno
 import importlib
+import os
 import signal
 import sys
 import traceback
 
-import click
+#: Read by OpenBLAS and OpenCV when they load, so set before anything imports numpy or cv2
+#: (a user's own value wins). Both keep idle worker threads spinning after each call: OpenBLAS
+#: for 2^28 cycles, OpenCV's pool for 2000-10000 rounds. Beside the decoder's threads and the
+#: analysis, which keep the cores busy with whole frames, that spinning was 4% (OpenBLAS) and
+#: 2-3% (sched_yield in the kernel) of a 720p find's CPU (``python -m benchmarks.cpu_shares``);
+#: without it a 10 s find used 5-8% less CPU (README, "Memory and speed"). Matrix products and
+#: OpenCV's parallel loops still use every core; their threads sleep as soon as they are done.
+IDLE_THREAD_SETTINGS = {
+    "OPENBLAS_THREAD_TIMEOUT": "4",  # 2^4 cycles, OpenBLAS's smallest
+    "OPENCV_THREAD_POOL_ACTIVE_WAIT_WORKER": "0",
+    "OPENCV_THREAD_POOL_ACTIVE_WAIT_MAIN": "0",
+}
+for _name, _value in IDLE_THREAD_SETTINGS.items():
+    os.environ.setdefault(_name, _value)
 
-from ..errors import (
+import click  # noqa: E402
+
+from ..errors import (  # noqa: E402
     EXIT_BUG,
     EXIT_INTERRUPTED,
     EXIT_TERMINATED,
