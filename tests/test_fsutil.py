@@ -64,3 +64,35 @@ def test_unwritable_place_refused(tmp_path):
         with pytest.raises(OutputRefused, match="not writable"):
             with atomic_dir(ro / "x"):
                 pass
+
+
+def test_an_interrupt_just_after_the_temporary_file_is_made_leaves_nothing(tmp_path, monkeypatch):
+    import videoloop.fsutil as fsutil
+
+    def interrupted_close(fd):
+        real_close(fd)
+        raise KeyboardInterrupt  # as SIGTERM's handler raises, between two statements
+
+    real_close = os.close
+    monkeypatch.setattr(fsutil.os, "close", interrupted_close)
+    with pytest.raises(KeyboardInterrupt):
+        with fsutil.atomic_file(tmp_path / "loop.gif"):
+            pass
+    monkeypatch.undo()
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_an_interrupt_just_after_the_temporary_folder_is_made_leaves_nothing(tmp_path, monkeypatch):
+    import socket
+
+    import videoloop.fsutil as fsutil
+
+    def interrupted():
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(socket, "gethostname", interrupted)  # the first thing written inside it
+    with pytest.raises(KeyboardInterrupt):
+        with fsutil.atomic_dir(tmp_path / "walk.loop"):
+            pass
+    monkeypatch.undo()
+    assert list(tmp_path.iterdir()) == []

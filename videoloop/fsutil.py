@@ -20,6 +20,7 @@ from __future__ import annotations
 import contextlib
 import errno
 import os
+import secrets
 import shutil
 import socket
 import stat
@@ -169,12 +170,6 @@ def _owner_alive(path: Path) -> bool:
     return True
 
 
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
-
-
 def _os_error(dest: Path, err: OSError) -> OutputRefused:
     if err.errno in (errno.ENOSPC, errno.EDQUOT):
         return OutputRefused(dest, "disk full while writing; nothing was changed")
@@ -200,6 +195,31 @@ def _replace(tmp: Path, dest: Path, *, force: bool) -> None:
         os.replace(tmp, dest)
 
 
+def _new_temporary(parent: Path, prefix: str, suffix: str, made: list, *, folder: bool) -> Path:
+    """Create ``parent/PREFIX<random>SUFFIX`` (a folder or an empty file) that no one else has.
+
+    Its path goes into `made` before it is created, so that the caller can
+    remove it whatever interrupts the creation (``tempfile.mkstemp`` returns
+    the name only after the file exists: a SIGTERM in between left it
+    behind). The mode is an ordinary output's, the umask applied.
+    """
+    for _ in range(100):
+        path = parent / f"{prefix}{secrets.token_hex(4)}{suffix}"
+        if path.exists():
+            continue
+        made.append(path)
+        try:
+            if folder:
+                os.mkdir(path, 0o777)
+            else:
+                os.close(os.open(path, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o666))
+        except FileExistsError:  # taken meanwhile by another run: not ours to remove
+            made.remove(path)
+            continue
+        return path
+    raise FileExistsError(errno.EEXIST, "no free temporary name", str(parent / prefix))
+
+
 @contextlib.contextmanager
 def atomic_dir(dest, *, force: bool = False, inputs=()) -> Iterator[Path]:
     """Yield a temporary folder that becomes ``dest`` when the block completes.
@@ -218,15 +238,19 @@ def atomic_dir(dest, *, force: bool = False, inputs=()) -> Iterator[Path]:
     dest = Path(dest)
     check_writable_target(dest, force=force, inputs=inputs)
     _check_same_kind(dest, folder=True, suffix="")
+    made: list[Path] = []
     try:
         dest.parent.mkdir(parents=True, exist_ok=True)
         clean_stale_temporaries(dest)
-        tmp = Path(tempfile.mkdtemp(prefix=f".{dest.name}.tmp-", dir=dest.parent))
-        os.chmod(tmp, 0o777 & ~_umask())  # mkdtemp makes it private; outputs are ordinary folders
+        tmp = _new_temporary(dest.parent, f".{dest.name}.tmp-", "", made, folder=True)
         (tmp / _OWNER).write_text(f"{socket.gethostname()} {os.getpid()}\n")
         (tmp / MARKER).write_text("")
-    except OSError as err:
-        raise _os_error(dest, err) from err
+    except BaseException as err:
+        for path in made:  # a signal just after the folder was made must not leave it behind
+            shutil.rmtree(path, ignore_errors=True)
+        if isinstance(err, OSError):
+            raise _os_error(dest, err) from err
+        raise
     try:
         yield tmp
         (tmp / _OWNER).unlink(missing_ok=True)
@@ -255,19 +279,18 @@ def atomic_file(dest, *, force: bool = False, suffix: str | None = None, inputs=
     dest = Path(dest)
     check_writable_target(dest, force=force, inputs=inputs)
     _check_same_kind(dest, folder=False, suffix=dest.suffix)
+    made: list[Path] = []
     try:
         dest.parent.mkdir(parents=True, exist_ok=True)
         clean_stale_temporaries(dest)
-        fd, name = tempfile.mkstemp(
-            prefix=f".{dest.stem}.tmp-",
-            suffix=suffix if suffix is not None else dest.suffix,
-            dir=dest.parent,
-        )
-        os.close(fd)
-        os.chmod(name, 0o666 & ~_umask())  # mkstemp makes it private; outputs are ordinary files
-    except OSError as err:
-        raise _os_error(dest, err) from err
-    tmp = Path(name)
+        suffix = suffix if suffix is not None else dest.suffix
+        tmp = _new_temporary(dest.parent, f".{dest.stem}.tmp-", suffix, made, folder=False)
+    except BaseException as err:
+        for path in made:  # a signal just after the file was made must not leave it behind
+            path.unlink(missing_ok=True)
+        if isinstance(err, OSError):
+            raise _os_error(dest, err) from err
+        raise
     try:
         yield tmp
         if dest.exists() and not force:
