@@ -75,6 +75,8 @@ class FootageClip:
         One line: what the clip shows.
     blinks : tuple of int
         Frames where a limb was made to blink out of the matte (``blink`` only).
+    camera_shift : (T, 2) ndarray of float, optional
+        Each frame's ``(dx, dy)`` camera shake in pixels (``shaky`` only).
     """
 
     name: str
@@ -87,6 +89,7 @@ class FootageClip:
     gait: str = "biped"
     what: str = ""
     blinks: tuple[int, ...] = ()
+    camera_shift: np.ndarray | None = None
 
 
 def _walker(n_frames: int, **kw):
@@ -111,7 +114,7 @@ def _recompose(clip, backdrop: float, *, lighten: float = 0.0, noise: float = 2.
 
 
 def _shake(frames: np.ndarray, alpha: np.ndarray, amplitude: float, seed: int):
-    """Move every frame by a smooth random shift of up to `amplitude` px."""
+    """Move every frame by a smooth random shift of up to `amplitude` px: ``(frames, alpha, (T, 2) shifts)``."""
     rng = np.random.default_rng(seed)
     n = len(frames)
     t = np.arange(n)
@@ -125,7 +128,7 @@ def _shake(frames: np.ndarray, alpha: np.ndarray, amplitude: float, seed: int):
         m = np.float32([[1, 0, dx[k]], [0, 1, dy[k]]])
         out_f[k] = cv2.warpAffine(frames[k], m, (w, h), flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REFLECT)
         out_a[k] = cv2.warpAffine(alpha[k], m, (w, h), flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT)
-    return out_f, out_a
+    return out_f, out_a, np.stack([dx, dy], axis=1)
 
 
 def _drawn_twos(n_frames: int):
@@ -293,8 +296,8 @@ def make_footage(name: str, *, n_frames: int | None = None) -> FootageClip:
         c = _walker(
             n, period_frames=24, background="textured", figure_height_frac=0.45, start_x_frac=0.8, seed=4
         )
-        f, a = _shake(c.frames, c.alpha, 3.0, seed=4)
-        return FootageClip(frames=f, alpha=a, period_frames=24.0, **common)
+        f, a, shift = _shake(c.frames, c.alpha, 3.0, seed=4)
+        return FootageClip(frames=f, alpha=a, period_frames=24.0, camera_shift=shift, **common)
     if name in ("inplace_black", "inplace_white"):
         dark = name == "inplace_black"
         c = _walker(

@@ -145,3 +145,53 @@ def test_auto_falls_back_to_the_whole_frame_only_when_the_clip_changes_as_a_whol
     # nothing moves at all: no subject (the difference matte says so), not a whole-frame "loop"
     still = np.repeat(base[:1], 12, axis=0)
     assert fit_matte(still, MatteConfig()).method == "difference"
+
+
+@pytest.fixture(scope="module")
+def shaky_h264(tmp_path_factory):
+    """The whole ``shaky`` class through H.264 (crf 23, as ``evaluation.deblock`` encodes it)."""
+    import av
+
+    clip = make_footage("shaky")
+    path = tmp_path_factory.mktemp("shaky") / "shaky.mp4"
+    with av.open(str(path), "w") as out:
+        stream = out.add_stream("libx264", rate=int(clip.fps))
+        stream.width, stream.height = clip.frames.shape[2], clip.frames.shape[1]
+        stream.pix_fmt = "yuv420p"
+        stream.options = {"crf": "23", "preset": "medium"}
+        for f in clip.frames:
+            out.mux(stream.encode(av.VideoFrame.from_ndarray(np.ascontiguousarray(f))))
+        out.mux(stream.encode())
+    return clip, path
+
+
+def test_a_jump_of_the_camera_is_found_on_compressed_frames(shaky_h264):
+    # every background edge is "far" until the shift is right: starting from no shift alone,
+    # a quarter of these frames ended 2-4 px off (the PNG frames escaped)
+    from videoloop.matte.backdrop import frame_shift
+    from videoloop.source import open_source
+
+    clip, path = shaky_h264
+    with open_source(path) as src:
+        frames = src.read_frames(range(len(clip.frames)))
+    steady = frames[np.argmin(np.abs(clip.camera_shift).sum(axis=1))]
+    est = np.array([frame_shift(f, steady) for f in frames])
+    err = est - clip.camera_shift
+    err -= np.median(err, axis=0)  # the reference frame's own shift
+    off = np.hypot(err[:, 0], err[:, 1])
+    # x264's output differs from one encode to the next (here, even on one thread): 1.0-1.6 px
+    # at worst and 1-5% of the frames over a pixel in repeated runs; from no shift alone,
+    # 3.3-3.9 px and 26-30%
+    assert off.max() < 2.0 and np.mean(off > 1.0) <= 0.1, (off.max(), np.mean(off > 1.0))
+
+
+def test_shaky_h264_gets_its_matte_and_its_loop(shaky_h264):
+    from videoloop.pipeline import find_loop
+
+    clip, path = shaky_h264
+    result = find_loop(path)
+    assert result.matte.method == "difference", result.matte.picked
+    assert result.matte.describe()["jitter_corrected"]
+    assert abs(len(result.loop_frames()) - clip.period_frames) <= 1
+    truth = clip.alpha[::8]
+    assert matte_error(result.matte.alpha_batch(clip.frames[::8]), truth).mse < 0.002

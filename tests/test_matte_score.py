@@ -39,4 +39,6 @@ def test_photographs_played_as_a_movie_are_the_whole_frame():
     model = fit_matte(_pilots(clip.frames), MatteConfig())
     assert model.method == "none"
     best = max(c["score"] for c in model.candidates if c.get("score") is not None)
-    assert best < 0.25 * MIN_PLAUSIBLE
+    # the difference matte's allowance for a jittery frame's residual misalignment at the
+    # background's edges (JITTER_ALIGN_PX) lifts its score here from under 0.02 to about 0.03
+    assert best < 0.5 * MIN_PLAUSIBLE

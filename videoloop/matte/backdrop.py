@@ -18,6 +18,7 @@ drift; the background is moved with the frame.
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import cv2
 import numpy as np
@@ -183,7 +184,14 @@ def frame_shift(frame: np.ndarray, background: np.ndarray) -> tuple[float, float
     The subject would pull the estimate with it (a walker bobbing in place
     moves a large part of the frame), so pixels far from the background
     moved by the estimate so far are replaced by that background, and the
-    shift is estimated again (three rounds).
+    shift is estimated again (three rounds), starting from no shift. A
+    jump of a few pixels makes every edge of the background far from the
+    unmoved background, and replacing them pulls that start back towards
+    zero (on H.264 frames of the ``shaky`` class, a quarter of the frames
+    ended 2-4 px off). So the rounds are run a second time from the whole
+    frame's own estimate when it differs by more than a pixel, and their
+    end wins when it leaves clearly fewer far pixels; on a steady camera
+    the first stands.
 
     Examples
     --------
@@ -212,17 +220,41 @@ class ShiftReference:
     def shift_of(self, frame: np.ndarray) -> tuple[float, float]:
         """``frame_shift(frame, background)``."""
         a, b = self.grey, _grey(frame)
-        dx = dy = 0.0
+        dx, dy = self._rounds(a, b, 0.0, 0.0)
+        (wx, wy), _ = cv2.phaseCorrelate(a, b, self.window)  # the whole frame, subject and all
+        if math.hypot(wx - dx, wy - dy) > _SAME_SHIFT_PX:
+            ox, oy = self._rounds(a, b, wx, wy)
+            # clearly fewer: a fractional shift smooths the moved background, and with it the
+            # noise, so a wrong end a fraction of a pixel away can have a few far pixels less
+            if self._far_pixels(a, b, ox, oy) < _CLEARLY_FEWER * self._far_pixels(a, b, dx, dy):
+                dx, dy = ox, oy
+        return float(dx), float(dy)
+
+    def _rounds(self, a: np.ndarray, b: np.ndarray, dx: float, dy: float) -> tuple[float, float]:
+        """Three rounds of phase correlation with the far pixels replaced, from ``(dx, dy)``."""
         for _ in range(3):
             moved = shift_image(a, dx, dy) if (dx or dy) else a
             # |b - moved| > _FAR_GREY and the where below, in OpenCV: the same float32 values
             far = cv2.dilate(cv2.compare(cv2.absdiff(b, moved), _FAR_GREY, cv2.CMP_GT), self._kernel)
             (dx, dy), _ = cv2.phaseCorrelate(a, cv2.copyTo(moved, far, b.copy()), self.window)
-        return float(dx), float(dy)
+        return dx, dy
+
+    @staticmethod
+    def _far_pixels(a: np.ndarray, b: np.ndarray, dx: float, dy: float) -> int:
+        """How many pixels of `b` are far from `a` moved by ``(dx, dy)``: the subject, and edges where it is wrong."""
+        moved = shift_image(a, dx, dy) if (dx or dy) else a
+        return cv2.countNonZero(cv2.compare(cv2.absdiff(b, moved), _FAR_GREY, cv2.CMP_GT))
 
 
 #: :func:`frame_shift` leaves out pixels this far (grey levels) from the moved background.
 _FAR_GREY = 24.0
+#: :func:`frame_shift` runs its rounds again from the whole frame's estimate when that is this far (px)
+#: off, and takes their end when it leaves fewer than this fraction of the far pixels. On a steady
+#: camera the whole frame's estimate is pulled by the subject (up to 1.2 px on the scan tests'
+#: textured clip) to an end with a few percent fewer far pixels; an end 2-4 px off, as on the
+#: compressed ``shaky`` frames, has several times more.
+_SAME_SHIFT_PX = 1.0
+_CLEARLY_FEWER = 0.8
 
 
 def shift_image(image: np.ndarray, dx: float, dy: float) -> np.ndarray:

@@ -110,6 +110,18 @@ def noise_sigma(samples: np.ndarray, background: np.ndarray) -> np.ndarray:
     return np.maximum(1.4826 * mad, MIN_SIGMA).astype(np.float32)
 
 
+def _inv_noise(background: np.ndarray, sigma: np.ndarray, align_px: float) -> np.ndarray:
+    """``(H, W, 3)`` float32: 1 / the noise at each pixel (see :class:`DifferenceBackground`)."""
+    if align_px <= 0:
+        return np.broadcast_to((1.0 / sigma).astype(np.float32), background.shape).copy()
+    f = background.astype(np.float32)
+    # Sobel's 3x3 kernels sum to 8x the slope in grey levels a pixel
+    gx = cv2.Sobel(f, cv2.CV_32F, 1, 0, ksize=3, scale=1.0 / 8.0)
+    gy = cv2.Sobel(f, cv2.CV_32F, 0, 1, ksize=3, scale=1.0 / 8.0)
+    var = (gx * gx + gy * gy) * np.float32(align_px * align_px) + (sigma * sigma).reshape(1, 1, 3)
+    return (1.0 / np.sqrt(var)).astype(np.float32)
+
+
 class DifferenceBackground:
     """A background image with its noise level, ready to score frames.
 
@@ -121,15 +133,31 @@ class DifferenceBackground:
         Noise per channel (see :func:`noise_sigma`).
     shadow_floor : float
         Darkest brightness ratio a shadow reaches.
+    align_px : float
+        How far (px) a frame may still be off the background after its shift
+        is corrected (0: a steady camera). The noise at a pixel is then
+        ``sqrt(sigma^2 + (align_px * |grad B|)^2)``: an edge of the
+        background moved by a fraction of a pixel differs by about its
+        gradient times that, which would otherwise light up every edge of a
+        sharp background as subject.
     """
 
-    def __init__(self, background: np.ndarray, sigma, *, shadow_floor: float, _inv_sigma_img=None) -> None:
+    def __init__(
+        self,
+        background: np.ndarray,
+        sigma,
+        *,
+        shadow_floor: float,
+        align_px: float = 0.0,
+        _inv_sigma_img=None,
+    ) -> None:
         self.image = background
         self.sigma = np.asarray(sigma, dtype=np.float32).reshape(3)
         self.shadow_floor = float(shadow_floor)
+        self.align_px = float(align_px)
         self._inv_sigma = (1.0 / self.sigma).astype(np.float32)
         if _inv_sigma_img is None:  # (a moved copy of this background shares it: read only)
-            _inv_sigma_img = np.broadcast_to(self._inv_sigma, background.shape).copy()
+            _inv_sigma_img = _inv_noise(background, self.sigma, self.align_px)
         self._inv_sigma_img = _inv_sigma_img
         self._bw = cv2.multiply(_prepare(background), self._inv_sigma_img)  # whitened background
         self._bb = cv2.transform(cv2.multiply(self._bw, self._bw), _SUM) + np.float32(1e-6)
@@ -144,8 +172,11 @@ class DifferenceBackground:
         m = np.float32([[1, 0, dx], [0, 1, dy]])
         h, w = self.shape
         image = cv2.warpAffine(self.image, m, (w, h), flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+        inv = self._inv_sigma_img
+        if self.align_px > 0:  # the edges' allowance moves with them
+            inv = cv2.warpAffine(inv, m, (w, h), flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
         return DifferenceBackground(
-            image, self.sigma, shadow_floor=self.shadow_floor, _inv_sigma_img=self._inv_sigma_img
+            image, self.sigma, shadow_floor=self.shadow_floor, align_px=self.align_px, _inv_sigma_img=inv
         )
 
     def score(self, frame: np.ndarray, *, window: tuple[slice, slice] | None = None, gain=None) -> np.ndarray:

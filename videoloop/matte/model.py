@@ -33,6 +33,13 @@ MAX_ASPECT_MISMATCH = 0.02
 COARSE_SIDE = 100
 #: ``jitter='auto'`` corrects the shift when a sample moves more than this (px) ...
 JITTER_PX = 0.5
+#: ... and then allows for a frame still this far off (px) after the correction: the noise
+#: at an edge of the background grows with its gradient (``DifferenceBackground(align_px=)``).
+#: Phase correlation lands within about 0.5 px on the ``shaky`` class (PNG or H.264). Without
+#: the allowance its edges made auto pick ``none``; 0.5 / 0.75 / 1 / 1.5 px gave matte errors
+#: (MSE) of 0.00024 / 0.00022 / 0.00028 / 0.00037 on the PNG frames and 0.0023 / 0.0013 /
+#: 0.00086 / 0.00069 on H.264 ones, the true 24-frame loop at each.
+JITTER_ALIGN_PX = 1.0
 #: ... and ``exposure='auto'`` the gain when a sample's differs by more than this.
 EXPOSURE_SPREAD = 0.04
 #: Auto keeps the difference matte unless another candidate scores this much higher.
@@ -786,7 +793,9 @@ def _background_model(
     subtractor=None,
 ) -> MatteModel:
     sigma = noise_sigma(samples, image)
-    background = DifferenceBackground(image, sigma, shadow_floor=floor)
+    background = DifferenceBackground(
+        image, sigma, shadow_floor=floor, align_px=JITTER_ALIGN_PX if jitter and subtractor is None else 0.0
+    )
     model = MatteModel(
         method=method,
         config=config,
