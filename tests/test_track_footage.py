@@ -52,6 +52,21 @@ def test_arms_out_to_both_sides_of_an_in_place_subject_are_cut_sides():
     assert t.cut_sides == () and not t.usable.any()
 
 
+def test_hands_up_and_out_of_a_jumping_jack_cut_three_sides():
+    # compressed frames blur the raised hands onto the top edge as well: three sides, yet the
+    # body covers a fifth of the frame, so it is a framing, not a matte of everything
+    boxes = [Box(0, 0, 200, W) if k % 3 == 0 else Box(40, 120, 200, 200) for k in range(30)]
+    areas = [W * H // 5 if k % 3 == 0 else W * H // 8 for k in range(30)]
+    t = make_track(range(30), boxes, areas, frame_size=(W, H), config=TrackConfig(outlier_ratio=5.0))
+    assert set(t.cut_sides) == {"top", "left", "right"} and t.usable.all()
+    # the same boxes filled: three sides and most of the frame covered is a matte of everything
+    full = [W * H * 3 // 4] * 30
+    t = make_track(range(30), boxes, full, frame_size=(W, H), config=TrackConfig(outlier_ratio=5.0))
+    assert t.cut_sides == () and not t.usable[::3].any()
+    with pytest.raises(ValueError, match="fills_frame_frac"):
+        TrackConfig(fills_frame_frac=0.0)
+
+
 def test_an_outlier_box_is_unusable_and_never_sizes_the_crop():
     boxes = [Box(60, 100 + 2 * k, 180, 140 + 2 * k) for k in range(30)]
     boxes[12] = Box(60, 5, 180, 315)  # one bad matte frame, 310 px wide

@@ -123,6 +123,12 @@ class TrackConfig:
         The same for a subject that stays in place (its box centre moves
         less than half its median width): arms out to the sides reach them
         in part of every cycle.
+    fills_frame_frac : float
+        Cut at the top and the bottom, or on three sides, is a matte of
+        everything rather than a framing; on three sides only when the
+        subject's median area is at least this fraction of the frame (a
+        jumping jack's hands reach both sides and the top, its body covers a
+        fifth of the frame).
     cut_depth_frac : float
         Where the cut changes: a frame whose subject touches a cut side but
         reaches less than this fraction of its usual depth into the frame
@@ -153,6 +159,7 @@ class TrackConfig:
     require_inside: bool = True
     cut_frac: float = 0.85
     cut_frac_in_place: float = 0.2
+    fills_frame_frac: float = 0.5
     cut_depth_frac: float = 0.8
     outlier_ratio: float = 1.8
     outlier_window: int = 6
@@ -177,6 +184,8 @@ class TrackConfig:
             raise ValueError(f"cut_depth_frac must be in (0, 1), got {self.cut_depth_frac!r}")
         if not 0.0 < self.cut_frac_in_place <= 1.0:
             raise ValueError(f"cut_frac_in_place must be in (0, 1], got {self.cut_frac_in_place!r}")
+        if not 0.0 < self.fills_frame_frac <= 1.0:
+            raise ValueError(f"fills_frame_frac must be in (0, 1], got {self.fills_frame_frac!r}")
         if not 0.0 <= self.rel_min_area < 1.0:
             raise ValueError(f"rel_min_area must be in [0, 1), got {self.rel_min_area!r}")
         if not self.outlier_ratio > 1.0:
@@ -577,9 +586,13 @@ def make_track(
         cut = frac >= config.cut_frac
         if _in_place(boxes):
             cut |= frac >= config.cut_frac_in_place
-        # cut at the top and the bottom, or on three sides, it fills the frame:
-        # that is a matte of everything, not a framing
-        if (cut[0] and cut[1]) or cut.sum() >= 3:
+        # cut at the top and the bottom, or on three sides with most of the frame covered, it
+        # fills the frame: that is a matte of everything, not a framing
+        fills = (
+            bool(present_areas)
+            and float(np.median(present_areas)) >= config.fills_frame_frac * width * height
+        )
+        if (cut[0] and cut[1]) or (cut.sum() >= 3 and fills):
             cut[:] = False
     cutting = _cut_changes(boxes, touch, cut, width, height, config.cut_depth_frac)
     outlier = _outliers(boxes, config.outlier_ratio, config.outlier_window)
