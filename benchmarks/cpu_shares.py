@@ -1,12 +1,15 @@
 """Where the whole command's CPU goes, by library: ``perf`` samples grouped (issue 15).
 
-``python -m benchmarks.cpu_shares CLIP [--repeats 2] [-- extra find options]``
+``python -m benchmarks.cpu_shares CLIP [--repeats 2] [--timeline] [-- extra find options]``
 runs ``videoloop find CLIP -o TMP -q`` under ``perf record`` (every thread,
 1 kHz) and prints, for each group of libraries, its share of the samples
 and its CPU seconds: the decoder (libavcodec), the scaler (libswscale),
 Python's interpreter, numpy, OpenCV, BLAS (its idle threads spin after a
 call, which shows here as ``blas`` with few matrix products), the kernel
-(scheduling, page faults), libc (copies, malloc) and the rest.
+(scheduling, page faults), libc (copies, malloc) and the rest. With
+``--timeline``, the first run's cores busy every 0.1 s, all threads and
+the main thread: where the command leaves a core idle (start-up, the
+work between the analysis pass and the export, the GIF's tail).
 
 Shares of samples, unlike wall times, change little when the shared
 machine's speed changes from one minute to the next (by up to 2x in the
@@ -73,7 +76,49 @@ def shares_from_report(text: str) -> dict[str, float]:
     return out
 
 
-def _run_once(clip: Path, extra: list[str], freq: int) -> tuple[dict[str, float], float]:
+def busy_timeline(samples, freq: int, step_s: float = 0.1) -> list[tuple[float, float, float]]:
+    """Cores busy over time from ``(tid, seconds)`` samples: ``(start_s, all threads, first thread)`` a bin.
+
+    The first sample's thread is the process's main thread (the command's
+    own Python); ``freq`` samples a second make one busy core.
+
+    Examples
+    --------
+    >>> main = [(1, t / 100) for t in range(20)]  # the main thread busy for 0.2 s
+    >>> other = [(2, 0.1 + t / 100) for t in range(10)]  # a second thread for its last 0.1 s
+    >>> busy_timeline(main + other, freq=100)
+    [(0.0, 1.0, 1.0), (0.1, 2.0, 1.0)]
+    """
+    if not samples:
+        return []
+    samples = sorted(samples, key=lambda s: s[1])
+    main, t0 = samples[0]
+    n = int((samples[-1][1] - t0) / step_s) + 1
+    every, mine = [0] * n, [0] * n
+    for tid, t in samples:
+        k = min(n - 1, int((t - t0) / step_s + 1e-9))
+        every[k] += 1
+        mine[k] += tid == main
+    per_core = freq * step_s
+    return [(round(k * step_s, 3), every[k] / per_core, mine[k] / per_core) for k in range(n)]
+
+
+def _samples(data: Path) -> list[tuple[int, float]]:
+    script = subprocess.run(
+        ["perf", "script", "-i", str(data), "-F", "tid,time"], check=True, capture_output=True, text=True
+    ).stdout
+    out = []
+    for line in script.splitlines():
+        parts = line.replace(":", " ").split()
+        if len(parts) >= 2:
+            try:
+                out.append((int(parts[0]), float(parts[1])))
+            except ValueError:
+                continue
+    return out
+
+
+def _run_once(clip: Path, extra: list[str], freq: int, timeline: bool = False):
     with tempfile.TemporaryDirectory() as tmp:
         data = Path(tmp) / "perf.data"
         cmd = [sys.executable, "-m", "videoloop", "find", str(clip), "-o", str(Path(tmp) / "x.loop"), "-q"]
@@ -89,7 +134,8 @@ def _run_once(clip: Path, extra: list[str], freq: int) -> tuple[dict[str, float]
             capture_output=True,
             text=True,
         ).stdout
-        return shares_from_report(report), cpu_seconds(report, freq)
+        bins = busy_timeline(_samples(data), freq) if timeline else None
+        return shares_from_report(report), cpu_seconds(report, freq), bins
 
 
 def cpu_seconds(text: str, freq: int) -> float:
@@ -120,12 +166,16 @@ def main(argv=None) -> int:
     ap.add_argument("clip", type=Path)
     ap.add_argument("--repeats", type=int, default=2)
     ap.add_argument("--freq", type=int, default=999, help="samples a second a CPU")
+    ap.add_argument(
+        "--timeline", action="store_true", help="also print the first run's cores busy each 0.1 s"
+    )
     ap.add_argument("extra", nargs="*", help="more options for find (after --)")
     args = ap.parse_args(argv)
     if shutil.which("perf") is None:
         print("cpu_shares: needs perf (linux-tools); not found on PATH", file=sys.stderr)
         return 2
-    runs = [_run_once(args.clip, args.extra, args.freq) for _ in range(args.repeats)]
+    got = [_run_once(args.clip, args.extra, args.freq, args.timeline and k == 0) for k in range(args.repeats)]
+    runs = [(shares, total) for shares, total, _ in got]
     groups = [g for g, _ in GROUPS] + ["other"]
     print(f"{args.clip.name}: videoloop find, perf at {args.freq} Hz, {args.repeats} runs")
     print(f"  {'group':10s} {'share of samples':>22s} {'CPU s':>14s}")
@@ -135,6 +185,10 @@ def main(argv=None) -> int:
         print(f"  {g:10s} {min(shares):9.1f} - {max(shares):5.1f} %   {min(secs):6.2f} - {max(secs):5.2f}")
     total = [t for _, t in runs]
     print(f"  {'all':10s} {'':>22s} {min(total):6.2f} - {max(total):5.2f}")
+    if args.timeline and got and got[0][2]:
+        print("  cores busy (all threads / the main thread), first run:")
+        for start, every, mine in got[0][2]:
+            print(f"  {start:6.1f} s  {every:4.2f} / {mine:4.2f}  " + "#" * int(round(every * 10)))
     return 0
 
 

@@ -59,3 +59,13 @@ def test_cpu_seconds_from_the_clock_event_or_the_sample_count():
     cycles = "# Samples: 12K of event 'cycles:P'\n# Event count (approx.): 99999\n"
     assert cpu_shares.cpu_seconds(cycles, 1000) == 12.0
     assert cpu_shares.cpu_seconds("no header", 1000) == 0.0
+
+
+def test_the_timeline_counts_cores_busy_and_the_main_thread_apart():
+    main = [(7, 10.0 + t / 1000) for t in range(300)]  # the first sample's thread, busy 0.3 s
+    decoder = [(8, 10.1 + t / 1000) for t in range(100)]  # a second core in the middle bin
+    bins = cpu_shares.busy_timeline(decoder + main, freq=1000)
+    assert [b[0] for b in bins] == [0.0, 0.1, 0.2]
+    assert [b[1] for b in bins] == [1.0, 2.0, 1.0]
+    assert [b[2] for b in bins] == [1.0, 1.0, 1.0]
+    assert cpu_shares.busy_timeline([], freq=1000) == []
