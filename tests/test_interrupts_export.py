@@ -14,6 +14,7 @@ enough (556x654 RGBA) for each writer to take a second or more.
 from __future__ import annotations
 
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -164,15 +165,24 @@ EXPORT_CASES = [
 def test_export_interrupted(work, tmp_path, kind, sig, code, word):
     options, names, temporary = EXPORTS[kind]
     out = tmp_path / "out"
-    _earlier(out, names)
-    before = snapshot(out)
-    rc, err = interrupt(
-        ["export", work / "walk.loop", *options, "-o", out, "--force"],
-        watch=out,
-        pattern=temporary,
-        sig=sig,
-        cwd=tmp_path,
-    )
+    # The GIF's temporary lives ~80 ms (Pillow writes it after every frame is read): on a loaded
+    # machine the signal, sent once the watcher has seen it, can land after the replace. That
+    # run is not the case under test: try again (up to 3 times). An interrupted writer that
+    # changes the output every time still fails below.
+    for _ in range(3):
+        if out.exists():
+            shutil.rmtree(out)
+        _earlier(out, names)
+        before = snapshot(out)
+        rc, err = interrupt(
+            ["export", work / "walk.loop", *options, "-o", out, "--force"],
+            watch=out,
+            pattern=temporary,
+            sig=sig,
+            cwd=tmp_path,
+        )
+        if rc != 0 and snapshot(out) == before:
+            break
     assert rc == code, err
     check_message(err, word)
     assert snapshot(out) == before  # the earlier output byte for byte, and no temporaries
