@@ -128,8 +128,14 @@ def sample_frames(sample: Sample) -> Iterator[np.ndarray]:
         yield from render_nonperiodic(sample.width, sample.height, sample.n_frames, sample.nonperiodic_seed)
 
 
-def write_h264(path: Path, frames: Iterable[np.ndarray], *, fps: int, crf: int = 18) -> int:
-    """Encode RGB frames to an H.264 yuv420p MP4 with fixed, deterministic settings.
+def write_h264(
+    path: Path, frames: Iterable[np.ndarray], *, fps: int, crf: int = 18, preset: str = "slow"
+) -> int:
+    """Encode RGB frames to an H.264 yuv420p MP4 with fixed settings (one thread).
+
+    x264's output may still differ slightly from one run to the next on
+    this machine (seen on the ``shaky`` footage class): tests on these clips
+    assert with margins, not exact bytes.
 
     Parameters
     ----------
@@ -139,6 +145,8 @@ def write_h264(path: Path, frames: Iterable[np.ndarray], *, fps: int, crf: int =
     fps : int
     crf : int
         x264 constant rate factor (lower is better quality, bigger file).
+    preset : str
+        x264 preset (``veryfast`` for test clips that only need to decode).
 
     Returns
     -------
@@ -150,7 +158,7 @@ def write_h264(path: Path, frames: Iterable[np.ndarray], *, fps: int, crf: int =
         stream = container.add_stream("libx264", rate=fps)
         stream.pix_fmt = "yuv420p"
         stream.codec_context.thread_count = 1
-        stream.options = {"crf": str(crf), "preset": "slow", "threads": "1"}
+        stream.options = {"crf": str(crf), "preset": preset, "threads": "1"}
         for frame in frames:
             if count == 0:
                 stream.height, stream.width = frame.shape[:2]

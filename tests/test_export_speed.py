@@ -248,8 +248,7 @@ def test_gif_made_by_threads_is_the_gif_made_in_one_thread(tmp_path, monkeypatch
 @pytest.fixture(scope="module")
 def found_walker(tmp_path_factory):
     """A small walker clip found once (its default folder written)."""
-    import av
-
+    from samples.make_samples import write_h264
     from samples.synthetic import WalkerSpec, iter_walker
     from videoloop.export.loop_folder import write_loop_folder
     from videoloop.pipeline import find_loop
@@ -257,15 +256,7 @@ def found_walker(tmp_path_factory):
     root = tmp_path_factory.mktemp("export_speed")
     path = root / "walk.mp4"
     spec = WalkerSpec(width=640, height=360, n_frames=40, period_frames=16, mode="in_place", seed=5)
-    with av.open(str(path), "w") as out:
-        stream = out.add_stream("libx264", rate=25)
-        stream.width, stream.height, stream.pix_fmt = 640, 360, "yuv420p"
-        stream.options = {"crf": "16", "preset": "veryfast"}
-        for item in iter_walker(spec):
-            for packet in stream.encode(av.VideoFrame.from_ndarray(item.frame, format="rgb24")):
-                out.mux(packet)
-        for packet in stream.encode():
-            out.mux(packet)
+    write_h264(path, (item.frame for item in iter_walker(spec)), fps=25, crf=16, preset="veryfast")
     result = find_loop(str(path))
     assert result.good
     write_loop_folder(result, root / "walk.loop")

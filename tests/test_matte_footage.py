@@ -149,19 +149,12 @@ def test_auto_falls_back_to_the_whole_frame_only_when_the_clip_changes_as_a_whol
 
 @pytest.fixture(scope="module")
 def shaky_h264(tmp_path_factory):
-    """The whole ``shaky`` class through H.264 (crf 23, as ``evaluation.deblock`` encodes it)."""
-    import av
+    """The whole ``shaky`` class through H.264 (crf 23, preset medium, as ``evaluation.deblock`` encodes it)."""
+    from samples.make_samples import write_h264
 
     clip = make_footage("shaky")
     path = tmp_path_factory.mktemp("shaky") / "shaky.mp4"
-    with av.open(str(path), "w") as out:
-        stream = out.add_stream("libx264", rate=int(clip.fps))
-        stream.width, stream.height = clip.frames.shape[2], clip.frames.shape[1]
-        stream.pix_fmt = "yuv420p"
-        stream.options = {"crf": "23", "preset": "medium"}
-        for f in clip.frames:
-            out.mux(stream.encode(av.VideoFrame.from_ndarray(np.ascontiguousarray(f))))
-        out.mux(stream.encode())
+    write_h264(path, clip.frames, fps=int(clip.fps), crf=23, preset="medium")
     return clip, path
 
 
