@@ -67,6 +67,34 @@ def test_hands_up_and_out_of_a_jumping_jack_cut_three_sides():
         TrackConfig(fills_frame_frac=0.0)
 
 
+def _jack(k: int, top_frames) -> Box:
+    """An in-place jumping jack's box: hands out to both sides in a third of each 20-frame cycle,
+    and up to the top edge in `top_frames` (a 2-px halo of compressed hands, say)."""
+    top = 0 if k in top_frames else 3
+    return Box(top, 0, 200, W) if k % 20 < 7 else Box(top, 120, 200, 200)
+
+
+def test_a_side_an_in_place_subject_reaches_once_a_cycle_is_a_cut_however_briefly():
+    n = 80
+    # the top in 3 frames of every cycle: 15% of the frames, under cut_frac_in_place, in 4 runs
+    once_a_cycle = {k for k in range(n) if k % 20 in (0, 1, 2)}
+    boxes = [_jack(k, once_a_cycle) for k in range(n)]
+    areas = [W * H // 6] * n
+    cfg = TrackConfig(outlier_ratio=5.0)
+    t = make_track(range(n), boxes, areas, frame_size=(W, H), config=cfg)
+    assert set(t.cut_sides) == {"top", "left", "right"} and t.usable.all()
+    # the same 12 frames in one run (the subject dropping in from above): leaving or entering
+    t = make_track(range(n), [_jack(k, set(range(12))) for k in range(n)], areas, frame_size=(W, H), config=cfg)
+    assert "top" not in t.cut_sides and [t.reasons[k] for k in range(12)] == ["edge"] * 12
+    # three stray frames (a speck of matte noise at the edge) are too few to frame the clip
+    t = make_track(range(n), [_jack(k, {5, 35, 65}) for k in range(n)], areas, frame_size=(W, H), config=cfg)
+    assert "top" not in t.cut_sides and t.reasons[35] == "edge"
+    with pytest.raises(ValueError, match="cut_runs_in_place"):
+        TrackConfig(cut_runs_in_place=1)
+    with pytest.raises(ValueError, match="cut_recurring_frac"):
+        TrackConfig(cut_recurring_frac=0.0)
+
+
 def test_an_outlier_box_is_unusable_and_never_sizes_the_crop():
     boxes = [Box(60, 100 + 2 * k, 180, 140 + 2 * k) for k in range(30)]
     boxes[12] = Box(60, 5, 180, 315)  # one bad matte frame, 310 px wide

@@ -123,6 +123,12 @@ class TrackConfig:
         The same for a subject that stays in place (its box centre moves
         less than half its median width): arms out to the sides reach them
         in part of every cycle.
+    cut_runs_in_place, cut_recurring_frac : int, float
+        ... and so is a side that subject touches in at least this many
+        separate runs of frames, covering at least this fraction of them
+        however short each run: a limb that reaches it once a cycle (a
+        jumping jack's hands near the top, the matte's edge spread onto it
+        by compression). Entering or leaving touches a side in one run.
     fills_frame_frac : float
         Cut at the top and the bottom, or on three sides, is a matte of
         everything rather than a framing; on three sides only when the
@@ -159,6 +165,8 @@ class TrackConfig:
     require_inside: bool = True
     cut_frac: float = 0.85
     cut_frac_in_place: float = 0.2
+    cut_runs_in_place: int = 3
+    cut_recurring_frac: float = 0.05
     fills_frame_frac: float = 0.5
     cut_depth_frac: float = 0.8
     outlier_ratio: float = 1.8
@@ -184,6 +192,10 @@ class TrackConfig:
             raise ValueError(f"cut_depth_frac must be in (0, 1), got {self.cut_depth_frac!r}")
         if not 0.0 < self.cut_frac_in_place <= 1.0:
             raise ValueError(f"cut_frac_in_place must be in (0, 1], got {self.cut_frac_in_place!r}")
+        if self.cut_runs_in_place < 2:
+            raise ValueError(f"cut_runs_in_place must be >= 2, got {self.cut_runs_in_place!r}")
+        if not 0.0 < self.cut_recurring_frac <= 1.0:
+            raise ValueError(f"cut_recurring_frac must be in (0, 1], got {self.cut_recurring_frac!r}")
         if not 0.0 < self.fills_frame_frac <= 1.0:
             raise ValueError(f"fills_frame_frac must be in (0, 1], got {self.fills_frame_frac!r}")
         if not 0.0 <= self.rel_min_area < 1.0:
@@ -482,6 +494,16 @@ def _touches(box: Box, width: int, height: int, e: int) -> tuple[bool, bool, boo
     return (box.top < e, box.bottom > height - e, box.left < e, box.right > width - e)
 
 
+def _runs(touch: np.ndarray) -> np.ndarray:
+    """``(4,)`` int: how many separate runs of consecutive rows of `touch` ``(N, 4)`` are True, per side.
+
+    >>> _runs(np.array([[1, 0, 0, 0], [1, 0, 1, 0], [0, 0, 0, 0], [1, 0, 1, 0]], bool))
+    array([2, 0, 2, 0])
+    """
+    t = np.asarray(touch, np.int8)
+    return (np.diff(np.vstack([np.zeros((1, t.shape[1]), np.int8), t]), axis=0) == 1).sum(axis=0)
+
+
 def _in_place(boxes: Sequence[Box | None]) -> bool:
     """Whether the box centre stays within half the median box width over the clip."""
     present = [b for b in boxes if b is not None]
@@ -585,7 +607,8 @@ def make_track(
         frac = touch[present].mean(axis=0)
         cut = frac >= config.cut_frac
         if _in_place(boxes):
-            cut |= frac >= config.cut_frac_in_place
+            recurring = (_runs(touch[present]) >= config.cut_runs_in_place) & (frac >= config.cut_recurring_frac)
+            cut |= (frac >= config.cut_frac_in_place) | recurring
         # cut at the top and the bottom, or on three sides with most of the frame covered, it
         # fills the frame: that is a matte of everything, not a framing
         fills = (

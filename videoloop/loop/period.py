@@ -14,8 +14,9 @@ _MIN_MOTION = 1.3
 _SIGNIFICANT = 0.5
 _SIGNIFICANT_SHAPE = 0.75
 #: ... and the subject moves when some lag differs from a step by
-#: ``_MIN_MOTION`` or the cycle's minimum is below this many steps (limbs
-#: sweeping the frame make even one step large).
+#: ``_MIN_MOTION`` or the cycle's minimum is below this many steps, or this
+#: fraction of the profile's highest value up to the cycle when that is over a
+#: step (limbs sweeping the frame make even one step large).
 _REPEAT_BELOW = 0.5
 
 

@@ -188,9 +188,12 @@ def select_loop(
     finite = np.isfinite(period.profile).any()
     moves = bool(np.nanmax(period.profile) >= _MIN_MOTION) if finite else False
     if finite and not moves and period.minima:
-        # limbs sweeping the frame make every step large: a cycle far nearer
-        # than a step is still a repeat of a moving subject
-        moves = bool(np.nanmin(period.profile[list(period.minima)]) <= _REPEAT_BELOW)
+        # limbs sweeping the frame make every step large: a cycle far nearer than a step, or
+        # than the farthest poses within it, is still a repeat of a moving subject (compression
+        # noise, the same in every distance, lifts the cycle's minimum toward the steps)
+        within = period.profile[1 : min(period.minima) + 1]
+        reach = max(1.0, float(np.nanmax(within))) if np.isfinite(within).any() else 1.0
+        moves = bool(np.nanmin(period.profile[list(period.minima)]) <= _REPEAT_BELOW * reach)
     if not moves:
         period = dataclasses.replace(
             period,

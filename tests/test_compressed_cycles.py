@@ -1,0 +1,34 @@
+"""A one-repeat cycle through H.264: compression must not lose the cycle or call it still.
+
+The synthetic jumping jack (``samples.footage``, true cycle 20 frames) comes
+within 2 px of the top edge with its hands. Compressed, the matte's blurred
+edge touches the top in the arms-up frames of every cycle, and the noise that
+every distance shares lifts the cycle's minimum toward the frame-to-frame
+step. Before these were handled, x264 encodes gave an 8- or 10-frame "cycle"
+(no 20-frame window fitted between the edge frames) or the right loop marked
+"the subject hardly changes"; which one varied from encode to encode.
+"""
+
+from __future__ import annotations
+
+import pytest
+
+from samples.footage import make_footage
+from samples.make_samples import write_h264
+from videoloop.pipeline import FindConfig, find_loop
+
+
+@pytest.fixture(scope="module")
+def jack():
+    return make_footage("jumping_jack")
+
+
+@pytest.mark.parametrize(("preset", "crf"), [("slow", 23), ("veryfast", 28)])
+def test_a_compressed_jumping_jack_gives_its_whole_cycle(jack, tmp_path, preset, crf):
+    path = tmp_path / f"jack-{preset}-{crf}.mp4"
+    write_h264(path, jack.frames, fps=int(jack.fps), crf=crf, preset=preset)
+    res = find_loop(str(path), FindConfig())
+    assert res.loop is not None
+    assert abs(res.loop.length - jack.period_frames) <= 1, res.selection.period.choice
+    assert res.good, res.selection.verdict
+    assert "top" in res.track.cut_sides
