@@ -1,4 +1,4 @@
-"""A one-repeat cycle through H.264: compression must not lose the cycle or call it still.
+"""Cycles through H.264: compression must not lose a cycle, halve a stride or call the subject still.
 
 The synthetic jumping jack (``samples.footage``, true cycle 20 frames) comes
 within 2 px of the top edge with its hands. Compressed, the matte's blurred
@@ -7,6 +7,13 @@ every distance shares lifts the cycle's minimum toward the frame-to-frame
 step. Before these were handled, x264 encodes gave an 8- or 10-frame "cycle"
 (no 20-frame window fitted between the edge frames) or the right loop marked
 "the subject hardly changes"; which one varied from encode to encode.
+
+A walker in place (``inplace_black``, ``inplace_white``: a 26-frame stride of
+two 13-frame steps) is told from a one-repeat motion by its legs swapped: the
+profile at a step is above that at a stride. Compression lifts both by the
+same noise, so the ratio that used to decide shrank below its threshold and
+some encodes gave the 13-frame step as the loop; the odd and even multiples
+of the step now decide together.
 """
 
 from __future__ import annotations
@@ -32,3 +39,18 @@ def test_a_compressed_jumping_jack_gives_its_whole_cycle(jack, tmp_path, preset,
     assert abs(res.loop.length - jack.period_frames) <= 1, res.selection.period.choice
     assert res.good, res.selection.verdict
     assert "top" in res.track.cut_sides
+
+
+@pytest.mark.parametrize(
+    ("name", "preset", "crf"), [("inplace_black", "slow", 23), ("inplace_white", "slow", 28)]
+)
+def test_a_compressed_walker_in_place_gives_its_stride_not_a_step(tmp_path, name, preset, crf):
+    clip = make_footage(name)
+    path = tmp_path / f"{name}-{preset}-{crf}.mp4"
+    write_h264(path, clip.frames, fps=int(clip.fps), crf=crf, preset=preset)
+    res = find_loop(str(path), FindConfig())
+    assert res.loop is not None and res.good, res.selection.verdict
+    assert res.loop.length % clip.period_frames == 0 or abs(res.loop.length - clip.period_frames) <= 1, (
+        res.selection.period.choice
+    )
+    assert res.selection.period.period_frames == clip.period_frames

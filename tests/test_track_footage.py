@@ -84,7 +84,9 @@ def test_a_side_an_in_place_subject_reaches_once_a_cycle_is_a_cut_however_briefl
     t = make_track(range(n), boxes, areas, frame_size=(W, H), config=cfg)
     assert set(t.cut_sides) == {"top", "left", "right"} and t.usable.all()
     # the same 12 frames in one run (the subject dropping in from above): leaving or entering
-    t = make_track(range(n), [_jack(k, set(range(12))) for k in range(n)], areas, frame_size=(W, H), config=cfg)
+    t = make_track(
+        range(n), [_jack(k, set(range(12))) for k in range(n)], areas, frame_size=(W, H), config=cfg
+    )
     assert "top" not in t.cut_sides and [t.reasons[k] for k in range(12)] == ["edge"] * 12
     # three stray frames (a speck of matte noise at the edge) are too few to frame the clip
     t = make_track(range(n), [_jack(k, {5, 35, 65}) for k in range(n)], areas, frame_size=(W, H), config=cfg)

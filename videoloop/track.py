@@ -607,7 +607,8 @@ def make_track(
         frac = touch[present].mean(axis=0)
         cut = frac >= config.cut_frac
         if _in_place(boxes):
-            recurring = (_runs(touch[present]) >= config.cut_runs_in_place) & (frac >= config.cut_recurring_frac)
+            runs = _runs(touch[present])
+            recurring = (runs >= config.cut_runs_in_place) & (frac >= config.cut_recurring_frac)
             cut |= (frac >= config.cut_frac_in_place) | recurring
         # cut at the top and the bottom, or on three sides with most of the frame covered, it
         # fills the frame: that is a matte of everything, not a framing

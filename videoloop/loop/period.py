@@ -173,6 +173,41 @@ def _near(minima: list[int], target: float, tol: float) -> int | None:
 #: the legs swapped are seen.
 _STEP_CONTRAST = 1.5
 
+#: ... or when, over at least two odd and two even multiples of it, every odd
+#: multiple's minimum lies above every even one's, their means this many
+#: standard errors apart (:func:`_alternates`).
+_ALTERNATION_SE = 3.0
+
+
+def _alternates(prof: np.ndarray, minima: list[int], first: int, tol: float) -> bool:
+    """Whether the minima at odd multiples of `first` lie clearly above those at even multiples.
+
+    Compression noise, the same in every distance, lifts every minimum
+    alike: the profile at a step stays above that at a stride by about the
+    same amount, but no longer by ``_STEP_CONTRAST`` times. Taken over
+    every multiple in the profile, a real alternation (legs swapped, then
+    not) shows where one pair of minima would be luck.
+
+    >>> prof = np.ones(80)
+    >>> for j, v in zip(range(1, 7), [0.55, 0.47, 0.51, 0.49, 0.58, 0.45]):
+    ...     prof[13 * j] = v
+    >>> _alternates(prof, [13, 26, 39, 52, 65, 78], 13, 0.12)
+    True
+    >>> prof[52] = 0.6  # an even multiple as far as the odd ones: no alternation
+    >>> _alternates(prof, [13, 26, 39, 52, 65, 78], 13, 0.12)
+    False
+    """
+    odd, even = [], []
+    for j in range(1, max(minima) // first + 2):
+        m = _near(minima, j * first, tol)
+        if m is not None and np.isfinite(prof[m]):
+            (odd if j % 2 else even).append(float(prof[m]))
+    if len(odd) < 2 or len(even) < 2 or min(odd) <= max(even):
+        return False
+    o, e = np.array(odd), np.array(even)
+    se = float(np.sqrt(o.var(ddof=1) / o.size + e.var(ddof=1) / e.size))
+    return bool(o.mean() - e.mean() > _ALTERNATION_SE * se)
+
 
 def estimate_period(
     dp_lags: np.ndarray,
@@ -205,7 +240,8 @@ def estimate_period(
     With ``gait='auto'``, the first minimum ``m`` is a whole stride when
     there is a dip at ``m / 2`` (colours or leg silhouettes); else it is a
     biped's step when the subject crosses the frame, or when the profile at
-    ``m`` is clearly above that at ``2 m`` (legs swapped tell apart);
+    ``m`` is clearly above that at ``2 m``, or at every odd multiple of ``m``
+    above every even one (legs swapped tell apart, :func:`_alternates`);
     otherwise the motion repeats once a cycle and ``m`` is the cycle.
 
     Returns None when no lag in the limits has a valid pair.
@@ -249,6 +285,7 @@ def estimate_period(
         twice = _near(minima, 2 * first, tolerance)
         at_twice = prof[twice] if twice is not None else np.nan
         contrast = bool(np.isfinite(at_twice) and prof[first] > _STEP_CONTRAST * at_twice + 0.05)
+        alternates = not contrast and _alternates(prof, minima, first, tolerance)
         if (half is not None and half >= 2) or (shape_half is not None and shape_half >= 2):
             gait_note = "auto: biped (a dip at half the first minimum)"
             if half is None and _dip_near_half(sprof, first, depth=_SIGNIFICANT_SHAPE) is None:
@@ -257,15 +294,19 @@ def estimate_period(
                     "those at its quarters: the legs swapped)"
                 )
             gait = "biped"
-        elif crossing or contrast:
-            why = (
-                "the subject crosses the frame"
-                if crossing
-                else (
+        elif crossing or contrast or alternates:
+            if crossing:
+                why = "the subject crosses the frame"
+            elif contrast:
+                why = (
                     f"the profile at {first} ({prof[first]:.2f}) is well above that at {twice} ({at_twice:.2f}): "
                     "the legs swapped are seen"
                 )
-            )
+            else:
+                why = (
+                    f"the profile at every odd multiple of {first} is above that at every even one: "
+                    "the legs swapped are seen"
+                )
             gait_note = f"auto: biped ({why})"
             gait = "biped"
         else:
