@@ -4,7 +4,9 @@ The synthetic jumping jack (``samples.footage``, true cycle 20 frames) comes
 within 2 px of the top edge with its hands. Compressed, the matte's blurred
 edge touches the top in the arms-up frames of every cycle, and the noise that
 every distance shares lifts the cycle's minimum toward the frame-to-frame
-step. Before these were handled, x264 encodes gave an 8- or 10-frame "cycle"
+step (both with the ringing rule off: with it, on by default for compressed
+sources, the halo hardly reaches the top; ``tests/test_matte_ringing.py``).
+Before these were handled, x264 encodes gave an 8- or 10-frame "cycle"
 (no 20-frame window fitted between the edge frames) or the right loop marked
 "the subject hardly changes"; which one varied from encode to encode.
 
@@ -22,6 +24,7 @@ import pytest
 
 from samples.footage import make_footage
 from samples.make_samples import write_h264
+from videoloop.matte import MatteConfig
 from videoloop.pipeline import FindConfig, find_loop
 
 
@@ -34,11 +37,14 @@ def jack():
 def test_a_compressed_jumping_jack_gives_its_whole_cycle(jack, tmp_path, preset, crf):
     path = tmp_path / f"jack-{preset}-{crf}.mp4"
     write_h264(path, jack.frames, fps=int(jack.fps), crf=crf, preset=preset)
-    res = find_loop(str(path), FindConfig())
-    assert res.loop is not None
-    assert abs(res.loop.length - jack.period_frames) <= 1, res.selection.period.choice
-    assert res.good, res.selection.verdict
-    assert "top" in res.track.cut_sides
+    # with the ringing rule off, as before it: the halo reaches the top, a cut side
+    for matte in (MatteConfig(ringing_frac=0.0), MatteConfig()):
+        res = find_loop(str(path), FindConfig(matte=matte))
+        assert res.loop is not None
+        assert abs(res.loop.length - jack.period_frames) <= 1, res.selection.period.choice
+        assert res.good, res.selection.verdict
+        if matte.ringing_frac == 0.0:
+            assert "top" in res.track.cut_sides
 
 
 @pytest.mark.parametrize(

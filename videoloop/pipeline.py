@@ -559,7 +559,8 @@ def _fit_on_pilot(src, config: FindConfig, timings: dict | None = None):
     pilot = np.stack([got[i] for i in pilot_idx])
     # the plate stays at its own size: the matte checks its aspect and uses it
     # sharp at export's full resolution
-    model = fit_matte(pilot, config.matte)
+    # the ringing rule decided by the source (the report keeps the setting asked for: exports decide again)
+    model = fit_matte(pilot, config.matte.for_source(src.lossless))
     boxes = [box_from_alpha(a, threshold=config.track.alpha_threshold)[0] for a in model.alpha_batch(pilot)]
     sizes = [(b.width, b.height) for b in boxes if b is not None]
     grow = 1 + 2 * config.track.margin_frac

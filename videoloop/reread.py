@@ -258,6 +258,8 @@ def refit_matte(report, path):
         plate = load_plate(plate_path)
     # a report from before temporal consistency was analysed without it: export it the same way
     m.setdefault("temporal_gap", 0)
+    # and one from before the ringing gate without it
+    m.setdefault("ringing_frac", 0.0)
     try:
         if isinstance(m.get("key"), list):
             m["key"] = tuple(m["key"])
@@ -270,4 +272,5 @@ def refit_matte(report, path):
         raise InputUnreadable(report.path, f"the report's matte settings are damaged ({err})") from err
     with open_source(path, fps=report.source.fps) as src:
         samples = src.read_frames([int(i) for i in pilot], max_side=size)
+        cfg = cfg.for_source(src.lossless)  # as find decided it: by the source
     return fit_matte(samples, cfg)

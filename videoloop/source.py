@@ -55,6 +55,25 @@ _SEQUENTIAL_FORMATS = frozenset(
     {"h264", "hevc", "vvc", "mpegvideo", "m4v", "h261", "h263", "vc1", "cavsvideo", "mpegts", "mpeg"}
 )
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".tif", ".tiff", ".bmp", ".exr", ".webp")
+#: Of those, the ones stored without loss (a WebP may be either: taken as lossy).
+LOSSLESS_IMAGE_SUFFIXES = (".png", ".tif", ".tiff", ".bmp", ".exr")
+#: Video codecs (FFmpeg's names) that store frames without loss; a GIF's palette has no ringing either.
+LOSSLESS_CODECS = frozenset(
+    {
+        "png",
+        "apng",
+        "gif",
+        "ffv1",
+        "huffyuv",
+        "ffvhuff",
+        "utvideo",
+        "rawvideo",
+        "qtrle",
+        "magicyuv",
+        "tiff",
+        "zlib",
+    }
+)
 DEFAULT_IMAGE_FPS = 24.0
 #: Largest image accepted (pixels, read from its header before decoding: a
 #: 200-byte PNG may claim 60000x60000, 10 GB decoded): 100 M, e.g. 12000x8000.
@@ -134,6 +153,9 @@ class Source:
         self.end = end  # inclusive
         self.decoded_frames: int | None = None
         self.deblock = True
+        #: Whether the frames are stored without loss (PNG, TIFF, FFV1, a GIF's palette...): such
+        #: frames have no compression ringing (:attr:`videoloop.matte.MatteConfig.ringing_frac`).
+        self.lossless = False
 
     # -- subclasses provide _iter_all and _iter_sorted ---------------------
     def _iter_all(self, size: tuple[int, int]) -> Iterator[tuple[int, np.ndarray]]:
@@ -384,7 +406,8 @@ class _VideoSource(Source):
             width, height = stream.codec_context.width, stream.codec_context.height
             time_base = stream.time_base or Fraction(1, 1000)
             rate = stream.average_rate or stream.guessed_rate
-            is_gif = stream.codec_context.name == "gif"
+            codec = stream.codec_context.name
+            is_gif = codec == "gif"
             sequential = container.format.name in _SEQUENTIAL_FORMATS or len(set(pts)) < len(pts)
         finally:
             container.close()
@@ -424,6 +447,7 @@ class _VideoSource(Source):
         s, e = _trim(info, start, end)
         super().__init__(info, start=s, end=e)
         self._time_base = time_base
+        self.lossless = codec in LOSSLESS_CODECS
 
     def _open_stream(self, *, single: bool = False):
         import av
@@ -652,6 +676,7 @@ class _ImageSource(Source):
         )
         s, e = _trim(info, start, end)
         super().__init__(info, start=s, end=e)
+        self.lossless = all(f.suffix.lower() in LOSSLESS_IMAGE_SUFFIXES for f in files)
 
     def _load(self, path: Path) -> np.ndarray:
         check_image_size(path)

@@ -27,6 +27,7 @@ __all__ = [
     "estimate_key",
     "NOMINAL_KEYS",
     "unspill",
+    "unmix_edges",
     "spill_to_remove",
 ]
 
@@ -224,9 +225,42 @@ def unspill(frame: np.ndarray, alpha: np.ndarray, axes: KeyAxes) -> np.ndarray:
         New colours (the input is not modified).
     """
     out = frame.copy()
+    found = unmix_edges(frame, alpha, axes.rgb)
+    if found is None:
+        return out
+    roi, f, a_roi = found
+    f -= spill_to_remove(f, a_roi, axes)[..., None] * axes.spill_dir.astype(np.float32)
+    np.clip(f, 0.0, 255.0, out=f)
+    out[roi] = (f + 0.5).astype(np.uint8)
+    return out
+
+
+def unmix_edges(frame: np.ndarray, alpha: np.ndarray, screen_rgb):
+    """The partly transparent pixels' own colours, the background taken out (see :func:`unspill`).
+
+    ``F = (I - (1 - a) B)`` over ``max(a, MIN_UNMIX_ALPHA)``, with ``B`` the
+    mean of the fully transparent pixels within ``UNMIX_RADIUS`` (`screen_rgb`
+    where there are none), blended toward the mean of the nearby opaque ones
+    where ``a`` is small. Works on the box around ``alpha > 0`` grown by
+    ``UNSPILL_PAD + UNMIX_RADIUS`` pixels.
+
+    Parameters
+    ----------
+    frame : (H, W, 3) ndarray of uint8
+    alpha : (H, W) ndarray of float32
+    screen_rgb : (3,) array-like
+        The background's colour where no transparent pixel is near.
+
+    Returns
+    -------
+    (roi, colours, alpha_roi) or None
+        ``roi`` a pair of slices of the frame; ``colours`` ``(h, w, 3)`` float32
+        (unclipped; opaque and transparent pixels keep the frame's values);
+        ``alpha_roi`` the alpha there. None when alpha is 0 everywhere.
+    """
     x, y, bw, bh = cv2.boundingRect(np.greater(alpha, 0).view(np.uint8))  # the box of alpha > 0
     if bw == 0:
-        return out
+        return None
     h, w = alpha.shape
     pad = UNSPILL_PAD + UNMIX_RADIUS
     roi = (
@@ -241,7 +275,7 @@ def unspill(frame: np.ndarray, alpha: np.ndarray, axes: KeyAxes) -> np.ndarray:
         a = a_roi.reshape(-1)[edge][:, None]
         colour = flat[edge]
         pixels = np.ascontiguousarray(frame[roi])  # uint8: the sums are exact integers, and fast
-        screen = _local_mean(pixels, a_roi <= 0.0, edge, default=axes.rgb)
+        screen = _local_mean(pixels, a_roi <= 0.0, edge, default=screen_rgb)
         inside = _local_mean(pixels, a_roi >= 1.0, edge, default=None)
         unmixed = (colour - (1.0 - a) * screen) / np.maximum(a, MIN_UNMIX_ALPHA)
         if inside is not None:
@@ -250,10 +284,7 @@ def unspill(frame: np.ndarray, alpha: np.ndarray, axes: KeyAxes) -> np.ndarray:
             blend = trust * unmixed + (1.0 - trust) * np.where(known[:, None], inside, unmixed)
             unmixed = np.where(known[:, None], blend, unmixed)
         flat[edge] = np.clip(unmixed, 0.0, 255.0)
-    f -= spill_to_remove(f, a_roi, axes)[..., None] * axes.spill_dir.astype(np.float32)
-    np.clip(f, 0.0, 255.0, out=f)
-    out[roi] = (f + 0.5).astype(np.uint8)
-    return out
+    return roi, f, a_roi
 
 
 def spill_to_remove(f: np.ndarray, alpha: np.ndarray, axes: KeyAxes) -> np.ndarray:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from typing import ClassVar
 
 import numpy as np
 
@@ -190,6 +191,19 @@ class MatteConfig:
     temporal_colour : float
         The largest channel difference (0..255) between a restored pixel and
         the subject's colour there in the frames around it.
+    ringing_frac : float, optional
+        Difference and backdrop mattes: a pixel whose difference from the
+        background is at most this fraction of the largest within
+        ``RINGING_PX`` pixels of it is background. Compression rings beside
+        a strong edge of the subject (skin against a black stage), by a
+        fraction of the edge's own contrast, and the ringing otherwise shows
+        as dark or light blotches round the limbs. 0 turns it off. None
+        (auto, :meth:`for_source`): ``RINGING_FRAC`` for a compressed source
+        and 0 for a lossless one (PNG or TIFF frames, FFV1...: no ringing, and
+        the rule would cost faint parts beside strong ones, such as dark
+        clothes on a dark wall beside the hands), decided by ``find`` and
+        again by every export from the same source; 0 where no source is
+        known (:func:`~videoloop.matte.fit_matte` on arrays).
 
     Raises
     ------
@@ -224,6 +238,12 @@ class MatteConfig:
     jitter: str = "auto"
     temporal_gap: int = 1
     temporal_colour: float = 24.0
+    ringing_frac: float | None = None
+
+    #: :attr:`ringing_frac` for a compressed source ...
+    RINGING_FRAC: ClassVar[float] = 0.1
+    #: ... and the reach (px, at the resolution the matte works at) of its comparison.
+    RINGING_PX: ClassVar[int] = 4
 
     def __post_init__(self) -> None:
         if self.method not in METHODS:
@@ -274,9 +294,21 @@ class MatteConfig:
             )
         object.__setattr__(self, "temporal_gap", int(self.temporal_gap))
         _check_frac("temporal_colour", self.temporal_colour, 0.0, 255.0)
+        if self.ringing_frac is not None:
+            _check_frac("ringing_frac", self.ringing_frac, 0.0, 0.5)
         for name in ("exposure", "jitter"):
             if getattr(self, name) not in CORRECTIONS:
                 raise ValueError(f"{name}: expected one of {CORRECTIONS}, got {getattr(self, name)!r}")
+
+    def for_source(self, lossless: bool) -> MatteConfig:
+        """This config with :attr:`ringing_frac` decided for a source (an explicit value is kept).
+
+        >>> MatteConfig().for_source(lossless=False).ringing_frac, MatteConfig().for_source(True).ringing_frac
+        (0.1, 0.0)
+        """
+        if self.ringing_frac is not None:
+            return self
+        return dataclasses.replace(self, ringing_frac=0.0 if lossless else self.RINGING_FRAC)
 
     def tolerances(self, method: str) -> tuple[float, float]:
         """``(inner, outer)`` for a resolved `method`, defaults filled in.

@@ -21,7 +21,14 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-__all__ = ["median_background", "match_exposure", "noise_sigma", "DifferenceBackground", "MIN_SIGMA"]
+__all__ = [
+    "median_background",
+    "match_exposure",
+    "noise_sigma",
+    "ringing_gate",
+    "DifferenceBackground",
+    "MIN_SIGMA",
+]
 
 #: Floor of the noise estimate (0..255 units), so that a noise-free synthetic
 #: clip does not turn one grey level of difference into a subject.
@@ -108,6 +115,39 @@ def noise_sigma(samples: np.ndarray, background: np.ndarray) -> np.ndarray:
     diffs = [np.abs(_prepare(s) - bg).reshape(-1, 3)[::3] for s in samples[::step]]
     mad = np.median(np.concatenate(diffs), axis=0)
     return np.maximum(1.4826 * mad, MIN_SIGMA).astype(np.float32)
+
+
+def ringing_gate(score: np.ndarray, frac: float, radius: int) -> np.ndarray:
+    """Zero, in place, every score at most `frac` of the largest within `radius` pixels of it.
+
+    Compression rings beside a strong edge by a fraction of the edge's own
+    contrast; a pixel of the subject itself differs from the background
+    about as much as the strongest pixel near it.
+
+    Parameters
+    ----------
+    score : (H, W) ndarray of float32
+        From :meth:`DifferenceBackground.score`.
+    frac : float
+        0 leaves `score` as it is.
+    radius : int
+
+    Returns
+    -------
+    (H, W) ndarray of float32
+        `score` itself.
+
+    Examples
+    --------
+    >>> s = np.zeros((1, 9), np.float32); s[0, 4] = 100; s[0, 2] = 8; s[0, 7] = 30
+    >>> ringing_gate(s, 0.1, 3).tolist()
+    [[0.0, 0.0, 0.0, 0.0, 100.0, 0.0, 0.0, 30.0, 0.0]]
+    """
+    if frac <= 0 or radius <= 0 or score.size == 0:
+        return score
+    near = cv2.dilate(score, cv2.getStructuringElement(cv2.MORPH_RECT, (2 * radius + 1, 2 * radius + 1)))
+    np.putmask(score, score <= np.float32(frac) * near, np.float32(0.0))
+    return score
 
 
 def _inv_noise(background: np.ndarray, sigma: np.ndarray, align_px: float) -> np.ndarray:

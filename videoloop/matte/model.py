@@ -13,11 +13,11 @@ import numpy as np
 
 from ..errors import InputUnreadable
 from .backdrop import ShiftReference, backdrop_image, estimate_backdrop, frame_gain, shift_image
-from .chroma import INSET_FRAC, KeyEstimate, border_pixels, estimate_key, unspill
+from .chroma import INSET_FRAC, KeyEstimate, border_pixels, estimate_key, unmix_edges, unspill
 from .cleanup import LABEL_SIDE, edge_radius, refine_edges, soft_ramp, static_garbage, subject_mask
 from .colour import KeyAxes
 from .config import MatteConfig
-from .difference import DifferenceBackground, match_exposure, median_background, noise_sigma
+from .difference import DifferenceBackground, match_exposure, median_background, noise_sigma, ringing_gate
 from .score import MIN_PLAUSIBLE, score_alphas
 
 __all__ = ["MatteModel", "fit_matte", "AUTO_MIN_SATURATION", "AUTO_MIN_MATCH", "MAX_ASPECT_MISMATCH"]
@@ -40,6 +40,12 @@ JITTER_PX = 0.5
 #: (MSE) of 0.00024 / 0.00022 / 0.00028 / 0.00037 on the PNG frames and 0.0023 / 0.0013 /
 #: 0.00086 / 0.00069 on H.264 ones, the true 24-frame loop at each.
 JITTER_ALIGN_PX = 1.0
+
+_RINGING_PX = MatteConfig.RINGING_PX
+
+#: Mattes whose partly transparent edge pixels :meth:`MatteModel.unspill` un-mixes from the
+#: background near them (a chroma key does it with its spill removal).
+UNMIXED_METHODS = ("backdrop",)
 #: ... and ``exposure='auto'`` the gain when a sample's differs by more than this.
 EXPOSURE_SPREAD = 0.04
 #: Auto keeps the difference matte unless another candidate scores this much higher.
@@ -104,6 +110,8 @@ class MatteModel:
         self._subtractor = subtractor
         self._lock = threading.Lock()
         self._shift_ref = None
+        self._backdrop_rgb = None
+        self._ringing = config.ringing_frac or 0.0  # None: no source known, see MatteConfig
         self.candidates = list(candidates or [])
 
     # -- alpha ---------------------------------------------------------------
@@ -191,7 +199,14 @@ class MatteModel:
             background = None
         else:
             gain = frame_gain(frame, self._background.image) if self._exposure else None
-            raw = soft_ramp(self._background.score(sub, window=win, gain=gain), *self._tol)
+            # scored with the pixels the ringing gate looks at round the window, as the whole frame is
+            r = _RINGING_PX if self._ringing > 0 else 0
+            top, left = max(0, window.top - r), max(0, window.left - r)
+            grown = (slice(top, min(h, window.bottom + r)), slice(left, min(w, window.right + r)))
+            score = self._background.score(frame[grown], window=grown, gain=gain)
+            score = ringing_gate(score, self._ringing, r)
+            score = score[window.top - top : window.bottom - top, window.left - left : window.right - left]
+            raw = soft_ramp(score, *self._tol)
             background = self._gained(self._background.image[win], gain)  # per pixel: the window's alone
         cfg = self.config
         mask = subject_mask(
@@ -352,7 +367,8 @@ class MatteModel:
 
     def _raw(self, work: np.ndarray, background, gain) -> np.ndarray:
         if self._subtractor is None:
-            return soft_ramp(background.score(work, gain=gain), *self._tol)
+            score = ringing_gate(background.score(work, gain=gain), self._ringing, _RINGING_PX)
+            return soft_ramp(score, *self._tol)
         with self._lock:  # OpenCV's subtractors are not thread-safe
             fg = self._subtractor.apply(cv2.cvtColor(work, cv2.COLOR_RGB2BGR), learningRate=0)
         return (fg == 255).astype(np.float32)  # 127 marks a shadow
@@ -435,9 +451,22 @@ class MatteModel:
         alpha = np.asarray(alpha, dtype=np.float32)
         if alpha.shape != frame.shape[:2]:
             raise ValueError(f"alpha: shape {alpha.shape} does not match the frame's {frame.shape[:2]}")
+        if self.method in UNMIXED_METHODS:
+            return self._unmixed(frame, alpha)
         if self.method != "chroma" or not self.config.despill:
             return frame.copy()
         return unspill(frame, alpha, self._axes)
+
+    def _unmixed(self, frame: np.ndarray, alpha: np.ndarray) -> np.ndarray:
+        """`frame` with its partly transparent pixels un-mixed from the background near them."""
+        if self._backdrop_rgb is None:  # the backdrop's own colour, where no clear pixel is near
+            self._backdrop_rgb = np.median(self._background.image.reshape(-1, 3), axis=0).astype(np.float32)
+        out = frame.copy()
+        found = unmix_edges(frame, alpha, self._backdrop_rgb)
+        if found is not None:
+            roi, f, _ = found
+            out[roi] = (np.clip(f, 0.0, 255.0) + 0.5).astype(np.uint8)
+        return out
 
     def premultiplied(self, frame: np.ndarray, alpha: np.ndarray) -> np.ndarray:
         """The subject's colours premultiplied by alpha, cheaply (for features).
