@@ -31,7 +31,14 @@ from pathlib import Path
 
 from .errors import OutputRefused
 
-__all__ = ["atomic_dir", "atomic_file", "check_writable_target", "MARKER", "clean_stale_temporaries"]
+__all__ = [
+    "atomic_dir",
+    "atomic_file",
+    "check_writable_target",
+    "MARKER",
+    "clean_stale_temporaries",
+    "new_temporary",
+]
 
 #: An empty file in every folder videoloop writes: what ``--force`` may replace.
 MARKER = ".videoloop"
@@ -195,13 +202,15 @@ def _replace(tmp: Path, dest: Path, *, force: bool) -> None:
         os.replace(tmp, dest)
 
 
-def _new_temporary(parent: Path, prefix: str, suffix: str, made: list, *, folder: bool) -> Path:
+def new_temporary(
+    parent: Path, prefix: str, suffix: str, made: list, *, folder: bool, mode: int | None = None
+) -> Path:
     """Create ``parent/PREFIX<random>SUFFIX`` (a folder or an empty file) that no one else has.
 
     Its path goes into `made` before it is created, so that the caller can
     remove it whatever interrupts the creation (``tempfile.mkstemp`` returns
     the name only after the file exists: a SIGTERM in between left it
-    behind). The mode is an ordinary output's, the umask applied.
+    behind). The mode is an ordinary output's, or `mode`, the umask applied.
     """
     for _ in range(100):
         path = parent / f"{prefix}{secrets.token_hex(4)}{suffix}"
@@ -210,9 +219,9 @@ def _new_temporary(parent: Path, prefix: str, suffix: str, made: list, *, folder
         made.append(path)
         try:
             if folder:
-                os.mkdir(path, 0o777)
+                os.mkdir(path, 0o777 if mode is None else mode)
             else:
-                os.close(os.open(path, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o666))
+                os.close(os.open(path, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o666 if mode is None else mode))
         except FileExistsError:  # taken meanwhile by another run: not ours to remove
             made.remove(path)
             continue
@@ -242,7 +251,7 @@ def atomic_dir(dest, *, force: bool = False, inputs=()) -> Iterator[Path]:
     try:
         dest.parent.mkdir(parents=True, exist_ok=True)
         clean_stale_temporaries(dest)
-        tmp = _new_temporary(dest.parent, f".{dest.name}.tmp-", "", made, folder=True)
+        tmp = new_temporary(dest.parent, f".{dest.name}.tmp-", "", made, folder=True)
         (tmp / _OWNER).write_text(f"{socket.gethostname()} {os.getpid()}\n")
         (tmp / MARKER).write_text("")
     except BaseException as err:
@@ -284,7 +293,7 @@ def atomic_file(dest, *, force: bool = False, suffix: str | None = None, inputs=
         dest.parent.mkdir(parents=True, exist_ok=True)
         clean_stale_temporaries(dest)
         suffix = suffix if suffix is not None else dest.suffix
-        tmp = _new_temporary(dest.parent, f".{dest.stem}.tmp-", suffix, made, folder=False)
+        tmp = new_temporary(dest.parent, f".{dest.stem}.tmp-", suffix, made, folder=False)
     except BaseException as err:
         for path in made:  # a signal just after the file was made must not leave it behind
             path.unlink(missing_ok=True)

@@ -363,6 +363,9 @@ def run_batch(
             gallery = job.rebuild_gallery()
         except BaseException:
             files.finish(job.tally.snapshot(0).as_dict(), interrupted=True)
+            # an interrupt that landed in an entry's own cleanup leaves its staging folder
+            with contextlib.suppress(OSError):
+                lib.remove_abandoned_staging()
             raise
         files.finish(job.tally.snapshot(0).as_dict(), interrupted=False)
     counts = job.tally.snapshot(0)

@@ -40,7 +40,7 @@ from pathlib import Path
 
 from .._version import __version__
 from ..errors import InputUnreadable, OutputRefused, VideoloopError
-from ..fsutil import atomic_dir, atomic_file
+from ..fsutil import atomic_dir, atomic_file, new_temporary
 from ..locations import DEFAULT_LIBRARY, LIBRARY_ENV, resolve_library
 from ..report import relative_source
 from ..style.preset import load_preset, preset_holds
@@ -252,19 +252,27 @@ class Library:
 
     @contextlib.contextmanager
     def staging(self) -> Iterator[Path]:
-        """A private folder on the library's disk to build an entry in; removed afterwards."""
+        """A private folder on the library's disk to build an entry in; removed afterwards.
+
+        Its name is recorded before it is made, so that an interrupt (Ctrl-C
+        of a batch client) at any point leaves nothing behind.
+        """
+        made: list[Path] = []
         try:
-            self.entries_dir.mkdir(parents=True, exist_ok=True)
-            folder = Path(tempfile.mkdtemp(prefix=_STAGING_PREFIX, dir=self.entries_dir))
-        except OSError as err:
-            raise OutputRefused(self.entries_dir, f"cannot write ({err.strerror or err})") from err
-        fd = os.open(folder / _OWNER, os.O_RDWR | os.O_CREAT, 0o600)
-        try:
-            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-            yield folder
+            try:
+                self.entries_dir.mkdir(parents=True, exist_ok=True)
+                folder = new_temporary(self.entries_dir, _STAGING_PREFIX, "", made, folder=True, mode=0o700)
+            except OSError as err:
+                raise OutputRefused(self.entries_dir, f"cannot write ({err.strerror or err})") from err
+            fd = os.open(folder / _OWNER, os.O_RDWR | os.O_CREAT, 0o600)
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                yield folder
+            finally:
+                os.close(fd)
         finally:
-            shutil.rmtree(folder, ignore_errors=True)
-            os.close(fd)
+            for path in made:
+                shutil.rmtree(path, ignore_errors=True)
 
     # ------------------------------------------------------------ reading
 
@@ -467,6 +475,22 @@ class Library:
             scan = self.scan()
             self._write_index(scan)
         return ReindexResult(scan=scan, removed=tuple(removed), index=self.index_path)
+
+    def remove_abandoned_staging(self) -> list[str]:
+        """Remove the staging folders whose process is gone; their names.
+
+        An interrupt during a staging folder's own cleanup leaves it behind;
+        a batch client calls this as it stops on Ctrl-C. Live ones (locked by
+        their process) are kept.
+        """
+        removed = []
+        if not self.entries_dir.is_dir():
+            return removed
+        for child in sorted(self.entries_dir.iterdir()):
+            if child.name.startswith(_STAGING_PREFIX) and child.is_dir() and not _staging_alive(child):
+                shutil.rmtree(child, ignore_errors=True)
+                removed.append(child.name)
+        return removed
 
     def _clean_temporaries(self) -> list[str]:
         """Hidden folders in entries/: fsutil temporaries (only ever made under the lock,
