@@ -444,8 +444,9 @@ class MatteModel:
         -------
         (H, W, 3) ndarray of uint8
             A new array: spill removed and partly transparent edge pixels
-            un-mixed from the screen (chroma with ``despill=True``); a copy of
-            `frame` otherwise.
+            un-mixed from the screen (chroma with ``despill=True``); edge
+            pixels un-mixed from the backdrop near them (``UNMIXED_METHODS``);
+            a copy of `frame` otherwise.
         """
         frame = _check_frame(frame, "frame")
         alpha = np.asarray(alpha, dtype=np.float32)
