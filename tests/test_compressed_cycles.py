@@ -60,3 +60,11 @@ def test_a_compressed_walker_in_place_gives_its_stride_not_a_step(tmp_path, name
         res.selection.period.choice
     )
     assert res.selection.period.period_frames == clip.period_frames
+
+
+def test_the_encode_survey_counts_whole_cycles_only():
+    from evaluation.encodes import is_right
+
+    assert is_right(26, True, 26.0) and is_right(48, True, 24.0) and is_right(47, True, 24.0)
+    assert not is_right(13, True, 26.0)  # a step of a stride
+    assert not is_right(20, False, 20.0) and not is_right(None, True, 20.0)
