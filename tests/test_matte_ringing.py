@@ -89,3 +89,16 @@ def test_a_report_from_before_the_gate_is_exported_without_it(tmp_path, jack_h26
     assert old.config.ringing_frac == 0.0
     with pytest.raises(ValueError, match="ringing_frac"):
         MatteConfig(ringing_frac=0.9)
+
+
+def test_windowed_mattes_gate_as_the_whole_frame_does(tmp_path):
+    """The analysis pass's windows (ScanConfig: speed only) give the whole-frame mattes' boxes with the gate on."""
+    from videoloop.scan import ScanConfig
+
+    clip = make_footage("inplace_black", n_frames=40)  # a small figure: matted in windows
+    path = tmp_path / "walker.mp4"
+    write_h264(path, clip.frames, fps=int(clip.fps), crf=23, preset="medium")
+    windowed = find_loop(str(path), FindConfig(scan=ScanConfig(keep_clip_bytes=0)))
+    whole = find_loop(str(path), FindConfig(scan=ScanConfig(keep_clip_bytes=0, max_window_area=0.0)))
+    assert windowed.matte.config.ringing_frac > 0
+    assert windowed.track.boxes == whole.track.boxes
