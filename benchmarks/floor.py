@@ -33,7 +33,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from .run import _cli_find, _ffmpeg_decode, _fmt, stats
+from .run import _cli_find, _ffmpeg_decode, _fmt, _timed, stats
 
 #: The issue's targets: the whole command within this many times ffmpeg's decode ...
 SHORT_TARGET, LONG_TARGET = 2.0, 1.5
@@ -109,12 +109,6 @@ def floor_budget(parts: dict[str, float], ffmpeg_s: float, command_s: float, cli
 def _libraries() -> float:
     t0 = time.perf_counter()
     subprocess.run([sys.executable, "-c", "import numpy, cv2, av, PIL.Image"], check=True)
-    return time.perf_counter() - t0
-
-
-def _timed(fn) -> float:
-    t0 = time.perf_counter()
-    fn()
     return time.perf_counter() - t0
 
 

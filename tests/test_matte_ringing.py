@@ -36,7 +36,7 @@ def jack_h264(jack, tmp_path_factory) -> Path:
 
 def _alpha_mse(path: Path, clip, config: FindConfig) -> tuple[float, float]:
     res = find_loop(str(path), config)
-    with open_source(str(path)) as src:
+    with open_source(str(path), fps=config.fps) as src:
         frames = [f for _, f in src.iter_frames()]
     truth = np.asarray(clip.alpha, np.float32)
     mse = float(np.mean([np.mean((res.matte.alpha(f) - truth[k]) ** 2) for k, f in enumerate(frames)]))
@@ -63,6 +63,12 @@ def test_a_lossless_source_keeps_every_faint_part(tmp_path):
         assert src.lossless
     res = find_loop(str(folder), FindConfig(fps=25))
     assert res.matte.config.ringing_frac == 0.0
+    # the rule forced on costs this class's faint parts (0.0019 -> 0.0031 over 96 frames)
+    kept, _ = _alpha_mse(folder, clip, FindConfig(fps=25))
+    lost, _ = _alpha_mse(
+        folder, clip, FindConfig(fps=25, matte=MatteConfig(ringing_frac=MatteConfig.RINGING_FRAC))
+    )
+    assert lost > 1.2 * kept
     # the report keeps the setting asked for (auto), which an export decides again by the source
     assert res.to_report().params["matte"]["ringing_frac"] is None
     assert refit_matte(LoopReport(tmp_path / "r.json", res.to_report()), folder).config.ringing_frac == 0.0
@@ -102,3 +108,19 @@ def test_windowed_mattes_gate_as_the_whole_frame_does(tmp_path):
     whole = find_loop(str(path), FindConfig(scan=ScanConfig(keep_clip_bytes=0, max_window_area=0.0)))
     assert windowed.matte.config.ringing_frac > 0
     assert windowed.track.boxes == whole.track.boxes
+
+
+def test_a_backdrop_mattes_edge_pixels_are_unmixed_from_the_backdrop():
+    from videoloop.matte import fit_matte
+
+    clip = make_footage("inplace_black", n_frames=12)
+    model = fit_matte(clip.frames, MatteConfig(method="backdrop"))
+    stage = np.median(model._background.image.reshape(-1, 3), axis=0)
+    # a white square on the stage, its one-pixel rim half covered: a 50/50 mix of white and stage
+    frame = np.broadcast_to(stage.astype(np.uint8), clip.frames[0].shape).copy()
+    alpha = np.zeros(frame.shape[:2], np.float32)
+    alpha[100:140, 150:190], frame[100:140, 150:190] = 0.5, (0.5 * (255 + stage)).astype(np.uint8)
+    alpha[101:139, 151:189], frame[101:139, 151:189] = 1.0, 255
+    out = model.unspill(frame, alpha)
+    assert out[100, 170].min() >= 250  # the rim is the square's own white, not grey
+    assert (out[alpha == 1.0] == 255).all() and (out[alpha == 0.0] == frame[alpha == 0.0]).all()

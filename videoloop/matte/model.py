@@ -41,8 +41,6 @@ JITTER_PX = 0.5
 #: 0.00086 / 0.00069 on H.264 ones, the true 24-frame loop at each.
 JITTER_ALIGN_PX = 1.0
 
-_RINGING_PX = MatteConfig.RINGING_PX
-
 #: Mattes whose partly transparent edge pixels :meth:`MatteModel.unspill` un-mixes from the
 #: background near them (a chroma key does it with its spill removal).
 UNMIXED_METHODS = ("backdrop",)
@@ -110,7 +108,12 @@ class MatteModel:
         self._subtractor = subtractor
         self._lock = threading.Lock()
         self._shift_ref = None
-        self._backdrop_rgb = None
+        # the backdrop's own colour, where an edge pixel of an un-mixed matte has no clear pixel near
+        self._backdrop_rgb = (
+            np.median(background.image.reshape(-1, 3), axis=0).astype(np.float32)
+            if method in UNMIXED_METHODS
+            else None
+        )
         self._ringing = config.ringing_frac or 0.0  # None: no source known, see MatteConfig
         self.candidates = list(candidates or [])
 
@@ -200,7 +203,7 @@ class MatteModel:
         else:
             gain = frame_gain(frame, self._background.image) if self._exposure else None
             # scored with the pixels the ringing gate looks at round the window, as the whole frame is
-            r = _RINGING_PX if self._ringing > 0 else 0
+            r = MatteConfig.RINGING_PX if self._ringing > 0 else 0
             top, left = max(0, window.top - r), max(0, window.left - r)
             grown = (slice(top, min(h, window.bottom + r)), slice(left, min(w, window.right + r)))
             score = self._background.score(frame[grown], window=grown, gain=gain)
@@ -367,7 +370,7 @@ class MatteModel:
 
     def _raw(self, work: np.ndarray, background, gain) -> np.ndarray:
         if self._subtractor is None:
-            score = ringing_gate(background.score(work, gain=gain), self._ringing, _RINGING_PX)
+            score = ringing_gate(background.score(work, gain=gain), self._ringing, MatteConfig.RINGING_PX)
             return soft_ramp(score, *self._tol)
         with self._lock:  # OpenCV's subtractors are not thread-safe
             fg = self._subtractor.apply(cv2.cvtColor(work, cv2.COLOR_RGB2BGR), learningRate=0)
@@ -460,8 +463,6 @@ class MatteModel:
 
     def _unmixed(self, frame: np.ndarray, alpha: np.ndarray) -> np.ndarray:
         """`frame` with its partly transparent pixels un-mixed from the background near them."""
-        if self._backdrop_rgb is None:  # the backdrop's own colour, where no clear pixel is near
-            self._backdrop_rgb = np.median(self._background.image.reshape(-1, 3), axis=0).astype(np.float32)
         out = frame.copy()
         found = unmix_edges(frame, alpha, self._backdrop_rgb)
         if found is not None:
